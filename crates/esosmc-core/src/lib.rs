@@ -1,0 +1,186 @@
+//! `esosmc-core`: extended-state observers and sliding-mode control laws for
+//! second-order channels, after Abbasi & Lee, "Enhanced Trajectory Tracking via
+//! Disturbance-Observer-Based Modified Sliding Mode Control", Appl. Sci. 2023,
+//! 13(14), 8027.
+//!
+//! The crate is `no_std`, never allocates, and is generic over [`f32`] and [`f64`]
+//! (any [`num_traits::Float`]). It builds for `thumbv7em-none-eabihf`.
+//!
+//! # Organisation
+//!
+//! * [`sat`]: the saturation with a boundary layer (eqs 9 and 28).
+//! * [`eso`]: the saturation-based extended-state observer (eqs 6-8, 21).
+//! * [`surface`]: the PD and PID sliding surfaces (eqs 22-25).
+//! * [`smc`]: the ESO-based SMC and ESO-based PIDSMC laws (eqs 27, 35-37).
+//!
+//! Configuration (gains, validated once by a fallible constructor) is kept apart
+//! from state (the integrator values of one channel), so one configuration can
+//! drive many channels. Each controller has two faces:
+//!
+//! * a continuous-time face, [`smc::SlidingModeConfig::output`] and
+//!   [`smc::SlidingModeConfig::derivative`], for a simulator that integrates the
+//!   controller states together with the plant;
+//! * a discrete-time face, [`smc::SlidingModeConfig::update`], for deployment.
+//!
+//! Every evaluation returns the terms it used ([`smc::Terms`]: u, ū, ŝ, σ, x̂),
+//! not only the control input.
+//!
+//! # Failure
+//!
+//! Nothing in this crate panics. Constructors refuse gains that are not finite
+//! and positive ([`ConfigError`]). The discrete update refuses non-finite
+//! measurements and references, and any step whose result would not be finite,
+//! with a [`Fault`]; the state is then left exactly as it was, so the caller can
+//! hold the last output (see [`smc::SlidingModeConfig::update`]).
+#![no_std]
+#![deny(missing_docs)]
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing,
+    clippy::unreachable,
+    clippy::todo,
+    clippy::unimplemented
+)]
+
+pub mod eso;
+pub mod smc;
+pub mod surface;
+
+pub use eso::{EsoGains, EsoState};
+pub use num_traits::Float;
+pub use smc::{Reference, SlidingModeConfig, SlidingModeState, Terms};
+pub use surface::Surface;
+
+/// Saturation with boundary layer `eps` (eqs 9 and 28 of the paper):
+///
+/// ```text
+/// sat(z, ε) = clamp(z / ε, -1, 1)
+/// ```
+///
+/// Linear with slope `1/ε` inside `|z| ≤ ε`, `±1` outside. Configurations
+/// guarantee `ε > 0`. For robustness the function is total: a NaN `z` gives NaN
+/// (the fault is visible, not hidden), `ε ≤ 0` or NaN `ε` degrades to the sign
+/// function (`sat(0, ·) = 0`), and `z = ±∞` gives `±1`.
+#[inline]
+pub fn sat<T: Float>(z: T, eps: T) -> T {
+    // `eps > 0` is false for NaN, so both NaN and non-positive widths fall back.
+    if eps > T::zero() {
+        let q = z / eps;
+        // Written as two comparisons (not `clamp`) so NaN propagates and no
+        // assertion on the bounds can ever fire.
+        if q > T::one() {
+            T::one()
+        } else if q < -T::one() {
+            -T::one()
+        } else {
+            q
+        }
+    } else if z > T::zero() {
+        T::one()
+    } else if z < T::zero() {
+        -T::one()
+    } else {
+        z
+    }
+}
+
+/// A refused configuration: which parameter, and why.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConfigError {
+    /// The named parameter is NaN or infinite.
+    NotFinite(&'static str),
+    /// The named parameter must be strictly positive.
+    NotPositive(&'static str),
+    /// The named parameter must be zero or positive.
+    Negative(&'static str),
+    /// The explicit observer gains give an error polynomial
+    /// `λ³ + (l1/εo) λ² + (l2/εo) λ + l3/εo` that is not Hurwitz
+    /// (Routh: all coefficients positive and `l1 l2 > l3 εo`).
+    ObserverNotHurwitz,
+}
+
+impl core::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ConfigError::NotFinite(p) => write!(f, "{p} must be a finite number"),
+            ConfigError::NotPositive(p) => write!(f, "{p} must be greater than zero"),
+            ConfigError::Negative(p) => write!(f, "{p} must not be negative"),
+            ConfigError::ObserverNotHurwitz => write!(
+                f,
+                "observer gains are not stable: need l1, l2, l3 > 0 and l1*l2 > l3*eps_o"
+            ),
+        }
+    }
+}
+
+/// A refused discrete update. The controller state is unchanged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fault {
+    /// The measurement `y` is NaN or infinite.
+    NonFiniteMeasurement,
+    /// One of `r`, `ṙ`, `r̈` is NaN or infinite.
+    NonFiniteReference,
+    /// The sample period is not finite and positive.
+    InvalidPeriod,
+    /// The applied input passed to the observer is NaN or infinite.
+    NonFiniteInput,
+    /// The computed output or the next state would not be finite (overflow).
+    Overflow,
+}
+
+impl core::fmt::Display for Fault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Fault::NonFiniteMeasurement => "measurement is not finite",
+            Fault::NonFiniteReference => "reference is not finite",
+            Fault::InvalidPeriod => "sample period is not finite and positive",
+            Fault::NonFiniteInput => "applied input is not finite",
+            Fault::Overflow => "controller output or state overflowed",
+        })
+    }
+}
+
+/// Checks that `v` is finite and strictly positive.
+pub(crate) fn positive<T: Float>(v: T, name: &'static str) -> Result<T, ConfigError> {
+    if !v.is_finite() {
+        Err(ConfigError::NotFinite(name))
+    } else if v > T::zero() {
+        Ok(v)
+    } else {
+        Err(ConfigError::NotPositive(name))
+    }
+}
+
+/// Checks that `v` is finite and not negative.
+pub(crate) fn non_negative<T: Float>(v: T, name: &'static str) -> Result<T, ConfigError> {
+    if !v.is_finite() {
+        Err(ConfigError::NotFinite(name))
+    } else if v >= T::zero() {
+        Ok(v)
+    } else {
+        Err(ConfigError::Negative(name))
+    }
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sat_is_linear_inside_and_clipped_outside() {
+        assert_eq!(sat(0.5_f64, 2.0), 0.25);
+        assert_eq!(sat(-1.0_f64, 2.0), -0.5);
+        assert_eq!(sat(3.0_f64, 2.0), 1.0);
+        assert_eq!(sat(-3.0_f64, 2.0), -1.0);
+        assert_eq!(sat(2.0_f64, 2.0), 1.0);
+        assert_eq!(sat(f64::INFINITY, 1.0), 1.0);
+        assert_eq!(sat(f64::NEG_INFINITY, 1.0), -1.0);
+        assert!(sat(f64::NAN, 1.0).is_nan());
+        assert_eq!(sat(0.3_f32, 0.0), 1.0);
+        assert_eq!(sat(-0.3_f32, f32::NAN), -1.0);
+        assert_eq!(sat(0.0_f32, -1.0), 0.0);
+    }
+}
