@@ -91,7 +91,9 @@ impl<T: Float> EsoGains<T> {
         if g.l1.is_finite() && g.l2.is_finite() && g.l3.is_finite() {
             Ok(g)
         } else {
-            Err(ConfigError::NotFinite("observer gains (from observer_bandwidth)"))
+            Err(ConfigError::NotFinite(
+                "observer gains (from observer_bandwidth)",
+            ))
         }
     }
 

@@ -164,7 +164,6 @@ pub(crate) fn non_negative<T: Float>(v: T, name: &'static str) -> Result<T, Conf
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -340,8 +340,8 @@ mod tests {
         let e = 0.1 - 0.3;
         let s_hat = -0.2 + 45.0 * sigma - 0.4 + 5.0 * e + 2.5 * 0.05;
         let sat_s = s_hat.clamp(-1.0, 1.0);
-        let u_bar = -50.0 * sat_s - (675.0 + 5.0 * 45.0) * sigma + (-0.5) - 5.0 * (-0.2 - 0.4)
-            - 2.5 * e;
+        let u_bar =
+            -50.0 * sat_s - (675.0 + 5.0 * 45.0) * sigma + (-0.5) - 5.0 * (-0.2 - 0.4) - 2.5 * e;
         assert_eq!(t.sigma, sigma);
         assert!((t.s_hat - s_hat).abs() < 1e-14);
         assert!((t.u_bar - u_bar).abs() < 1e-12);
@@ -360,8 +360,15 @@ mod tests {
         let p = table1(true);
         let tp = p.output(&SlidingModeState::zero(), 0.2, &Reference::constant(1.0));
         // With z = 0 both surfaces give the same ŝ; ū differs by -c2 ê.
-        assert_eq!(tp.s_hat, c.output(&SlidingModeState::zero(), 0.2, &Reference::constant(1.0)).s_hat);
-        assert_eq!(p.derivative(&SlidingModeState::zero(), &tp, tp.u).z, tp.e_hat);
+        assert_eq!(
+            tp.s_hat,
+            c.output(&SlidingModeState::zero(), 0.2, &Reference::constant(1.0))
+                .s_hat
+        );
+        assert_eq!(
+            p.derivative(&SlidingModeState::zero(), &tp, tp.u).z,
+            tp.e_hat
+        );
     }
 
     #[test]
@@ -388,7 +395,10 @@ mod tests {
         s.xhat.x2 = 0.3;
         let keep = s;
         let rf = Reference::constant(1.0);
-        assert_eq!(c.update(&mut s, f64::NAN, &rf, 1e-3), Err(Fault::NonFiniteMeasurement));
+        assert_eq!(
+            c.update(&mut s, f64::NAN, &rf, 1e-3),
+            Err(Fault::NonFiniteMeasurement)
+        );
         assert_eq!(
             c.update(&mut s, 0.0, &Reference::constant(f64::INFINITY), 1e-3),
             Err(Fault::NonFiniteReference)

@@ -1,0 +1,35 @@
+//! esosmc: simulation, analysis and reporting for ESO-based sliding-mode control.
+//!
+//! The control laws themselves live in the `no_std` crate [`esosmc_core`]; this
+//! crate is the host side. Data flows one way:
+//!
+//! ```text
+//! scenario (TOML) → runner (plant + controllers + RK4) → samples
+//!                 → record (time series) / metrics → output (CSV, JSON, tables)
+//! ```
+//!
+//! * [`signal`]: references and disturbances with analytic derivatives.
+//! * [`plant`]: the paper's second-order channel and the two-link arm.
+//! * [`integrate`]: fixed-step RK4.
+//! * [`controller`]: the laws of a scenario behind one interface.
+//! * [`scenario`]: strict TOML parsing with file/line/key errors.
+//! * [`runner`]: the closed loop, continuous-time or sampled-data.
+//! * [`record`], [`metrics`]: what a run produces.
+//! * [`analysis`]: the paper's transfer functions and the exact linearisation.
+//! * [`output`]: CSV, JSON and text tables.
+//! * [`simulate`]: runs every controller of a scenario.
+#![deny(missing_docs)]
+
+pub mod analysis;
+pub mod controller;
+pub mod integrate;
+pub mod metrics;
+pub mod output;
+pub mod plant;
+pub mod record;
+pub mod runner;
+pub mod scenario;
+pub mod signal;
+pub mod simulate;
+
+pub use esosmc_core as core;

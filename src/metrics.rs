@@ -1,0 +1,172 @@
+//! Per-channel tracking metrics, computed on the fly from the output samples.
+//!
+//! Every metric is a running sum over the output samples `t_k` (so a run can
+//! keep no time series at all), with integrals by the trapezoidal rule:
+//!
+//! * `mean_abs_error_deg`: mean of `|e_k|` in degrees, the paper's "absolute
+//!   average error" (Tables 2-4); `rms_error_deg`, `max_abs_error_deg` likewise.
+//! * `iae = ∫|e| dt` (rad·s), `itae = ∫ t |e| dt` (rad·s²).
+//! * `control_tv = Σ |u_k - u_{k-1}|`: total variation of the input, a
+//!   chattering measure (input units).
+//! * `control_energy = ∫ u² dt`, `max_abs_control = max |u_k|`.
+//! * `x3_rms_estimation_error`: RMS of `x3 - x̂3` over the samples.
+//! * `stability_margin = K - (l1/εo) max_k |x̃2(t_k)|` (eq 44): positive when
+//!   the sampled velocity-estimation error kept the reaching condition.
+
+use serde::Serialize;
+
+/// The metrics of one channel of one run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ChannelMetrics {
+    /// Channel name (`x`, `q1`, `q2`).
+    pub channel: String,
+    /// Mean of |e| over the output samples, degrees (spec §6).
+    pub mean_abs_error_deg: f64,
+    /// RMS of e, degrees.
+    pub rms_error_deg: f64,
+    /// Max of |e|, degrees.
+    pub max_abs_error_deg: f64,
+    /// ∫|e| dt, rad·s.
+    pub iae: f64,
+    /// ∫ t |e| dt, rad·s².
+    pub itae: f64,
+    /// Σ|Δu| over the output samples.
+    pub control_tv: f64,
+    /// ∫u² dt.
+    pub control_energy: f64,
+    /// max |u|.
+    pub max_abs_control: f64,
+    /// RMS of the extended-state estimation error x3 - x̂3.
+    pub x3_rms_estimation_error: f64,
+    /// K - (l1/εo) max|x̃2| (eq 44); null for laws without that condition.
+    pub stability_margin: Option<f64>,
+    /// Number of output samples.
+    pub samples: u64,
+}
+
+/// Running sums for one channel.
+#[derive(Clone, Debug)]
+pub struct ChannelAccumulator {
+    margin_terms: Option<(f64, f64)>,
+    n: u64,
+    sum_abs_e: f64,
+    sum_sq_e: f64,
+    max_abs_e: f64,
+    iae: f64,
+    itae: f64,
+    tv: f64,
+    energy: f64,
+    max_abs_u: f64,
+    sum_sq_x3: f64,
+    max_abs_x2_err: f64,
+    prev: Option<(f64, f64, f64)>, // (t, |e|, u)
+}
+
+/// What one output sample of a channel contributes.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MetricSample {
+    /// Time (s).
+    pub t: f64,
+    /// Tracking error `e = y - r` (rad).
+    pub e: f64,
+    /// Applied input.
+    pub u: f64,
+    /// `x3 - x̂3`.
+    pub x3_error: f64,
+    /// `x2 - x̂2`.
+    pub x2_error: f64,
+}
+
+impl ChannelAccumulator {
+    /// An empty accumulator; `margin_terms = (K, l1/εo)` when the law has eq 44.
+    pub fn new(margin_terms: Option<(f64, f64)>) -> Self {
+        ChannelAccumulator {
+            margin_terms,
+            n: 0,
+            sum_abs_e: 0.0,
+            sum_sq_e: 0.0,
+            max_abs_e: 0.0,
+            iae: 0.0,
+            itae: 0.0,
+            tv: 0.0,
+            energy: 0.0,
+            max_abs_u: 0.0,
+            sum_sq_x3: 0.0,
+            max_abs_x2_err: 0.0,
+            prev: None,
+        }
+    }
+
+    /// Adds one output sample (samples must come in time order).
+    #[inline]
+    pub fn push(&mut self, s: &MetricSample) {
+        let ae = s.e.abs();
+        self.n += 1;
+        self.sum_abs_e += ae;
+        self.sum_sq_e += s.e * s.e;
+        self.max_abs_e = self.max_abs_e.max(ae);
+        self.max_abs_u = self.max_abs_u.max(s.u.abs());
+        self.sum_sq_x3 += s.x3_error * s.x3_error;
+        self.max_abs_x2_err = self.max_abs_x2_err.max(s.x2_error.abs());
+        if let Some((t0, ae0, u0)) = self.prev {
+            let h = s.t - t0;
+            self.iae += 0.5 * h * (ae0 + ae);
+            self.itae += 0.5 * h * (t0 * ae0 + s.t * ae);
+            self.tv += (s.u - u0).abs();
+            self.energy += 0.5 * h * (u0 * u0 + s.u * s.u);
+        }
+        self.prev = Some((s.t, ae, s.u));
+    }
+
+    /// The metrics so far.
+    pub fn finish(&self, channel: &str) -> ChannelMetrics {
+        let n = self.n.max(1) as f64;
+        ChannelMetrics {
+            channel: channel.to_string(),
+            mean_abs_error_deg: (self.sum_abs_e / n).to_degrees(),
+            rms_error_deg: (self.sum_sq_e / n).sqrt().to_degrees(),
+            max_abs_error_deg: self.max_abs_e.to_degrees(),
+            iae: self.iae,
+            itae: self.itae,
+            control_tv: self.tv,
+            control_energy: self.energy,
+            max_abs_control: self.max_abs_u,
+            x3_rms_estimation_error: (self.sum_sq_x3 / n).sqrt(),
+            stability_margin: self
+                .margin_terms
+                .map(|(k, gain)| k - gain * self.max_abs_x2_err),
+            samples: self.n,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integrals_are_exact_for_linear_signals() {
+        // e(t) = t on [0, 1] sampled at 11 points: trapezoid is exact for ∫|e|.
+        let mut acc = ChannelAccumulator::new(Some((10.0, 3.0)));
+        for k in 0..=10 {
+            let t = k as f64 / 10.0;
+            acc.push(&MetricSample {
+                t,
+                e: t,
+                u: 2.0 * t,
+                x3_error: 1.0,
+                x2_error: -t,
+            });
+        }
+        let m = acc.finish("x");
+        assert!((m.iae - 0.5).abs() < 1e-15);
+        assert!((m.mean_abs_error_deg - 0.5_f64.to_degrees()).abs() < 1e-12);
+        assert!((m.max_abs_error_deg - 1.0_f64.to_degrees()).abs() < 1e-12);
+        assert!((m.control_tv - 2.0).abs() < 1e-14);
+        assert_eq!(m.x3_rms_estimation_error, 1.0);
+        assert_eq!(m.stability_margin, Some(10.0 - 3.0));
+        assert_eq!(m.samples, 11);
+        // ∫ u² = ∫ 4 t² = 4/3; the trapezoid overestimates by h²/12·∫u'' = 4·2/12·0.01.
+        assert!((m.control_energy - (4.0 / 3.0 + 0.01 * 8.0 / 12.0)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,228 @@
+//! What a run writes: the metrics document (JSON), the time series (CSV) and the
+//! text table, and the all-or-nothing output folder.
+
+use crate::metrics::ChannelMetrics;
+use crate::scenario::{ChannelParams, Scenario};
+use crate::simulate::ControllerResult;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The metrics document of one scenario (`esosmc run --json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct MetricsDocument<'a> {
+    /// Scenario name.
+    pub scenario: &'a str,
+    /// One entry per controller, in the scenario's order.
+    pub results: Vec<ControllerEntry<'a>>,
+}
+
+/// One controller in a [`MetricsDocument`].
+#[derive(Clone, Debug, Serialize)]
+pub struct ControllerEntry<'a> {
+    /// Display name.
+    pub controller: &'a str,
+    /// Kind.
+    pub kind: &'a str,
+    /// Parameters per channel.
+    pub parameters: &'a [ChannelParams],
+    /// Metrics per channel.
+    pub channels: &'a [ChannelMetrics],
+}
+
+/// Builds the metrics document.
+pub fn metrics_document<'a>(
+    scenario: &'a Scenario,
+    results: &'a [ControllerResult],
+) -> MetricsDocument<'a> {
+    MetricsDocument {
+        scenario: &scenario.name,
+        results: results
+            .iter()
+            .map(|r| ControllerEntry {
+                controller: &r.name,
+                kind: r.kind,
+                parameters: &r.params,
+                channels: &r.metrics,
+            })
+            .collect(),
+    }
+}
+
+/// A column-name prefix from a controller name: lower case, runs of other
+/// characters as one `-` (`ESO-based SMC` → `eso-based-smc`).
+pub fn slug(name: &str) -> String {
+    let mut out = String::new();
+    for c in name.chars() {
+        if c.is_ascii_alphanumeric() {
+            out.push(c.to_ascii_lowercase());
+        } else if !out.ends_with('-') {
+            out.push('-');
+        }
+    }
+    out.trim_matches('-').to_string()
+}
+
+/// Writes the time series as CSV: `t`, `r.<ch>` per channel, then per controller
+/// and channel `<controller>.<ch>.{y,e,u,xhat1,xhat2,xhat3,x3,s_hat}`.
+/// Every controller must have been run with its time series kept.
+pub fn write_timeseries<W: std::io::Write>(
+    out: W,
+    scenario: &Scenario,
+    results: &[ControllerResult],
+) -> std::io::Result<()> {
+    let names = crate::simulate::channel_names(scenario);
+    let mut w = csv::Writer::from_writer(out);
+    let mut header = vec!["t".to_string()];
+    header.extend(names.iter().map(|n| format!("r.{n}")));
+    const FIELDS: [&str; 8] = ["y", "e", "u", "xhat1", "xhat2", "xhat3", "x3", "s_hat"];
+    for r in results {
+        for n in &names {
+            header.extend(FIELDS.iter().map(|f| format!("{}.{n}.{f}", slug(&r.name))));
+        }
+    }
+    w.write_record(&header)?;
+    let recs: Vec<_> = results
+        .iter()
+        .map(|r| {
+            r.recording
+                .as_ref()
+                .ok_or_else(|| std::io::Error::other("time series not kept"))
+        })
+        .collect::<Result<_, _>>()?;
+    let Some(first) = recs.first() else {
+        return w.flush();
+    };
+    let mut row: Vec<String> = Vec::with_capacity(header.len());
+    for (k, t) in first.times.iter().enumerate() {
+        row.clear();
+        row.push(t.to_string());
+        for ch in &first.channels {
+            row.push(ch[k].r.to_string());
+        }
+        for rec in &recs {
+            for ch in &rec.channels {
+                let s = &ch[k];
+                let x = &s.terms.xhat;
+                for v in [s.y, s.e, s.u, x.x1, x.x2, x.x3, s.x3, s.terms.s_hat] {
+                    row.push(v.to_string());
+                }
+            }
+        }
+        w.write_record(&row)?;
+    }
+    w.flush()
+}
+
+/// A plain-text table of the main metrics.
+pub fn table(scenario: &Scenario, results: &[ControllerResult]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "scenario {}: {}", scenario.name, scenario.description);
+    let _ = writeln!(
+        s,
+        "{:<22} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12} {:>10}",
+        "controller",
+        "ch",
+        "mean|e| (deg)",
+        "rms (deg)",
+        "max (deg)",
+        "control_tv",
+        "max|u|",
+        "margin"
+    );
+    for r in results {
+        for m in &r.metrics {
+            let margin = m
+                .stability_margin
+                .map_or("-".to_string(), |v| format!("{v:.3}"));
+            let _ = writeln!(
+                s,
+                "{:<22} {:<4} {:>14.6} {:>12.6} {:>12.6} {:>12.3} {:>12.3} {:>10}",
+                r.name,
+                m.channel,
+                m.mean_abs_error_deg,
+                m.rms_error_deg,
+                m.max_abs_error_deg,
+                m.control_tv,
+                m.max_abs_control,
+                margin
+            );
+        }
+    }
+    s
+}
+
+/// An output folder written all or nothing: files go to a hidden sibling
+/// folder, which replaces the target as a whole on [`StagedDir::commit`]. If
+/// the staging is dropped without a commit, it is removed and the target is
+/// untouched.
+pub struct StagedDir {
+    target: PathBuf,
+    staging: PathBuf,
+    committed: bool,
+}
+
+impl StagedDir {
+    /// Prepares to write `target`. Fails with a message naming the folder when
+    /// its parent cannot be created or written.
+    pub fn new(target: &Path) -> Result<Self, String> {
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        if target.exists() && !target.is_dir() {
+            return Err(format!("{}: exists and is not a folder", target.display()));
+        }
+        std::fs::create_dir_all(&parent)
+            .map_err(|e| format!("{}: cannot create the folder: {e}", parent.display()))?;
+        let base = target
+            .file_name()
+            .map_or("out".into(), |n| n.to_string_lossy().into_owned());
+        let staging = parent.join(format!(".{base}.partial-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&staging);
+        std::fs::create_dir(&staging)
+            .map_err(|e| format!("{}: cannot write here: {e}", parent.display()))?;
+        Ok(StagedDir {
+            target: target.to_path_buf(),
+            staging,
+            committed: false,
+        })
+    }
+
+    /// Path of a file inside the staging folder.
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.staging.join(name)
+    }
+
+    /// Writes `bytes` to `name` inside the staging folder.
+    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), String> {
+        let p = self.path(name);
+        if let Some(dir) = p.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+        let mut f = std::fs::File::create(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+        f.write_all(bytes)
+            .map_err(|e| format!("{}: {e}", p.display()))
+    }
+
+    /// Replaces the target folder by the staged one.
+    pub fn commit(mut self) -> Result<(), String> {
+        if self.target.exists() {
+            std::fs::remove_dir_all(&self.target)
+                .map_err(|e| format!("{}: cannot replace: {e}", self.target.display()))?;
+        }
+        std::fs::rename(&self.staging, &self.target)
+            .map_err(|e| format!("{}: cannot write: {e}", self.target.display()))?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.staging);
+        }
+    }
+}

@@ -1,0 +1,77 @@
+//! Recorded time series of a run, and the metrics of a run, as sinks of the
+//! runner.
+
+use crate::metrics::{ChannelAccumulator, ChannelMetrics, MetricSample};
+use crate::runner::{ChannelSample, Sink};
+use crate::scenario::ControllerSpec;
+
+/// Every output sample of one run: `times[k]` and `channels[ch][k]`.
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    /// Sample times (s).
+    pub times: Vec<f64>,
+    /// Per channel, the samples in time order.
+    pub channels: Vec<Vec<ChannelSample>>,
+}
+
+impl Recording {
+    /// An empty recording for `channels` channels, with room for `samples`.
+    pub fn with_capacity(channels: usize, samples: usize) -> Self {
+        Recording {
+            times: Vec::with_capacity(samples),
+            channels: (0..channels).map(|_| Vec::with_capacity(samples)).collect(),
+        }
+    }
+}
+
+impl Sink for Recording {
+    fn sample(&mut self, t: f64, channels: &[ChannelSample]) {
+        self.times.push(t);
+        for (series, s) in self.channels.iter_mut().zip(channels) {
+            series.push(*s);
+        }
+    }
+}
+
+/// Streaming metrics of one run (no time series kept).
+#[derive(Clone, Debug)]
+pub struct MetricsSink {
+    channels: Vec<ChannelAccumulator>,
+}
+
+impl MetricsSink {
+    /// Accumulators for each channel of `spec`.
+    pub fn new(spec: &ControllerSpec) -> Self {
+        MetricsSink {
+            channels: spec
+                .channels
+                .iter()
+                .map(|law| ChannelAccumulator::new(law.margin_terms()))
+                .collect(),
+        }
+    }
+
+    /// The metrics, with the given channel names.
+    pub fn finish(&self, names: &[String]) -> Vec<ChannelMetrics> {
+        self.channels
+            .iter()
+            .zip(names)
+            .map(|(a, n)| a.finish(n))
+            .collect()
+    }
+}
+
+impl Sink for MetricsSink {
+    #[inline]
+    fn sample(&mut self, t: f64, channels: &[ChannelSample]) {
+        for (acc, s) in self.channels.iter_mut().zip(channels) {
+            acc.push(&MetricSample {
+                t,
+                e: s.e,
+                u: s.u,
+                x3_error: s.x3 - s.terms.xhat.x3,
+                x2_error: s.velocity - s.terms.xhat.x2,
+            });
+        }
+    }
+}

@@ -1,0 +1,326 @@
+//! The closed-loop simulator: plant + one controller per channel + RK4.
+//!
+//! Two modes (see [`Mode`]):
+//!
+//! * **continuous**, the reproduction: the controller states (observer and
+//!   integral) are integrated together with the plant by RK4, the control input
+//!   being an algebraic function of the combined state at every stage, as in the
+//!   paper's Simulink model;
+//! * **sampled**: the controller's discrete `update` runs every `Ts` on the
+//!   measured position, its output is held (zero-order hold), and the plant alone
+//!   is integrated between samples.
+//!
+//! Steps land exactly on output samples: step `n` starts at `t = n·dt`
+//! (computed, not accumulated), and the output step is a whole number of steps.
+//! The step loop uses only stack arrays.
+
+use crate::controller::{ChannelLaw, LAW_STATE_LEN};
+use crate::integrate::rk4_step;
+use crate::scenario::{ControllerSpec, Mode, Scenario};
+use crate::signal::Signal;
+use esosmc_core::Terms;
+use std::fmt;
+
+/// Most channels a plant has.
+pub const MAX_CHANNELS: usize = 2;
+/// Length of the combined state `[plant (2n) | controller (4 per channel)]`.
+pub const MAX_STATE: usize = 2 * MAX_CHANNELS + LAW_STATE_LEN * MAX_CHANNELS;
+
+/// One channel at one output sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ChannelSample {
+    /// Reference `r`.
+    pub r: f64,
+    /// Measured position `y = x1` (or `q_i`).
+    pub y: f64,
+    /// True velocity `x2`.
+    pub velocity: f64,
+    /// Tracking error `e = y - r`.
+    pub e: f64,
+    /// The terms of the law (u, ū, ŝ, σ, x̂) at this sample.
+    pub terms: Terms<f64>,
+    /// Applied input `u`.
+    pub u: f64,
+    /// The true extended state `x3 = ẍ - b0 u` (spec §1).
+    pub x3: f64,
+}
+
+/// A consumer of output samples (a recorder, a metrics accumulator, or both).
+pub trait Sink {
+    /// Called once per output sample, in time order, with one entry per channel.
+    fn sample(&mut self, t: f64, channels: &[ChannelSample]);
+}
+
+impl<A: Sink, B: Sink> Sink for (A, B) {
+    fn sample(&mut self, t: f64, channels: &[ChannelSample]) {
+        self.0.sample(t, channels);
+        self.1.sample(t, channels);
+    }
+}
+
+/// A simulation stopped because its state left the finite, bounded region.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Divergence {
+    /// Time (s) at the end of the step where it was detected.
+    pub time: f64,
+    /// Controller name.
+    pub controller: String,
+    /// Channel name.
+    pub channel: String,
+    /// State name (`x1`, `x2`, `xhat3`, …).
+    pub state: String,
+    /// Its value.
+    pub value: f64,
+    /// The bound it exceeded.
+    pub bound: f64,
+}
+
+impl fmt::Display for Divergence {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let why = if self.value.is_finite() {
+            format!(
+                "|{}| = {:e} exceeds the bound {:e}",
+                self.state,
+                self.value.abs(),
+                self.bound
+            )
+        } else {
+            format!("{} became {}", self.state, self.value)
+        };
+        write!(
+            f,
+            "simulation diverged at t = {:.6} s: controller '{}', channel {}: {} \
+             (unstable gains, or a step too large; see simulation.divergence_bound)",
+            self.time, self.controller, self.channel, why
+        )
+    }
+}
+
+impl std::error::Error for Divergence {}
+
+/// The closed loop of one controller on a scenario's plant.
+struct Loop<'a> {
+    scenario: &'a Scenario,
+    laws: [Option<ChannelLaw>; MAX_CHANNELS],
+    n: usize,
+}
+
+/// What one evaluation of the loop produced, per channel.
+struct Evaluation {
+    terms: [Terms<f64>; MAX_CHANNELS],
+    u: [f64; MAX_CHANNELS],
+    acc: [f64; MAX_CHANNELS],
+}
+
+impl<'a> Loop<'a> {
+    fn new(scenario: &'a Scenario, controller: &ControllerSpec) -> Self {
+        let mut laws = [None; MAX_CHANNELS];
+        for (slot, law) in laws.iter_mut().zip(&controller.channels) {
+            *slot = Some(*law);
+        }
+        Loop {
+            scenario,
+            laws,
+            n: scenario.plant.channels(),
+        }
+    }
+
+    #[inline]
+    fn law(&self, ch: usize) -> &ChannelLaw {
+        // Scenario validation guarantees one law per plant channel.
+        self.laws[ch].as_ref().expect("one law per channel")
+    }
+
+    #[inline]
+    fn ctrl_range(&self, ch: usize) -> std::ops::Range<usize> {
+        let base = 2 * self.n + LAW_STATE_LEN * ch;
+        base..base + LAW_STATE_LEN
+    }
+
+    #[inline]
+    fn disturbance(signals: &[Signal], ch: usize, t: f64) -> f64 {
+        signals[ch].value(t)
+    }
+
+    /// Plant accelerations for inputs `u` at time `t`.
+    #[inline]
+    fn plant_acc(
+        &self,
+        t: f64,
+        x: &[f64; MAX_STATE],
+        u: &[f64; MAX_CHANNELS],
+    ) -> [f64; MAX_CHANNELS] {
+        let mut d = [0.0; MAX_CHANNELS];
+        for (ch, dv) in d.iter_mut().enumerate().take(self.n) {
+            *dv = Self::disturbance(&self.scenario.disturbances, ch, t);
+        }
+        let mut acc = [0.0; MAX_CHANNELS];
+        self.scenario.plant.acceleration(
+            &x[..2 * self.n],
+            &u[..self.n],
+            &d[..self.n],
+            &mut acc[..self.n],
+        );
+        acc
+    }
+
+    /// Continuous mode: terms from the combined state, then the derivative.
+    #[inline]
+    fn evaluate(&self, t: f64, x: &[f64; MAX_STATE], dx: &mut [f64; MAX_STATE]) -> Evaluation {
+        let n = self.n;
+        let mut terms = [Terms::default(); MAX_CHANNELS];
+        let mut u = [0.0; MAX_CHANNELS];
+        for ch in 0..n {
+            let r = self.scenario.references[ch].reference(t);
+            terms[ch] = self.law(ch).output(&x[self.ctrl_range(ch)], x[ch], &r);
+            u[ch] = terms[ch].u;
+        }
+        let acc = self.plant_acc(t, x, &u);
+        for ch in 0..n {
+            dx[ch] = x[n + ch];
+            dx[n + ch] = acc[ch];
+            let range = self.ctrl_range(ch);
+            let (state, deriv) = (&x[range.clone()], &mut dx[range]);
+            self.law(ch).derivative(state, &terms[ch], u[ch], deriv);
+        }
+        Evaluation { terms, u, acc }
+    }
+
+    fn samples(
+        &self,
+        t: f64,
+        x: &[f64; MAX_STATE],
+        ev: &Evaluation,
+    ) -> [ChannelSample; MAX_CHANNELS] {
+        let mut out = [ChannelSample::default(); MAX_CHANNELS];
+        for (ch, s) in out.iter_mut().enumerate().take(self.n) {
+            let r = self.scenario.references[ch].value(t);
+            *s = ChannelSample {
+                r,
+                y: x[ch],
+                velocity: x[self.n + ch],
+                e: x[ch] - r,
+                terms: ev.terms[ch],
+                u: ev.u[ch],
+                x3: ev.acc[ch] - self.law(ch).b0() * ev.u[ch],
+            };
+        }
+        out
+    }
+
+    /// First state that is non-finite or beyond the bound, as a [`Divergence`].
+    fn check(&self, t: f64, x: &[f64; MAX_STATE], name: &str) -> Result<(), Divergence> {
+        let bound = self.scenario.divergence_bound;
+        let len = 2 * self.n + LAW_STATE_LEN * self.n;
+        match x[..len].iter().position(|v| !(v.abs() <= bound)) {
+            None => Ok(()),
+            Some(i) => {
+                let (channel, state) = if i < 2 * self.n {
+                    let ch = i % self.n;
+                    let what = if i < self.n { "position" } else { "velocity" };
+                    (ch, what.to_string())
+                } else {
+                    let ch = (i - 2 * self.n) / LAW_STATE_LEN;
+                    let k = (i - 2 * self.n) % LAW_STATE_LEN;
+                    (ch, self.law(ch).state_names()[k].to_string())
+                };
+                Err(Divergence {
+                    time: t,
+                    controller: name.to_string(),
+                    channel: self.scenario.plant.channel_name(channel),
+                    state,
+                    value: x[i],
+                    bound,
+                })
+            }
+        }
+    }
+}
+
+/// Runs controller `controller` of `scenario`, feeding every output sample to
+/// `sink`. Stops with a [`Divergence`] as soon as a state is non-finite or
+/// exceeds `scenario.divergence_bound`.
+pub fn run<S: Sink>(
+    scenario: &Scenario,
+    controller: usize,
+    sink: &mut S,
+) -> Result<(), Divergence> {
+    let spec = &scenario.controllers[controller];
+    let lp = Loop::new(scenario, spec);
+    let n = lp.n;
+    let mut x = [0.0; MAX_STATE];
+    x[..n].copy_from_slice(&scenario.initial_position);
+    x[n..2 * n].copy_from_slice(&scenario.initial_velocity);
+    let dt = scenario.step;
+    let steps = scenario.steps();
+    let per_output = scenario.steps_per_output();
+    let mut scratch = [0.0; MAX_STATE];
+    match scenario.mode {
+        Mode::Continuous => {
+            let mut f = |t: f64, x: &[f64; MAX_STATE], dx: &mut [f64; MAX_STATE]| {
+                lp.evaluate(t, x, dx);
+            };
+            for step in 0..=steps {
+                let t = step as f64 * dt;
+                if step % per_output == 0 {
+                    let ev = lp.evaluate(t, &x, &mut scratch);
+                    let s = lp.samples(t, &x, &ev);
+                    sink.sample(t, &s[..n]);
+                }
+                if step == steps {
+                    break;
+                }
+                rk4_step(&mut f, t, dt, &mut x);
+                lp.check((step + 1) as f64 * dt, &x, &spec.name)?;
+            }
+        }
+        Mode::Sampled { period } => {
+            let per_control = scenario.steps_per_control(period);
+            let mut held = Evaluation {
+                terms: [Terms::default(); MAX_CHANNELS],
+                u: [0.0; MAX_CHANNELS],
+                acc: [0.0; MAX_CHANNELS],
+            };
+            for step in 0..=steps {
+                let t = step as f64 * dt;
+                if step % per_control == 0 {
+                    for ch in 0..n {
+                        let r = scenario.references[ch].reference(t);
+                        let range = lp.ctrl_range(ch);
+                        let terms = lp.law(ch).output(&x[range.clone()], x[ch], &r);
+                        held.terms[ch] = terms;
+                        held.u[ch] = terms.u;
+                        if lp
+                            .law(ch)
+                            .advance(&mut x[range], &terms, terms.u, period)
+                            .is_err()
+                        {
+                            // A refused step leaves the state as it was; the
+                            // divergence check names the offending value.
+                            lp.check(t, &x, &spec.name)?;
+                        }
+                    }
+                }
+                if step % per_output == 0 {
+                    held.acc = lp.plant_acc(t, &x, &held.u);
+                    let s = lp.samples(t, &x, &held);
+                    sink.sample(t, &s[..n]);
+                }
+                if step == steps {
+                    break;
+                }
+                let u = held.u;
+                let mut f = |t: f64, x: &[f64; MAX_STATE], dx: &mut [f64; MAX_STATE]| {
+                    let acc = lp.plant_acc(t, x, &u);
+                    for ch in 0..n {
+                        dx[ch] = x[n + ch];
+                        dx[n + ch] = acc[ch];
+                    }
+                };
+                rk4_step(&mut f, t, dt, &mut x);
+                lp.check((step + 1) as f64 * dt, &x, &spec.name)?;
+            }
+        }
+    }
+    Ok(())
+}

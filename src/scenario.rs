@@ -1,0 +1,1046 @@
+//! Scenario files (TOML): the plant, initial state, references, disturbances,
+//! timing and the controllers to compare.
+//!
+//! Parsing is strict. Unknown keys, missing keys, wrong types, non-finite numbers
+//! (`nan`, `inf`), integers that an `f64` cannot hold exactly (beyond 2⁵³), and
+//! out-of-range values are refused with a [`ScenarioError`] naming the file, the
+//! line and the key. Units are in the key names (`_s` seconds, `_rad_s` rad/s,
+//! `_kg`, `_m`, `_kg_m2`, `_m_s2`) or stated here: angles and positions are in
+//! rad, torques in N·m. The format is documented in the README.
+
+use crate::controller::{ChannelLaw, ControllerKind};
+use crate::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
+use crate::signal::Signal;
+use esosmc_core::{ConfigError, EsoGains, SlidingModeConfig, Surface};
+use serde::de::{self, Deserializer, Visitor};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::ops::Range;
+use std::path::Path;
+use toml::Spanned;
+
+/// The longest simulated duration accepted (s): a day of simulated time.
+pub const MAX_DURATION_S: f64 = 86_400.0;
+/// The most integration steps accepted in one run.
+pub const MAX_STEPS: u64 = 10_000_000_000;
+
+/// How the controller runs against the plant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mode {
+    /// Controller states integrated with the plant (the paper's Simulink model).
+    Continuous,
+    /// Controller `update` every `period` s with zero-order hold.
+    Sampled {
+        /// Sample period `Ts` (s), a whole number of integration steps.
+        period: f64,
+    },
+}
+
+/// The parameters of one channel of a controller, as given (for reports).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ChannelParams {
+    /// Nominal input gain `b0`.
+    pub b0: f64,
+    /// Observer bandwidth `a` (rad/s), when the gains were given that way.
+    pub observer_bandwidth: Option<f64>,
+    /// Observer gains `l1, l2, l3`.
+    pub l: [f64; 3],
+    /// Observer boundary layer `εo`.
+    pub eps_o: f64,
+    /// Switching gain `K`.
+    pub k: f64,
+    /// Reaching-law boundary layer `εc`.
+    pub eps_c: f64,
+    /// Surface weight `c1`.
+    pub c1: f64,
+    /// Surface integral weight `c2` (PIDSMC only).
+    pub c2: Option<f64>,
+}
+
+/// One controller of a scenario: a name, a kind, one law per plant channel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControllerSpec {
+    /// Display name, unique within the scenario.
+    pub name: String,
+    /// Kind.
+    pub kind: ControllerKind,
+    /// One law per channel.
+    pub channels: Vec<ChannelLaw>,
+    /// The parameters as given, per channel.
+    pub params: Vec<ChannelParams>,
+}
+
+/// A validated scenario.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Short name (used in reports and JSON).
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// The plant.
+    pub plant: Plant,
+    /// Initial positions, one per channel.
+    pub initial_position: Vec<f64>,
+    /// Initial velocities, one per channel.
+    pub initial_velocity: Vec<f64>,
+    /// References, one per channel.
+    pub references: Vec<Signal>,
+    /// Disturbances, one per channel (zero when not given).
+    pub disturbances: Vec<Signal>,
+    /// Duration `T` (s).
+    pub duration: f64,
+    /// Integration step (s).
+    pub step: f64,
+    /// Output sample spacing (s), a whole number of steps.
+    pub output_step: f64,
+    /// Controller mode.
+    pub mode: Mode,
+    /// A state whose magnitude exceeds this stops the run as diverged.
+    pub divergence_bound: f64,
+    /// Controllers to compare, run one after the other on the same plant.
+    pub controllers: Vec<ControllerSpec>,
+}
+
+impl Scenario {
+    /// Number of integration steps, `T / dt`.
+    pub fn steps(&self) -> usize {
+        (self.duration / self.step).round() as usize
+    }
+    /// Integration steps per output sample.
+    pub fn steps_per_output(&self) -> usize {
+        (self.output_step / self.step).round() as usize
+    }
+    /// Integration steps per control period.
+    pub fn steps_per_control(&self, period: f64) -> usize {
+        (period / self.step).round() as usize
+    }
+    /// Number of output samples, `T / output_step + 1`.
+    pub fn output_samples(&self) -> usize {
+        self.steps() / self.steps_per_output() + 1
+    }
+
+    /// Reads and validates a scenario file.
+    pub fn from_file(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: path.display().to_string(),
+            line: None,
+            key: None,
+            message: format!("cannot read the file: {e}"),
+        })?;
+        Scenario::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Parses and validates scenario text; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
+        let de = toml::Deserializer::new(text);
+        let raw: RawScenario = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            ScenarioError {
+                file: file.to_string(),
+                line: inner.span().map(|s| line_of(text, s.start)),
+                key: if path == "." || path.is_empty() {
+                    None
+                } else {
+                    Some(path)
+                },
+                message: inner.message().trim().to_string(),
+            }
+        })?;
+        let cx = Cx { text, file };
+        raw.validate(&cx)
+    }
+}
+
+/// A refused scenario: where, and why. Displays as one line,
+/// `FILE:LINE: key `KEY`: MESSAGE`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioError {
+    /// The file (as given on the command line) or a label for embedded text.
+    pub file: String,
+    /// 1-based line, when known.
+    pub line: Option<usize>,
+    /// Dotted key path, when known (`controller[0].channel[1].k`).
+    pub key: Option<String>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        write!(f, ": ")?;
+        if let Some(k) = &self.key {
+            write!(f, "key `{k}`: ")?;
+        }
+        // One line, whatever the underlying message.
+        let msg: String = self
+            .message
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        write!(f, "{msg}")
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()
+        .iter()
+        .take(offset.min(text.len()))
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// A finite `f64`. Integers are accepted when an `f64` holds them exactly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Num(f64);
+
+impl<'de> Deserialize<'de> for Num {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Num;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a finite number")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Num, E> {
+                if v.is_finite() {
+                    Ok(Num(v))
+                } else {
+                    Err(E::custom(format!("expected a finite number, found {v}")))
+                }
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Num, E> {
+                const EXACT: i64 = 1 << 53;
+                if (-EXACT..=EXACT).contains(&v) {
+                    Ok(Num(v as f64))
+                } else {
+                    Err(E::custom(format!(
+                        "the integer {v} cannot be represented exactly; write it as a float"
+                    )))
+                }
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Num, E> {
+                match i64::try_from(v) {
+                    Ok(i) => self.visit_i64(i),
+                    Err(_) => self.visit_i64(i64::MAX),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+type SNum = Spanned<Num>;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScenario {
+    name: Spanned<String>,
+    #[serde(default)]
+    description: String,
+    simulation: RawSimulation,
+    plant: RawPlant,
+    initial: Option<RawInitial>,
+    reference: Spanned<Vec<Spanned<RawSignal>>>,
+    disturbance: Option<Spanned<Vec<Spanned<RawSignal>>>>,
+    controller: Spanned<Vec<RawController>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSimulation {
+    duration_s: SNum,
+    step_s: SNum,
+    output_step_s: SNum,
+    mode: Option<Spanned<String>>,
+    sample_period_s: Option<SNum>,
+    divergence_bound: Option<SNum>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawPlant {
+    kind: Spanned<String>,
+    // second-order
+    input_gain: Option<SNum>,
+    dynamics: Option<RawDynamics>,
+    // two-link-arm
+    masses_kg: Option<Spanned<[Num; 2]>>,
+    lengths_m: Option<Spanned<[Num; 2]>>,
+    com_m: Option<Spanned<[Num; 2]>>,
+    inertias_kg_m2: Option<Spanned<[Num; 2]>>,
+    gravity_m_s2: Option<SNum>,
+    viscous_friction: Option<Spanned<[Num; 2]>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDynamics {
+    kind: Spanned<String>,
+    gain: Option<SNum>,
+    position_gain: Option<SNum>,
+    velocity_gain: Option<SNum>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawInitial {
+    position: Spanned<Vec<Num>>,
+    velocity: Spanned<Vec<Num>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSignal {
+    kind: Spanned<String>,
+    value: Option<SNum>,
+    time_s: Option<SNum>,
+    before: Option<SNum>,
+    after: Option<SNum>,
+    slope: Option<SNum>,
+    start_s: Option<SNum>,
+    offset: Option<SNum>,
+    amplitude: Option<SNum>,
+    omega_rad_s: Option<SNum>,
+    phase_rad: Option<SNum>,
+    terms: Option<Vec<Spanned<RawSignal>>>,
+    breaks_s: Option<Spanned<Vec<Num>>>,
+    pieces: Option<Vec<Spanned<RawSignal>>>,
+    duration_s: Option<SNum>,
+    from: Option<SNum>,
+    to: Option<SNum>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawController {
+    name: Spanned<String>,
+    kind: Spanned<String>,
+    channel: Spanned<Vec<Spanned<RawChannel>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawChannel {
+    b0: SNum,
+    observer_bandwidth: Option<SNum>,
+    l: Option<Spanned<[Num; 3]>>,
+    eps_o: SNum,
+    k: SNum,
+    eps_c: SNum,
+    c1: SNum,
+    c2: Option<SNum>,
+}
+
+/// Error context: the text (for line numbers) and the file label.
+struct Cx<'a> {
+    text: &'a str,
+    file: &'a str,
+}
+
+impl Cx<'_> {
+    fn err(
+        &self,
+        span: Range<usize>,
+        key: impl Into<String>,
+        message: impl Into<String>,
+    ) -> ScenarioError {
+        ScenarioError {
+            file: self.file.to_string(),
+            line: Some(line_of(self.text, span.start)),
+            key: Some(key.into()),
+            message: message.into(),
+        }
+    }
+
+    fn positive(&self, v: &SNum, key: &str) -> Result<f64, ScenarioError> {
+        let x = v.get_ref().0;
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(
+                v.span(),
+                key,
+                format!("must be greater than zero, found {x}"),
+            ))
+        }
+    }
+
+    fn non_negative(&self, v: &SNum, key: &str) -> Result<f64, ScenarioError> {
+        let x = v.get_ref().0;
+        if x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(v.span(), key, format!("must not be negative, found {x}")))
+        }
+    }
+
+    fn config(&self, e: ConfigError, span: Range<usize>, prefix: &str) -> ScenarioError {
+        let key = match e {
+            ConfigError::NotFinite(p) | ConfigError::NotPositive(p) | ConfigError::Negative(p) => {
+                format!("{prefix}.{p}")
+            }
+            ConfigError::ObserverNotHurwitz => format!("{prefix}.l"),
+        };
+        self.err(span, key, e.to_string())
+    }
+}
+
+/// Requires `v` to be given, naming the table's line when it is not.
+fn required<'v, T>(
+    cx: &Cx,
+    v: &'v Option<T>,
+    table: Range<usize>,
+    key: &str,
+    what: &str,
+) -> Result<&'v T, ScenarioError> {
+    v.as_ref()
+        .ok_or_else(|| cx.err(table, key, format!("missing key (required for {what})")))
+}
+
+/// Refuses a key that does not belong to the chosen kind.
+fn forbidden<T>(
+    cx: &Cx,
+    v: &Option<Spanned<T>>,
+    key: &str,
+    what: &str,
+) -> Result<(), ScenarioError> {
+    match v {
+        Some(s) => Err(cx.err(s.span(), key, format!("not a parameter of {what}"))),
+        None => Ok(()),
+    }
+}
+
+fn unknown_kind(cx: &Cx, kind: &Spanned<String>, key: &str, allowed: &[&str]) -> ScenarioError {
+    cx.err(
+        kind.span(),
+        key,
+        format!(
+            "unknown kind `{}`; expected one of: {}",
+            kind.get_ref(),
+            allowed.join(", ")
+        ),
+    )
+}
+
+const SIGNAL_KINDS: &[&str] = &[
+    "constant",
+    "step",
+    "ramp",
+    "sine",
+    "sum",
+    "piecewise",
+    "quintic",
+];
+
+impl RawSignal {
+    fn validate(&self, cx: &Cx, table: Range<usize>, key: &str) -> Result<Signal, ScenarioError> {
+        let kind = self.kind.get_ref().as_str();
+        let what = format!("a {kind} signal");
+        let k = |name: &str| format!("{key}.{name}");
+        let num = |v: &Option<SNum>, name: &str| -> Result<f64, ScenarioError> {
+            Ok(required(cx, v, table.clone(), &k(name), &what)?.get_ref().0)
+        };
+        let opt = |v: &Option<SNum>, default: f64| v.as_ref().map_or(default, |s| s.get_ref().0);
+        // Which keys each kind takes; every other key is refused.
+        let allowed: &[&str] = match kind {
+            "constant" => &["value"],
+            "step" => &["time_s", "before", "after"],
+            "ramp" => &["slope", "start_s", "offset"],
+            "sine" => &["amplitude", "omega_rad_s", "phase_rad", "offset"],
+            "sum" => &["terms"],
+            "piecewise" => &["breaks_s", "pieces"],
+            "quintic" => &["start_s", "duration_s", "from", "to"],
+            _ => return Err(unknown_kind(cx, &self.kind, &k("kind"), SIGNAL_KINDS)),
+        };
+        for (name, span) in self.given() {
+            if !allowed.contains(&name) {
+                return Err(cx.err(span, k(name), format!("not a parameter of {what}")));
+            }
+        }
+        let sub = |list: &Option<Vec<Spanned<RawSignal>>>,
+                   name: &str|
+         -> Result<Vec<Signal>, ScenarioError> {
+            let list = required(cx, list, table.clone(), &k(name), &what)?;
+            list.iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    s.get_ref()
+                        .validate(cx, s.span(), &format!("{key}.{name}[{i}]"))
+                })
+                .collect()
+        };
+        Ok(match kind {
+            "constant" => Signal::Constant {
+                value: num(&self.value, "value")?,
+            },
+            "step" => Signal::Step {
+                time: num(&self.time_s, "time_s")?,
+                before: num(&self.before, "before")?,
+                after: num(&self.after, "after")?,
+            },
+            "ramp" => Signal::Ramp {
+                slope: num(&self.slope, "slope")?,
+                start: opt(&self.start_s, 0.0),
+                offset: opt(&self.offset, 0.0),
+            },
+            "sine" => {
+                let omega = required(
+                    cx,
+                    &self.omega_rad_s,
+                    table.clone(),
+                    &k("omega_rad_s"),
+                    &what,
+                )?;
+                Signal::Sine {
+                    amplitude: num(&self.amplitude, "amplitude")?,
+                    omega: cx.non_negative(omega, &k("omega_rad_s"))?,
+                    phase: opt(&self.phase_rad, 0.0),
+                    offset: opt(&self.offset, 0.0),
+                }
+            }
+            "sum" => {
+                let terms = sub(&self.terms, "terms")?;
+                if terms.is_empty() {
+                    return Err(cx.err(table, k("terms"), "a sum needs at least one term"));
+                }
+                Signal::Sum(terms)
+            }
+            "piecewise" => {
+                let breaks = required(cx, &self.breaks_s, table.clone(), &k("breaks_s"), &what)?;
+                let pieces = sub(&self.pieces, "pieces")?;
+                let b: Vec<f64> = breaks.get_ref().iter().map(|n| n.0).collect();
+                if b.windows(2).any(|w| w[0] >= w[1]) {
+                    return Err(cx.err(
+                        breaks.span(),
+                        k("breaks_s"),
+                        "breaks must be strictly increasing",
+                    ));
+                }
+                if pieces.len() != b.len() + 1 {
+                    return Err(cx.err(
+                        table,
+                        k("pieces"),
+                        format!(
+                            "{} breaks need {} pieces, found {}",
+                            b.len(),
+                            b.len() + 1,
+                            pieces.len()
+                        ),
+                    ));
+                }
+                Signal::Piecewise { breaks: b, pieces }
+            }
+            "quintic" => {
+                let d = required(cx, &self.duration_s, table.clone(), &k("duration_s"), &what)?;
+                Signal::Quintic {
+                    start: opt(&self.start_s, 0.0),
+                    duration: cx.positive(d, &k("duration_s"))?,
+                    from: opt(&self.from, 0.0),
+                    to: num(&self.to, "to")?,
+                }
+            }
+            _ => return Err(unknown_kind(cx, &self.kind, &k("kind"), SIGNAL_KINDS)),
+        })
+    }
+
+    /// The keys given, with their spans (list-valued keys by their first item).
+    fn given(&self) -> Vec<(&'static str, Range<usize>)> {
+        let mut out = Vec::new();
+        let nums: [(&'static str, &Option<SNum>); 14] = [
+            ("value", &self.value),
+            ("time_s", &self.time_s),
+            ("before", &self.before),
+            ("after", &self.after),
+            ("slope", &self.slope),
+            ("start_s", &self.start_s),
+            ("offset", &self.offset),
+            ("amplitude", &self.amplitude),
+            ("omega_rad_s", &self.omega_rad_s),
+            ("phase_rad", &self.phase_rad),
+            ("duration_s", &self.duration_s),
+            ("from", &self.from),
+            ("to", &self.to),
+            ("value", &None),
+        ];
+        for (name, v) in nums {
+            if let Some(s) = v {
+                out.push((name, s.span()));
+            }
+        }
+        if let Some(b) = &self.breaks_s {
+            out.push(("breaks_s", b.span()));
+        }
+        for (name, list) in [("terms", &self.terms), ("pieces", &self.pieces)] {
+            if let Some(l) = list {
+                let span = l.first().map_or(self.kind.span(), |s| s.span());
+                out.push((name, span));
+            }
+        }
+        out
+    }
+}
+
+impl RawPlant {
+    fn validate(&self, cx: &Cx) -> Result<Plant, ScenarioError> {
+        let table = self.kind.span();
+        match self.kind.get_ref().as_str() {
+            "second-order" => {
+                let what = "a second-order plant";
+                forbidden(cx, &self.masses_kg, "plant.masses_kg", what)?;
+                forbidden(cx, &self.lengths_m, "plant.lengths_m", what)?;
+                forbidden(cx, &self.com_m, "plant.com_m", what)?;
+                forbidden(cx, &self.inertias_kg_m2, "plant.inertias_kg_m2", what)?;
+                forbidden(cx, &self.gravity_m_s2, "plant.gravity_m_s2", what)?;
+                forbidden(cx, &self.viscous_friction, "plant.viscous_friction", what)?;
+                let b = required(
+                    cx,
+                    &self.input_gain,
+                    table.clone(),
+                    "plant.input_gain",
+                    what,
+                )?;
+                if b.get_ref().0 == 0.0 {
+                    return Err(cx.err(b.span(), "plant.input_gain", "must not be zero"));
+                }
+                let dynamics = match &self.dynamics {
+                    None => Dynamics::None,
+                    Some(d) => d.validate(cx)?,
+                };
+                Ok(Plant::SecondOrder(SecondOrder {
+                    input_gain: b.get_ref().0,
+                    dynamics,
+                }))
+            }
+            "two-link-arm" => {
+                let what = "a two-link-arm plant";
+                forbidden(cx, &self.input_gain, "plant.input_gain", what)?;
+                if self.dynamics.is_some() {
+                    return Err(cx.err(
+                        table,
+                        "plant.dynamics",
+                        format!("not a parameter of {what}"),
+                    ));
+                }
+                let pair = |v: &Option<Spanned<[Num; 2]>>,
+                            key: &str,
+                            strict: bool|
+                 -> Result<[f64; 2], ScenarioError> {
+                    let s = required(cx, v, table.clone(), key, what)?;
+                    let [a, b] = *s.get_ref();
+                    let ok = |x: f64| if strict { x > 0.0 } else { x >= 0.0 };
+                    if ok(a.0) && ok(b.0) {
+                        Ok([a.0, b.0])
+                    } else {
+                        let rel = if strict {
+                            "greater than zero"
+                        } else {
+                            "not negative"
+                        };
+                        Err(cx.err(s.span(), key, format!("both values must be {rel}")))
+                    }
+                };
+                let g = required(
+                    cx,
+                    &self.gravity_m_s2,
+                    table.clone(),
+                    "plant.gravity_m_s2",
+                    what,
+                )?;
+                Ok(Plant::TwoLinkArm(TwoLinkArm {
+                    mass: pair(&self.masses_kg, "plant.masses_kg", true)?,
+                    length: pair(&self.lengths_m, "plant.lengths_m", true)?,
+                    com: pair(&self.com_m, "plant.com_m", false)?,
+                    inertia: pair(&self.inertias_kg_m2, "plant.inertias_kg_m2", false)?,
+                    gravity: cx.non_negative(g, "plant.gravity_m_s2")?,
+                    viscous_friction: match &self.viscous_friction {
+                        None => [0.0, 0.0],
+                        Some(_) => pair(&self.viscous_friction, "plant.viscous_friction", false)?,
+                    },
+                }))
+            }
+            _ => Err(unknown_kind(
+                cx,
+                &self.kind,
+                "plant.kind",
+                &["second-order", "two-link-arm"],
+            )),
+        }
+    }
+}
+
+impl RawDynamics {
+    fn validate(&self, cx: &Cx) -> Result<Dynamics, ScenarioError> {
+        let table = self.kind.span();
+        let kind = self.kind.get_ref().as_str();
+        let what = format!("{kind} dynamics");
+        let num = |v: &Option<SNum>, key: &str| -> Result<f64, ScenarioError> {
+            Ok(required(cx, v, table.clone(), key, &what)?.get_ref().0)
+        };
+        match kind {
+            "none" => {
+                forbidden(cx, &self.gain, "plant.dynamics.gain", &what)?;
+                forbidden(
+                    cx,
+                    &self.position_gain,
+                    "plant.dynamics.position_gain",
+                    &what,
+                )?;
+                forbidden(
+                    cx,
+                    &self.velocity_gain,
+                    "plant.dynamics.velocity_gain",
+                    &what,
+                )?;
+                Ok(Dynamics::None)
+            }
+            "velocity-cos" => {
+                forbidden(
+                    cx,
+                    &self.position_gain,
+                    "plant.dynamics.position_gain",
+                    &what,
+                )?;
+                forbidden(
+                    cx,
+                    &self.velocity_gain,
+                    "plant.dynamics.velocity_gain",
+                    &what,
+                )?;
+                Ok(Dynamics::VelocityCos {
+                    gain: num(&self.gain, "plant.dynamics.gain")?,
+                })
+            }
+            "linear" => {
+                forbidden(cx, &self.gain, "plant.dynamics.gain", &what)?;
+                Ok(Dynamics::Linear {
+                    position_gain: num(&self.position_gain, "plant.dynamics.position_gain")?,
+                    velocity_gain: num(&self.velocity_gain, "plant.dynamics.velocity_gain")?,
+                })
+            }
+            _ => Err(unknown_kind(
+                cx,
+                &self.kind,
+                "plant.dynamics.kind",
+                &["none", "velocity-cos", "linear"],
+            )),
+        }
+    }
+}
+
+impl RawController {
+    fn validate(
+        &self,
+        cx: &Cx,
+        index: usize,
+        channels: usize,
+    ) -> Result<ControllerSpec, ScenarioError> {
+        let key = format!("controller[{index}]");
+        let kind = match self.kind.get_ref().as_str() {
+            "eso-smc" => ControllerKind::EsoSmc,
+            "eso-pidsmc" => ControllerKind::EsoPidSmc,
+            _ => {
+                return Err(unknown_kind(
+                    cx,
+                    &self.kind,
+                    &format!("{key}.kind"),
+                    &["eso-smc", "eso-pidsmc"],
+                ))
+            }
+        };
+        if self.name.get_ref().trim().is_empty() {
+            return Err(cx.err(self.name.span(), format!("{key}.name"), "must not be empty"));
+        }
+        let list = self.channel.get_ref();
+        if list.len() != channels {
+            return Err(cx.err(
+                self.channel.span(),
+                format!("{key}.channel"),
+                format!(
+                    "the plant has {channels} channel(s) but {} [[{key}.channel]] table(s) are given",
+                    list.len()
+                ),
+            ));
+        }
+        let mut laws = Vec::new();
+        let mut params = Vec::new();
+        for (i, ch) in list.iter().enumerate() {
+            let (law, p) =
+                ch.get_ref()
+                    .validate(cx, ch.span(), &format!("{key}.channel[{i}]"), kind)?;
+            laws.push(law);
+            params.push(p);
+        }
+        Ok(ControllerSpec {
+            name: self.name.get_ref().clone(),
+            kind,
+            channels: laws,
+            params,
+        })
+    }
+}
+
+impl RawChannel {
+    fn validate(
+        &self,
+        cx: &Cx,
+        table: Range<usize>,
+        key: &str,
+        kind: ControllerKind,
+    ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+        let k = |name: &str| format!("{key}.{name}");
+        let eps_o = cx.positive(&self.eps_o, &k("eps_o"))?;
+        let (observer, bandwidth) = match (&self.observer_bandwidth, &self.l) {
+            (Some(a), None) => {
+                let bw = cx.positive(a, &k("observer_bandwidth"))?;
+                let g =
+                    EsoGains::from_bandwidth(bw, eps_o).map_err(|e| cx.config(e, a.span(), key))?;
+                (g, Some(bw))
+            }
+            (None, Some(l)) => {
+                let [l1, l2, l3] = *l.get_ref();
+                let g = EsoGains::new(l1.0, l2.0, l3.0, eps_o)
+                    .map_err(|e| cx.config(e, l.span(), key))?;
+                (g, None)
+            }
+            (Some(a), Some(_)) => {
+                return Err(cx.err(
+                    a.span(),
+                    k("observer_bandwidth"),
+                    "give either observer_bandwidth or l, not both",
+                ))
+            }
+            (None, None) => {
+                return Err(cx.err(
+                    table,
+                    k("observer_bandwidth"),
+                    "missing key: give observer_bandwidth (rad/s) or l = [l1, l2, l3]",
+                ))
+            }
+        };
+        let c1 = cx.positive(&self.c1, &k("c1"))?;
+        let (surface, c2) = match (kind, &self.c2) {
+            (ControllerKind::EsoSmc, Some(c2)) => {
+                return Err(cx.err(
+                    c2.span(),
+                    k("c2"),
+                    "not a parameter of eso-smc (its surface is PD)",
+                ))
+            }
+            (ControllerKind::EsoSmc, None) => (Surface::pd(c1), None),
+            (ControllerKind::EsoPidSmc, Some(c2)) => {
+                let v = cx.non_negative(c2, &k("c2"))?;
+                (Surface::pid(c1, v), Some(v))
+            }
+            (ControllerKind::EsoPidSmc, None) => {
+                return Err(cx.err(table, k("c2"), "missing key (required for eso-pidsmc)"))
+            }
+        };
+        let surface = surface.map_err(|e| cx.config(e, self.c1.span(), key))?;
+        let kk = cx.positive(&self.k, &k("k"))?;
+        let eps_c = cx.positive(&self.eps_c, &k("eps_c"))?;
+        let b0 = self.b0.get_ref().0;
+        let cfg = SlidingModeConfig::new(observer, surface, kk, eps_c, b0)
+            .map_err(|e| cx.config(e, self.b0.span(), key))?;
+        Ok((
+            ChannelLaw::SlidingMode(cfg),
+            ChannelParams {
+                b0,
+                observer_bandwidth: bandwidth,
+                l: [observer.l1(), observer.l2(), observer.l3()],
+                eps_o,
+                k: kk,
+                eps_c,
+                c1,
+                c2,
+            },
+        ))
+    }
+}
+
+impl RawScenario {
+    fn validate(&self, cx: &Cx) -> Result<Scenario, ScenarioError> {
+        let name = self.name.get_ref().trim().to_string();
+        if name.is_empty() {
+            return Err(cx.err(self.name.span(), "name", "must not be empty"));
+        }
+        let plant = self.plant.validate(cx)?;
+        let n = plant.channels();
+
+        // Timing.
+        let sim = &self.simulation;
+        let duration = cx.positive(&sim.duration_s, "simulation.duration_s")?;
+        if duration > MAX_DURATION_S {
+            return Err(cx.err(
+                sim.duration_s.span(),
+                "simulation.duration_s",
+                format!("{duration} s is more than the {MAX_DURATION_S} s accepted"),
+            ));
+        }
+        let step = cx.positive(&sim.step_s, "simulation.step_s")?;
+        let output_step = cx.positive(&sim.output_step_s, "simulation.output_step_s")?;
+        let whole = |a: f64, b: f64| {
+            let q = a / b;
+            (q - q.round()).abs() <= 1e-9 * q.max(1.0) && q.round() >= 1.0
+        };
+        let steps = duration / step;
+        if steps > MAX_STEPS as f64 {
+            return Err(cx.err(
+                sim.step_s.span(),
+                "simulation.step_s",
+                format!(
+                    "{steps:.3e} steps (duration_s / step_s) is more than the {MAX_STEPS} accepted"
+                ),
+            ));
+        }
+        if !whole(output_step, step) {
+            return Err(cx.err(
+                sim.output_step_s.span(),
+                "simulation.output_step_s",
+                format!("must be a whole multiple of step_s = {step}, found {output_step}"),
+            ));
+        }
+        if !whole(duration, output_step) {
+            return Err(cx.err(
+                sim.duration_s.span(),
+                "simulation.duration_s",
+                format!(
+                    "must be a whole multiple of output_step_s = {output_step}, found {duration}"
+                ),
+            ));
+        }
+        let mode = match sim.mode.as_ref().map(|m| m.get_ref().as_str()) {
+            None | Some("continuous") => {
+                forbidden(
+                    cx,
+                    &sim.sample_period_s,
+                    "simulation.sample_period_s",
+                    "continuous mode",
+                )?;
+                Mode::Continuous
+            }
+            Some("sampled") => {
+                let span = sim.mode.as_ref().map_or(0..0, |m| m.span());
+                let p = required(
+                    cx,
+                    &sim.sample_period_s,
+                    span,
+                    "simulation.sample_period_s",
+                    "sampled mode",
+                )?;
+                let period = cx.positive(p, "simulation.sample_period_s")?;
+                if !whole(period, step) {
+                    return Err(cx.err(
+                        p.span(),
+                        "simulation.sample_period_s",
+                        format!("must be a whole multiple of step_s = {step}, found {period}"),
+                    ));
+                }
+                Mode::Sampled { period }
+            }
+            Some(_) => {
+                let m = sim.mode.as_ref().map_or(0..0, |m| m.span());
+                return Err(cx.err(m, "simulation.mode", "expected `continuous` or `sampled`"));
+            }
+        };
+        let divergence_bound = match &sim.divergence_bound {
+            None => 1e6,
+            Some(b) => cx.positive(b, "simulation.divergence_bound")?,
+        };
+
+        // Initial state.
+        let (initial_position, initial_velocity) = match &self.initial {
+            None => (vec![0.0; n], vec![0.0; n]),
+            Some(init) => {
+                let check = |v: &Spanned<Vec<Num>>, key: &str| -> Result<Vec<f64>, ScenarioError> {
+                    if v.get_ref().len() != n {
+                        return Err(cx.err(
+                            v.span(),
+                            key,
+                            format!(
+                                "the plant has {n} channel(s); give {n} value(s), found {}",
+                                v.get_ref().len()
+                            ),
+                        ));
+                    }
+                    Ok(v.get_ref().iter().map(|x| x.0).collect())
+                };
+                (
+                    check(&init.position, "initial.position")?,
+                    check(&init.velocity, "initial.velocity")?,
+                )
+            }
+        };
+
+        // Signals, one per channel.
+        let signals = |list: &Spanned<Vec<Spanned<RawSignal>>>,
+                       key: &str|
+         -> Result<Vec<Signal>, ScenarioError> {
+            if list.get_ref().len() != n {
+                return Err(cx.err(
+                    list.span(),
+                    key,
+                    format!(
+                        "the plant has {n} channel(s) but {} [[{key}]] table(s) are given",
+                        list.get_ref().len()
+                    ),
+                ));
+            }
+            list.get_ref()
+                .iter()
+                .enumerate()
+                .map(|(i, s)| s.get_ref().validate(cx, s.span(), &format!("{key}[{i}]")))
+                .collect()
+        };
+        let references = signals(&self.reference, "reference")?;
+        let disturbances = match &self.disturbance {
+            None => vec![Signal::zero(); n],
+            Some(d) => signals(d, "disturbance")?,
+        };
+
+        // Controllers.
+        let list = self.controller.get_ref();
+        if list.is_empty() {
+            return Err(cx.err(
+                self.controller.span(),
+                "controller",
+                "at least one [[controller]] is required",
+            ));
+        }
+        let mut controllers: Vec<ControllerSpec> = Vec::new();
+        for (i, c) in list.iter().enumerate() {
+            let spec = c.validate(cx, i, n)?;
+            if controllers.iter().any(|o| o.name == spec.name) {
+                return Err(cx.err(
+                    c.name.span(),
+                    format!("controller[{i}].name"),
+                    format!("duplicate controller name `{}`", spec.name),
+                ));
+            }
+            controllers.push(spec);
+        }
+
+        Ok(Scenario {
+            name,
+            description: self.description.clone(),
+            plant,
+            initial_position,
+            initial_velocity,
+            references,
+            disturbances,
+            duration,
+            step,
+            output_step,
+            mode,
+            divergence_bound,
+            controllers,
+        })
+    }
+}

@@ -1,0 +1,81 @@
+//! Runs every controller of a scenario, in parallel, and collects the results in
+//! the scenario's order (so the output does not depend on the thread count).
+
+use crate::metrics::ChannelMetrics;
+use crate::record::{MetricsSink, Recording};
+use crate::runner::{run, Divergence};
+use crate::scenario::{ChannelParams, Scenario};
+use rayon::prelude::*;
+
+/// Whether to keep the time series.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Keep {
+    /// Record every output sample.
+    TimeSeries,
+    /// Compute the metrics on the fly and keep nothing else.
+    MetricsOnly,
+}
+
+/// The outcome of one controller on a scenario.
+#[derive(Clone, Debug)]
+pub struct ControllerResult {
+    /// Controller name.
+    pub name: String,
+    /// Kind (`eso-smc`, `eso-pidsmc`).
+    pub kind: &'static str,
+    /// The parameters per channel.
+    pub params: Vec<ChannelParams>,
+    /// Metrics per channel.
+    pub metrics: Vec<ChannelMetrics>,
+    /// The samples, unless the run was metrics-only.
+    pub recording: Option<Recording>,
+}
+
+/// Channel names of the scenario's plant.
+pub fn channel_names(scenario: &Scenario) -> Vec<String> {
+    (0..scenario.plant.channels())
+        .map(|c| scenario.plant.channel_name(c))
+        .collect()
+}
+
+/// Runs controller `index` of `scenario`.
+pub fn run_controller(
+    scenario: &Scenario,
+    index: usize,
+    keep: Keep,
+) -> Result<ControllerResult, Divergence> {
+    let spec = &scenario.controllers[index];
+    let names = channel_names(scenario);
+    let metrics = MetricsSink::new(spec);
+    let (metrics, recording) = match keep {
+        Keep::MetricsOnly => {
+            let mut sink = metrics;
+            run(scenario, index, &mut sink)?;
+            (sink, None)
+        }
+        Keep::TimeSeries => {
+            let rec = Recording::with_capacity(names.len(), scenario.output_samples());
+            let mut sink = (metrics, rec);
+            run(scenario, index, &mut sink)?;
+            (sink.0, Some(sink.1))
+        }
+    };
+    Ok(ControllerResult {
+        name: spec.name.clone(),
+        kind: spec.kind.as_str(),
+        params: spec.params.clone(),
+        metrics: metrics.finish(&names),
+        recording,
+    })
+}
+
+/// Runs every controller of `scenario` (in parallel), in the scenario's order.
+/// The first divergence, in the scenario's order, is returned as the error.
+pub fn run_all(scenario: &Scenario, keep: Keep) -> Result<Vec<ControllerResult>, Divergence> {
+    (0..scenario.controllers.len())
+        .into_par_iter()
+        .map(|i| run_controller(scenario, i, keep))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect()
+}
