@@ -375,3 +375,162 @@ mod tests {
         assert_eq!(near(-15.0, 1e-3), 3);
     }
 }
+
+/// The steady-state error of the simulated loop under a small sinusoidal
+/// disturbance, fitted at the disturbance frequency.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct SineFit {
+    /// Disturbance frequency (rad/s).
+    pub omega: f64,
+    /// `|e| / |d|` at `omega`: the measured gain.
+    pub gain: f64,
+    /// Phase of `e` relative to `d` (degrees, in (-180, 180]).
+    pub phase_deg: f64,
+    /// True when both saturations stayed in their linear region throughout
+    /// (`|y - x̂1| < εo`, `|ŝ| < εc`), so the linearisation applies.
+    pub linear: bool,
+}
+
+/// Simulates the loop of `params` on the linear plant `plant` with reference
+/// zero and disturbance `d = amplitude · sin(ω t)`, with the full nonlinear
+/// controller (both `sat` as implemented), and fits the steady-state error
+/// `e ≈ g·amplitude·sin(ω t + φ)` over whole periods after the transient.
+///
+/// The transient is given `10 / |Re p|min` seconds (rounded up to whole
+/// periods) to decay, `p` the slowest pole of the exact linearisation; the fit
+/// uses the next two periods, sampled at every RK4 step, by discrete
+/// orthogonality of `sin` and `cos` over whole periods. The step resolves both
+/// the period (≥ 200 steps) and the fastest pole (`|p|max · dt ≤ 0.05`).
+///
+/// Fails when the parameters do not form a valid controller, or the loop
+/// diverges.
+pub fn sine_response(
+    params: &LoopParams,
+    plant: &LinearPlant,
+    omega: f64,
+    amplitude: f64,
+) -> Result<SineFit, String> {
+    use crate::controller::{ChannelLaw, ControllerKind};
+    use crate::plant::{Dynamics, Plant, SecondOrder};
+    use crate::runner::{run, ChannelSample, Sink};
+    use crate::scenario::{ChannelParams, ControllerSpec, Mode, Scenario};
+    use crate::signal::Signal;
+    use esosmc_core::{EsoGains, SlidingModeConfig, Surface};
+
+    let ss = exact_linearisation(params, plant);
+    let poles = ss.poles();
+    let slowest = poles
+        .iter()
+        .map(|p| p.re.abs())
+        .fold(f64::INFINITY, f64::min);
+    let fastest = poles.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    let period = std::f64::consts::TAU / omega;
+    let per_period = ((period * fastest / 0.05).ceil() as usize).max(200);
+    let dt = period / per_period as f64;
+    let settle_periods = (10.0 / slowest / period).ceil() as usize;
+    let window_periods = 2;
+    let total_steps = (settle_periods + window_periods) * per_period;
+
+    let observer = EsoGains::new(params.l1, params.l2, params.l3, params.eps_o);
+    let surface = match params.c2 {
+        Some(c2) => Surface::pid(params.c1, c2),
+        None => Surface::pd(params.c1),
+    };
+    let law = observer
+        .and_then(|o| {
+            surface.and_then(|s| SlidingModeConfig::new(o, s, params.k, params.eps_c, params.b0))
+        })
+        .map_err(|e| format!("invalid loop parameters: {e}"))?;
+    let scenario = Scenario {
+        name: "sine-response".into(),
+        description: String::new(),
+        plant: Plant::SecondOrder(SecondOrder {
+            input_gain: plant.b,
+            dynamics: Dynamics::Linear {
+                position_gain: plant.f1,
+                velocity_gain: plant.f2,
+            },
+        }),
+        initial_position: vec![0.0],
+        initial_velocity: vec![0.0],
+        references: vec![Signal::zero()],
+        disturbances: vec![Signal::Sine {
+            amplitude,
+            omega,
+            phase: 0.0,
+            offset: 0.0,
+        }],
+        duration: total_steps as f64 * dt,
+        step: dt,
+        output_step: dt,
+        mode: Mode::Continuous,
+        divergence_bound: f64::MAX,
+        controllers: vec![ControllerSpec {
+            name: "probe".into(),
+            kind: if params.c2.is_some() {
+                ControllerKind::EsoPidSmc
+            } else {
+                ControllerKind::EsoSmc
+            },
+            channels: vec![ChannelLaw::SlidingMode(law)],
+            params: vec![ChannelParams {
+                b0: params.b0,
+                observer_bandwidth: None,
+                l: [params.l1, params.l2, params.l3],
+                eps_o: params.eps_o,
+                k: params.k,
+                eps_c: params.eps_c,
+                c1: params.c1,
+                c2: params.c2,
+            }],
+        }],
+    };
+
+    struct Fit {
+        k: usize,
+        start: usize,
+        end: usize,
+        dt: f64,
+        omega: f64,
+        eps_c: f64,
+        s: f64,
+        c: f64,
+        linear: bool,
+    }
+    impl Sink for Fit {
+        fn sample(&mut self, _t: f64, ch: &[ChannelSample]) {
+            let x = &ch[0];
+            if x.terms.sigma.abs() >= 1.0 || x.terms.s_hat.abs() >= self.eps_c {
+                self.linear = false;
+            }
+            if (self.start..self.end).contains(&self.k) {
+                // Phase from the sample index, not the accumulated time.
+                let (sn, cs) = (self.omega * self.k as f64 * self.dt).sin_cos();
+                self.s += x.e * sn;
+                self.c += x.e * cs;
+            }
+            self.k += 1;
+        }
+    }
+    let mut fit = Fit {
+        k: 0,
+        start: settle_periods * per_period,
+        end: total_steps,
+        dt,
+        omega,
+        eps_c: params.eps_c,
+        s: 0.0,
+        c: 0.0,
+        linear: true,
+    };
+    run(&scenario, 0, &mut fit).map_err(|e| e.to_string())?;
+    let n = (window_periods * per_period) as f64;
+    // e ≈ a sin + b cos  →  gain·(cos φ sin + sin φ cos).
+    let (a, b) = (2.0 * fit.s / n, 2.0 * fit.c / n);
+    Ok(SineFit {
+        omega,
+        gain: (a * a + b * b).sqrt() / amplitude,
+        phase_deg: b.atan2(a).to_degrees(),
+        linear: fit.linear,
+    })
+}
