@@ -21,6 +21,7 @@
 #![deny(missing_docs)]
 
 pub mod analysis;
+pub mod bode;
 pub mod controller;
 pub mod integrate;
 pub mod metrics;

@@ -32,6 +32,23 @@ enum Command {
         #[arg(long)]
         metrics_only: bool,
     },
+    /// Frequency analysis of a scenario's controllers: the paper's transfer
+    /// functions (eqs 53, 60, 61, A31) beside the exact linearisation.
+    Bode {
+        /// The scenario file (TOML).
+        file: PathBuf,
+        /// Angular frequencies in rad/s, comma-separated (default: 200 points,
+        /// 0.01 to 1000, logarithmic).
+        #[arg(long, value_name = "LIST", value_delimiter = ',')]
+        omega: Option<Vec<f64>>,
+        /// Print the analysis document (JSON).
+        #[arg(long)]
+        json: bool,
+        /// Write DIR/bode.json and DIR/bode.csv (the folder is replaced as a
+        /// whole).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
 }
 
 /// A failure and its exit code: 2 for bad input, 1 for a failed run.
@@ -51,6 +68,18 @@ fn run_error(message: impl ToString) -> Failure {
     Failure {
         code: 1,
         message: message.to_string(),
+    }
+}
+
+/// Writes to stdout; a closed pipe (`esosmc … | head`) ends quietly.
+fn emit(text: &str) -> Result<(), Failure> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(run_error(format!("stdout: {e}")))
+        }
+        _ => Ok(()),
     }
 }
 
@@ -86,9 +115,83 @@ fn cmd_run(
         staged.commit().map_err(run_error)?;
     }
     if json {
-        println!("{doc_json}");
+        emit(&format!("{doc_json}\n"))?;
     } else {
-        print!("{}", table(&scenario, &results));
+        emit(&table(&scenario, &results))?;
+    }
+    Ok(())
+}
+
+fn cmd_bode(
+    file: PathBuf,
+    omega: Option<Vec<f64>>,
+    json: bool,
+    out: Option<PathBuf>,
+) -> Result<(), Failure> {
+    let scenario = Scenario::from_file(&file).map_err(input_error)?;
+    let omega = match omega {
+        Some(list) => {
+            if let Some(bad) = list.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
+                return Err(input_error(format!(
+                    "--omega: every frequency must be a finite number greater than zero, found {bad}"
+                )));
+            }
+            list
+        }
+        None => esosmc::bode::default_omega(),
+    };
+    let staged = out
+        .as_deref()
+        .map(StagedDir::new)
+        .transpose()
+        .map_err(input_error)?;
+    let doc = esosmc::bode::analyse(&scenario, &omega);
+    let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
+    if let Some(staged) = staged {
+        staged
+            .write("bode.json", format!("{text}\n").as_bytes())
+            .map_err(run_error)?;
+        staged
+            .write("bode.csv", esosmc::bode::to_csv(&doc).as_bytes())
+            .map_err(run_error)?;
+        staged.commit().map_err(run_error)?;
+    }
+    if json {
+        emit(&format!("{text}\n"))?;
+    } else {
+        let mut lines = String::new();
+        for c in &doc.controllers {
+            let poles: Vec<String> = c
+                .poles
+                .iter()
+                .map(|[re, im]| {
+                    if im.abs() < 1e-6 {
+                        format!("{re:.4}")
+                    } else {
+                        format!("{re:.4}{im:+.4}j")
+                    }
+                })
+                .collect();
+            lines += &format!(
+                "{} ({}), channel {}: poles {}\n",
+                c.name,
+                c.kind,
+                c.channel,
+                poles.join(", ")
+            );
+        }
+        for (ch, m) in doc.crossover.iter().enumerate() {
+            for (k, v) in m {
+                let v = v.map_or("none in 1e-3..1e3 rad/s".to_string(), |w| {
+                    format!("{w:.4} rad/s")
+                });
+                lines += &format!(
+                    "channel {}: {k} curves meet at {v}\n",
+                    scenario.plant.channel_name(ch)
+                );
+            }
+        }
+        emit(&lines)?;
     }
     Ok(())
 }
@@ -102,6 +205,12 @@ fn main() -> ExitCode {
             json,
             metrics_only,
         } => cmd_run(file, out, json, metrics_only),
+        Command::Bode {
+            file,
+            omega,
+            json,
+            out,
+        } => cmd_bode(file, omega, json, out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -212,7 +212,7 @@ impl<'a> Loop<'a> {
     fn check(&self, t: f64, x: &[f64; MAX_STATE], name: &str) -> Result<(), Divergence> {
         let bound = self.scenario.divergence_bound;
         let len = 2 * self.n + LAW_STATE_LEN * self.n;
-        match x[..len].iter().position(|v| !(v.abs() <= bound)) {
+        match x[..len].iter().position(|v| v.is_nan() || v.abs() > bound) {
             None => Ok(()),
             Some(i) => {
                 let (channel, state) = if i < 2 * self.n {
@@ -312,10 +312,8 @@ pub fn run<S: Sink>(
                 let u = held.u;
                 let mut f = |t: f64, x: &[f64; MAX_STATE], dx: &mut [f64; MAX_STATE]| {
                     let acc = lp.plant_acc(t, x, &u);
-                    for ch in 0..n {
-                        dx[ch] = x[n + ch];
-                        dx[n + ch] = acc[ch];
-                    }
+                    dx[..n].copy_from_slice(&x[n..2 * n]);
+                    dx[n..2 * n].copy_from_slice(&acc[..n]);
                 };
                 rk4_step(&mut f, t, dt, &mut x);
                 lp.check((step + 1) as f64 * dt, &x, &spec.name)?;
