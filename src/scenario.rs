@@ -2,11 +2,35 @@
 //! timing and the controllers to compare.
 //!
 //! Parsing is strict. Unknown keys, missing keys, wrong types, non-finite numbers
-//! (`nan`, `inf`), integers that an `f64` cannot hold exactly (beyond 2⁵³), and
+//! (`nan`, `inf`), integers that an `f64` cannot hold exactly (beyond ±2⁵³: such
+//! a value is refused, never rounded), arrays of the wrong length, and
 //! out-of-range values are refused with a [`ScenarioError`] naming the file, the
-//! line and the key. Units are in the key names (`_s` seconds, `_rad_s` rad/s,
-//! `_kg`, `_m`, `_kg_m2`, `_m_s2`) or stated here: angles and positions are in
-//! rad, torques in N·m. The format is documented in the README.
+//! line and the full dotted key (`controller[1].channel[0].k`), on one line. The
+//! format is documented in the README.
+//!
+//! # Units
+//!
+//! Keys carry their unit as a suffix where it has one: `_s` seconds, `_rad_s`
+//! rad/s, `_rad` rad, `_kg` kilograms, `_m` metres, `_kg_m2` kg·m², `_m_s2` m/s².
+//! The other keys:
+//!
+//! | key | unit |
+//! | --- | --- |
+//! | `initial.position`, reference `value`/`before`/`after`/`offset`/`amplitude`/`from`/`to` | rad (the channel's position) |
+//! | `initial.velocity`, reference `slope` | rad/s |
+//! | disturbance values, second-order plant | rad/s² (added to `x2'`) |
+//! | disturbance values, two-link arm | N·m (added to the joint torque) |
+//! | `plant.input_gain` (`b`), `controller.channel.b0` | (rad/s²) per unit of `u` |
+//! | `plant.dynamics.gain` (`f = gain·x2·cos x1`), `velocity_gain` | 1/s |
+//! | `plant.dynamics.position_gain` | 1/s² |
+//! | `plant.viscous_friction` | N·m·s/rad |
+//! | `controller.channel.observer_bandwidth` (`a`) | rad/s |
+//! | `controller.channel.l` (`l1, l2, l3`) | `l1`: rad/s, `l2`: rad/s², `l3`: rad/s³ (for `eps_o` in rad) |
+//! | `controller.channel.eps_o` (observer boundary layer) | rad |
+//! | `controller.channel.k` (switching gain `K`) | rad/s² |
+//! | `controller.channel.eps_c` (reaching-law boundary layer on `ŝ`) | rad/s |
+//! | `controller.channel.c1`, `c2` | 1/s, 1/s² |
+//! | `simulation.divergence_bound` | the states' own units |
 
 use crate::controller::{ChannelLaw, ControllerKind};
 use crate::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
@@ -121,32 +145,32 @@ impl Scenario {
 
     /// Reads and validates a scenario file.
     pub fn from_file(path: &Path) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: path.display().to_string(),
+        let file = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| ScenarioError {
+            file: file.clone(),
             line: None,
             key: None,
             message: format!("cannot read the file: {e}"),
         })?;
-        Scenario::from_toml(&text, &path.display().to_string())
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let bytes = e.as_bytes();
+            let valid = e.utf8_error().valid_up_to();
+            let before = std::str::from_utf8(bytes.get(..valid).unwrap_or_default()).unwrap_or("");
+            ScenarioError {
+                file: file.clone(),
+                line: Some(line_of(before, valid)),
+                key: key_at(before, valid),
+                message: format!("the file is not valid UTF-8 (byte offset {valid})"),
+            }
+        })?;
+        Scenario::from_toml(&text, &file)
     }
 
     /// Parses and validates scenario text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         let de = toml::Deserializer::new(text);
-        let raw: RawScenario = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            ScenarioError {
-                file: file.to_string(),
-                line: inner.span().map(|s| line_of(text, s.start)),
-                key: if path == "." || path.is_empty() {
-                    None
-                } else {
-                    Some(path)
-                },
-                message: inner.message().trim().to_string(),
-            }
-        })?;
+        let raw: RawScenario =
+            serde_path_to_error::deserialize(de).map_err(|e| parse_error(text, file, e))?;
         let cx = Cx { text, file };
         raw.validate(&cx)
     }
@@ -197,6 +221,270 @@ fn line_of(text: &str, offset: usize) -> usize {
         + 1
 }
 
+/// Turns a deserialisation error (syntax, wrong type, unknown or missing key)
+/// into a one-line [`ScenarioError`] naming the line and the full dotted key.
+fn parse_error(
+    text: &str,
+    file: &str,
+    e: serde_path_to_error::Error<toml::de::Error>,
+) -> ScenarioError {
+    let mut key = dotted(e.path());
+    let inner = e.into_inner();
+    let span = inner.span();
+    let mut message = one_line(inner.message());
+    if let Some(field) = quoted_after(&message, "missing field `") {
+        // serde names the table; the key is the missing field inside it.
+        key = Some(match key {
+            Some(table) => format!("{table}.{field}"),
+            None => field.to_string(),
+        });
+        message = "missing key (required)".to_string();
+    } else if let Some(rest) = message.strip_prefix("unknown field") {
+        message = format!("unknown key{rest}");
+    } else if message.contains("number too large to fit")
+        || message.contains("number too small to fit")
+    {
+        message = "integer out of range (scenario integers must lie within ±2^53); \
+                   write it as a float, e.g. 1e20"
+            .to_string();
+    }
+    // serde's data-model words, in TOML's.
+    for (from, to) in [
+        ("invalid type: map", "invalid type: table"),
+        ("invalid type: sequence", "invalid type: array"),
+        ("expected a sequence", "expected an array"),
+        ("expected a map", "expected a table"),
+    ] {
+        message = message.replace(from, to);
+    }
+    let offset = span.as_ref().map_or(0, |s| s.start);
+    if key.is_none() {
+        // Syntax errors carry no path: name the key written at the error.
+        key = key_at(text, offset);
+    }
+    ScenarioError {
+        file: file.to_string(),
+        line: Some(line_of(text, offset)),
+        key,
+        message,
+    }
+}
+
+/// The dotted key of a serde path (`controller[0].channel[1].k`), without the
+/// private segments of [`Spanned`]; `None` for the document itself.
+fn dotted(path: &serde_path_to_error::Path) -> Option<String> {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for seg in path {
+        match seg {
+            Segment::Seq { index } => out.push_str(&format!("[{index}]")),
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                if key.starts_with("$__serde_spanned_private") {
+                    continue;
+                }
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out.push_str(key);
+            }
+            Segment::Unknown => {}
+        }
+    }
+    (!out.is_empty()).then_some(out)
+}
+
+/// A message on one line: its lines trimmed and joined with `; `.
+fn one_line(message: &str) -> String {
+    message
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The text between `prefix` and the next backtick.
+fn quoted_after<'m>(message: &'m str, prefix: &str) -> Option<&'m str> {
+    let rest = message.strip_prefix(prefix)?;
+    rest.split('`').next()
+}
+
+/// The full dotted key being written at byte `offset` of `text` (for errors
+/// that carry no path, such as syntax errors): the table of the closest header
+/// above, with array-of-tables indices, and the key of the line (or of the
+/// multi-line value the line continues). A best effort on text that does not
+/// parse; `None` at the top level outside any key.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let target = line_of(text, offset);
+    // Arrays of tables seen so far (resolved path -> count).
+    let mut arrays: Vec<(String, usize)> = Vec::new();
+    let mut table = String::new();
+    let mut last_key: Option<String> = None;
+    let mut depth: i64 = 0;
+    let mut in_multiline: Option<&str> = None;
+    for (n, line) in text.lines().enumerate() {
+        let here = n + 1 == target;
+        if let Some(delim) = in_multiline {
+            if line.matches(delim).count() % 2 == 1 {
+                in_multiline = None;
+            }
+            if here {
+                return join_key(&table, last_key.as_deref());
+            }
+            continue;
+        }
+        let code = strip_comment(line);
+        let trimmed = code.trim();
+        if depth > 0 {
+            depth = (depth + bracket_balance(trimmed)).max(0);
+            if here {
+                return join_key(&table, last_key.as_deref());
+            }
+            continue;
+        }
+        if trimmed.starts_with('[') {
+            let is_array = trimmed.starts_with("[[");
+            let inner = trimmed.trim_start_matches('[');
+            let inner = inner.split(']').next().unwrap_or("");
+            table = resolve_header(&mut arrays, inner, is_array);
+            last_key = None;
+            if here {
+                return (!table.is_empty()).then(|| table.clone());
+            }
+            continue;
+        }
+        let key_part = match trimmed.split_once('=') {
+            Some((k, _)) => k,
+            None => trimmed.split_whitespace().next().unwrap_or(""),
+        };
+        let key = clean_key(key_part);
+        if !key.is_empty() {
+            last_key = Some(key);
+        }
+        if let Some((_, value)) = trimmed.split_once('=') {
+            let v = value.trim_start();
+            for delim in ["\"\"\"", "'''"] {
+                if v.starts_with(delim) && v.matches(delim).count() % 2 == 1 {
+                    in_multiline = Some(delim);
+                }
+            }
+            if in_multiline.is_none() {
+                depth = bracket_balance(v).max(0);
+            }
+        }
+        if here {
+            if key_part.trim().is_empty() {
+                return (!table.is_empty()).then(|| table.clone());
+            }
+            return join_key(&table, last_key.as_deref());
+        }
+    }
+    (!table.is_empty()).then_some(table)
+}
+
+fn join_key(table: &str, key: Option<&str>) -> Option<String> {
+    match (table.is_empty(), key) {
+        (_, None) if table.is_empty() => None,
+        (_, None) => Some(table.to_string()),
+        (true, Some(k)) => Some(k.to_string()),
+        (false, Some(k)) => Some(format!("{table}.{k}")),
+    }
+}
+
+/// A key as written (`a . "b"`) in dotted form (`a.b`).
+fn clean_key(raw: &str) -> String {
+    raw.split('.')
+        .map(|p| p.trim().trim_matches(|c| c == '"' || c == '\''))
+        .filter(|p| !p.is_empty())
+        .collect::<Vec<_>>()
+        .join(".")
+}
+
+/// The resolved path of a table header, counting arrays of tables so that
+/// `[[controller.channel]]` resolves to `controller[1].channel[0]`.
+fn resolve_header(arrays: &mut Vec<(String, usize)>, inner: &str, is_array: bool) -> String {
+    let parts: Vec<String> = clean_key(inner).split('.').map(str::to_string).collect();
+    let mut resolved = String::new();
+    let last = parts.len().saturating_sub(1);
+    for (i, part) in parts.iter().enumerate() {
+        let path = if resolved.is_empty() {
+            part.clone()
+        } else {
+            format!("{resolved}.{part}")
+        };
+        let slot = arrays.iter().position(|(p, _)| *p == path);
+        resolved = if i == last && is_array {
+            let index = match slot.and_then(|s| arrays.get_mut(s)) {
+                Some((_, count)) => {
+                    *count += 1;
+                    *count - 1
+                }
+                None => {
+                    arrays.push((path.clone(), 1));
+                    0
+                }
+            };
+            format!("{path}[{index}]")
+        } else {
+            match slot.and_then(|s| arrays.get(s)) {
+                Some((_, count)) => format!("{path}[{}]", count.saturating_sub(1)),
+                None => path,
+            }
+        };
+    }
+    resolved
+}
+
+/// Walks `code` outside quoted strings (basic strings honour `\"`), calling
+/// `f(index, char)` for every character outside quotes; stops when `f` says so.
+fn outside_quotes(code: &str, mut f: impl FnMut(usize, char) -> bool) {
+    let mut quote: Option<char> = None;
+    let mut escaped = false;
+    for (i, c) in code.char_indices() {
+        match quote {
+            Some('"') if escaped => escaped = false,
+            Some('"') if c == '\\' => escaped = true,
+            Some(q) if c == q => quote = None,
+            Some(_) => {}
+            None if c == '"' || c == '\'' => quote = Some(c),
+            None => {
+                if !f(i, c) {
+                    return;
+                }
+            }
+        }
+    }
+}
+
+/// The line without its comment (a `#` outside quotes).
+fn strip_comment(line: &str) -> &str {
+    let mut end = line.len();
+    outside_quotes(line, |i, c| {
+        if c == '#' {
+            end = i;
+            false
+        } else {
+            true
+        }
+    });
+    line.get(..end).unwrap_or(line)
+}
+
+/// Opening minus closing brackets and braces outside quotes.
+fn bracket_balance(code: &str) -> i64 {
+    let mut balance = 0;
+    outside_quotes(code, |_, c| {
+        match c {
+            '[' | '{' => balance += 1,
+            ']' | '}' => balance -= 1,
+            _ => {}
+        }
+        true
+    });
+    balance
+}
+
 /// A finite `f64`. Integers are accepted when an `f64` holds them exactly.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Num(f64);
@@ -239,6 +527,21 @@ impl<'de> Deserialize<'de> for Num {
 
 type SNum = Spanned<Num>;
 
+/// Exactly `N` finite numbers (an array of any other length is refused, not
+/// truncated).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Fixed<const N: usize>([Num; N]);
+
+impl<'de, const N: usize> Deserialize<'de> for Fixed<N> {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<Num>::deserialize(d)?;
+        let len = v.len();
+        <[Num; N]>::try_from(v).map(Fixed).map_err(|_| {
+            de::Error::custom(format!("expected an array of {N} numbers, found {len}"))
+        })
+    }
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawScenario {
@@ -272,12 +575,12 @@ struct RawPlant {
     input_gain: Option<SNum>,
     dynamics: Option<RawDynamics>,
     // two-link-arm
-    masses_kg: Option<Spanned<[Num; 2]>>,
-    lengths_m: Option<Spanned<[Num; 2]>>,
-    com_m: Option<Spanned<[Num; 2]>>,
-    inertias_kg_m2: Option<Spanned<[Num; 2]>>,
+    masses_kg: Option<Spanned<Fixed<2>>>,
+    lengths_m: Option<Spanned<Fixed<2>>>,
+    com_m: Option<Spanned<Fixed<2>>>,
+    inertias_kg_m2: Option<Spanned<Fixed<2>>>,
     gravity_m_s2: Option<SNum>,
-    viscous_friction: Option<Spanned<[Num; 2]>>,
+    viscous_friction: Option<Spanned<Fixed<2>>>,
 }
 
 #[derive(Deserialize)]
@@ -331,7 +634,7 @@ struct RawController {
 struct RawChannel {
     b0: SNum,
     observer_bandwidth: Option<SNum>,
-    l: Option<Spanned<[Num; 3]>>,
+    l: Option<Spanned<Fixed<3>>>,
     eps_o: SNum,
     k: SNum,
     eps_c: SNum,
@@ -383,13 +686,19 @@ impl Cx<'_> {
     }
 
     fn config(&self, e: ConfigError, span: Range<usize>, prefix: &str) -> ScenarioError {
-        let key = match e {
-            ConfigError::NotFinite(p) | ConfigError::NotPositive(p) | ConfigError::Negative(p) => {
-                format!("{prefix}.{p}")
-            }
-            ConfigError::ObserverNotHurwitz => format!("{prefix}.l"),
+        let (name, message) = match e {
+            ConfigError::NotFinite("observer gains (from observer_bandwidth)") => (
+                "observer_bandwidth",
+                "too large: the observer gains 3·a·eps_o, 3·a²·eps_o, a³·eps_o overflow"
+                    .to_string(),
+            ),
+            ConfigError::NotPositive("|b0|") => ("b0", "must not be zero".to_string()),
+            ConfigError::NotFinite(p) => (p, "must be a finite number".to_string()),
+            ConfigError::NotPositive(p) => (p, "must be greater than zero".to_string()),
+            ConfigError::Negative(p) => (p, "must not be negative".to_string()),
+            ConfigError::ObserverNotHurwitz => ("l", e.to_string()),
         };
-        self.err(span, key, e.to_string())
+        self.err(span, format!("{prefix}.{name}"), message)
     }
 }
 
@@ -629,12 +938,12 @@ impl RawPlant {
                         format!("not a parameter of {what}"),
                     ));
                 }
-                let pair = |v: &Option<Spanned<[Num; 2]>>,
+                let pair = |v: &Option<Spanned<Fixed<2>>>,
                             key: &str,
                             strict: bool|
                  -> Result<[f64; 2], ScenarioError> {
                     let s = required(cx, v, table.clone(), key, what)?;
-                    let [a, b] = *s.get_ref();
+                    let [a, b] = s.get_ref().0;
                     let ok = |x: f64| if strict { x > 0.0 } else { x >= 0.0 };
                     if ok(a.0) && ok(b.0) {
                         Ok([a.0, b.0])
@@ -760,11 +1069,13 @@ impl RawController {
         }
         let list = self.channel.get_ref();
         if list.len() != channels {
+            // Point at the first table too many, or at the list when too few.
+            let span = list.get(channels).map_or(self.channel.span(), |c| c.span());
             return Err(cx.err(
-                self.channel.span(),
+                span,
                 format!("{key}.channel"),
                 format!(
-                    "the plant has {channels} channel(s) but {} [[{key}.channel]] table(s) are given",
+                    "the plant has {channels} channel(s) but {} [[controller.channel]] table(s) are given",
                     list.len()
                 ),
             ));
@@ -805,7 +1116,7 @@ impl RawChannel {
                 (g, Some(bw))
             }
             (None, Some(l)) => {
-                let [l1, l2, l3] = *l.get_ref();
+                let [l1, l2, l3] = l.get_ref().0;
                 let g = EsoGains::new(l1.0, l2.0, l3.0, eps_o)
                     .map_err(|e| cx.config(e, l.span(), key))?;
                 (g, None)
@@ -984,8 +1295,9 @@ impl RawScenario {
                        key: &str|
          -> Result<Vec<Signal>, ScenarioError> {
             if list.get_ref().len() != n {
+                let span = list.get_ref().get(n).map_or(list.span(), |s| s.span());
                 return Err(cx.err(
-                    list.span(),
+                    span,
                     key,
                     format!(
                         "the plant has {n} channel(s) but {} [[{key}]] table(s) are given",
@@ -1042,5 +1354,78 @@ impl RawScenario {
             divergence_bound,
             controllers,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn key_on_line(text: &str, line: usize) -> Option<String> {
+        let offset: usize = text.lines().take(line - 1).map(|l| l.len() + 1).sum();
+        key_at(text, offset)
+    }
+
+    #[test]
+    fn key_at_resolves_arrays_of_tables() {
+        let text = "name = \"x\"\n\
+                    [[controller]]\n\
+                    name = \"a\"\n\
+                    [[controller.channel]]\n\
+                    k = 1\n\
+                    [[controller]]\n\
+                    [[controller.channel]]\n\
+                    k = 2\n\
+                    [[controller.channel]]\n\
+                    \"eps_c\" = = 1 # comment\n";
+        assert_eq!(key_on_line(text, 1).as_deref(), Some("name"));
+        assert_eq!(key_on_line(text, 3).as_deref(), Some("controller[0].name"));
+        assert_eq!(
+            key_on_line(text, 4).as_deref(),
+            Some("controller[0].channel[0]")
+        );
+        assert_eq!(
+            key_on_line(text, 5).as_deref(),
+            Some("controller[0].channel[0].k")
+        );
+        assert_eq!(
+            key_on_line(text, 8).as_deref(),
+            Some("controller[1].channel[0].k")
+        );
+        assert_eq!(
+            key_on_line(text, 10).as_deref(),
+            Some("controller[1].channel[1].eps_c")
+        );
+    }
+
+    #[test]
+    fn key_at_follows_multi_line_values_and_strings() {
+        let text = "[plant]\n\
+                    masses_kg = [\n\
+                      2.0, # ]\n\
+                      x,\n\
+                    ]\n\
+                    description = \"\"\"\n\
+                    a [ b\n\
+                    \"\"\"\n\
+                    name = \"a \\\" [ # \"\n\
+                    gravity_m_s2 = @\n";
+        assert_eq!(key_on_line(text, 4).as_deref(), Some("plant.masses_kg"));
+        assert_eq!(key_on_line(text, 7).as_deref(), Some("plant.description"));
+        assert_eq!(key_on_line(text, 10).as_deref(), Some("plant.gravity_m_s2"));
+        assert_eq!(key_at("", 0), None);
+        assert_eq!(key_at("# only a comment\n", 3), None);
+        assert_eq!(key_at("x = 1", 999).as_deref(), Some("x"));
+    }
+
+    #[test]
+    fn errors_display_on_one_line() {
+        for text in ["[simulation", "name = \"x\nfoo", "a = [1,\n2,\n", "\u{0}"] {
+            let e = Scenario::from_toml(text, "t.toml").expect_err("bad text");
+            let shown = e.to_string();
+            assert!(!shown.contains('\n'), "{shown}");
+            assert!(shown.starts_with("t.toml:"), "{shown}");
+            assert!(e.line.is_some(), "{shown}");
+        }
     }
 }
