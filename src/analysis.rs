@@ -64,7 +64,7 @@ impl LoopParams {
     }
 
     /// From a scenario channel's parameters.
-    pub fn from_channel(p: &crate::scenario::ChannelParams) -> Self {
+    pub fn from_channel(p: &crate::scenario::SlidingModeParams) -> Self {
         LoopParams {
             l1: p.l[0],
             l2: p.l[1],
@@ -411,9 +411,10 @@ pub fn sine_response(
     amplitude: f64,
 ) -> Result<SineFit, String> {
     use crate::controller::{ChannelLaw, ControllerKind};
+    use crate::effects::Effects;
     use crate::plant::{Dynamics, Plant, SecondOrder};
     use crate::runner::{run, ChannelSample, Sink};
-    use crate::scenario::{ChannelParams, ControllerSpec, Mode, Scenario};
+    use crate::scenario::{ChannelParams, ControllerSpec, Mode, Scenario, SlidingModeParams};
     use crate::signal::Signal;
     use esosmc_core::{EsoGains, SlidingModeConfig, Surface};
 
@@ -473,7 +474,7 @@ pub fn sine_response(
                 ControllerKind::EsoSmc
             },
             channels: vec![ChannelLaw::SlidingMode(law)],
-            params: vec![ChannelParams {
+            params: vec![ChannelParams::SlidingMode(SlidingModeParams {
                 b0: params.b0,
                 observer_bandwidth: None,
                 l: [params.l1, params.l2, params.l3],
@@ -482,8 +483,9 @@ pub fn sine_response(
                 eps_c: params.eps_c,
                 c1: params.c1,
                 c2: params.c2,
-            }],
+            })],
         }],
+        effects: Effects::default(),
     };
 
     struct Fit {

@@ -103,7 +103,11 @@ pub fn analyse(scenario: &Scenario, omega: &[f64]) -> BodeDocument {
     let mut controllers = Vec::new();
     let channels = scenario.plant.channels();
     for spec in &scenario.controllers {
+        // The analysis is of the ESO-based sliding-mode laws; others are skipped.
         for (ch, params) in spec.params.iter().enumerate() {
+            let Some(params) = params.sliding_mode() else {
+                continue;
+            };
             let p = LoopParams::from_channel(params);
             let ss = exact_linearisation(&p, &LinearPlant::nominal(p.b0));
             let paper = PaperModel::new(p);

@@ -15,6 +15,7 @@
 //! The step loop uses only stack arrays.
 
 use crate::controller::{ChannelLaw, LAW_STATE_LEN};
+use crate::effects::{DelayLine, Gaussian};
 use crate::integrate::rk4_step;
 use crate::scenario::{ControllerSpec, Mode, Scenario};
 use crate::signal::Signal;
@@ -173,7 +174,7 @@ impl<'a> Loop<'a> {
         for ch in 0..n {
             let r = self.scenario.references[ch].reference(t);
             terms[ch] = self.law(ch).output(&x[self.ctrl_range(ch)], x[ch], &r);
-            u[ch] = terms[ch].u;
+            u[ch] = self.scenario.effects.saturate(ch, terms[ch].u);
         }
         let acc = self.plant_acc(t, x, &u);
         for ch in 0..n {
@@ -274,8 +275,13 @@ pub fn run<S: Sink>(
                 lp.check((step + 1) as f64 * dt, &x, &spec.name)?;
             }
         }
-        Mode::Sampled { period } => {
+        Mode::Sampled { period, .. } => {
             let per_control = scenario.steps_per_control(period);
+            let fx = &scenario.effects;
+            let mut noise = Gaussian::new(fx.noise_seed);
+            let mut delay = [DelayLine::new(fx.delay_samples); MAX_CHANNELS];
+            // The input the controller last applied (after limits), per channel.
+            let mut applied = [0.0; MAX_CHANNELS];
             let mut held = Evaluation {
                 terms: [Terms::default(); MAX_CHANNELS],
                 u: [0.0; MAX_CHANNELS],
@@ -287,18 +293,25 @@ pub fn run<S: Sink>(
                     for ch in 0..n {
                         let r = scenario.references[ch].reference(t);
                         let range = lp.ctrl_range(ch);
-                        let terms = lp.law(ch).output(&x[range.clone()], x[ch], &r);
-                        held.terms[ch] = terms;
-                        held.u[ch] = terms.u;
-                        if lp
-                            .law(ch)
-                            .advance(&mut x[range], &terms, terms.u, period)
-                            .is_err()
-                        {
-                            // A refused step leaves the state as it was; the
-                            // divergence check names the offending value.
-                            lp.check(t, &x, &spec.name)?;
+                        let n_k = if fx.noise_std > 0.0 {
+                            noise.sample()
+                        } else {
+                            0.0
+                        };
+                        let y = fx.measure(x[ch], n_k);
+                        let terms = lp.law(ch).output(&x[range.clone()], y, &r);
+                        let u = fx.limit(ch, terms.u, applied[ch], period);
+                        match lp.law(ch).advance(&mut x[range], &terms, y, u, period) {
+                            Ok(()) => {
+                                applied[ch] = u;
+                                held.terms[ch] = terms;
+                            }
+                            // A refused step leaves the controller state as it
+                            // was and the last input is held; the divergence
+                            // check names the offending value if it persists.
+                            Err(_) => lp.check(t, &x, &spec.name)?,
                         }
+                        held.u[ch] = delay[ch].push(applied[ch]);
                     }
                 }
                 if step % per_output == 0 {

@@ -32,10 +32,11 @@
 //! | `controller.channel.c1`, `c2` | 1/s, 1/s² |
 //! | `simulation.divergence_bound` | the states' own units |
 
-use crate::controller::{ChannelLaw, ControllerKind};
+use crate::controller::{ChannelLaw, ControllerKind, Discretisation};
+use crate::effects::{Effects, MAX_DELAY_SAMPLES};
 use crate::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
 use crate::signal::Signal;
-use esosmc_core::{ConfigError, EsoGains, SlidingModeConfig, Surface};
+use esosmc_core::{AdrcConfig, ConfigError, EsoGains, PidConfig, SlidingModeConfig, Surface};
 use serde::de::{self, Deserializer, Visitor};
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -57,12 +58,64 @@ pub enum Mode {
     Sampled {
         /// Sample period `Ts` (s), a whole number of integration steps.
         period: f64,
+        /// How the observers are stepped.
+        discretisation: Discretisation,
     },
 }
 
 /// The parameters of one channel of a controller, as given (for reports).
 #[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ChannelParams {
+#[serde(untagged)]
+pub enum ChannelParams {
+    /// `eso-smc` and `eso-pidsmc`.
+    SlidingMode(SlidingModeParams),
+    /// `pid`.
+    Pid(PidParams),
+    /// `adrc`.
+    Adrc(AdrcParams),
+}
+
+impl ChannelParams {
+    /// The sliding-mode parameters, for the kinds that have them.
+    pub fn sliding_mode(&self) -> Option<&SlidingModeParams> {
+        match self {
+            ChannelParams::SlidingMode(p) => Some(p),
+            _ => None,
+        }
+    }
+}
+
+/// Parameters of a PID channel.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PidParams {
+    /// Proportional gain.
+    pub kp: f64,
+    /// Integral gain.
+    pub ki: f64,
+    /// Derivative gain.
+    pub kd: f64,
+    /// Derivative filter time constant (s).
+    pub derivative_filter_s: f64,
+    /// Back-calculation anti-windup gain (1/s).
+    pub anti_windup_gain: f64,
+    /// Output limit `|u| ≤ output_limit`, if any.
+    pub output_limit: Option<f64>,
+}
+
+/// Parameters of a linear ADRC channel.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AdrcParams {
+    /// Nominal input gain `b0`.
+    pub b0: f64,
+    /// Observer bandwidth `ωo` (rad/s).
+    pub observer_bandwidth: f64,
+    /// Controller bandwidth `ωc` (rad/s).
+    pub controller_bandwidth: f64,
+}
+
+/// Parameters of an ESO-based sliding-mode channel.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SlidingModeParams {
     /// Nominal input gain `b0`.
     pub b0: f64,
     /// Observer bandwidth `a` (rad/s), when the gains were given that way.
@@ -123,6 +176,9 @@ pub struct Scenario {
     pub divergence_bound: f64,
     /// Controllers to compare, run one after the other on the same plant.
     pub controllers: Vec<ControllerSpec>,
+    /// Effects between controller and plant (noise, quantisation, limits,
+    /// delay), the same for every controller.
+    pub effects: Effects,
 }
 
 impl Scenario {
@@ -554,6 +610,19 @@ struct RawScenario {
     reference: Spanned<Vec<Spanned<RawSignal>>>,
     disturbance: Option<Spanned<Vec<Spanned<RawSignal>>>>,
     controller: Spanned<Vec<RawController>>,
+    effects: Option<RawEffects>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawEffects {
+    noise_std: Option<SNum>,
+    noise_seed: Option<Spanned<u64>>,
+    quantisation_step: Option<SNum>,
+    encoder_counts_per_rev: Option<Spanned<u64>>,
+    input_limit: Option<Spanned<Vec<Num>>>,
+    rate_limit: Option<Spanned<Vec<Num>>>,
+    delay_samples: Option<Spanned<u64>>,
 }
 
 #[derive(Deserialize)]
@@ -564,6 +633,7 @@ struct RawSimulation {
     output_step_s: SNum,
     mode: Option<Spanned<String>>,
     sample_period_s: Option<SNum>,
+    discretisation: Option<Spanned<String>>,
     divergence_bound: Option<SNum>,
 }
 
@@ -632,14 +702,23 @@ struct RawController {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawChannel {
-    b0: SNum,
+    b0: Option<SNum>,
     observer_bandwidth: Option<SNum>,
     l: Option<Spanned<Fixed<3>>>,
-    eps_o: SNum,
-    k: SNum,
-    eps_c: SNum,
-    c1: SNum,
+    eps_o: Option<SNum>,
+    k: Option<SNum>,
+    eps_c: Option<SNum>,
+    c1: Option<SNum>,
     c2: Option<SNum>,
+    // pid
+    kp: Option<SNum>,
+    ki: Option<SNum>,
+    kd: Option<SNum>,
+    derivative_filter_s: Option<SNum>,
+    anti_windup_gain: Option<SNum>,
+    output_limit: Option<SNum>,
+    // adrc
+    controller_bandwidth: Option<SNum>,
 }
 
 /// Error context: the text (for line numbers) and the file label.
@@ -1052,16 +1131,11 @@ impl RawController {
         channels: usize,
     ) -> Result<ControllerSpec, ScenarioError> {
         let key = format!("controller[{index}]");
-        let kind = match self.kind.get_ref().as_str() {
-            "eso-smc" => ControllerKind::EsoSmc,
-            "eso-pidsmc" => ControllerKind::EsoPidSmc,
-            _ => {
-                return Err(unknown_kind(
-                    cx,
-                    &self.kind,
-                    &format!("{key}.kind"),
-                    &["eso-smc", "eso-pidsmc"],
-                ))
+        let kind = match ControllerKind::parse(self.kind.get_ref()) {
+            Some(k) => k,
+            None => {
+                let all: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.as_str()).collect();
+                return Err(unknown_kind(cx, &self.kind, &format!("{key}.kind"), &all));
             }
         };
         if self.name.get_ref().trim().is_empty() {
@@ -1099,6 +1173,34 @@ impl RawController {
 }
 
 impl RawChannel {
+    /// The keys given, with their spans, for refusing those a kind does not use.
+    fn given(&self) -> Vec<(&'static str, Range<usize>)> {
+        let nums: [(&'static str, &Option<SNum>); 14] = [
+            ("b0", &self.b0),
+            ("observer_bandwidth", &self.observer_bandwidth),
+            ("eps_o", &self.eps_o),
+            ("k", &self.k),
+            ("eps_c", &self.eps_c),
+            ("c1", &self.c1),
+            ("c2", &self.c2),
+            ("kp", &self.kp),
+            ("ki", &self.ki),
+            ("kd", &self.kd),
+            ("derivative_filter_s", &self.derivative_filter_s),
+            ("anti_windup_gain", &self.anti_windup_gain),
+            ("output_limit", &self.output_limit),
+            ("controller_bandwidth", &self.controller_bandwidth),
+        ];
+        let mut out: Vec<(&'static str, Range<usize>)> = nums
+            .iter()
+            .filter_map(|(n, v)| v.as_ref().map(|s| (*n, s.span())))
+            .collect();
+        if let Some(l) = &self.l {
+            out.push(("l", l.span()));
+        }
+        out
+    }
+
     fn validate(
         &self,
         cx: &Cx,
@@ -1107,7 +1209,116 @@ impl RawChannel {
         kind: ControllerKind,
     ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
         let k = |name: &str| format!("{key}.{name}");
-        let eps_o = cx.positive(&self.eps_o, &k("eps_o"))?;
+        let what = kind.as_str();
+        let allowed: &[&str] = match kind {
+            ControllerKind::EsoSmc => {
+                &["b0", "observer_bandwidth", "l", "eps_o", "k", "eps_c", "c1"]
+            }
+            ControllerKind::EsoPidSmc => &[
+                "b0",
+                "observer_bandwidth",
+                "l",
+                "eps_o",
+                "k",
+                "eps_c",
+                "c1",
+                "c2",
+            ],
+            ControllerKind::Pid => &[
+                "kp",
+                "ki",
+                "kd",
+                "derivative_filter_s",
+                "anti_windup_gain",
+                "output_limit",
+            ],
+            ControllerKind::Adrc => &["b0", "observer_bandwidth", "controller_bandwidth"],
+        };
+        for (name, span) in self.given() {
+            if !allowed.contains(&name) {
+                let hint = if name == "c2" && kind == ControllerKind::EsoSmc {
+                    " (its surface is PD)"
+                } else {
+                    ""
+                };
+                return Err(cx.err(span, k(name), format!("not a parameter of {what}{hint}")));
+            }
+        }
+        let need = |v: &Option<SNum>, name: &str| -> Result<SNum, ScenarioError> {
+            required(cx, v, table.clone(), &k(name), what).cloned()
+        };
+        let pos = |v: &Option<SNum>, name: &str| -> Result<f64, ScenarioError> {
+            cx.positive(&need(v, name)?, &k(name))
+        };
+        let nonneg = |v: &Option<SNum>, name: &str| -> Result<f64, ScenarioError> {
+            cx.non_negative(&need(v, name)?, &k(name))
+        };
+        match kind {
+            ControllerKind::Pid => {
+                let (kp, ki, kd) = (
+                    nonneg(&self.kp, "kp")?,
+                    nonneg(&self.ki, "ki")?,
+                    nonneg(&self.kd, "kd")?,
+                );
+                let tf = pos(&self.derivative_filter_s, "derivative_filter_s")?;
+                let kt = match &self.anti_windup_gain {
+                    None => 0.0,
+                    Some(v) => cx.non_negative(v, &k("anti_windup_gain"))?,
+                };
+                let limit = match &self.output_limit {
+                    None => None,
+                    Some(v) => Some(cx.positive(v, &k("output_limit"))?),
+                };
+                let lim = limit.unwrap_or(f64::INFINITY);
+                let cfg = PidConfig::new(kp, ki, kd, tf, kt, -lim, lim)
+                    .map_err(|e| cx.config(e, table.clone(), key))?;
+                Ok((
+                    ChannelLaw::Pid(cfg),
+                    ChannelParams::Pid(PidParams {
+                        kp,
+                        ki,
+                        kd,
+                        derivative_filter_s: tf,
+                        anti_windup_gain: kt,
+                        output_limit: limit,
+                    }),
+                ))
+            }
+            ControllerKind::Adrc => {
+                let b0 = need(&self.b0, "b0")?;
+                let wo = pos(&self.observer_bandwidth, "observer_bandwidth")?;
+                let wc = pos(&self.controller_bandwidth, "controller_bandwidth")?;
+                let cfg = AdrcConfig::from_bandwidths(wo, wc, b0.get_ref().0)
+                    .map_err(|e| cx.config(e, b0.span(), key))?;
+                Ok((
+                    ChannelLaw::Adrc(cfg),
+                    ChannelParams::Adrc(AdrcParams {
+                        b0: b0.get_ref().0,
+                        observer_bandwidth: wo,
+                        controller_bandwidth: wc,
+                    }),
+                ))
+            }
+            ControllerKind::EsoSmc | ControllerKind::EsoPidSmc => {
+                self.sliding_mode(cx, table, key, kind)
+            }
+        }
+    }
+
+    fn sliding_mode(
+        &self,
+        cx: &Cx,
+        table: Range<usize>,
+        key: &str,
+        kind: ControllerKind,
+    ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+        let k = |name: &str| format!("{key}.{name}");
+        let what = kind.as_str();
+        let need = |v: &Option<SNum>, name: &str| -> Result<SNum, ScenarioError> {
+            required(cx, v, table.clone(), &k(name), what).cloned()
+        };
+        let eps_o_n = need(&self.eps_o, "eps_o")?;
+        let eps_o = cx.positive(&eps_o_n, &k("eps_o"))?;
         let (observer, bandwidth) = match (&self.observer_bandwidth, &self.l) {
             (Some(a), None) => {
                 let bw = cx.positive(a, &k("observer_bandwidth"))?;
@@ -1136,16 +1347,9 @@ impl RawChannel {
                 ))
             }
         };
-        let c1 = cx.positive(&self.c1, &k("c1"))?;
+        let c1_n = need(&self.c1, "c1")?;
+        let c1 = cx.positive(&c1_n, &k("c1"))?;
         let (surface, c2) = match (kind, &self.c2) {
-            (ControllerKind::EsoSmc, Some(c2)) => {
-                return Err(cx.err(
-                    c2.span(),
-                    k("c2"),
-                    "not a parameter of eso-smc (its surface is PD)",
-                ))
-            }
-            (ControllerKind::EsoSmc, None) => (Surface::pd(c1), None),
             (ControllerKind::EsoPidSmc, Some(c2)) => {
                 let v = cx.non_negative(c2, &k("c2"))?;
                 (Surface::pid(c1, v), Some(v))
@@ -1153,16 +1357,18 @@ impl RawChannel {
             (ControllerKind::EsoPidSmc, None) => {
                 return Err(cx.err(table, k("c2"), "missing key (required for eso-pidsmc)"))
             }
+            _ => (Surface::pd(c1), None),
         };
-        let surface = surface.map_err(|e| cx.config(e, self.c1.span(), key))?;
-        let kk = cx.positive(&self.k, &k("k"))?;
-        let eps_c = cx.positive(&self.eps_c, &k("eps_c"))?;
-        let b0 = self.b0.get_ref().0;
+        let surface = surface.map_err(|e| cx.config(e, c1_n.span(), key))?;
+        let kk = cx.positive(&need(&self.k, "k")?, &k("k"))?;
+        let eps_c = cx.positive(&need(&self.eps_c, "eps_c")?, &k("eps_c"))?;
+        let b0_n = need(&self.b0, "b0")?;
+        let b0 = b0_n.get_ref().0;
         let cfg = SlidingModeConfig::new(observer, surface, kk, eps_c, b0)
-            .map_err(|e| cx.config(e, self.b0.span(), key))?;
+            .map_err(|e| cx.config(e, b0_n.span(), key))?;
         Ok((
             ChannelLaw::SlidingMode(cfg),
-            ChannelParams {
+            ChannelParams::SlidingMode(SlidingModeParams {
                 b0,
                 observer_bandwidth: bandwidth,
                 l: [observer.l1(), observer.l2(), observer.l3()],
@@ -1171,9 +1377,115 @@ impl RawChannel {
                 eps_c,
                 c1,
                 c2,
-            },
+            }),
         ))
     }
+}
+
+impl RawEffects {
+    fn validate(&self, cx: &Cx, n: usize, mode: Mode) -> Result<Effects, ScenarioError> {
+        let per_channel =
+            |v: &Option<Spanned<Vec<Num>>>, key: &str| -> Result<Option<Vec<f64>>, ScenarioError> {
+                let Some(list) = v else { return Ok(None) };
+                if list.get_ref().len() != n {
+                    return Err(cx.err(
+                        list.span(),
+                        key,
+                        format!(
+                            "the plant has {n} channel(s); give {n} value(s), found {}",
+                            list.get_ref().len()
+                        ),
+                    ));
+                }
+                let vals: Vec<f64> = list.get_ref().iter().map(|x| x.0).collect();
+                if vals.iter().any(|v| *v <= 0.0) {
+                    return Err(cx.err(list.span(), key, "every value must be greater than zero"));
+                }
+                Ok(Some(vals))
+            };
+        let quantisation_step = match (&self.quantisation_step, &self.encoder_counts_per_rev) {
+            (Some(_), Some(c)) => {
+                return Err(cx.err(
+                    c.span(),
+                    "effects.encoder_counts_per_rev",
+                    "give either quantisation_step or encoder_counts_per_rev, not both",
+                ))
+            }
+            (Some(q), None) => cx.positive(q, "effects.quantisation_step")?,
+            (None, Some(c)) => {
+                if *c.get_ref() == 0 {
+                    return Err(cx.err(
+                        c.span(),
+                        "effects.encoder_counts_per_rev",
+                        "must be greater than zero",
+                    ));
+                }
+                std::f64::consts::TAU / *c.get_ref() as f64
+            }
+            (None, None) => 0.0,
+        };
+        let delay = self.delay_samples.as_ref().map_or(0, |d| *d.get_ref());
+        if delay > MAX_DELAY_SAMPLES as u64 {
+            let span = self.delay_samples.as_ref().map_or(0..0, |d| d.span());
+            return Err(cx.err(
+                span,
+                "effects.delay_samples",
+                format!("at most {MAX_DELAY_SAMPLES} samples, found {delay}"),
+            ));
+        }
+        let effects = Effects {
+            noise_std: match &self.noise_std {
+                None => 0.0,
+                Some(v) => cx.non_negative(v, "effects.noise_std")?,
+            },
+            noise_seed: self.noise_seed.as_ref().map_or(0, |s| *s.get_ref()),
+            quantisation_step,
+            input_limit: per_channel(&self.input_limit, "effects.input_limit")?,
+            rate_limit: per_channel(&self.rate_limit, "effects.rate_limit")?,
+            delay_samples: delay as usize,
+        };
+        if mode == Mode::Continuous && effects.needs_samples() {
+            let span = [
+                self.noise_std.as_ref().map(|v| v.span()),
+                self.quantisation_step.as_ref().map(|v| v.span()),
+                self.encoder_counts_per_rev.as_ref().map(|v| v.span()),
+                self.rate_limit.as_ref().map(|v| v.span()),
+                self.delay_samples.as_ref().map(|v| v.span()),
+            ]
+            .into_iter()
+            .flatten()
+            .next()
+            .unwrap_or(0..0);
+            return Err(cx.err(
+                span,
+                "effects",
+                "noise, quantisation, rate limit and delay need sampled mode (simulation.mode = \"sampled\")",
+            ));
+        }
+        Ok(effects)
+    }
+}
+
+/// The controllers' laws for sampled mode at period `ts`.
+fn discretise(
+    cx: &Cx,
+    controllers: Vec<ControllerSpec>,
+    ts: f64,
+    d: Discretisation,
+    sim: &RawSimulation,
+) -> Result<Vec<ControllerSpec>, ScenarioError> {
+    let span = sim.sample_period_s.as_ref().map_or(0..0, |s| s.span());
+    controllers
+        .into_iter()
+        .map(|mut c| {
+            for law in c.channels.iter_mut() {
+                *law = law
+                    .discretised(d, ts)
+                    .map_err(|e| cx.config(e, span.clone(), "simulation"))?;
+            }
+            Ok(c)
+        })
+        .collect()
 }
 
 impl RawScenario {
@@ -1235,6 +1547,13 @@ impl RawScenario {
                     "simulation.sample_period_s",
                     "continuous mode",
                 )?;
+                if let Some(d) = &sim.discretisation {
+                    return Err(cx.err(
+                        d.span(),
+                        "simulation.discretisation",
+                        "only used in sampled mode (mode = \"sampled\")",
+                    ));
+                }
                 Mode::Continuous
             }
             Some("sampled") => {
@@ -1254,7 +1573,24 @@ impl RawScenario {
                         format!("must be a whole multiple of step_s = {step}, found {period}"),
                     ));
                 }
-                Mode::Sampled { period }
+                let discretisation = match sim.discretisation.as_ref() {
+                    None => Discretisation::ForwardEuler,
+                    Some(d) => match d.get_ref().as_str() {
+                        "forward-euler" => Discretisation::ForwardEuler,
+                        "zoh" => Discretisation::ZeroOrderHold,
+                        _ => {
+                            return Err(cx.err(
+                                d.span(),
+                                "simulation.discretisation",
+                                "expected `forward-euler` or `zoh`",
+                            ))
+                        }
+                    },
+                };
+                Mode::Sampled {
+                    period,
+                    discretisation,
+                }
             }
             Some(_) => {
                 let m = sim.mode.as_ref().map_or(0..0, |m| m.span());
@@ -1352,7 +1688,17 @@ impl RawScenario {
             output_step,
             mode,
             divergence_bound,
-            controllers,
+            effects: match &self.effects {
+                None => Effects::default(),
+                Some(e) => e.validate(cx, n, mode)?,
+            },
+            controllers: match mode {
+                Mode::Continuous => controllers,
+                Mode::Sampled {
+                    period,
+                    discretisation,
+                } => discretise(cx, controllers, period, discretisation, &self.simulation)?,
+            },
         })
     }
 }

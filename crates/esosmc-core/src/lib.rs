@@ -12,6 +12,9 @@
 //! * [`eso`]: the saturation-based extended-state observer (eqs 6-8, 21).
 //! * [`surface`]: the PD and PID sliding surfaces (eqs 22-25).
 //! * [`smc`]: the ESO-based SMC and ESO-based PIDSMC laws (eqs 27, 35-37).
+//! * [`zoh`]: the exact zero-order-hold discretisation of the observer.
+//! * Baselines: [`pid`] (PID with filtered derivative and anti-windup) and
+//!   [`adrc`] (second-order linear ADRC).
 //!
 //! Configuration (gains, validated once by a fallible constructor) is kept apart
 //! from state (the integrator values of one channel), so one configuration can
@@ -48,14 +51,20 @@
     )
 )]
 
+pub mod adrc;
 pub mod eso;
+pub mod pid;
 pub mod smc;
 pub mod surface;
+pub mod zoh;
 
+pub use adrc::AdrcConfig;
 pub use eso::{EsoGains, EsoState};
 pub use num_traits::Float;
+pub use pid::{PidConfig, PidState};
 pub use smc::{Reference, SlidingModeConfig, SlidingModeState, Terms};
 pub use surface::Surface;
+pub use zoh::ZohObserver;
 
 /// Saturation with boundary layer `eps` (eqs 9 and 28 of the paper):
 ///

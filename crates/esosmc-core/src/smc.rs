@@ -304,6 +304,42 @@ impl<T: Float> SlidingModeConfig<T> {
     }
 }
 
+impl<T: Float> SlidingModeConfig<T> {
+    /// Like [`Self::advance`], with the observer stepped by its exact
+    /// zero-order-hold discretisation `zoh` (built for this configuration's
+    /// observer and `b0`) instead of forward Euler; the integral state still
+    /// takes the Euler step `z += Ts ê`. Same faults, state unchanged on `Err`.
+    pub fn advance_zoh(
+        &self,
+        zoh: &crate::zoh::ZohObserver<T>,
+        state: &mut SlidingModeState<T>,
+        terms: &Terms<T>,
+        y: T,
+        u_applied: T,
+    ) -> Result<(), Fault> {
+        if !terms.is_finite() || !y.is_finite() {
+            return Err(Fault::Overflow);
+        }
+        if !u_applied.is_finite() {
+            return Err(Fault::NonFiniteInput);
+        }
+        let next = SlidingModeState {
+            xhat: zoh.step(&state.xhat, y, u_applied),
+            z: if self.surface.has_integral() {
+                state.z + zoh.period() * terms.e_hat
+            } else {
+                state.z
+            },
+        };
+        if next.is_finite() {
+            *state = next;
+            Ok(())
+        } else {
+            Err(Fault::Overflow)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
