@@ -33,5 +33,6 @@ pub mod runner;
 pub mod scenario;
 pub mod signal;
 pub mod simulate;
+pub mod study;
 
 pub use esosmc_core as core;

@@ -49,6 +49,19 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// Discretisation study: how each controller's discrete update converges to
+    /// its continuous-time law as Ts → 0, and the largest Ts at which it still
+    /// works, with forward Euler and with the exact zero-order hold.
+    Study {
+        /// The scenario file (TOML); its controllers are studied on its plant.
+        file: PathBuf,
+        /// Print the study document (JSON).
+        #[arg(long)]
+        json: bool,
+        /// Write DIR/study.json (the folder is replaced as a whole).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
 }
 
 /// A failure and its exit code: 2 for bad input, 1 for a failed run.
@@ -196,6 +209,51 @@ fn cmd_bode(
     Ok(())
 }
 
+fn cmd_study(file: PathBuf, json: bool, out: Option<PathBuf>) -> Result<(), Failure> {
+    let scenario = Scenario::from_file(&file).map_err(input_error)?;
+    let staged = out
+        .as_deref()
+        .map(StagedDir::new)
+        .transpose()
+        .map_err(input_error)?;
+    let doc = esosmc::study::study(&scenario).map_err(run_error)?;
+    let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
+    if let Some(staged) = staged {
+        staged
+            .write("study.json", format!("{text}\n").as_bytes())
+            .map_err(run_error)?;
+        staged.commit().map_err(run_error)?;
+    }
+    if json {
+        return emit(&format!("{text}\n"));
+    }
+    let mut lines = String::from("max |y_Ts - y_continuous| (rad) by sample period Ts:\n");
+    lines += &format!("{:<22} {:<14}", "controller", "discretisation");
+    for ts in esosmc::study::CONVERGENCE_PERIODS {
+        lines += &format!(" {:>10}", format!("{ts:e}"));
+    }
+    lines += "\n";
+    for c in &doc.convergence {
+        lines += &format!("{:<22} {:<14}", c.controller, c.discretisation);
+        for p in &c.points {
+            lines += &format!(" {:>10.3e}", p.max_deviation);
+        }
+        lines += "\n";
+    }
+    lines += "\nlargest working sample period:\n";
+    for l in &doc.stability {
+        let fmt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{:.3} ms", x * 1e3));
+        lines += &format!(
+            "{:<22} {:<14} works up to {}, fails from {}\n",
+            l.controller,
+            l.discretisation,
+            fmt(l.largest_stable_ts),
+            fmt(l.smallest_failing_ts)
+        );
+    }
+    emit(&lines)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -211,6 +269,7 @@ fn main() -> ExitCode {
             json,
             out,
         } => cmd_bode(file, omega, json, out),
+        Command::Study { file, json, out } => cmd_study(file, json, out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
