@@ -80,7 +80,7 @@ impl fmt::Display for Divergence {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let why = if self.value.is_finite() {
             format!(
-                "|{}| = {:e} exceeds the bound {:e}",
+                "|{}| = {:.6e} exceeds the bound {:e}",
                 self.state,
                 self.value.abs(),
                 self.bound
