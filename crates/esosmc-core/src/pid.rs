@@ -60,7 +60,7 @@ impl<T: Float> PidConfig<T> {
         let kd = non_negative(kd, "kd")?;
         let tf = positive(tf, "tf")?;
         let kt = non_negative(kt, "kt")?;
-        if u_min.is_nan() || u_max.is_nan() || !(u_min < u_max) {
+        if u_min.is_nan() || u_max.is_nan() || u_min >= u_max {
             return Err(ConfigError::NotPositive("u_max - u_min"));
         }
         Ok(PidConfig {
