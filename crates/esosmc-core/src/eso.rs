@@ -77,7 +77,8 @@ impl<T: Float> EsoGains<T> {
     /// ```
     ///
     /// `a` is the observer bandwidth in rad/s (`a` in Tables 1 and 5). Both `a`
-    /// and `εo` must be finite and positive, and the gains must not overflow.
+    /// and `εo` must be finite and positive, and the gains must neither overflow
+    /// nor underflow to zero.
     pub fn from_bandwidth(observer_bandwidth: T, eps_o: T) -> Result<Self, ConfigError> {
         let a = positive(observer_bandwidth, "observer_bandwidth")?;
         let eps_o = positive(eps_o, "eps_o")?;
@@ -88,12 +89,15 @@ impl<T: Float> EsoGains<T> {
             l3: a * a * a * eps_o,
             eps_o,
         };
-        if g.l1.is_finite() && g.l2.is_finite() && g.l3.is_finite() {
-            Ok(g)
-        } else {
+        if !(g.l1.is_finite() && g.l2.is_finite() && g.l3.is_finite()) {
             Err(ConfigError::NotFinite(
                 "observer gains (from observer_bandwidth)",
             ))
+        } else if g.l1 > T::zero() && g.l2 > T::zero() && g.l3 > T::zero() {
+            Ok(g)
+        } else {
+            // So small that a gain underflows to zero: no observer at all.
+            Err(ConfigError::NotPositive("observer_bandwidth"))
         }
     }
 
