@@ -1,6 +1,6 @@
-//! Replays the committed fuzz corpus (`fuzz/corpus/scenario/`, `fuzz/seeds/`), the bad
-//! corpus and the paper scenarios through the fuzzed function, on stable and
-//! without cargo-fuzz: any panic fails the test.
+//! Replays the committed fuzz corpus (`fuzz/corpus/scenario/`, `fuzz/seeds/`),
+//! the bad corpus and the shipped scenarios through the fuzzed function, on
+//! stable and without cargo-fuzz: any panic fails the test.
 
 #[path = "../fuzz/src/check.rs"]
 mod check;
@@ -36,7 +36,16 @@ fn fuzz_corpus_replays_without_panic() {
 }
 
 #[test]
-fn bad_and_paper_scenarios_replay_without_panic() {
+fn bad_and_shipped_scenarios_replay_without_panic() {
     assert!(replay("tests/bad") >= 30);
-    assert!(replay("scenarios/paper") >= 5);
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut shipped = 0;
+    for entry in std::fs::read_dir(root).expect("scenarios/") {
+        let path = entry.expect("entry").path();
+        if path.is_dir() {
+            let name = path.file_name().expect("a name").to_string_lossy();
+            shipped += replay(&format!("scenarios/{name}"));
+        }
+    }
+    assert!(shipped >= 5);
 }
