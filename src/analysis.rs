@@ -372,7 +372,8 @@ mod tests {
         };
         assert_eq!(near(-50.0, 1e-6), 1);
         assert_eq!(near(-5.0, 1e-6), 1);
-        assert_eq!(near(-15.0, 1e-3), 3);
+        // The triple pole splits numerically by ~1e-3 (a defective eigenvalue).
+        assert_eq!(near(-15.0, 1e-2), 3);
     }
 }
 

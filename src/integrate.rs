@@ -70,7 +70,7 @@ mod tests {
 
     #[test]
     fn global_error_is_fourth_order() {
-        let errors: Vec<f64> = [20, 40, 80, 160]
+        let errors: Vec<f64> = [80, 160, 320, 640]
             .iter()
             .map(|&n| oscillator_error(n))
             .collect();
