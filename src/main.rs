@@ -62,6 +62,18 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// Reproduce the paper end to end: run the five paper scenarios (embedded
+    /// in the binary), write every figure (PNG and SVG), report.md,
+    /// report.html and metrics.json to DIR (replaced as a whole).
+    Reproduce {
+        /// Output folder.
+        #[arg(long, value_name = "DIR", default_value = "results/paper")]
+        out: PathBuf,
+        /// Print `{"scenarios": [<metrics document of each scenario>]}` instead
+        /// of the summary.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// A failure and its exit code: 2 for bad input, 1 for a failed run.
@@ -254,6 +266,31 @@ fn cmd_study(file: PathBuf, json: bool, out: Option<PathBuf>) -> Result<(), Fail
     emit(&lines)
 }
 
+fn cmd_reproduce(out: PathBuf, json: bool) -> Result<(), Failure> {
+    use esosmc::reproduce::{self, Options, ReproduceError};
+    let scenarios = reproduce::paper_scenarios().map_err(run_error)?;
+    let opts = Options {
+        out: out.clone(),
+        ..Options::default()
+    };
+    let rep = reproduce::reproduce(scenarios, &opts).map_err(|e| match e {
+        ReproduceError::Output(m) => input_error(m),
+        ReproduceError::Failed(m) => run_error(m),
+    })?;
+    if json {
+        let doc = reproduce::json_document(&rep.runs);
+        let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
+        emit(&format!("{text}\n"))
+    } else {
+        emit(&format!(
+            "{}wrote {} files to {}\n",
+            reproduce::summary(&rep),
+            rep.files.len(),
+            out.display()
+        ))
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -270,6 +307,7 @@ fn main() -> ExitCode {
             out,
         } => cmd_bode(file, omega, json, out),
         Command::Study { file, json, out } => cmd_study(file, json, out),
+        Command::Reproduce { out, json } => cmd_reproduce(out, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
