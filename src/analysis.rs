@@ -415,7 +415,9 @@ pub fn sine_response(
     use crate::effects::Effects;
     use crate::plant::{Dynamics, Plant, SecondOrder};
     use crate::runner::{run, ChannelSample, Sink};
-    use crate::scenario::{ChannelParams, ControllerSpec, Mode, Scenario, SlidingModeParams};
+    use crate::scenario::{
+        ChannelParams, ControllerSpec, Integrator, Mode, Scenario, SlidingModeParams,
+    };
     use crate::signal::Signal;
     use esosmc_core::{EsoGains, SlidingModeConfig, Surface};
 
@@ -466,6 +468,7 @@ pub fn sine_response(
         step: dt,
         output_step: dt,
         mode: Mode::Continuous,
+        integrator: Integrator::Rk4,
         divergence_bound: f64::MAX,
         controllers: vec![ControllerSpec {
             name: "probe".into(),

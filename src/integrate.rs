@@ -5,6 +5,25 @@
 //! simulator controls exactly where steps land (output samples, switches of the
 //! signals), which general-purpose ODE crates hide behind their own stepping.
 
+/// The right-hand side of `x' = f(t, x)` on a fixed-size state: `eval(t, x,
+/// dx)` writes the derivative into `dx`.
+///
+/// Every closure `FnMut(f64, &[f64; N], &mut [f64; N])` is one. A type of its
+/// own whose `eval` is `#[inline(always)]` is inlined into each stage of the
+/// step functions ([`rk4_step`], [`crate::adaptive::Dopri5::step`]), which a
+/// closure with a large body may not be.
+pub trait Rhs<const N: usize> {
+    /// Writes `f(t, x)` into `dx`.
+    fn eval(&mut self, t: f64, x: &[f64; N], dx: &mut [f64; N]);
+}
+
+impl<const N: usize, F: FnMut(f64, &[f64; N], &mut [f64; N])> Rhs<N> for F {
+    #[inline(always)]
+    fn eval(&mut self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
+        self(t, x, dx)
+    }
+}
+
 /// One RK4 step of `x' = f(t, x)` from `t` to `t + dt`, in place:
 ///
 /// ```text
@@ -15,31 +34,29 @@
 /// x ← x + dt/6 (k1 + 2 k2 + 2 k3 + k4)
 /// ```
 ///
-/// `f(t, x, dx)` writes the derivative into `dx`. Uses only the stack.
-#[inline]
-pub fn rk4_step<const N: usize, F>(f: &mut F, t: f64, dt: f64, x: &mut [f64; N])
-where
-    F: FnMut(f64, &[f64; N], &mut [f64; N]),
-{
+/// `f(t, x, dx)` writes the derivative into `dx` (see [`Rhs`]). Uses only the
+/// stack.
+#[inline(always)]
+pub fn rk4_step<const N: usize, F: Rhs<N>>(f: &mut F, t: f64, dt: f64, x: &mut [f64; N]) {
     let mut k1 = [0.0; N];
     let mut k2 = [0.0; N];
     let mut k3 = [0.0; N];
     let mut k4 = [0.0; N];
     let mut tmp = [0.0; N];
     let h2 = 0.5 * dt;
-    f(t, x, &mut k1);
+    f.eval(t, x, &mut k1);
     for i in 0..N {
         tmp[i] = x[i] + h2 * k1[i];
     }
-    f(t + h2, &tmp, &mut k2);
+    f.eval(t + h2, &tmp, &mut k2);
     for i in 0..N {
         tmp[i] = x[i] + h2 * k2[i];
     }
-    f(t + h2, &tmp, &mut k3);
+    f.eval(t + h2, &tmp, &mut k3);
     for i in 0..N {
         tmp[i] = x[i] + dt * k3[i];
     }
-    f(t + dt, &tmp, &mut k4);
+    f.eval(t + dt, &tmp, &mut k4);
     let h6 = dt / 6.0;
     for i in 0..N {
         x[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);

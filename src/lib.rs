@@ -20,6 +20,7 @@
 //! * [`simulate`]: runs every controller of a scenario.
 #![deny(missing_docs)]
 
+pub mod adaptive;
 pub mod analysis;
 pub mod bode;
 pub mod controller;

@@ -3,9 +3,10 @@
 //! Two modes (see [`Mode`]):
 //!
 //! * **continuous**, the reproduction: the controller states (observer and
-//!   integral) are integrated together with the plant by RK4, the control input
-//!   being an algebraic function of the combined state at every stage, as in the
-//!   paper's Simulink model;
+//!   integral) are integrated together with the plant by RK4 (or adaptive
+//!   Dormand–Prince 5(4), `simulation.integrator`), the control input being an
+//!   algebraic function of the combined state at every stage, as in the paper's
+//!   Simulink model;
 //! * **sampled**: the controller's discrete `update` runs every `Ts` on the
 //!   measured position, its output is held (zero-order hold), and the plant alone
 //!   is integrated between samples.
@@ -21,6 +22,8 @@ use crate::scenario::{ControllerSpec, Mode, Scenario};
 use crate::signal::Signal;
 use esosmc_core::Terms;
 use std::fmt;
+
+mod continuous;
 
 /// Most channels a plant has.
 pub const MAX_CHANNELS: usize = 2;
@@ -78,7 +81,13 @@ pub struct Divergence {
 
 impl fmt::Display for Divergence {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let why = if self.value.is_finite() {
+        let why = if self.value.is_finite() && self.value.abs() <= self.bound {
+            // An adaptive step size that fell below the time resolution.
+            format!(
+                "{} = {:e} fell below the minimum {:e}",
+                self.state, self.value, self.bound
+            )
+        } else if self.value.is_finite() {
             format!(
                 "|{}| = {:.6e} exceeds the bound {:e}",
                 self.state,
@@ -165,28 +174,6 @@ impl<'a> Loop<'a> {
         acc
     }
 
-    /// Continuous mode: terms from the combined state, then the derivative.
-    #[inline]
-    fn evaluate(&self, t: f64, x: &[f64; MAX_STATE], dx: &mut [f64; MAX_STATE]) -> Evaluation {
-        let n = self.n;
-        let mut terms = [Terms::default(); MAX_CHANNELS];
-        let mut u = [0.0; MAX_CHANNELS];
-        for ch in 0..n {
-            let r = self.scenario.references[ch].reference(t);
-            terms[ch] = self.law(ch).output(&x[self.ctrl_range(ch)], x[ch], &r);
-            u[ch] = self.scenario.effects.saturate(ch, terms[ch].u);
-        }
-        let acc = self.plant_acc(t, x, &u);
-        for ch in 0..n {
-            dx[ch] = x[n + ch];
-            dx[n + ch] = acc[ch];
-            let range = self.ctrl_range(ch);
-            let (state, deriv) = (&x[range.clone()], &mut dx[range]);
-            self.law(ch).derivative(state, &terms[ch], u[ch], deriv);
-        }
-        Evaluation { terms, u, acc }
-    }
-
     fn samples(
         &self,
         t: f64,
@@ -238,6 +225,20 @@ impl<'a> Loop<'a> {
     }
 }
 
+/// Work counters of one run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RunStats {
+    /// Accepted integration steps.
+    pub steps: u64,
+    /// Rejected step attempts (adaptive integration only).
+    pub rejected: u64,
+    /// Evaluations of the loop's derivative by the integrator (output samples
+    /// not included).
+    pub evaluations: u64,
+    /// Output samples.
+    pub samples: u64,
+}
+
 /// Runs controller `controller` of `scenario`, feeding every output sample to
 /// `sink`. Stops with a [`Divergence`] as soon as a state is non-finite or
 /// exceeds `scenario.divergence_bound`.
@@ -246,6 +247,15 @@ pub fn run<S: Sink>(
     controller: usize,
     sink: &mut S,
 ) -> Result<(), Divergence> {
+    run_counted(scenario, controller, sink).map(|_| ())
+}
+
+/// [`run`], returning the work done.
+pub fn run_counted<S: Sink>(
+    scenario: &Scenario,
+    controller: usize,
+    sink: &mut S,
+) -> Result<RunStats, Divergence> {
     let spec = &scenario.controllers[controller];
     let lp = Loop::new(scenario, spec);
     let n = lp.n;
@@ -255,25 +265,9 @@ pub fn run<S: Sink>(
     let dt = scenario.step;
     let steps = scenario.steps();
     let per_output = scenario.steps_per_output();
-    let mut scratch = [0.0; MAX_STATE];
     match scenario.mode {
         Mode::Continuous => {
-            let mut f = |t: f64, x: &[f64; MAX_STATE], dx: &mut [f64; MAX_STATE]| {
-                lp.evaluate(t, x, dx);
-            };
-            for step in 0..=steps {
-                let t = step as f64 * dt;
-                if step % per_output == 0 {
-                    let ev = lp.evaluate(t, &x, &mut scratch);
-                    let s = lp.samples(t, &x, &ev);
-                    sink.sample(t, &s[..n]);
-                }
-                if step == steps {
-                    break;
-                }
-                rk4_step(&mut f, t, dt, &mut x);
-                lp.check((step + 1) as f64 * dt, &x, &spec.name)?;
-            }
+            return continuous::run(scenario, &spec.channels, &lp, &spec.name, sink);
         }
         Mode::Sampled { period, .. } => {
             let per_control = scenario.steps_per_control(period);
@@ -333,5 +327,10 @@ pub fn run<S: Sink>(
             }
         }
     }
-    Ok(())
+    Ok(RunStats {
+        steps: steps as u64,
+        rejected: 0,
+        evaluations: 4 * steps as u64,
+        samples: scenario.output_samples() as u64,
+    })
 }

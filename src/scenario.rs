@@ -32,6 +32,7 @@
 //! | `controller.channel.c1`, `c2` | 1/s, 1/s² |
 //! | `simulation.divergence_bound` | the states' own units |
 
+use crate::adaptive::Tolerances;
 use crate::controller::{ChannelLaw, ControllerKind, Discretisation};
 use crate::effects::{Effects, MAX_DELAY_SAMPLES};
 use crate::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
@@ -62,6 +63,23 @@ pub enum Mode {
         discretisation: Discretisation,
     },
 }
+
+/// How continuous mode integrates the loop (`simulation.integrator`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Integrator {
+    /// Fixed-step classical RK4 at `step_s` (the default).
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4) with these tolerances; `step_s` is the
+    /// first trial step.
+    Dopri5(Tolerances),
+}
+
+/// Default relative tolerance of `integrator = "dopri5"`.
+pub const DEFAULT_RTOL: f64 = 1e-6;
+/// Default absolute tolerance of `integrator = "dopri5"`.
+pub const DEFAULT_ATOL: f64 = 1e-9;
+/// The smallest relative tolerance accepted (a few units of round-off).
+pub const MIN_RTOL: f64 = 1e-14;
 
 /// The parameters of one channel of a controller, as given (for reports).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -172,6 +190,8 @@ pub struct Scenario {
     pub output_step: f64,
     /// Controller mode.
     pub mode: Mode,
+    /// Integrator of continuous mode.
+    pub integrator: Integrator,
     /// A state whose magnitude exceeds this stops the run as diverged.
     pub divergence_bound: f64,
     /// Controllers to compare, run one after the other on the same plant.
@@ -300,8 +320,8 @@ fn parse_error(
     } else if message.contains("number too large to fit")
         || message.contains("number too small to fit")
     {
-        message = "integer out of range (beyond the 64-bit integers of TOML; a number \
-                   must lie within ±2^53 to be exact); write it as a float, e.g. 1e20"
+        message = "integer out of range (scenario integers must lie within ±2^53); \
+                   write it as a float, e.g. 1e20"
             .to_string();
     }
     // serde's data-model words, in TOML's.
@@ -310,9 +330,6 @@ fn parse_error(
         ("invalid type: sequence", "invalid type: array"),
         ("expected a sequence", "expected an array"),
         ("expected a map", "expected a table"),
-        ("expected u64", "expected a non-negative integer"),
-        ("expected u32", "expected a non-negative integer"),
-        ("expected usize", "expected a non-negative integer"),
     ] {
         message = message.replace(from, to);
     }
@@ -638,6 +655,9 @@ struct RawSimulation {
     sample_period_s: Option<SNum>,
     discretisation: Option<Spanned<String>>,
     divergence_bound: Option<SNum>,
+    integrator: Option<Spanned<String>>,
+    rtol: Option<SNum>,
+    atol: Option<SNum>,
 }
 
 #[derive(Deserialize)]
@@ -1604,6 +1624,49 @@ impl RawScenario {
             None => 1e6,
             Some(b) => cx.positive(b, "simulation.divergence_bound")?,
         };
+        let integrator = match sim
+            .integrator
+            .as_ref()
+            .map(|i| (i.get_ref().as_str(), i.span()))
+        {
+            None | Some(("rk4", _)) => {
+                forbidden(cx, &sim.rtol, "simulation.rtol", "integrator rk4")?;
+                forbidden(cx, &sim.atol, "simulation.atol", "integrator rk4")?;
+                Integrator::Rk4
+            }
+            Some(("dopri5", span)) => {
+                if mode != Mode::Continuous {
+                    return Err(cx.err(
+                        span,
+                        "simulation.integrator",
+                        "dopri5 integrates continuous mode only (sampled mode steps the \
+                         plant with RK4 between samples)",
+                    ));
+                }
+                let rtol = match &sim.rtol {
+                    None => DEFAULT_RTOL,
+                    Some(r) => {
+                        let v = cx.positive(r, "simulation.rtol")?;
+                        if !(MIN_RTOL..1.0).contains(&v) {
+                            return Err(cx.err(
+                                r.span(),
+                                "simulation.rtol",
+                                format!("must lie in [{MIN_RTOL:e}, 1), found {v}"),
+                            ));
+                        }
+                        v
+                    }
+                };
+                let atol = match &sim.atol {
+                    None => DEFAULT_ATOL,
+                    Some(a) => cx.positive(a, "simulation.atol")?,
+                };
+                Integrator::Dopri5(Tolerances { rtol, atol })
+            }
+            Some((_, span)) => {
+                return Err(cx.err(span, "simulation.integrator", "expected `rk4` or `dopri5`"));
+            }
+        };
 
         // Initial state.
         let (initial_position, initial_velocity) = match &self.initial {
@@ -1690,6 +1753,7 @@ impl RawScenario {
             step,
             output_step,
             mode,
+            integrator,
             divergence_bound,
             effects: match &self.effects {
                 None => Effects::default(),

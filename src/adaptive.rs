@@ -1,0 +1,439 @@
+//! Adaptive Dormand–Prince 5(4) integration with error control and dense output.
+//!
+//! Written here rather than taken from a crate, for the same reasons as
+//! [`crate::integrate`]: the method is a page of coefficients; the closed loop
+//! needs it on fixed-size stack arrays with no allocation in a step; and the
+//! simulator must decide exactly where steps end — on every known discontinuity
+//! of the signals, where the derivative is re-evaluated from the right — and
+//! sample the solution at exact output times, which general-purpose ODE crates
+//! hide behind their own stepping.
+//!
+//! The method (Dormand & Prince 1980; coefficients and step-size control as in
+//! Hairer, Nørsett & Wanner, *Solving ODEs I*, code DOPRI5):
+//!
+//! * seven stages, the last evaluated at the new point and reused as the first
+//!   stage of the next step (FSAL: six evaluations per accepted step);
+//! * the fifth-order solution is propagated; the embedded fourth-order one gives
+//!   the local error estimate `err = ‖(x5 - x4) / sc‖_rms` with
+//!   `sc_i = atol + rtol · max(|x_i|, |x_new,i|)`; a step is accepted when
+//!   `err ≤ 1`;
+//! * the next step is `h_new = h / fac` with the PI controller
+//!   `fac = clamp(err^0.17 / err_prev^0.04 / 0.9, 1/10, 5)`, never growing right
+//!   after a rejection; a rejected step is retried with `h · max(0.2, 0.9 /
+//!   err^0.17)`;
+//! * the fourth-order continuous extension (dense output) gives the solution
+//!   anywhere inside the last step from five coefficient vectors.
+//!
+//! Kinks of the right-hand side (the saturations of the control law) need no
+//! special treatment: the error estimate shrinks the steps that cross them.
+//! Jumps in time (a step signal, the switch of a piecewise disturbance) are the
+//! caller's: end a step on the jump with [`Dopri5::step`]'s `t_stop`, evaluating
+//! the right-hand side there from the left, then call [`Dopri5::restart`].
+
+use crate::integrate::Rhs;
+
+/// Error tolerances: a step is accepted when every component's local error is
+/// about `atol + rtol |x_i|` or less (in the RMS sense).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tolerances {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+}
+
+/// Work counters of an integration.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    /// Accepted steps.
+    pub accepted: u64,
+    /// Rejected step attempts.
+    pub rejected: u64,
+    /// Right-hand-side evaluations.
+    pub evaluations: u64,
+}
+
+/// Why a step could not be taken.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepError<const N: usize> {
+    /// A trial step produced a non-finite state or error: `x` is that state at
+    /// time `t`, for the caller to name the offending component.
+    NonFinite {
+        /// End time of the trial step.
+        t: f64,
+        /// The trial state.
+        x: [f64; N],
+    },
+    /// The step size needed fell below what the time resolution allows.
+    StepSizeUnderflow {
+        /// Time reached.
+        t: f64,
+        /// The step size that was too small.
+        h: f64,
+    },
+}
+
+// Dormand–Prince 5(4) tableau.
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+// x5 - x4 per unit step.
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+// Dense output (Shampine's continuous extension, as in DOPRI5's CONTD5).
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+// Step-size control (DOPRI5 defaults).
+const SAFETY: f64 = 0.9;
+const BETA: f64 = 0.04;
+const EXPO1: f64 = 0.2 - BETA * 0.75;
+/// Largest growth of the step from one step to the next.
+const GROW_MAX: f64 = 10.0;
+/// Smallest ratio of a new step to the previous one.
+const SHRINK_MAX: f64 = 0.2;
+
+/// A Dormand–Prince 5(4) integration of `x' = f(t, x)` in progress, on a
+/// fixed-size state: the current point, the next trial step, and the dense
+/// output of the last accepted step. Uses only its own fields (no heap).
+#[derive(Clone, Debug)]
+pub struct Dopri5<const N: usize> {
+    tol: Tolerances,
+    t: f64,
+    x: [f64; N],
+    /// `f(t, x)`, the first stage of the next step (FSAL).
+    f0: [f64; N],
+    h: f64,
+    err_prev: f64,
+    /// Start and length of the last accepted step, for dense output.
+    t_prev: f64,
+    h_prev: f64,
+    /// Dense-output coefficients of the last accepted step.
+    rcont: [[f64; N]; 5],
+    stats: Stats,
+}
+
+impl<const N: usize> Dopri5<N> {
+    /// Starts at `(t0, x0)` with a first trial step `h0 > 0` (the controller
+    /// adapts it from the first step on). Evaluates `f` once.
+    pub fn new<F>(f: &mut F, t0: f64, x0: [f64; N], tol: Tolerances, h0: f64) -> Self
+    where
+        F: Rhs<N>,
+    {
+        let mut f0 = [0.0; N];
+        f.eval(t0, &x0, &mut f0);
+        Dopri5 {
+            tol,
+            t: t0,
+            x: x0,
+            f0,
+            h: h0,
+            err_prev: 1e-4,
+            t_prev: t0,
+            h_prev: 0.0,
+            rcont: [x0, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
+            stats: Stats {
+                evaluations: 1,
+                ..Stats::default()
+            },
+        }
+    }
+
+    /// The current time.
+    #[inline]
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// The current state.
+    #[inline]
+    pub fn x(&self) -> &[f64; N] {
+        &self.x
+    }
+
+    /// The work done so far.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// Re-evaluates the first stage `f(t, x)` at the current point: call it
+    /// after a step that ended on a jump of the right-hand side in time, so that
+    /// the next step starts from the right-hand value.
+    pub fn restart<F>(&mut self, f: &mut F)
+    where
+        F: Rhs<N>,
+    {
+        f.eval(self.t, &self.x, &mut self.f0);
+        self.stats.evaluations += 1;
+    }
+
+    /// Takes one accepted step, retrying with smaller steps until the error
+    /// estimate passes, without passing `t_stop`: a step that would reach within
+    /// 1% of a step of `t_stop` is stretched or shortened to end exactly on it
+    /// (and its last two stages are evaluated at time `t_stop` itself). The
+    /// dense output then covers the step just taken.
+    pub fn step<F>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>>
+    where
+        F: Rhs<N>,
+    {
+        let (t, x) = (self.t, self.x);
+        let k1 = self.f0;
+        let mut rejected = false;
+        loop {
+            let mut h = self.h;
+            let last = t + 1.01 * h >= t_stop;
+            if last {
+                h = t_stop - t;
+            }
+            // Also catches h = 0 and NaN.
+            if h.is_nan() || h <= (10.0 * f64::EPSILON * t.abs()).max(f64::MIN_POSITIVE) {
+                return Err(StepError::StepSizeUnderflow { t, h });
+            }
+            let t_new = if last { t_stop } else { t + h };
+
+            let mut y = [0.0; N];
+            let (mut k2, mut k3, mut k4, mut k5, mut k6, mut k7) =
+                ([0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N]);
+            for i in 0..N {
+                y[i] = x[i] + h * (A21 * k1[i]);
+            }
+            f.eval(t + C2 * h, &y, &mut k2);
+            for i in 0..N {
+                y[i] = x[i] + h * (A31 * k1[i] + A32 * k2[i]);
+            }
+            f.eval(t + C3 * h, &y, &mut k3);
+            for i in 0..N {
+                y[i] = x[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+            }
+            f.eval(t + C4 * h, &y, &mut k4);
+            for i in 0..N {
+                y[i] = x[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+            }
+            f.eval(t + C5 * h, &y, &mut k5);
+            for i in 0..N {
+                y[i] = x[i]
+                    + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            }
+            f.eval(t_new, &y, &mut k6);
+            let mut x_new = [0.0; N];
+            for i in 0..N {
+                x_new[i] = x[i]
+                    + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            }
+            f.eval(t_new, &x_new, &mut k7);
+            self.stats.evaluations += 6;
+
+            let mut sum = 0.0;
+            for i in 0..N {
+                let e = h
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+                let sc = self.tol.atol + self.tol.rtol * x[i].abs().max(x_new[i].abs());
+                sum += (e / sc) * (e / sc);
+            }
+            let err = (sum / N as f64).sqrt();
+            if !err.is_finite() {
+                return Err(StepError::NonFinite { t: t_new, x: x_new });
+            }
+
+            let fac11 = err.powf(EXPO1);
+            if err <= 1.0 {
+                let fac = (fac11 / self.err_prev.powf(BETA) / SAFETY)
+                    .clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MAX);
+                let mut h_next = h / fac;
+                if rejected {
+                    h_next = h_next.min(h);
+                }
+                self.err_prev = err.max(1e-4);
+                for i in 0..N {
+                    let dx = x_new[i] - x[i];
+                    let b = h * k1[i] - dx;
+                    self.rcont[0][i] = x[i];
+                    self.rcont[1][i] = dx;
+                    self.rcont[2][i] = b;
+                    self.rcont[3][i] = dx - h * k7[i] - b;
+                    self.rcont[4][i] = h
+                        * (D1 * k1[i]
+                            + D3 * k3[i]
+                            + D4 * k4[i]
+                            + D5 * k5[i]
+                            + D6 * k6[i]
+                            + D7 * k7[i]);
+                }
+                self.t_prev = t;
+                self.h_prev = h;
+                self.t = t_new;
+                self.x = x_new;
+                self.f0 = k7;
+                // A step stretched or cut to land on `t_stop` says little about
+                // the next one: keep the controller's proposal for the full step.
+                self.h = if last { h_next.max(self.h) } else { h_next };
+                self.stats.accepted += 1;
+                return Ok(());
+            }
+            self.h = h * (SAFETY / fac11).max(SHRINK_MAX);
+            rejected = true;
+            self.stats.rejected += 1;
+        }
+    }
+
+    /// The solution at `t` inside the last accepted step (`t_prev ≤ t ≤ t`), by
+    /// the fourth-order dense output; exactly the step's end state at its end.
+    #[inline]
+    pub fn dense(&self, t: f64) -> [f64; N] {
+        if t == self.t {
+            return self.x;
+        }
+        let theta = (t - self.t_prev) / self.h_prev;
+        let theta1 = 1.0 - theta;
+        let r = &self.rcont;
+        let mut out = [0.0; N];
+        for i in 0..N {
+            out[i] = r[0][i]
+                + theta * (r[1][i] + theta1 * (r[2][i] + theta * (r[3][i] + theta1 * r[4][i])));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn oscillator(_t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
+        let (w, z) = (3.0_f64, 0.2_f64);
+        dx[0] = x[1];
+        dx[1] = -2.0 * z * w * x[1] - w * w * x[0];
+    }
+
+    fn exact(t: f64) -> f64 {
+        let (w, z) = (3.0_f64, 0.2_f64);
+        let wd = w * (1.0 - z * z).sqrt();
+        (-z * w * t).exp() * ((wd * t).cos() + z * w / wd * (wd * t).sin())
+    }
+
+    fn solve(rtol: f64) -> (f64, Stats) {
+        let tol = Tolerances {
+            rtol,
+            atol: rtol * 1e-3,
+        };
+        let mut f = oscillator;
+        let mut s = Dopri5::new(&mut f, 0.0, [1.0, 0.0], tol, 1e-3);
+        while s.t() < 2.0 {
+            s.step(&mut f, 2.0).unwrap();
+        }
+        assert_eq!(s.t(), 2.0, "lands exactly on t_stop");
+        ((s.x()[0] - exact(2.0)).abs(), s.stats())
+    }
+
+    #[test]
+    fn error_follows_the_tolerance() {
+        let mut prev = f64::INFINITY;
+        for rtol in [1e-4, 1e-6, 1e-8, 1e-10] {
+            let (err, stats) = solve(rtol);
+            assert!(err < 50.0 * rtol, "rtol {rtol}: error {err}");
+            assert!(err < prev);
+            prev = err;
+            // FSAL: one evaluation to start, six per attempted step.
+            assert_eq!(
+                stats.evaluations,
+                1 + 6 * (stats.accepted + stats.rejected),
+                "{stats:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn dense_output_is_accurate_inside_steps() {
+        let tol = Tolerances {
+            rtol: 1e-10,
+            atol: 1e-13,
+        };
+        let mut f = oscillator;
+        let mut s = Dopri5::new(&mut f, 0.0, [1.0, 0.0], tol, 1e-3);
+        let mut worst = 0.0_f64;
+        while s.t() < 2.0 {
+            let t0 = s.t();
+            s.step(&mut f, 2.0).unwrap();
+            for j in 1..10 {
+                let t = t0 + (s.t() - t0) * j as f64 / 10.0;
+                worst = worst.max((s.dense(t)[0] - exact(t)).abs());
+            }
+            assert_eq!(s.dense(s.t()), *s.x());
+        }
+        assert!(worst < 1e-8, "dense output error {worst}");
+    }
+
+    #[test]
+    fn a_jump_in_time_is_integrated_exactly_when_stepped_on() {
+        // x' = 1 for t < 1, x' = -2 from t = 1 on: x(3) = 1 - 4 = -3.
+        let mut f = |t: f64, _x: &[f64; 1], dx: &mut [f64; 1]| {
+            dx[0] = if t < 1.0 { 1.0 } else { -2.0 };
+        };
+        let tol = Tolerances {
+            rtol: 1e-8,
+            atol: 1e-10,
+        };
+        let mut s = Dopri5::new(&mut f, 0.0, [0.0], tol, 0.1);
+        // Up to the jump, evaluating from the left at t = 1.
+        let mut left = |t: f64, x: &[f64; 1], dx: &mut [f64; 1]| f(t.min(1.0 - 1e-15), x, dx);
+        while s.t() < 1.0 {
+            s.step(&mut left, 1.0).unwrap();
+        }
+        s.restart(&mut f);
+        while s.t() < 3.0 {
+            s.step(&mut f, 3.0).unwrap();
+        }
+        assert!((s.x()[0] + 3.0).abs() < 1e-13, "{}", s.x()[0]);
+        // Piecewise-constant slopes are integrated exactly: no rejection needed.
+        assert_eq!(s.stats().rejected, 0);
+    }
+
+    #[test]
+    fn a_blow_up_is_reported_with_its_state() {
+        // x' = x² from x(0) = 1 blows up at t = 1.
+        let mut f = |_t: f64, x: &[f64; 1], dx: &mut [f64; 1]| dx[0] = x[0] * x[0];
+        let tol = Tolerances {
+            rtol: 1e-6,
+            atol: 1e-9,
+        };
+        let mut s = Dopri5::new(&mut f, 0.0, [1.0], tol, 0.1);
+        let e = loop {
+            if let Err(e) = s.step(&mut f, 2.0) {
+                break e;
+            }
+        };
+        match e {
+            StepError::StepSizeUnderflow { t, .. } => assert!((t - 1.0).abs() < 1e-3),
+            StepError::NonFinite { t, .. } => assert!(t > 0.99),
+        }
+    }
+}

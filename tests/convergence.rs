@@ -1,0 +1,248 @@
+//! The adaptive Dormand–Prince integrator against fixed-step RK4: its metrics
+//! converge to RK4's as the tolerance tightens; it samples at the exact output
+//! times and lands on the jumps of the signals; and its streamed metrics equal
+//! the recorded run's, bit for bit, on one thread or many.
+
+use esosmc::adaptive::Tolerances;
+use esosmc::scenario::{Integrator, Scenario};
+use esosmc::simulate::{run_all, run_controller, ControllerResult, Keep};
+use std::path::Path;
+
+fn paper(file: &str) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/paper")
+        .join(file);
+    Scenario::from_file(&path).unwrap()
+}
+
+/// `s` integrated by Dormand–Prince at `rtol`, `atol = rtol · 1e-3`.
+fn with_dopri5(s: &Scenario, rtol: f64) -> Scenario {
+    let mut out = s.clone();
+    out.integrator = Integrator::Dopri5(Tolerances {
+        rtol,
+        atol: rtol * 1e-3,
+    });
+    out
+}
+
+/// Mean |e| (degrees) of every channel of every controller.
+fn means(results: &[ControllerResult]) -> Vec<f64> {
+    results
+        .iter()
+        .flat_map(|r| r.metrics.iter().map(|m| m.mean_abs_error_deg))
+        .collect()
+}
+
+fn max_relative_difference(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| ((x - y) / y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn dopri5_converges_to_rk4_as_the_tolerance_tightens() {
+    for file in ["case1.toml", "case4.toml", "manipulator.toml"] {
+        let s = paper(file);
+        assert_eq!(s.integrator, Integrator::Rk4);
+        let rk4 = means(&run_all(&s, Keep::MetricsOnly).unwrap());
+        let diffs: Vec<f64> = [1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
+            .into_iter()
+            .map(|rtol| {
+                let r = run_all(&with_dopri5(&s, rtol), Keep::MetricsOnly).unwrap();
+                max_relative_difference(&means(&r), &rk4)
+            })
+            .collect();
+        // Shrinking (allowing a little noise once RK4's own error, ~1e-11, is
+        // reached), and below 1e-8 at the tight end.
+        for w in diffs.windows(2) {
+            assert!(w[1] < w[0] * 3.0 + 1e-10, "{file}: {diffs:?}");
+        }
+        assert!(diffs[4] < diffs[0] * 1e-3, "{file}: {diffs:?}");
+        assert!(diffs[3] < 1e-8 && diffs[4] < 1e-8, "{file}: {diffs:?}");
+    }
+}
+
+/// A scenario whose reference steps at `jump_s` (not a sample time, not a
+/// step boundary of the RK4 grid).
+fn step_scenario(jump_s: f64, integrator: &str) -> Scenario {
+    step_scenario_at(jump_s, 1e-5, integrator)
+}
+
+fn step_scenario_at(jump_s: f64, step_s: f64, integrator: &str) -> Scenario {
+    let text = format!(
+        r#"name = "step"
+[simulation]
+duration_s = 2.0
+step_s = {step_s:e}
+output_step_s = 1e-3
+{integrator}
+[plant]
+kind = "second-order"
+input_gain = 1.0
+dynamics = {{ kind = "velocity-cos", gain = 5.0 }}
+[[reference]]
+kind = "step"
+time_s = {jump_s:?}
+before = 0.0
+after = 0.5
+[[disturbance]]
+kind = "piecewise"
+breaks_s = [0.7]
+pieces = [
+  {{ kind = "sine", amplitude = 10.0, omega_rad_s = 9.0 }},
+  {{ kind = "sine", amplitude = 10.0, omega_rad_s = 24.0 }},
+]
+[[controller]]
+name = "pidsmc"
+kind = "eso-pidsmc"
+[[controller.channel]]
+b0 = 1.0
+observer_bandwidth = 15.0
+eps_o = 1.0
+k = 50.0
+eps_c = 1.0
+c1 = 5.0
+c2 = 2.5
+"#
+    );
+    Scenario::from_toml(&text, "step").unwrap()
+}
+
+#[test]
+fn both_integrators_land_on_jumps_between_samples() {
+    // The step at 0.312345 s falls inside an RK4 step (split there) and between
+    // output samples (Dormand–Prince ends a step on it); the disturbance
+    // switches at 0.7 s, on a sample.
+    let rk4 = run_controller(&step_scenario(0.312345, ""), 0, Keep::TimeSeries).unwrap();
+    let dp = run_controller(
+        &step_scenario(
+            0.312345,
+            "integrator = \"dopri5\"\nrtol = 1e-12\natol = 1e-15",
+        ),
+        0,
+        Keep::TimeSeries,
+    )
+    .unwrap();
+    let (a, b) = (&rk4.metrics[0], &dp.metrics[0]);
+    for (x, y) in [
+        (a.mean_abs_error_deg, b.mean_abs_error_deg),
+        (a.iae, b.iae),
+        (a.control_energy, b.control_energy),
+    ] {
+        assert!(((x - y) / x).abs() < 1e-9, "{x} vs {y}");
+    }
+    // Without the split, RK4 would see the jump in one stage of one step: an
+    // error of first order in the step. With it, the error is RK4's own.
+    let coarse = run_controller(&step_scenario_at(0.312345, 1e-4, ""), 0, Keep::MetricsOnly)
+        .unwrap()
+        .metrics[0]
+        .mean_abs_error_deg;
+    assert!(((coarse - b.mean_abs_error_deg) / coarse).abs() < 1e-7);
+    // Samples at the times of the RK4 grid, t_k = (100 k) · 1e-5.
+    let (ra, rb) = (rk4.recording.unwrap(), dp.recording.unwrap());
+    assert_eq!(rb.times.len(), 2001);
+    assert!(ra.times == rb.times, "sample times differ");
+    assert!(rb
+        .times
+        .iter()
+        .enumerate()
+        .all(|(k, &t)| t == (100 * k) as f64 * 1e-5));
+    // The reference sample right after the jump is the right-hand value.
+    assert_eq!(rb.channels[0][313].r, 0.5);
+    assert_eq!(rb.channels[0][312].r, 0.0);
+}
+
+#[test]
+fn dopri5_metrics_are_the_same_streamed_recorded_and_on_one_thread() {
+    let s = with_dopri5(&paper("case4.toml"), 1e-8);
+    let recorded = run_all(&s, Keep::TimeSeries).unwrap();
+    let streamed = run_all(&s, Keep::MetricsOnly).unwrap();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| run_all(&s, Keep::MetricsOnly).unwrap());
+    for ((r, m), o) in recorded.iter().zip(&streamed).zip(&one) {
+        assert!(r.recording.is_some() && m.recording.is_none());
+        // Bit for bit: PartialEq on f64 fields, and the JSON text.
+        assert_eq!(r.metrics, m.metrics);
+        assert_eq!(r.metrics, o.metrics);
+        assert_eq!(
+            serde_json::to_string(&r.metrics).unwrap(),
+            serde_json::to_string(&o.metrics).unwrap()
+        );
+    }
+}
+
+/// A second-order scenario with extra `[simulation]` lines.
+fn with_simulation(lines: &str) -> Result<Scenario, String> {
+    let text = format!(
+        r#"name = "keys"
+[simulation]
+duration_s = 1.0
+step_s = 1e-3
+output_step_s = 1e-3
+{lines}
+[plant]
+kind = "second-order"
+input_gain = 1.0
+[[reference]]
+kind = "constant"
+value = 1.0
+[[controller]]
+name = "c"
+kind = "eso-smc"
+[[controller.channel]]
+b0 = 1.0
+observer_bandwidth = 15.0
+eps_o = 1.0
+k = 50.0
+eps_c = 1.0
+c1 = 5.0
+"#
+    );
+    Scenario::from_toml(&text, "keys.toml").map_err(|e| e.to_string())
+}
+
+#[test]
+fn integrator_keys() {
+    assert_eq!(with_simulation("").unwrap().integrator, Integrator::Rk4);
+    assert_eq!(
+        with_simulation("integrator = \"rk4\"").unwrap().integrator,
+        Integrator::Rk4
+    );
+    assert_eq!(
+        with_simulation("integrator = \"dopri5\"")
+            .unwrap()
+            .integrator,
+        Integrator::Dopri5(Tolerances {
+            rtol: esosmc::scenario::DEFAULT_RTOL,
+            atol: esosmc::scenario::DEFAULT_ATOL,
+        })
+    );
+    assert_eq!(
+        with_simulation("integrator = \"dopri5\"\nrtol = 1e-9\natol = 1e-12")
+            .unwrap()
+            .integrator,
+        Integrator::Dopri5(Tolerances {
+            rtol: 1e-9,
+            atol: 1e-12
+        })
+    );
+    for (lines, key) in [
+        ("integrator = \"euler\"", "simulation.integrator"),
+        ("rtol = 1e-6", "simulation.rtol"),
+        ("integrator = \"rk4\"\natol = 1e-6", "simulation.atol"),
+        ("integrator = \"dopri5\"\nrtol = 1e-16", "simulation.rtol"),
+        ("integrator = \"dopri5\"\nrtol = 1.0", "simulation.rtol"),
+        ("integrator = \"dopri5\"\natol = 0.0", "simulation.atol"),
+        (
+            "integrator = \"dopri5\"\nmode = \"sampled\"\nsample_period_s = 1e-3",
+            "simulation.integrator",
+        ),
+    ] {
+        let e = with_simulation(lines).unwrap_err();
+        assert!(e.contains(&format!("key `{key}`")), "{lines}: {e}");
+    }
+}
