@@ -320,8 +320,8 @@ fn parse_error(
     } else if message.contains("number too large to fit")
         || message.contains("number too small to fit")
     {
-        message = "integer out of range (scenario integers must lie within ±2^53); \
-                   write it as a float, e.g. 1e20"
+        message = "integer out of range (beyond the 64-bit integers of TOML; a number \
+                   must lie within ±2^53 to be exact); write it as a float, e.g. 1e20"
             .to_string();
     }
     // serde's data-model words, in TOML's.
@@ -330,6 +330,9 @@ fn parse_error(
         ("invalid type: sequence", "invalid type: array"),
         ("expected a sequence", "expected an array"),
         ("expected a map", "expected a table"),
+        ("expected u64", "expected a non-negative integer"),
+        ("expected u32", "expected a non-negative integer"),
+        ("expected usize", "expected a non-negative integer"),
     ] {
         message = message.replace(from, to);
     }
