@@ -29,6 +29,17 @@ fn f1(v: f64) -> String {
     format!("{v:.1}")
 }
 
+/// A fraction as a percentage: two decimals, or two significant digits when
+/// below 0.01 %.
+fn pct(v: f64) -> String {
+    let x = 100.0 * v;
+    if x > 0.0 && x < 0.01 {
+        format!("{x:.1e}")
+    } else {
+        format!("{x:.2}")
+    }
+}
+
 fn f3(v: f64) -> String {
     format!("{v:.3}")
 }
@@ -193,6 +204,25 @@ fn verdict(ratio: f64) -> &'static str {
     }
 }
 
+/// The known dynamics f of a second-order plant, as a formula.
+fn dynamics(s: &Scenario) -> String {
+    match &s.plant {
+        Plant::SecondOrder(p) => match p.dynamics {
+            Dynamics::VelocityCos { gain } => format!("f = {} x₂ cos(x₁)", fmt_num(gain)),
+            Dynamics::None => "f = 0".into(),
+            Dynamics::Linear {
+                position_gain,
+                velocity_gain,
+            } => format!(
+                "f = {} x₁ + {} x₂",
+                fmt_num(position_gain),
+                fmt_num(velocity_gain)
+            ),
+        },
+        Plant::TwoLinkArm(_) => "the arm's dynamics".into(),
+    }
+}
+
 fn integration(s: &Scenario) -> String {
     match s.mode {
         Mode::Continuous => format!(
@@ -344,7 +374,6 @@ fn summary(
         .filter(|(r, ..)| r.scenario.name == "case4")
         .map(|(_, _, a, _)| 100.0 * (1.0 - a.linear_fraction))
         .fold(0.0, f64::max);
-    let pct = |v: f64| format!("{:.2}", 100.0 * v);
     d.para(format!(
         "**Why.** Case 1 is decided by the sliding surfaces themselves. On the PD surface a \
          step error decays as exp(−c1 t); on the PID surface of Table 1 the integral state \
@@ -870,7 +899,7 @@ fn disagreements(
                 res.name.clone(),
                 f6(Replay::mean_abs_deg(&rep.simulated)),
                 f6(Replay::mean_abs_deg(&rep.exact)),
-                format!("{:.2}", 100.0 * rep.relative_exact_mismatch()),
+                pct(rep.relative_exact_mismatch()),
                 rep.paper
                     .as_ref()
                     .map_or("— (not at rest)".into(), |p| f6(Replay::mean_abs_deg(p))),
@@ -1037,9 +1066,11 @@ fn disagreements(
                 fmt_num(run(runs, name).scenario.duration)
             )
         } else {
-            "Here x₃ = f + d also carries the reference through f = 5 x₂ cos x₁, so the \
-             perturbation is spread over several frequencies rather than one 0.9 rad/s sine."
-                .to_string()
+            format!(
+                "Here x₃ = f + d also carries the reference through {}, so the perturbation \
+                 is spread over several frequencies rather than one 0.9 rad/s sine.",
+                dynamics(&run(runs, name).scenario)
+            )
         };
         txt += &format!(
             " In {name} the simulated ratio is {} (exact linearisation driven by the recorded \
@@ -1066,11 +1097,12 @@ fn disagreements(
              {} for the SMC but {} for the PIDSMC: no single amplitude explains both, so the \
              paper's simulation must differ from these equations in some other respect it \
              does not report. Case 3 adds a reference whose slope and sine amplitude are also ours; \
-             through x₃ = f + d with f = 5 x₂ cos x₁ the reference enters the perturbation \
+             through x₃ = f + d with {} the reference enters the perturbation \
              (RMS x₃ = {} rad/s² in case 3 against {} in case 2).",
             fmt_num(a),
             f3(a * t.2 / mean(smc2, 0)),
             f3(a * t.3 / mean(pid2, 0)),
+            dynamics(&run(runs, "case3").scenario),
             f3(x3_rms(pair(run(runs, "case3")).0, 0).0),
             f3(x3_rms(smc2, 0).0),
         ));
@@ -1196,18 +1228,7 @@ fn chosen_values(d: &mut Document, runs: &[ScenarioRun]) {
     let arm = &run(runs, "manipulator").scenario;
     let mut rows = Vec::new();
     if let Plant::SecondOrder(p) = &c1.plant {
-        let f = match p.dynamics {
-            Dynamics::VelocityCos { gain } => format!("f = {} x₂ cos(x₁)", fmt_num(gain)),
-            Dynamics::None => "f = 0".into(),
-            Dynamics::Linear {
-                position_gain,
-                velocity_gain,
-            } => format!(
-                "f = {} x₁ + {} x₂",
-                fmt_num(position_gain),
-                fmt_num(velocity_gain)
-            ),
-        };
+        let f = dynamics(c1);
         rows.push(vec![
             "uncertainty Δf, cases 1-4".into(),
             format!("Δf = 0 (b = {}, {f} as printed)", fmt_num(p.input_gain)),
