@@ -25,6 +25,7 @@ pub mod analysis;
 pub mod bode;
 pub mod controller;
 pub mod effects;
+pub mod hardware;
 pub mod integrate;
 pub mod metrics;
 pub mod output;

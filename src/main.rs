@@ -66,14 +66,28 @@ enum Command {
     /// in the binary), write every figure (PNG and SVG), report.md,
     /// report.html and metrics.json to DIR (replaced as a whole).
     Reproduce {
-        /// Output folder.
-        #[arg(long, value_name = "DIR", default_value = "results/paper")]
-        out: PathBuf,
+        /// Which suite: `paper` (the paper's five simulations, every table and
+        /// figure) or `hardware` (four controllers under sampling, noise,
+        /// quantisation, limits and delay, and the discretisation study).
+        #[arg(long, value_enum, default_value = "paper")]
+        suite: Suite,
+        /// Output folder (default: results/paper or results/hardware).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
         /// Print `{"scenarios": [<metrics document of each scenario>]}` instead
         /// of the summary.
         #[arg(long)]
         json: bool,
     },
+}
+
+/// The suites of `esosmc reproduce`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Suite {
+    /// The paper's simulations.
+    Paper,
+    /// The hardware comparison and discretisation study.
+    Hardware,
 }
 
 /// A failure and its exit code: 2 for bad input, 1 for a failed run.
@@ -266,8 +280,39 @@ fn cmd_study(file: PathBuf, json: bool, out: Option<PathBuf>) -> Result<(), Fail
     emit(&lines)
 }
 
-fn cmd_reproduce(out: PathBuf, json: bool) -> Result<(), Failure> {
+fn cmd_hardware(out: PathBuf, json: bool) -> Result<(), Failure> {
+    use esosmc::reproduce::ReproduceError;
+    let rep = esosmc::hardware::hardware(&out).map_err(|e| match e {
+        ReproduceError::Output(m) => input_error(m),
+        ReproduceError::Failed(m) => run_error(m),
+    })?;
+    if json {
+        let docs: Vec<_> = rep
+            .runs
+            .iter()
+            .map(|r| esosmc::output::metrics_document(&r.scenario, &r.results))
+            .collect();
+        let doc = serde_json::json!({ "scenarios": docs, "study": rep.study });
+        let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
+        return emit(&format!("{text}\n"));
+    }
+    let mut lines = String::new();
+    for r in &rep.runs {
+        lines += &table(&r.scenario, &r.results);
+    }
+    lines += &format!("wrote {} files to {}\n", rep.files.len(), out.display());
+    emit(&lines)
+}
+
+fn cmd_reproduce(suite: Suite, out: Option<PathBuf>, json: bool) -> Result<(), Failure> {
     use esosmc::reproduce::{self, Options, ReproduceError};
+    if suite == Suite::Hardware {
+        return cmd_hardware(
+            out.unwrap_or_else(|| PathBuf::from("results/hardware")),
+            json,
+        );
+    }
+    let out = out.unwrap_or_else(|| PathBuf::from("results/paper"));
     let scenarios = reproduce::paper_scenarios().map_err(run_error)?;
     let opts = Options {
         out: out.clone(),
@@ -307,7 +352,7 @@ fn main() -> ExitCode {
             out,
         } => cmd_bode(file, omega, json, out),
         Command::Study { file, json, out } => cmd_study(file, json, out),
-        Command::Reproduce { out, json } => cmd_reproduce(out, json),
+        Command::Reproduce { suite, out, json } => cmd_reproduce(suite, out, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -28,16 +28,23 @@ pub const MAX_DRAWN_POINTS: usize = 2000;
 pub const SMC_COLOR: RGBColor = RGBColor(31, 119, 180);
 /// Colour of the ESO-based PIDSMC in every figure.
 pub const PIDSMC_COLOR: RGBColor = RGBColor(217, 95, 2);
+/// Colour of the PID baseline.
+pub const PID_COLOR: RGBColor = RGBColor(117, 112, 179);
+/// Colour of the linear ADRC baseline.
+pub const ADRC_COLOR: RGBColor = RGBColor(231, 41, 138);
 /// Colour of references and other signals shared by both controllers.
 pub const SIGNAL_COLOR: RGBColor = RGBColor(40, 40, 40);
 /// A second neutral colour (disturbances).
 pub const ACCENT_COLOR: RGBColor = RGBColor(44, 140, 60);
 
-/// The colour of a controller, keyed by its kind (`eso-smc`, `eso-pidsmc`).
+/// The colour of a controller, keyed by its kind (`eso-smc`, `eso-pidsmc`,
+/// `pid`, `adrc`).
 pub fn controller_color(kind: &str) -> RGBColor {
     match kind {
         "eso-smc" => SMC_COLOR,
         "eso-pidsmc" => PIDSMC_COLOR,
+        "pid" => PID_COLOR,
+        "adrc" => ADRC_COLOR,
         _ => RGBColor(120, 120, 120),
     }
 }
