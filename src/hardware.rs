@@ -503,6 +503,49 @@ fn report(runs: &[HardwareRun], doc: &StudyDocument, study_scenario: &Scenario) 
                 ));
             }
         }
+        if let crate::plant::Plant::TwoLinkArm(arm) = &s.plant {
+            // The input gain each joint really has at the start pose: diag(M⁻¹).
+            let q0 = [s.initial_position[0], s.initial_position[1]];
+            let [m11, m12, m22] = arm.mass_matrix(q0);
+            let det = m11 * m22 - m12 * m12;
+            let b_true = [m22 / det, m11 / det];
+            let b0: Vec<String> = run.results[0]
+                .params
+                .iter()
+                .map(|p| match p {
+                    ChannelParams::SlidingMode(x) => x.b0.to_string(),
+                    ChannelParams::Adrc(x) => x.b0.to_string(),
+                    ChannelParams::Pid(_) => "-".into(),
+                })
+                .collect();
+            let worst_joint = if b_true[1] >= b_true[0] { 1 } else { 0 };
+            let worst = run
+                .results
+                .iter()
+                .max_by(|a, b| {
+                    a.metrics[worst_joint]
+                        .mean_abs_error_deg
+                        .total_cmp(&b.metrics[worst_joint].mean_abs_error_deg)
+                })
+                .map_or(String::new(), |r| {
+                    format!(
+                        "{} ({}°)",
+                        r.name,
+                        fmt(r.metrics[worst_joint].mean_abs_error_deg)
+                    )
+                });
+            notes.push(format!(
+                "the true input gain of each joint at the start pose, diag(M⁻¹) = ({}, {}) rad/s² per N·m, \
+                 against the nominal b0 = ({}) of the controllers; the coupling term (M⁻¹)₁₂ = {} is of the \
+                 same size. Where the mismatch is largest (joint {}), the worst law is {}",
+                fmt(b_true[0]),
+                fmt(b_true[1]),
+                b0.join(", "),
+                fmt(-m12 / det),
+                s.plant.channel_name(worst_joint),
+                worst
+            ));
+        }
         d.bullets(notes);
         let name = short_name(s);
         d.figure(
