@@ -174,15 +174,28 @@ impl StagedDir {
         if target.exists() && !target.is_dir() {
             return Err(format!("{}: exists and is not a folder", target.display()));
         }
+        // The nearest existing ancestor must be a folder we can write into.
+        if let Some(file) = parent.ancestors().find(|a| a.exists() && !a.is_dir()) {
+            return Err(format!(
+                "{}: cannot write the output folder: {} is a file, not a folder",
+                target.display(),
+                file.display()
+            ));
+        }
         std::fs::create_dir_all(&parent)
-            .map_err(|e| format!("{}: cannot create the folder: {e}", parent.display()))?;
+            .map_err(|e| format!("{}: cannot create the output folder: {e}", target.display()))?;
         let base = target
             .file_name()
             .map_or("out".into(), |n| n.to_string_lossy().into_owned());
         let staging = parent.join(format!(".{base}.partial-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&staging);
-        std::fs::create_dir(&staging)
-            .map_err(|e| format!("{}: cannot write here: {e}", parent.display()))?;
+        std::fs::create_dir(&staging).map_err(|e| {
+            format!(
+                "{}: cannot write the output folder in {}: {e}",
+                target.display(),
+                parent.display()
+            )
+        })?;
         Ok(StagedDir {
             target: target.to_path_buf(),
             staging,
