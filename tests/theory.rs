@@ -72,6 +72,7 @@ fn observer_error_is_the_matrix_exponential() {
             worst = worst.max((err[i] - phi_i).abs());
         }
     }
+    eprintln!("observer error vs exp(At) x̃(0): largest deviation {worst:e}");
     assert!(
         worst < 1e-9,
         "largest deviation from exp(At) x̃(0): {worst:e}"
@@ -97,6 +98,11 @@ fn simulated_error_follows_the_exact_linearisation() {
             assert!(fit.linear, "saturation left its linear region at {w} rad/s");
             let h = ss.response(w);
             let rel = (fit.gain - h.norm()).abs() / h.norm();
+            eprintln!(
+                "pid={pid} ω={w}: simulated {:.6e}, exact {:.6e}, relative difference {rel:.2e}",
+                fit.gain,
+                h.norm()
+            );
             assert!(
                 rel < 0.01,
                 "pid={pid} ω={w}: simulated {} vs exact {} ({rel:e})",
@@ -284,6 +290,7 @@ fn arm_conserves_energy_without_input() {
             worst = worst.max(((e - e0) / e0).abs());
         }
     }
+    eprintln!("arm energy: largest relative drift over 10 s {worst:e}");
     assert!(worst < 1e-6, "relative energy drift {worst:e}");
     // The motion is not trivial: the arm swings through large angles.
     assert!(x.iter().any(|v| v.abs() > 0.5));
