@@ -3,7 +3,9 @@
  * closed loop (Abbasi & Lee 2023), case 1 (r = 1, d = 0).
  *
  * Build:  gcc -O3 -o case1_loop case1_loop.c -lm      (or: make -C bench/c)
- * Run:    ./case1_loop [dt [T]]      defaults dt = 1e-5, T = 1000
+ * Run:    ./case1_loop [dt [T [which]]]   defaults dt = 1e-5, T = 1000, which = both
+ *         which: smc, pidsmc or both (both: SMC then PIDSMC, one after the other;
+ *         run `smc` and `pidsmc` as two processes to use two cores)
  *
  * Plant:      x1' = x2,  x2' = b*u + f(x1,x2) + d,  b = 1, f = 5 x2 cos(x1), d = 0
  * Controller: ESO (l1 = 3 a eps_o, l2 = 3 a^2 eps_o, l3 = a^3 eps_o) + sliding law,
@@ -26,6 +28,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 #define NX 6
@@ -132,10 +135,18 @@ int main(int argc, char **argv)
     Ctrl smc = base;  smc.c2 = 0.0; smc.pid = 0;
     Ctrl pid = base;  pid.c2 = 2.5; pid.pid = 1;
 
+    const char *which = argc > 3 ? argv[3] : "both";
+    int do_smc = strcmp(which, "both") == 0 || strcmp(which, "smc") == 0;
+    int do_pid = strcmp(which, "both") == 0 || strcmp(which, "pidsmc") == 0;
+    if (!do_smc && !do_pid) {
+        fprintf(stderr, "which must be smc, pidsmc or both, found %s\n", which);
+        return 2;
+    }
+
     double t0 = now();
-    run("eso-smc", &smc, dt, T);
+    if (do_smc) run("eso-smc", &smc, dt, T);
     double t1 = now();
-    run("eso-pidsmc", &pid, dt, T);
+    if (do_pid) run("eso-pidsmc", &pid, dt, T);
     double t2 = now();
     fprintf(stderr, "wall_s eso-smc %.3f eso-pidsmc %.3f total %.3f (dt=%g T=%g)\n",
             t1 - t0, t2 - t1, t2 - t0, dt, T);

@@ -1,0 +1,168 @@
+#!/usr/bin/env bash
+# Side-by-side performance comparisons of esosmc, in one command, with ratios.
+#
+#   bench/compare.sh [--quick] [--no-scipy] [--no-criterion]
+#
+# 1. Same algorithm against C: case 1, both controllers, T = 1000 s, dt = 1e-5,
+#    `esosmc run FILE --metrics-only --json` against bench/c/case1_loop (gcc -O3).
+#    Results must agree to 1e-9 (checked). Two pairings:
+#      single thread: RAYON_NUM_THREADS=1 esosmc vs the C loop running both
+#                     controllers one after the other (the like-for-like ratio);
+#      two threads:   esosmc's default pool (the two controllers in parallel) vs
+#                     two C processes in parallel, one per controller.
+#    Each timing is the best of REPEATS runs (wall clock, process start included).
+# 2. Streaming metrics: peak RSS of `--metrics-only` runs of 10 s and 1000 s.
+# 3. Equal accuracy against scipy: work-precision sweeps of esosmc (in-process,
+#    examples/work_precision.rs) and scipy (bench/python/work_precision.py), the
+#    diagrams (bench/figures/) and the speed ratio at accuracies 1e-3 ... 1e-8.
+# 4. Criterion: the controller update (f64, f32), the ESO step, one RK4 step of
+#    the closed loop.
+#
+# --quick: T = 100 s for part 1 and one repetition; --no-scipy: reuse
+# bench/python/scipy_results.json; --no-criterion: skip part 4.
+# Python: /tmp/benchenv (created from bench/python/requirements.txt if missing).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+
+T=1000
+REPEATS=3
+SCIPY=1
+CRITERION=1
+for a in "$@"; do
+    case "$a" in
+        --quick) T=100; REPEATS=1 ;;
+        --no-scipy) SCIPY=0 ;;
+        --no-criterion) CRITERION=0 ;;
+        *) echo "unknown option $a" >&2; exit 2 ;;
+    esac
+done
+DT=1e-5
+OUT=${OUT:-$ROOT/target/bench-compare}
+mkdir -p "$OUT"
+PY=${PY:-/tmp/benchenv/bin/python}
+if [ ! -x "$PY" ]; then
+    python3 -m venv /tmp/benchenv
+    /tmp/benchenv/bin/pip install -q -r bench/python/requirements.txt
+fi
+TIME=/usr/bin/time
+[ -x "$TIME" ] || { echo "needs /usr/bin/time (apt-get install time)" >&2; exit 2; }
+
+echo "== machine"
+echo "nproc: $(nproc)"
+lscpu | grep -E "Model name|^CPU\(s\)|Thread|MHz" || true
+echo "load average: $(cut -d' ' -f1-3 /proc/loadavg)"
+rustc --version
+gcc --version | head -1
+
+echo "== build"
+cargo build --release --quiet --bin esosmc --example work_precision
+make -C bench/c --quiet
+ESOSMC=$ROOT/target/release/esosmc
+CLOOP=$ROOT/bench/c/case1_loop
+
+# ---------------------------------------------------------------- 1. against C
+echo "== 1. case 1, T = $T s, dt = $DT, both controllers: esosmc against C (gcc -O3)"
+sed -E -e "s/^duration_s = 10\.0\b.*/duration_s = $T.0/" -e "s/^step_s = 1e-5\b.*/step_s = $DT/" \
+    scenarios/paper/case1.toml > "$OUT/case1_long.toml"
+grep -q "^duration_s = $T.0$" "$OUT/case1_long.toml" && grep -q "^step_s = $DT$" "$OUT/case1_long.toml"
+
+now() { date +%s.%N; }
+# Wall time of one run of a command, in seconds.
+once() { local t0 t1; t0=$(now); "$@"; t1=$(now); echo "$t1 - $t0" | bc -l; }
+rust1() { RAYON_NUM_THREADS=1 "$ESOSMC" run "$OUT/case1_long.toml" --metrics-only --json > "$OUT/esosmc_1t.json"; }
+rust2() { "$ESOSMC" run "$OUT/case1_long.toml" --metrics-only --json > "$OUT/esosmc_2t.json"; }
+c1() { "$CLOOP" "$DT" "$T" both > "$OUT/c_seq.jsonl" 2> "$OUT/c_seq.err"; }
+c2() {
+    "$CLOOP" "$DT" "$T" smc > "$OUT/c_smc.jsonl" 2> /dev/null &
+    local p=$!
+    "$CLOOP" "$DT" "$T" pidsmc > "$OUT/c_pid.jsonl" 2> /dev/null
+    wait $p
+}
+# Interleaved, so that a change in the machine's load hits both sides alike.
+RS1=(); CS1=(); RS2=(); CS2=()
+for i in $(seq "$REPEATS"); do
+    d=$(once rust1); RS1+=("$d"); printf "  run %d: esosmc 1 thread  %7.2f s\n" "$i" "$d"
+    d=$(once c1);    CS1+=("$d"); printf "  run %d: C sequential     %7.2f s\n" "$i" "$d"
+    d=$(once rust2); RS2+=("$d"); printf "  run %d: esosmc 2 threads %7.2f s\n" "$i" "$d"
+    d=$(once c2);    CS2+=("$d"); printf "  run %d: C 2 processes    %7.2f s\n" "$i" "$d"
+done
+min() { printf '%s\n' "$@" | sort -g | head -1; }
+R1=$(min "${RS1[@]}"); C1=$(min "${CS1[@]}"); R2=$(min "${RS2[@]}"); C2=$(min "${CS2[@]}")
+cat "$OUT/c_smc.jsonl" "$OUT/c_pid.jsonl" > "$OUT/c_par.jsonl"
+
+"$PY" - "$OUT" <<'EOF'
+import json, sys
+out = sys.argv[1]
+def rust(path):
+    d = json.load(open(path))
+    return {("eso-smc" if "PIDSMC" not in r["controller"] else "eso-pidsmc"): r["channels"][0]
+            for r in d["results"]}
+def c(path):
+    return {j["controller"]: j for j in map(json.loads, open(path))}
+worst = 0.0
+for rs, cs in (("esosmc_1t.json", "c_seq.jsonl"), ("esosmc_2t.json", "c_par.jsonl")):
+    a, b = rust(f"{out}/{rs}"), c(f"{out}/{cs}")
+    for ctrl in ("eso-smc", "eso-pidsmc"):
+        for k in ("mean_abs_error_deg", "max_abs_error_deg", "rms_error_deg", "samples"):
+            x, y = a[ctrl][k], b[ctrl][k]
+            d = abs(x - y) / abs(y) if y else abs(x - y)
+            worst = max(worst, d)
+print(f"  agreement with C: largest relative difference {worst:.3e} "
+      f"({'OK' if worst <= 1e-9 else 'FAILED'}: must be <= 1e-9)")
+sys.exit(0 if worst <= 1e-9 else 1)
+EOF
+RATIO1=$(echo "$R1 / $C1" | bc -l)
+RATIO2=$(echo "$R2 / $C2" | bc -l)
+printf "  single thread (like for like): esosmc %.2f s, C %.2f s, ratio %.3f\n" "$R1" "$C1" "$RATIO1"
+printf "  two threads:                   esosmc %.2f s, C %.2f s, ratio %.3f\n" "$R2" "$C2" "$RATIO2"
+
+# ------------------------------------------------------------ 2. streaming RSS
+echo "== 2. --metrics-only peak RSS, case 1, 10 s against 1000 s"
+sed -E "s/^duration_s = 10\.0\b.*/duration_s = 1000.0/" scenarios/paper/case1.toml > "$OUT/case1_1000.toml"
+grep -q "^duration_s = 1000.0$" "$OUT/case1_1000.toml"
+rss() { $TIME -f "%M" "$ESOSMC" run "$1" --metrics-only --json 2>&1 >/dev/null | tail -1; }
+RSS10=$(rss scenarios/paper/case1.toml)
+RSS1000=$(rss "$OUT/case1_1000.toml")
+RSSR=$(echo "$RSS1000 / $RSS10" | bc -l)
+printf "  peak RSS: 10 s %d KiB, 1000 s %d KiB, ratio %.3f (target <= 1.10)\n" "$RSS10" "$RSS1000" "$RSSR"
+
+# ------------------------------------------------------------ 3. against scipy
+echo "== 3. equal accuracy against scipy (work-precision)"
+"$ROOT/target/release/examples/work_precision" > "$OUT/esosmc_work_precision.json" 2> "$OUT/esosmc_work_precision.log"
+echo "  esosmc sweep done ($(grep -c . "$OUT/esosmc_work_precision.log") configurations)"
+if [ "$SCIPY" = 1 ]; then
+    (cd bench/python && "$PY" work_precision.py > "$OUT/scipy_work_precision.log")
+    echo "  scipy sweep done"
+fi
+mkdir -p bench/figures bench/results
+cp "$OUT/esosmc_work_precision.json" bench/results/esosmc_work_precision.json
+"$PY" bench/python/plot_work_precision.py bench/python/scipy_results.json \
+    bench/results/esosmc_work_precision.json bench/figures | sed 's/^/  /'
+WORST=$("$PY" -c "import json; print(json.load(open('bench/figures/ratios.json'))['worst_ratio'])")
+
+# ---------------------------------------------------------------- 4. criterion
+UPDATE_NS=""
+if [ "$CRITERION" = 1 ]; then
+    echo "== 4. criterion"
+    cargo bench --quiet --bench controller --bench closed_loop -- \
+        --warm-up-time 1 --measurement-time 3 2>/dev/null > "$OUT/criterion.txt"
+    grep -E "^[A-Za-z0-9_./-]+ |^[A-Za-z0-9_./-]+$|time:|thrpt:" "$OUT/criterion.txt" | grep -v "^Found" \
+        | sed -E 's/^ +/    /; s/^([^ ])/  \1/'
+    # The middle (point) estimate of criterion's [low estimate high].
+    UPDATE_NS=$(grep -E "^pidsmc_update_f64 .*time:" "$OUT/criterion.txt" \
+        | sed -E 's/.*\[[0-9.]+ [a-z]+ ([0-9.]+ [a-z]+).*/\1/' || true)
+fi
+
+# ------------------------------------------------------------------- summary
+echo "== targets"
+verdict() { if [ "$(echo "$1" | bc -l)" = 1 ]; then echo "MET"; else echo "MISSED"; fi; }
+printf "  fixed-step case 1 within 1.2x of C (single thread): %.3f  %s\n" "$RATIO1" "$(verdict "$RATIO1 <= 1.2")"
+printf "  same, two threads against two C processes:          %.3f  %s\n" "$RATIO2" "$(verdict "$RATIO2 <= 1.2")"
+printf "  --metrics-only RSS 1000 s within 10%% of 10 s:      %.3f  %s\n" "$RSSR" "$(verdict "$RSSR <= 1.1")"
+printf "  >= 300x scipy at every accuracy 1e-3..1e-8 (worst): %.1fx  %s\n" "$WORST" "$(verdict "$WORST >= 300")"
+if [ -n "$UPDATE_NS" ]; then
+    printf "  f64 controller update under 10 ns (criterion):      %s  %s\n" "$UPDATE_NS" \
+        "$(verdict "$(echo "$UPDATE_NS" | sed -E 's/ ns//; s/(.*) (ps|µs)/-1/') < 10")"
+fi
+echo "  zero allocations in the loop: cargo test --test alloc"

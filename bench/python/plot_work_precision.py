@@ -1,0 +1,146 @@
+"""Work-precision diagrams and the equal-accuracy speed ratios, esosmc against scipy.
+
+Inputs (JSON):
+  scipy   bench/python/scipy_results.json      (bench/python/work_precision.py)
+  esosmc  the output of `cargo run --release --example work_precision`
+
+Error measure: relative error of the PIDSMC's mean |e| (for the arm, the mean over
+the two joints) against the reference run of scipy's DOP853 at rtol = atol = 1e-13.
+esosmc's own Dormand-Prince run at rtol = 1e-13 is checked against that reference
+(and printed): it is a second, independent reference.
+
+For each accuracy level eps in 1e-3 ... 1e-8, each side's best time is the fastest of
+its runs whose error is <= eps (any method, any setting); the ratio is
+scipy_best / esosmc_best.
+
+Writes one PNG per case (log-log error against wall time per run) to OUTDIR, prints
+the ratio table, and writes OUTDIR/ratios.json.
+
+Run:  /tmp/benchenv/bin/python bench/python/plot_work_precision.py SCIPY ESOSMC OUTDIR
+"""
+
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+CASES = (("case1", "Case 1 (r = 1 rad, d = 0)"),
+         ("case4", "Case 4 (50 sin 9t, then 50 sin 24t)"),
+         ("arm", "Two-link arm (quintic moves)"))
+LEVELS = [10.0 ** -k for k in range(3, 9)]
+FLOOR = 1e-16  # errors below this are plotted at the floor
+
+
+def load(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def series(scipy, esosmc, case):
+    ref = scipy[case]["reference"]["pidsmc"]["mean_abs_error_deg"]
+    out = {}
+    for r in scipy[case]["runs"]:
+        out.setdefault(f"scipy {r['method']}", []).append(
+            (r["wall_s"], abs(r["mean_abs_error_deg"] - ref) / abs(ref), r["rtol"]))
+    for r in esosmc["runs"]:
+        if r["case"] != case:
+            continue
+        name = "esosmc RK4" if r["method"] == "rk4" else "esosmc Dormand-Prince 5(4)"
+        out.setdefault(name, []).append(
+            (r["wall_s"], abs(r["mean_abs_error_deg"] - ref) / abs(ref), r["param"]))
+    return ref, out
+
+
+def best_time(points, eps):
+    times = [t for (t, e, _) in points if e <= eps]
+    return min(times) if times else math.inf
+
+
+def main(argv):
+    scipy = load(argv[1])
+    esosmc = load(argv[2])
+    outdir = argv[3]
+    os.makedirs(outdir, exist_ok=True)
+    styles = {
+        "esosmc RK4": dict(marker="s", color="tab:blue"),
+        "esosmc Dormand-Prince 5(4)": dict(marker="o", color="tab:green"),
+        "scipy RK45": dict(marker="^", color="tab:orange"),
+        "scipy DOP853": dict(marker="v", color="tab:red"),
+    }
+    report = {"reference": "scipy DOP853 rtol=atol=1e-13, PIDSMC", "cases": {}}
+    worst = math.inf
+    for case, title in CASES:
+        ref, s = series(scipy, esosmc, case)
+        own = [r for r in esosmc["runs"]
+               if r["case"] == case and r["method"] == "dopri5" and r["param"] == 1e-13]
+        own_dev = abs(own[0]["mean_abs_error_deg"] - ref) / abs(ref) if own else None
+        fig, ax = plt.subplots(figsize=(7.5, 5.6))
+        for name, pts in s.items():
+            pts = sorted(pts)
+            if name == "esosmc Dormand-Prince 5(4)":
+                pts = [p for p in pts if p[2] >= 1e-12]  # 1e-13 is the second reference
+            ax.plot([p[0] for p in pts], [max(p[1], FLOOR) for p in pts], label=name,
+                    linewidth=1.2, markersize=5, **styles[name])
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time per run (s)")
+        ax.set_ylabel("relative error of mean |e|")
+        ax.set_title(f"{title}: PIDSMC, T = 10 s, samples every 1 ms")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.axhspan(1e-8, 1e-3, color="grey", alpha=0.07, lw=0)
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, fontsize=8,
+                  frameon=False)
+        note = "reference: scipy DOP853, rtol = atol = 1e-13"
+        if own_dev is not None:
+            note += f"; esosmc Dormand-Prince at 1e-13 differs by {own_dev:.1e}"
+        ax.text(0.99, 0.99, note, transform=ax.transAxes, ha="right", va="top", fontsize=7)
+        fig.tight_layout()
+        path = os.path.join(outdir, f"work_precision_{case}.png")
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+
+        scipy_pts = [p for n, v in s.items() if n.startswith("scipy") for p in v]
+        ours_pts = [p for n, v in s.items() if n.startswith("esosmc")
+                    for p in v if not (n.endswith("5(4)") and p[2] < 1e-12)]
+        # The integration alone (Dormand-Prince with two output samples), at the
+        # accuracy of the full run.
+        bare_pts = [(r["integration_only_s"],
+                     abs(r["mean_abs_error_deg"] - ref) / abs(ref), r["param"])
+                    for r in esosmc["runs"]
+                    if r["case"] == case and r.get("integration_only_s") and r["param"] >= 1e-12]
+        rows = []
+        for eps in LEVELS:
+            a, b = best_time(scipy_pts, eps), best_time(ours_pts, eps)
+            c = best_time(bare_pts, eps)
+            ratio = a / b if math.isfinite(a) and math.isfinite(b) else None
+            bare = a / c if math.isfinite(a) and math.isfinite(c) else None
+            if ratio is not None:
+                worst = min(worst, ratio)
+            rows.append(dict(level=eps, scipy_best_s=a, esosmc_best_s=b, ratio=ratio,
+                             esosmc_integration_only_s=c, integration_only_ratio=bare))
+        report["cases"][case] = dict(reference=ref, esosmc_dopri5_1e13_rel_dev=own_dev,
+                                     levels=rows, figure=path)
+        print(f"{case}: reference mean|e| = {ref!r} deg; esosmc dopri5 rtol 1e-13 differs by "
+              f"{own_dev:.2e}" if own_dev is not None else f"{case}: reference {ref!r}")
+        print(f"  {'level':>7} {'scipy best':>12} {'esosmc best':>12} {'ratio':>8}"
+              f"   {'integration only':>16} {'ratio':>8}")
+        for r in rows:
+            ratio = f"{r['ratio']:8.1f}" if r["ratio"] is not None else "     n/a"
+            bare = (f"{r['esosmc_integration_only_s'] * 1e3:14.3f}ms "
+                    f"{r['integration_only_ratio']:8.0f}"
+                    if r["integration_only_ratio"] is not None else f"{'n/a':>25}")
+            print(f"  {r['level']:7.0e} {r['scipy_best_s'] * 1e3:10.3f}ms "
+                  f"{r['esosmc_best_s'] * 1e3:10.3f}ms {ratio}   {bare}")
+    report["worst_ratio"] = worst
+    with open(os.path.join(outdir, "ratios.json"), "w") as f:
+        json.dump(report, f, indent=1)
+    print(f"worst equal-accuracy ratio over cases and levels 1e-3..1e-8: {worst:.1f}x")
+
+
+if __name__ == "__main__":
+    main(sys.argv)

@@ -1,0 +1,144 @@
+//! The control law alone, as it runs on a microcontroller: one discrete update
+//! of the ESO-based PIDSMC and SMC (output, then one Euler step of the observer
+//! and integral states, with the core's fault checks) in `f64` and `f32`; the
+//! law's output alone (what the simulator evaluates at every stage); and one
+//! step of the ESO alone.
+//!
+//! Run: `cargo bench --bench controller`.
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use esosmc::core::{
+    EsoGains, EsoState, Float, Reference, SlidingModeConfig, SlidingModeState, Surface,
+};
+
+/// Table 1 of the paper: a = 15, K = 50, εo = εc = 1, c1 = 5 (c2 = 2.5 for PIDSMC).
+fn table1<T: Float>(pid: bool) -> SlidingModeConfig<T> {
+    let n = |v: f64| T::from(v).unwrap();
+    let observer = EsoGains::from_bandwidth(n(15.0), n(1.0)).unwrap();
+    let surface = if pid {
+        Surface::pid(n(5.0), n(2.5)).unwrap()
+    } else {
+        Surface::pd(n(5.0)).unwrap()
+    };
+    SlidingModeConfig::new(observer, surface, n(50.0), n(1.0), n(1.0)).unwrap()
+}
+
+fn update<T: Float>(c: &mut Criterion, name: &str, pid: bool) {
+    let cfg = table1::<T>(pid);
+    let n = |v: f64| T::from(v).unwrap();
+    // A state inside both boundary layers and one outside, alternating, so
+    // that both branches of each saturation are exercised.
+    let states = [
+        SlidingModeState {
+            xhat: EsoState {
+                x1: n(0.2),
+                x2: n(0.1),
+                x3: n(-0.3),
+            },
+            z: n(0.01),
+        },
+        SlidingModeState {
+            xhat: EsoState {
+                x1: n(-1.5),
+                x2: n(4.0),
+                x3: n(20.0),
+            },
+            z: n(-0.4),
+        },
+    ];
+    let reference = Reference::constant(n(1.0));
+    let dt = n(1e-3);
+    let mut k = 0usize;
+    let y = n(0.25);
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            let mut s = states[k & 1];
+            k += 1;
+            let u = match cfg.update(&mut s, black_box(y), black_box(&reference), dt) {
+                Ok(terms) => terms.u,
+                Err(_) => T::nan(),
+            };
+            black_box(u);
+            black_box(s.xhat.x3);
+        })
+    });
+}
+
+/// The law's output alone (the continuous-time face the simulator evaluates at
+/// every stage): no state change, no fault checks.
+fn output<T: Float>(c: &mut Criterion, name: &str) {
+    let cfg = table1::<T>(true);
+    let n = |v: f64| T::from(v).unwrap();
+    let states = [
+        SlidingModeState {
+            xhat: EsoState {
+                x1: n(0.2),
+                x2: n(0.1),
+                x3: n(-0.3),
+            },
+            z: n(0.01),
+        },
+        SlidingModeState {
+            xhat: EsoState {
+                x1: n(-1.5),
+                x2: n(4.0),
+                x3: n(20.0),
+            },
+            z: n(-0.4),
+        },
+    ];
+    let reference = Reference::constant(n(1.0));
+    let y = n(0.25);
+    let mut k = 0usize;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            let s = &states[k & 1];
+            k += 1;
+            black_box(
+                cfg.output(black_box(s), black_box(y), black_box(&reference))
+                    .u,
+            )
+        })
+    });
+}
+
+fn eso_step(c: &mut Criterion) {
+    let g = EsoGains::from_bandwidth(15.0_f64, 1.0).unwrap();
+    let mut s = EsoState::zero();
+    let mut y = 0.0_f64;
+    c.bench_function("eso_step_f64", |b| {
+        b.iter(|| {
+            y += 1e-4;
+            let sigma = g.step(black_box(&mut s), black_box(y), 1.0, black_box(0.5), 1e-3);
+            black_box(sigma)
+        })
+    });
+    let g32 = EsoGains::from_bandwidth(15.0_f32, 1.0).unwrap();
+    let mut s32 = EsoState::zero();
+    let mut y32 = 0.0_f32;
+    c.bench_function("eso_step_f32", |b| {
+        b.iter(|| {
+            y32 += 1e-4;
+            let sigma = g32.step(
+                black_box(&mut s32),
+                black_box(y32),
+                1.0,
+                black_box(0.5),
+                1e-3,
+            );
+            black_box(sigma)
+        })
+    });
+}
+
+fn benches(c: &mut Criterion) {
+    update::<f64>(c, "pidsmc_update_f64", true);
+    update::<f32>(c, "pidsmc_update_f32", true);
+    update::<f64>(c, "smc_update_f64", false);
+    update::<f32>(c, "smc_update_f32", false);
+    output::<f64>(c, "pidsmc_output_f64");
+    eso_step(c);
+}
+
+criterion_group!(controller, benches);
+criterion_main!(controller);

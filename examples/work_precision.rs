@@ -1,0 +1,140 @@
+//! Work-precision sweep of esosmc on the paper's case 1, case 4 and the arm:
+//! RK4 at several fixed steps and Dormand–Prince 5(4) at several tolerances,
+//! each run timed in-process (no process start, no parsing: `runner::run_counted`
+//! into a metrics sink, then the metrics, exactly what `esosmc run
+//! --metrics-only` computes).
+//!
+//! The controller is the ESO-based PIDSMC, as in `bench/python/work_precision.py`.
+//! A configuration is run until it has taken at least `--min-time` seconds and
+//! at least three times; its wall time is the best run (as the scipy sweep
+//! reports it). Prints one JSON document on stdout.
+//!
+//! Dormand–Prince runs are also timed with two output samples only (the
+//! integration alone), to separate the cost of the 10 001 output samples.
+//!
+//! Run: `cargo run --release --example work_precision [-- --min-time 0.3]`.
+
+use esosmc::adaptive::Tolerances;
+use esosmc::record::MetricsSink;
+use esosmc::runner::{run_counted, RunStats};
+use esosmc::scenario::{Integrator, Scenario};
+use esosmc::simulate::channel_names;
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+
+#[derive(Serialize)]
+struct Run {
+    case: &'static str,
+    method: &'static str,
+    /// RK4: the step (s); Dormand–Prince: rtol (atol = rtol · 1e-3).
+    param: f64,
+    wall_s: f64,
+    repeats: u32,
+    /// Mean |e| in degrees; for the arm, the mean over the two joints.
+    mean_abs_error_deg: f64,
+    steps: u64,
+    rejected: u64,
+    evaluations: u64,
+    /// The same run with two output samples (t = 0 and T) instead of 10 001:
+    /// the integration alone, without the per-sample law evaluation and
+    /// metrics (Dormand–Prince only: its steps do not depend on the samples).
+    integration_only_s: Option<f64>,
+}
+
+/// One run of the PIDSMC (the scenario's last controller): metrics and work.
+fn once(s: &Scenario) -> (f64, RunStats) {
+    let i = s.controllers.len() - 1;
+    let mut sink = MetricsSink::new(&s.controllers[i]);
+    let stats = run_counted(s, i, &mut sink).expect("the paper's runs do not diverge");
+    let m = sink.finish(&channel_names(s));
+    let mean = m.iter().map(|c| c.mean_abs_error_deg).sum::<f64>() / m.len() as f64;
+    (mean, stats)
+}
+
+fn timed(s: &Scenario, min_time: f64) -> (f64, u32, f64, RunStats) {
+    let (mut best, mut n, mut total) = (f64::INFINITY, 0u32, 0.0);
+    let mut out = once(s); // warm-up
+    while n < 3 || total < min_time {
+        let t0 = Instant::now();
+        out = once(s);
+        let dt = t0.elapsed().as_secs_f64();
+        best = best.min(dt);
+        total += dt;
+        n += 1;
+    }
+    (best, n, out.0, out.1)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let min_time = args
+        .iter()
+        .position(|a| a == "--min-time")
+        .and_then(|i| args.get(i + 1))
+        .map_or(0.3, |v| v.parse().expect("--min-time SECONDS"));
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper");
+    let cases = [
+        ("case1", "case1.toml"),
+        ("case4", "case4.toml"),
+        ("arm", "manipulator.toml"),
+    ];
+    let rk4_steps = [1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5];
+    let rtols = [
+        1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13,
+    ];
+    let mut runs = Vec::new();
+    for (case, file) in cases {
+        let base = Scenario::from_file(&root.join(file)).expect("paper scenario");
+        let mut configs: Vec<(&'static str, f64, Scenario)> = Vec::new();
+        for dt in rk4_steps {
+            let mut s = base.clone();
+            s.step = dt;
+            configs.push(("rk4", dt, s));
+        }
+        for rtol in rtols {
+            let mut s = base.clone();
+            s.integrator = Integrator::Dopri5(Tolerances {
+                rtol,
+                atol: rtol * 1e-3,
+            });
+            configs.push(("dopri5", rtol, s));
+        }
+        for (method, param, s) in configs {
+            let (wall_s, repeats, mean, st) = timed(&s, min_time);
+            let integration_only_s = (method == "dopri5").then(|| {
+                let mut bare = s.clone();
+                bare.output_step = bare.duration;
+                timed(&bare, min_time).0
+            });
+            eprintln!(
+                "{case} {method:6} {param:.0e}: {:9.3} ms  mean|e| {mean:.15} deg  {} evaluations",
+                wall_s * 1e3,
+                st.evaluations
+            );
+            runs.push(Run {
+                case,
+                method,
+                param,
+                wall_s,
+                repeats,
+                mean_abs_error_deg: mean,
+                steps: st.steps,
+                rejected: st.rejected,
+                evaluations: st.evaluations,
+                integration_only_s,
+            });
+        }
+    }
+    let doc = serde_json::json!({
+        "meta": {
+            "controller": "ESO-based PIDSMC",
+            "timing": "best of >= 3 runs and >= min_time s, in-process (run + metrics)",
+            "min_time_s": min_time,
+            "atol_rule": "atol = rtol * 1e-3",
+            "threads": 1,
+        },
+        "runs": runs,
+    });
+    println!("{}", serde_json::to_string_pretty(&doc).expect("json"));
+}
