@@ -147,7 +147,7 @@ if [ "$CRITERION" = 1 ]; then
     echo "== 4. criterion"
     cargo bench --quiet --bench controller --bench closed_loop -- \
         --warm-up-time 1 --measurement-time 3 2>/dev/null > "$OUT/criterion.txt"
-    grep -E "^[A-Za-z0-9_./-]+ |^[A-Za-z0-9_./-]+$|time:|thrpt:" "$OUT/criterion.txt" | grep -v "^Found" \
+    grep -E "^[A-Za-z0-9_./-]+ |^[A-Za-z0-9_./-]+$|time:|thrpt:" "$OUT/criterion.txt" | grep -vE "^Found|%\]" \
         | sed -E 's/^ +/    /; s/^([^ ])/  \1/'
     # The middle (point) estimate of criterion's [low estimate high].
     UPDATE_NS=$(grep -E "^pidsmc_update_f64 .*time:" "$OUT/criterion.txt" \
