@@ -13,7 +13,7 @@ use crate::scenario::{ChannelParams, Scenario};
 use crate::simulate::{run_all, ControllerResult, Keep};
 use crate::study::{study, StudyDocument};
 use rayon::prelude::*;
-use std::path::PathBuf;
+use std::path::Path;
 
 /// The embedded hardware scenarios and the study scenario, with their paths.
 pub const HARDWARE_SCENARIOS: [(&str, &str); 2] = [
@@ -59,7 +59,7 @@ fn parse(path: &str, text: &str) -> Result<Scenario, ReproduceError> {
 }
 
 /// Runs the suite and writes `out` (replaced as a whole).
-pub fn hardware(out: &PathBuf) -> Result<HardwareReport, ReproduceError> {
+pub fn hardware(out: &Path) -> Result<HardwareReport, ReproduceError> {
     crate::plot::register_fonts()?;
     let staged = StagedDir::new(out).map_err(ReproduceError::Output)?;
     let scenarios = HARDWARE_SCENARIOS
