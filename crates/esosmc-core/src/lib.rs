@@ -155,6 +155,30 @@ impl core::fmt::Display for Fault {
     }
 }
 
+/// The checks every discrete `update` makes before it computes: a finite
+/// measurement, then a finite reference.
+pub(crate) fn check_sample<T: Float>(y: T, r: &Reference<T>) -> Result<(), Fault> {
+    if !y.is_finite() {
+        Err(Fault::NonFiniteMeasurement)
+    } else if !(r.r.is_finite() && r.dr.is_finite() && r.ddr.is_finite()) {
+        Err(Fault::NonFiniteReference)
+    } else {
+        Ok(())
+    }
+}
+
+/// The checks every `advance` makes first: a finite, positive period, then a
+/// finite applied input.
+pub(crate) fn check_step<T: Float>(dt: T, u_applied: T) -> Result<(), Fault> {
+    if !(dt.is_finite() && dt > T::zero()) {
+        Err(Fault::InvalidPeriod)
+    } else if !u_applied.is_finite() {
+        Err(Fault::NonFiniteInput)
+    } else {
+        Ok(())
+    }
+}
+
 /// Checks that `v` is finite and strictly positive.
 pub(crate) fn positive<T: Float>(v: T, name: &'static str) -> Result<T, ConfigError> {
     if !v.is_finite() {

@@ -143,12 +143,7 @@ impl<T: Float> PidConfig<T> {
         r: &Reference<T>,
         dt: T,
     ) -> Result<Terms<T>, Fault> {
-        if !y.is_finite() {
-            return Err(Fault::NonFiniteMeasurement);
-        }
-        if !(r.r.is_finite() && r.dr.is_finite() && r.ddr.is_finite()) {
-            return Err(Fault::NonFiniteReference);
-        }
+        crate::check_sample(y, r)?;
         let t = self.output(s, y, r);
         self.advance(s, &t, t.u, dt)?;
         Ok(t)
@@ -162,12 +157,7 @@ impl<T: Float> PidConfig<T> {
         u_applied: T,
         dt: T,
     ) -> Result<(), Fault> {
-        if !(dt.is_finite() && dt > T::zero()) {
-            return Err(Fault::InvalidPeriod);
-        }
-        if !u_applied.is_finite() {
-            return Err(Fault::NonFiniteInput);
-        }
+        crate::check_step(dt, u_applied)?;
         if !(terms.u.is_finite() && terms.u_bar.is_finite() && terms.e_hat.is_finite()) {
             return Err(Fault::Overflow);
         }

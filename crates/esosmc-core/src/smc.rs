@@ -44,10 +44,6 @@ impl<T: Float> Reference<T> {
             ddr: T::zero(),
         }
     }
-
-    fn is_finite(&self) -> bool {
-        self.r.is_finite() && self.dr.is_finite() && self.ddr.is_finite()
-    }
 }
 
 /// Gains of one ESO-based sliding-mode controller, validated. One configuration
@@ -253,12 +249,7 @@ impl<T: Float> SlidingModeConfig<T> {
         reference: &Reference<T>,
         dt: T,
     ) -> Result<Terms<T>, Fault> {
-        if !y.is_finite() {
-            return Err(Fault::NonFiniteMeasurement);
-        }
-        if !reference.is_finite() {
-            return Err(Fault::NonFiniteReference);
-        }
+        crate::check_sample(y, reference)?;
         let terms = self.output(state, y, reference);
         self.advance(state, &terms, terms.u, dt)?;
         Ok(terms)
