@@ -1095,57 +1095,43 @@ impl RawDynamics {
         let table = self.kind.span();
         let kind = self.kind.get_ref().as_str();
         let what = format!("{kind} dynamics");
+        let allowed: &[&str] = match kind {
+            "none" => &[],
+            "velocity-cos" => &["gain"],
+            "linear" => &["position_gain", "velocity_gain"],
+            _ => {
+                return Err(unknown_kind(
+                    cx,
+                    &self.kind,
+                    "plant.dynamics.kind",
+                    &["none", "velocity-cos", "linear"],
+                ))
+            }
+        };
+        // Every key the kind does not take is refused, in declaration order.
+        let given = [
+            ("gain", &self.gain),
+            ("position_gain", &self.position_gain),
+            ("velocity_gain", &self.velocity_gain),
+        ];
+        for (name, v) in given {
+            if !allowed.contains(&name) {
+                forbidden(cx, v, &format!("plant.dynamics.{name}"), &what)?;
+            }
+        }
         let num = |v: &Option<SNum>, key: &str| -> Result<f64, ScenarioError> {
             Ok(required(cx, v, table.clone(), key, &what)?.get_ref().0)
         };
-        match kind {
-            "none" => {
-                forbidden(cx, &self.gain, "plant.dynamics.gain", &what)?;
-                forbidden(
-                    cx,
-                    &self.position_gain,
-                    "plant.dynamics.position_gain",
-                    &what,
-                )?;
-                forbidden(
-                    cx,
-                    &self.velocity_gain,
-                    "plant.dynamics.velocity_gain",
-                    &what,
-                )?;
-                Ok(Dynamics::None)
-            }
-            "velocity-cos" => {
-                forbidden(
-                    cx,
-                    &self.position_gain,
-                    "plant.dynamics.position_gain",
-                    &what,
-                )?;
-                forbidden(
-                    cx,
-                    &self.velocity_gain,
-                    "plant.dynamics.velocity_gain",
-                    &what,
-                )?;
-                Ok(Dynamics::VelocityCos {
-                    gain: num(&self.gain, "plant.dynamics.gain")?,
-                })
-            }
-            "linear" => {
-                forbidden(cx, &self.gain, "plant.dynamics.gain", &what)?;
-                Ok(Dynamics::Linear {
-                    position_gain: num(&self.position_gain, "plant.dynamics.position_gain")?,
-                    velocity_gain: num(&self.velocity_gain, "plant.dynamics.velocity_gain")?,
-                })
-            }
-            _ => Err(unknown_kind(
-                cx,
-                &self.kind,
-                "plant.dynamics.kind",
-                &["none", "velocity-cos", "linear"],
-            )),
-        }
+        Ok(match kind {
+            "velocity-cos" => Dynamics::VelocityCos {
+                gain: num(&self.gain, "plant.dynamics.gain")?,
+            },
+            "linear" => Dynamics::Linear {
+                position_gain: num(&self.position_gain, "plant.dynamics.position_gain")?,
+                velocity_gain: num(&self.velocity_gain, "plant.dynamics.velocity_gain")?,
+            },
+            _ => Dynamics::None,
+        })
     }
 }
 
