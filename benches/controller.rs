@@ -10,6 +10,7 @@ use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use esosmc::core::{
     EsoGains, EsoState, Float, Reference, SlidingModeConfig, SlidingModeState, Surface,
 };
+use std::time::Instant;
 
 /// Table 1 of the paper: a = 15, K = 50, εo = εc = 1, c1 = 5 (c2 = 2.5 for PIDSMC).
 fn table1<T: Float>(pid: bool) -> SlidingModeConfig<T> {
@@ -23,6 +24,20 @@ fn table1<T: Float>(pid: bool) -> SlidingModeConfig<T> {
     SlidingModeConfig::new(observer, surface, n(50.0), n(1.0), n(1.0)).unwrap()
 }
 
+/// Updates per timed block of the running-controller benchmark.
+const BLOCK: usize = 256;
+
+/// One discrete update, two ways:
+///
+/// * `{name}` — independent updates: each iteration updates one of two fixed
+///   states (one inside both boundary layers, one outside), so that successive
+///   updates do not wait on each other (one configuration driving many
+///   channels); criterion's time per iteration;
+/// * `{name}/running` — one channel updated [`BLOCK`] times in a row, each update
+///   starting from the state the previous one produced, on the measurements of
+///   a damped step response (one controller at its sample rate: the latency of
+///   an update, its dependent divisions or multiplications included); the time
+///   reported is per update.
 fn update<T: Float>(c: &mut Criterion, name: &str, pid: bool) {
     let cfg = table1::<T>(pid);
     let n = |v: f64| T::from(v).unwrap();
@@ -60,6 +75,30 @@ fn update<T: Float>(c: &mut Criterion, name: &str, pid: bool) {
             };
             black_box(u);
             black_box(s.xhat.x3);
+        })
+    });
+    // A damped step response sampled at dt: what a running loop measures.
+    let ys: Vec<T> = (0..BLOCK)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            n(1.0 - (-20.0 * t).exp() * (60.0 * t).cos())
+        })
+        .collect();
+    c.bench_function(&format!("{name}/running"), |b| {
+        b.iter_custom(|iters| {
+            let start = Instant::now();
+            for _ in 0..iters {
+                let mut s = SlidingModeState::zero();
+                for y in &ys {
+                    let u = match cfg.update(&mut s, black_box(*y), black_box(&reference), dt) {
+                        Ok(terms) => terms.u,
+                        Err(_) => T::nan(),
+                    };
+                    black_box(u);
+                }
+                black_box(s.xhat.x3);
+            }
+            start.elapsed() / BLOCK as u32
         })
     });
 }

@@ -801,6 +801,9 @@ impl Cx<'_> {
             ConfigError::NotFinite(p) => (p, "must be a finite number".to_string()),
             ConfigError::NotPositive(p) => (p, "must be greater than zero".to_string()),
             ConfigError::Negative(p) => (p, "must not be negative".to_string()),
+            ConfigError::TooSmall(p) => {
+                (p, "too close to zero: its reciprocal overflows".to_string())
+            }
             ConfigError::ObserverNotHurwitz => ("l", e.to_string()),
         };
         self.err(span, format!("{prefix}.{name}"), message)
@@ -1334,14 +1337,26 @@ impl RawChannel {
         let (observer, bandwidth) = match (&self.observer_bandwidth, &self.l) {
             (Some(a), None) => {
                 let bw = cx.positive(a, &k("observer_bandwidth"))?;
-                let g =
-                    EsoGains::from_bandwidth(bw, eps_o).map_err(|e| cx.config(e, a.span(), key))?;
+                let g = EsoGains::from_bandwidth(bw, eps_o).map_err(|e| {
+                    let at = if e == ConfigError::TooSmall("eps_o") {
+                        eps_o_n.span()
+                    } else {
+                        a.span()
+                    };
+                    cx.config(e, at, key)
+                })?;
                 (g, Some(bw))
             }
             (None, Some(l)) => {
                 let [l1, l2, l3] = l.get_ref().0;
-                let g = EsoGains::new(l1.0, l2.0, l3.0, eps_o)
-                    .map_err(|e| cx.config(e, l.span(), key))?;
+                let g = EsoGains::new(l1.0, l2.0, l3.0, eps_o).map_err(|e| {
+                    let at = if e == ConfigError::TooSmall("eps_o") {
+                        eps_o_n.span()
+                    } else {
+                        l.span()
+                    };
+                    cx.config(e, at, key)
+                })?;
                 (g, None)
             }
             (Some(a), Some(_)) => {
@@ -1373,11 +1388,18 @@ impl RawChannel {
         };
         let surface = surface.map_err(|e| cx.config(e, c1_n.span(), key))?;
         let kk = cx.positive(&need(&self.k, "k")?, &k("k"))?;
-        let eps_c = cx.positive(&need(&self.eps_c, "eps_c")?, &k("eps_c"))?;
+        let eps_c_n = need(&self.eps_c, "eps_c")?;
+        let eps_c = cx.positive(&eps_c_n, &k("eps_c"))?;
         let b0_n = need(&self.b0, "b0")?;
         let b0 = b0_n.get_ref().0;
-        let cfg = SlidingModeConfig::new(observer, surface, kk, eps_c, b0)
-            .map_err(|e| cx.config(e, b0_n.span(), key))?;
+        let cfg = SlidingModeConfig::new(observer, surface, kk, eps_c, b0).map_err(|e| {
+            let at = if e == ConfigError::TooSmall("eps_c") {
+                eps_c_n.span()
+            } else {
+                b0_n.span()
+            };
+            cx.config(e, at, key)
+        })?;
         Ok((
             ChannelLaw::SlidingMode(cfg),
             ChannelParams::SlidingMode(SlidingModeParams {

@@ -35,13 +35,14 @@
 
 typedef struct {
     double l1, l2, l3, eps_o, k, eps_c, c1, c2, b0;
+    double inv_eps_o, inv_eps_c, inv_b0; /* reciprocals, computed once */
     int pid; /* 1: PID surface with integral state z; 0: PD surface */
 } Ctrl;
 
-/* lib.rs::sat: two comparisons, NaN propagates */
-static inline double sat(double v, double eps)
+/* lib.rs::sat_scaled: multiply by the stored 1/eps, two comparisons, NaN propagates */
+static inline double sat(double v, double inv_eps)
 {
-    double q = v / eps;
+    double q = v * inv_eps;
     if (q > 1.0) return 1.0;
     if (q < -1.0) return -1.0;
     return q;
@@ -55,14 +56,14 @@ static inline void rhs(const Ctrl *c, double t, const double *x, double *dx)
     (void)t; /* d(t) = 0 in case 1 */
     double x1 = x[0], x2 = x[1], xh1 = x[2], xh2 = x[3], xh3 = x[4];
     double z = c->pid ? x[5] : 0.0;
-    double sigma = sat(x1 - xh1, c->eps_o);
+    double sigma = sat(x1 - xh1, c->inv_eps_o);
     double e_hat = xh1 - R;
     double e_rate = xh2 + c->l1 * sigma - DR;
     double s_hat = c->pid ? (e_rate + c->c1 * e_hat + c->c2 * z)
                           : (e_rate + c->c1 * e_hat);
-    double u_bar = -c->k * sat(s_hat, c->eps_c) - (c->l2 + c->c1 * c->l1) * sigma
+    double u_bar = -c->k * sat(s_hat, c->inv_eps_c) - (c->l2 + c->c1 * c->l1) * sigma
                    + DDR - c->c1 * (xh2 - DR) - c->c2 * e_hat;
-    double u = (u_bar - xh3) / c->b0;
+    double u = (u_bar - xh3) * c->inv_b0;
     const double b = 1.0, d = 0.0;
     double f = 5.0 * x2 * cos(x1);
     dx[0] = x2;
@@ -131,6 +132,9 @@ int main(int argc, char **argv)
     base.eps_c = 1.0;
     base.c1 = 5.0;
     base.b0 = 1.0;
+    base.inv_eps_o = 1.0 / base.eps_o;
+    base.inv_eps_c = 1.0 / base.eps_c;
+    base.inv_b0 = 1.0 / base.b0;
 
     Ctrl smc = base;  smc.c2 = 0.0; smc.pid = 0;
     Ctrl pid = base;  pid.c2 = 2.5; pid.pid = 1;

@@ -16,7 +16,7 @@
 
 use crate::eso::{EsoGains, EsoState};
 use crate::smc::{Reference, Terms};
-use crate::{positive, ConfigError, Fault, Float};
+use crate::{input_gain, positive, ConfigError, Fault, Float};
 
 /// Linear ADRC gains, validated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -25,6 +25,8 @@ pub struct AdrcConfig<T> {
     kp: T,
     kd: T,
     b0: T,
+    /// `1/b0`, computed once.
+    inv_b0: T,
 }
 
 impl<T: Float> AdrcConfig<T> {
@@ -37,17 +39,13 @@ impl<T: Float> AdrcConfig<T> {
     ) -> Result<Self, ConfigError> {
         let observer = EsoGains::from_bandwidth(observer_bandwidth, T::one())?;
         let wc = positive(controller_bandwidth, "controller_bandwidth")?;
-        if !b0.is_finite() {
-            return Err(ConfigError::NotFinite("b0"));
-        }
-        if b0 == T::zero() {
-            return Err(ConfigError::NotPositive("|b0|"));
-        }
+        let (b0, inv_b0) = input_gain(b0)?;
         Ok(AdrcConfig {
             observer,
             kp: wc * wc,
             kd: (T::one() + T::one()) * wc,
             b0,
+            inv_b0,
         })
     }
 
@@ -75,7 +73,7 @@ impl<T: Float> AdrcConfig<T> {
     pub fn output(&self, x: &EsoState<T>, y: T, r: &Reference<T>) -> Terms<T> {
         let u0 = self.kp * (r.r - x.x1) + self.kd * (r.dr - x.x2) + r.ddr;
         Terms {
-            u: (u0 - x.x3) / self.b0,
+            u: (u0 - x.x3) * self.inv_b0,
             u_bar: u0,
             s_hat: T::nan(),
             sigma: y - x.x1,

@@ -22,7 +22,7 @@
 //!
 //! and characteristic polynomial `λ³ + (l1/εo) λ² + (l2/εo) λ + l3/εo` (eq 19).
 
-use crate::{positive, sat, ConfigError, Float};
+use crate::{positive, positive_invertible, sat_scaled, ConfigError, Float};
 
 /// Observer gains `l1, l2, l3` and boundary layer `εo`, validated.
 ///
@@ -34,6 +34,8 @@ pub struct EsoGains<T> {
     l2: T,
     l3: T,
     eps_o: T,
+    /// `1/εo`, computed once (the innovation multiplies by it).
+    inv_eps_o: T,
 }
 
 /// The observer's estimates `x̂1` (position), `x̂2` (velocity), `x̂3` (extended
@@ -81,13 +83,14 @@ impl<T: Float> EsoGains<T> {
     /// nor underflow to zero.
     pub fn from_bandwidth(observer_bandwidth: T, eps_o: T) -> Result<Self, ConfigError> {
         let a = positive(observer_bandwidth, "observer_bandwidth")?;
-        let eps_o = positive(eps_o, "eps_o")?;
+        let (eps_o, inv_eps_o) = positive_invertible(eps_o, "eps_o")?;
         let three = T::one() + T::one() + T::one();
         let g = EsoGains {
             l1: three * a * eps_o,
             l2: three * a * a * eps_o,
             l3: a * a * a * eps_o,
             eps_o,
+            inv_eps_o,
         };
         if !(g.l1.is_finite() && g.l2.is_finite() && g.l3.is_finite()) {
             Err(ConfigError::NotFinite(
@@ -107,11 +110,17 @@ impl<T: Float> EsoGains<T> {
         let l1 = positive(l1, "l1")?;
         let l2 = positive(l2, "l2")?;
         let l3 = positive(l3, "l3")?;
-        let eps_o = positive(eps_o, "eps_o")?;
+        let (eps_o, inv_eps_o) = positive_invertible(eps_o, "eps_o")?;
         let lhs = l1 * l2;
         let rhs = l3 * eps_o;
         if lhs.is_finite() && rhs.is_finite() && lhs > rhs {
-            Ok(EsoGains { l1, l2, l3, eps_o })
+            Ok(EsoGains {
+                l1,
+                l2,
+                l3,
+                eps_o,
+                inv_eps_o,
+            })
         } else {
             Err(ConfigError::ObserverNotHurwitz)
         }
@@ -134,10 +143,11 @@ impl<T: Float> EsoGains<T> {
         self.eps_o
     }
 
-    /// The innovation `σ = sat(y - x̂1, εo)` (eq 9).
+    /// The innovation `σ = sat(y - x̂1, εo)` (eq 9), computed as
+    /// `clamp((y - x̂1) · (1/εo), -1, 1)` with `1/εo` stored at construction.
     #[inline]
     pub fn innovation(&self, state: &EsoState<T>, y: T) -> T {
-        sat(y - state.x1, self.eps_o)
+        sat_scaled(y - state.x1, self.inv_eps_o)
     }
 
     /// Time derivative of the estimates (eqs 6-8), given the innovation `σ`,

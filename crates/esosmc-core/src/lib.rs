@@ -99,6 +99,24 @@ pub fn sat<T: Float>(z: T, eps: T) -> T {
     }
 }
 
+/// [`sat`] of a width given by its reciprocal: `clamp(z · inv_eps, -1, 1)`,
+/// NaN propagating. The laws store `1/ε` when they are built and saturate with
+/// a multiplication: a division is the slowest arithmetic operation on the
+/// targets (14 cycles for `VDIV.F32` on a Cortex-M4F against 1 for `VMUL.F32`;
+/// on the benchmark host it halves the latency of one update), and the result
+/// differs from `z / ε` by at most one rounding.
+#[inline]
+pub(crate) fn sat_scaled<T: Float>(z: T, inv_eps: T) -> T {
+    let q = z * inv_eps;
+    if q > T::one() {
+        T::one()
+    } else if q < -T::one() {
+        -T::one()
+    } else {
+        q
+    }
+}
+
 /// A refused configuration: which parameter, and why.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ConfigError {
@@ -108,6 +126,9 @@ pub enum ConfigError {
     NotPositive(&'static str),
     /// The named parameter must be zero or positive.
     Negative(&'static str),
+    /// The named parameter is so close to zero that its reciprocal, which the
+    /// law multiplies by in place of dividing, is not finite.
+    TooSmall(&'static str),
     /// The explicit observer gains give an error polynomial
     /// `λ³ + (l1/εo) λ² + (l2/εo) λ + l3/εo` that is not Hurwitz
     /// (Routh: all coefficients positive and `l1 l2 > l3 εo`).
@@ -120,6 +141,9 @@ impl core::fmt::Display for ConfigError {
             ConfigError::NotFinite(p) => write!(f, "{p} must be a finite number"),
             ConfigError::NotPositive(p) => write!(f, "{p} must be greater than zero"),
             ConfigError::Negative(p) => write!(f, "{p} must not be negative"),
+            ConfigError::TooSmall(p) => {
+                write!(f, "{p} is too close to zero (its reciprocal overflows)")
+            }
             ConfigError::ObserverNotHurwitz => write!(
                 f,
                 "observer gains are not stable: need l1, l2, l3 > 0 and l1*l2 > l3*eps_o"
@@ -187,6 +211,38 @@ pub(crate) fn positive<T: Float>(v: T, name: &'static str) -> Result<T, ConfigEr
         Ok(v)
     } else {
         Err(ConfigError::NotPositive(name))
+    }
+}
+
+/// Checks that `v` is finite and strictly positive, and returns it with its
+/// reciprocal, which must be finite too.
+pub(crate) fn positive_invertible<T: Float>(
+    v: T,
+    name: &'static str,
+) -> Result<(T, T), ConfigError> {
+    let v = positive(v, name)?;
+    let inv = v.recip();
+    if inv.is_finite() {
+        Ok((v, inv))
+    } else {
+        Err(ConfigError::TooSmall(name))
+    }
+}
+
+/// Checks that the nominal input gain `b0` is finite and nonzero, and returns it
+/// with its finite reciprocal.
+pub(crate) fn input_gain<T: Float>(b0: T) -> Result<(T, T), ConfigError> {
+    if !b0.is_finite() {
+        return Err(ConfigError::NotFinite("b0"));
+    }
+    if b0 == T::zero() {
+        return Err(ConfigError::NotPositive("|b0|"));
+    }
+    let inv = b0.recip();
+    if inv.is_finite() {
+        Ok((b0, inv))
+    } else {
+        Err(ConfigError::TooSmall("b0"))
     }
 }
 

@@ -15,6 +15,10 @@
 //! ```
 //!
 //! The PD surface is the same law with `c2 = 0` and no integral state.
+//! The three divisions (by `εo`, `εc`, `b0`) are multiplications by reciprocals
+//! computed once in [`SlidingModeConfig::new`] and [`EsoGains`]' constructors:
+//! the same law to within one rounding per term, at half the latency of one
+//! update (a division costs 14 cycles on a Cortex-M4F, a multiplication 1).
 //! The paper writes the σ terms as `(l/εo) x̃1` (Assumption 2); the two forms agree
 //! inside the boundary layer, and σ is what the running observer uses.
 //!
@@ -22,7 +26,7 @@
 
 use crate::eso::{EsoGains, EsoState};
 use crate::surface::Surface;
-use crate::{positive, sat, ConfigError, Fault, Float};
+use crate::{input_gain, positive, positive_invertible, sat_scaled, ConfigError, Fault, Float};
 
 /// The reference at one instant: `r`, `ṙ`, `r̈`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -55,6 +59,9 @@ pub struct SlidingModeConfig<T> {
     k: T,
     eps_c: T,
     b0: T,
+    /// `1/εc` and `1/b0`, computed once: the law multiplies by them.
+    inv_eps_c: T,
+    inv_b0: T,
 }
 
 /// The state of one channel: the observer estimates and the integral `z` of the
@@ -123,19 +130,16 @@ impl<T: Float> SlidingModeConfig<T> {
         b0: T,
     ) -> Result<Self, ConfigError> {
         let k = positive(k, "k")?;
-        let eps_c = positive(eps_c, "eps_c")?;
-        if !b0.is_finite() {
-            return Err(ConfigError::NotFinite("b0"));
-        }
-        if b0 == T::zero() {
-            return Err(ConfigError::NotPositive("|b0|"));
-        }
+        let (eps_c, inv_eps_c) = positive_invertible(eps_c, "eps_c")?;
+        let (b0, inv_b0) = input_gain(b0)?;
         Ok(SlidingModeConfig {
             observer,
             surface,
             k,
             eps_c,
             b0,
+            inv_eps_c,
+            inv_b0,
         })
     }
 
@@ -179,11 +183,11 @@ impl<T: Float> SlidingModeConfig<T> {
         let s_hat = self
             .surface
             .value(x.x2 + g.l1() * sigma - reference.dr, e_hat, z);
-        let u_bar = -self.k * sat(s_hat, self.eps_c) - (g.l2() + c1 * g.l1()) * sigma
+        let u_bar = -self.k * sat_scaled(s_hat, self.inv_eps_c) - (g.l2() + c1 * g.l1()) * sigma
             + reference.ddr
             - c1 * (x.x2 - reference.dr)
             - c2 * e_hat;
-        let u = (u_bar - x.x3) / self.b0;
+        let u = (u_bar - x.x3) * self.inv_b0;
         Terms {
             u,
             u_bar,

@@ -99,6 +99,18 @@ fn finite_positive<T: Float>(v: T) -> bool {
     v.is_finite() && v > T::zero()
 }
 
+/// What the constructors accept for a width the law divides by (`εo`, `εc`):
+/// finite, positive, with a finite reciprocal.
+fn invertible_width<T: Float>(v: T) -> bool {
+    finite_positive(v) && v.recip().is_finite()
+}
+
+/// What they accept for the input gain `b0`: finite, nonzero, with a finite
+/// reciprocal.
+fn invertible_gain<T: Float>(v: T) -> bool {
+    v.is_finite() && v != T::zero() && v.recip().is_finite()
+}
+
 fn state_bits<T: Gen>(s: &SlidingModeState<T>) -> [u64; 4] {
     [s.xhat.x1, s.xhat.x2, s.xhat.x3, s.z].map(Gen::bits)
 }
@@ -158,7 +170,7 @@ fn build<T: Gen>(g: &RawGains<T>) -> Result<SlidingModeConfig<T>, TestCaseError>
     let observer = match g.explicit {
         None => {
             let r = EsoGains::from_bandwidth(g.bandwidth, g.eps_o);
-            let inputs_ok = finite_positive(g.bandwidth) && finite_positive(g.eps_o);
+            let inputs_ok = finite_positive(g.bandwidth) && invertible_width(g.eps_o);
             match r {
                 Ok(o) => {
                     prop_assert!(inputs_ok);
@@ -180,13 +192,18 @@ fn build<T: Gen>(g: &RawGains<T>) -> Result<SlidingModeConfig<T>, TestCaseError>
         }
         Some([l1, l2, l3]) => match EsoGains::new(l1, l2, l3, g.eps_o) {
             Ok(o) => {
-                prop_assert!([l1, l2, l3, g.eps_o].into_iter().all(finite_positive));
+                prop_assert!([l1, l2, l3].into_iter().all(finite_positive));
+                prop_assert!(invertible_width(g.eps_o));
                 prop_assert!(l1 * l2 > l3 * g.eps_o);
                 o
             }
             Err(_) => {
                 let hurwitz = (l1 * l2).is_finite() && l1 * l2 > l3 * g.eps_o;
-                prop_assert!(![l1, l2, l3, g.eps_o].into_iter().all(finite_positive) || !hurwitz);
+                prop_assert!(
+                    ![l1, l2, l3].into_iter().all(finite_positive)
+                        || !invertible_width(g.eps_o)
+                        || !hurwitz
+                );
                 return Err(TestCaseError::reject("refused observer"));
             }
         },
@@ -217,16 +234,13 @@ fn build<T: Gen>(g: &RawGains<T>) -> Result<SlidingModeConfig<T>, TestCaseError>
     };
     match SlidingModeConfig::new(observer, surface, g.k, g.eps_c, g.b0) {
         Ok(c) => {
-            prop_assert!(finite_positive(c.k()) && finite_positive(c.eps_c()));
-            prop_assert!(c.b0().is_finite() && c.b0() != T::zero());
+            prop_assert!(finite_positive(c.k()) && invertible_width(c.eps_c()));
+            prop_assert!(invertible_gain(c.b0()));
             Ok(c)
         }
         Err(_) => {
             prop_assert!(
-                !finite_positive(g.k)
-                    || !finite_positive(g.eps_c)
-                    || !g.b0.is_finite()
-                    || g.b0 == T::zero()
+                !finite_positive(g.k) || !invertible_width(g.eps_c) || !invertible_gain(g.b0)
             );
             Err(TestCaseError::reject("refused controller"))
         }
@@ -630,6 +644,36 @@ fn gains_that_underflow_to_zero_are_refused() {
     let refused = ConfigError::NotPositive("observer_bandwidth");
     assert_eq!(EsoGains::from_bandwidth(2.7e-37_f32, 0.01), Err(refused));
     assert_eq!(EsoGains::from_bandwidth(1e-200_f64, 1e-200), Err(refused));
-    assert_eq!(EsoGains::from_bandwidth(1e-45_f32, 1e-45), Err(refused));
+    assert_eq!(EsoGains::from_bandwidth(1e-45_f32, 1e-3), Err(refused));
     assert!(EsoGains::from_bandwidth(1e-30_f64, 1e-30).is_ok());
+}
+
+/// A width whose reciprocal overflows (a subnormal `εo`, `εc`) or such an input
+/// gain is refused by name: the laws multiply by the reciprocals.
+#[test]
+fn widths_without_a_finite_reciprocal_are_refused() {
+    assert_eq!(
+        EsoGains::from_bandwidth(1.0_f32, 1e-45),
+        Err(ConfigError::TooSmall("eps_o"))
+    );
+    assert_eq!(
+        EsoGains::new(3.0, 3.0, 1.0, 1e-310_f64),
+        Err(ConfigError::TooSmall("eps_o"))
+    );
+    let g = EsoGains::from_bandwidth(15.0_f64, 1.0).unwrap();
+    let pd = Surface::pd(5.0).unwrap();
+    assert_eq!(
+        SlidingModeConfig::new(g, pd, 50.0, 1e-310, 1.0),
+        Err(ConfigError::TooSmall("eps_c"))
+    );
+    assert_eq!(
+        SlidingModeConfig::new(g, pd, 50.0, 1.0, -1e-310),
+        Err(ConfigError::TooSmall("b0"))
+    );
+    assert_eq!(
+        AdrcConfig::from_bandwidths(15.0_f64, 5.0, 1e-310),
+        Err(ConfigError::TooSmall("b0"))
+    );
+    // The smallest normal numbers still have finite reciprocals.
+    assert!(SlidingModeConfig::new(g, pd, 50.0, f64::MIN_POSITIVE, f64::MIN_POSITIVE).is_ok());
 }
