@@ -9,13 +9,22 @@
 //! at least three times; its wall time is the best run (as the scipy sweep
 //! reports it). Prints one JSON document on stdout.
 //!
-//! Dormand–Prince runs are also timed with two output samples only (the
-//! integration alone), to separate the cost of the 10 001 output samples.
+//! Each configuration is timed three ways:
 //!
-//! Run: `cargo run --release --example work_precision [-- --min-time 0.3]`.
+//! * `wall_s`: every metric (`MetricsSink`, what `esosmc run --metrics-only`
+//!   computes: the law and the plant evaluated at each of the 10 001 samples);
+//! * `tracking_s`: the tracking-error metrics alone (`TrackingSink`, what
+//!   `esosmc run --tracking-only` computes: mean, RMS and max |e|, IAE, ITAE
+//!   from the integrator's state or dense output at the samples) — the same
+//!   work as the scipy side, which samples the state at the 10 001 times;
+//! * `integration_only_s` (Dormand–Prince only): two output samples instead of
+//!   10 001, the integration alone.
+//!
+//! Run: `cargo run --release --example work_precision [-- --min-time 0.3]
+//! [--case case1|case4|arm]`.
 
 use esosmc::adaptive::Tolerances;
-use esosmc::record::MetricsSink;
+use esosmc::record::{MetricsSink, TrackingSink};
 use esosmc::runner::{run_counted, RunStats};
 use esosmc::scenario::{Integrator, Scenario};
 use esosmc::simulate::channel_names;
@@ -36,6 +45,11 @@ struct Run {
     steps: u64,
     rejected: u64,
     evaluations: u64,
+    /// The same run computing the tracking-error metrics only.
+    tracking_s: f64,
+    /// Its mean |e| (degrees; the arm: mean over the joints): must equal
+    /// `mean_abs_error_deg` bit for bit.
+    tracking_mean_abs_error_deg: f64,
     /// The same run with two output samples (t = 0 and T) instead of 10 001:
     /// the integration alone, without the per-sample law evaluation and
     /// metrics (Dormand–Prince only: its steps do not depend on the samples).
@@ -52,7 +66,25 @@ fn once(s: &Scenario) -> (f64, RunStats) {
     (mean, stats)
 }
 
+/// One run of the PIDSMC computing the tracking-error metrics only.
+fn once_tracking(s: &Scenario) -> (f64, RunStats) {
+    let i = s.controllers.len() - 1;
+    let mut sink = TrackingSink::new(s.plant.channels());
+    let stats = run_counted(s, i, &mut sink).expect("the paper's runs do not diverge");
+    let m = sink.finish(&channel_names(s));
+    let mean = m.iter().map(|c| c.mean_abs_error_deg).sum::<f64>() / m.len() as f64;
+    (mean, stats)
+}
+
 fn timed(s: &Scenario, min_time: f64) -> (f64, u32, f64, RunStats) {
+    timed_with(s, min_time, once)
+}
+
+fn timed_with(
+    s: &Scenario,
+    min_time: f64,
+    once: fn(&Scenario) -> (f64, RunStats),
+) -> (f64, u32, f64, RunStats) {
     let (mut best, mut n, mut total) = (f64::INFINITY, 0u32, 0.0);
     let mut out = once(s); // warm-up
     while n < 3 || total < min_time {
@@ -73,6 +105,11 @@ fn main() {
         .position(|a| a == "--min-time")
         .and_then(|i| args.get(i + 1))
         .map_or(0.3, |v| v.parse().expect("--min-time SECONDS"));
+    let only = args
+        .iter()
+        .position(|a| a == "--case")
+        .and_then(|i| args.get(i + 1))
+        .cloned();
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper");
     let cases = [
         ("case1", "case1.toml"),
@@ -85,6 +122,9 @@ fn main() {
     ];
     let mut runs = Vec::new();
     for (case, file) in cases {
+        if only.as_deref().is_some_and(|o| o != case) {
+            continue;
+        }
         let base = Scenario::from_file(&root.join(file)).expect("paper scenario");
         let mut configs: Vec<(&'static str, f64, Scenario)> = Vec::new();
         for dt in rk4_steps {
@@ -102,14 +142,22 @@ fn main() {
         }
         for (method, param, s) in configs {
             let (wall_s, repeats, mean, st) = timed(&s, min_time);
+            let (tracking_s, _, tracking_mean, _) = timed_with(&s, min_time, once_tracking);
+            assert_eq!(
+                tracking_mean.to_bits(),
+                mean.to_bits(),
+                "{case} {method} {param}: tracking-only mean |e| differs from the full run's"
+            );
             let integration_only_s = (method == "dopri5").then(|| {
                 let mut bare = s.clone();
                 bare.output_step = bare.duration;
                 timed(&bare, min_time).0
             });
             eprintln!(
-                "{case} {method:6} {param:.0e}: {:9.3} ms  mean|e| {mean:.15} deg  {} evaluations",
+                "{case} {method:6} {param:.0e}: {:9.3} ms all metrics, {:9.3} ms tracking, {:9.3} ms integration  mean|e| {mean:.15} deg  {} evaluations",
                 wall_s * 1e3,
+                tracking_s * 1e3,
+                integration_only_s.unwrap_or(f64::NAN) * 1e3,
                 st.evaluations
             );
             runs.push(Run {
@@ -119,6 +167,8 @@ fn main() {
                 wall_s,
                 repeats,
                 mean_abs_error_deg: mean,
+                tracking_s,
+                tracking_mean_abs_error_deg: tracking_mean,
                 steps: st.steps,
                 rejected: st.rejected,
                 evaluations: st.evaluations,
@@ -130,6 +180,8 @@ fn main() {
         "meta": {
             "controller": "ESO-based PIDSMC",
             "timing": "best of >= 3 runs and >= min_time s, in-process (run + metrics)",
+            "wall_s": "every metric (MetricsSink)",
+            "tracking_s": "tracking-error metrics only (TrackingSink)",
             "min_time_s": min_time,
             "atol_rule": "atol = rtol * 1e-3",
             "threads": 1,

@@ -20,7 +20,9 @@
 //! * the next step is `h_new = h / fac` with the PI controller
 //!   `fac = clamp(err^0.17 / err_prev^0.04 / 0.9, 1/10, 5)`, never growing right
 //!   after a rejection; a rejected step is retried with `h · max(0.2, 0.9 /
-//!   err^0.17)`;
+//!   err^0.17)`; the powers are taken as `exp(0.17 ln err - 0.04 ln err_prev)`
+//!   with `ln err_prev` kept from the previous step (one logarithm and one
+//!   exponential per step instead of two general powers);
 //! * the fourth-order continuous extension (dense output) gives the solution
 //!   anywhere inside the last step from five coefficient vectors.
 //!
@@ -121,6 +123,8 @@ const EXPO1: f64 = 0.2 - BETA * 0.75;
 const GROW_MAX: f64 = 10.0;
 /// Smallest ratio of a new step to the previous one.
 const SHRINK_MAX: f64 = 0.2;
+/// `ln 1e-4`: the previous error enters the controller as at least 1e-4.
+const LN_ERR_FLOOR: f64 = -9.210340371976182;
 
 /// A Dormand–Prince 5(4) integration of `x' = f(t, x)` in progress, on a
 /// fixed-size state: the current point, the next trial step, and the dense
@@ -133,10 +137,11 @@ pub struct Dopri5<const N: usize> {
     /// `f(t, x)`, the first stage of the next step (FSAL).
     f0: [f64; N],
     h: f64,
-    err_prev: f64,
-    /// Start and length of the last accepted step, for dense output.
+    /// `ln max(err, 1e-4)` of the last accepted step.
+    ln_err_prev: f64,
+    /// Start and reciprocal length of the last accepted step, for dense output.
     t_prev: f64,
-    h_prev: f64,
+    inv_h_prev: f64,
     /// Dense-output coefficients of the last accepted step.
     rcont: [[f64; N]; 5],
     stats: Stats,
@@ -157,9 +162,9 @@ impl<const N: usize> Dopri5<N> {
             x: x0,
             f0,
             h: h0,
-            err_prev: 1e-4,
+            ln_err_prev: LN_ERR_FLOOR,
             t_prev: t0,
-            h_prev: 0.0,
+            inv_h_prev: 0.0,
             rcont: [x0, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
             stats: Stats {
                 evaluations: 1,
@@ -264,15 +269,17 @@ impl<const N: usize> Dopri5<N> {
                 return Err(StepError::NonFinite { t: t_new, x: x_new });
             }
 
-            let fac11 = err.powf(EXPO1);
+            // `err = 0` (a step integrated exactly) gives ln = -inf: the
+            // clamps below then take the largest growth, as err^0.17 = 0 would.
+            let ln_err = err.ln();
             if err <= 1.0 {
-                let fac = (fac11 / self.err_prev.powf(BETA) / SAFETY)
+                let fac = ((EXPO1 * ln_err - BETA * self.ln_err_prev).exp() / SAFETY)
                     .clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MAX);
                 let mut h_next = h / fac;
                 if rejected {
                     h_next = h_next.min(h);
                 }
-                self.err_prev = err.max(1e-4);
+                self.ln_err_prev = ln_err.max(LN_ERR_FLOOR);
                 for i in 0..N {
                     let dx = x_new[i] - x[i];
                     let b = h * k1[i] - dx;
@@ -289,7 +296,7 @@ impl<const N: usize> Dopri5<N> {
                             + D7 * k7[i]);
                 }
                 self.t_prev = t;
-                self.h_prev = h;
+                self.inv_h_prev = 1.0 / h;
                 self.t = t_new;
                 self.x = x_new;
                 self.f0 = k7;
@@ -299,28 +306,42 @@ impl<const N: usize> Dopri5<N> {
                 self.stats.accepted += 1;
                 return Ok(());
             }
-            self.h = h * (SAFETY / fac11).max(SHRINK_MAX);
+            self.h = h * (SAFETY / (EXPO1 * ln_err).exp()).max(SHRINK_MAX);
             rejected = true;
             self.stats.rejected += 1;
         }
     }
 
     /// The solution at `t` inside the last accepted step (`t_prev ≤ t ≤ t`), by
-    /// the fourth-order dense output; exactly the step's end state at its end.
+    /// the fourth-order dense output
+    ///
+    /// ```text
+    /// x(t_prev + θ h) = r0 + θ (r1 + (1-θ) (r2 + θ (r3 + (1-θ) r4)))
+    /// ```
+    ///
+    /// exactly the step's end state at its end.
     #[inline]
     pub fn dense(&self, t: f64) -> [f64; N] {
+        let mut out = [0.0; N];
+        self.dense_first(t, &mut out);
+        out
+    }
+
+    /// The first `out.len()` components of [`Self::dense`] (the same values, bit
+    /// for bit): what a caller that samples only some states needs.
+    #[inline]
+    pub fn dense_first(&self, t: f64, out: &mut [f64]) {
         if t == self.t {
-            return self.x;
+            out.copy_from_slice(&self.x[..out.len()]);
+            return;
         }
-        let theta = (t - self.t_prev) / self.h_prev;
+        let theta = (t - self.t_prev) * self.inv_h_prev;
         let theta1 = 1.0 - theta;
         let r = &self.rcont;
-        let mut out = [0.0; N];
-        for i in 0..N {
-            out[i] = r[0][i]
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = r[0][i]
                 + theta * (r[1][i] + theta1 * (r[2][i] + theta * (r[3][i] + theta1 * r[4][i])));
         }
-        out
     }
 }
 

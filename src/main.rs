@@ -1,9 +1,9 @@
 //! The `esosmc` command line.
 
 use clap::{Parser, Subcommand};
-use esosmc::output::{metrics_document, table, write_timeseries, StagedDir};
+use esosmc::output::{metrics_document, table, tracking_table, write_timeseries, StagedDir};
 use esosmc::scenario::Scenario;
-use esosmc::simulate::{run_all, Keep};
+use esosmc::simulate::{run_all, run_all_tracking, Keep};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -31,6 +31,12 @@ enum Command {
         /// Compute the metrics on the fly; keep and write no time series.
         #[arg(long)]
         metrics_only: bool,
+        /// Compute only the tracking-error metrics (mean, RMS and max |e|, IAE,
+        /// ITAE) on the fly, without evaluating the law and the plant at the
+        /// output samples: for gain sweeps that rank on tracking. Implies
+        /// --metrics-only.
+        #[arg(long)]
+        tracking_only: bool,
     },
     /// Frequency analysis of a scenario's controllers: the paper's transfer
     /// functions (eqs 53, 60, 61, A31) beside the exact linearisation.
@@ -127,6 +133,7 @@ fn cmd_run(
     out: Option<PathBuf>,
     json: bool,
     metrics_only: bool,
+    tracking_only: bool,
 ) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&file).map_err(input_error)?;
     // Prepare the output folder first, so an unwritable path fails before work.
@@ -135,6 +142,22 @@ fn cmd_run(
         .map(StagedDir::new)
         .transpose()
         .map_err(input_error)?;
+    if tracking_only {
+        let results = run_all_tracking(&scenario).map_err(run_error)?;
+        let doc = metrics_document(&scenario, &results);
+        let doc_json = serde_json::to_string_pretty(&doc).map_err(run_error)?;
+        if let Some(staged) = staged {
+            staged
+                .write("metrics.json", format!("{doc_json}\n").as_bytes())
+                .map_err(run_error)?;
+            staged.commit().map_err(run_error)?;
+        }
+        return if json {
+            emit(&format!("{doc_json}\n"))
+        } else {
+            emit(&tracking_table(&scenario, &results))
+        };
+    }
     let keep = if metrics_only || staged.is_none() {
         Keep::MetricsOnly
     } else {
@@ -344,7 +367,8 @@ fn main() -> ExitCode {
             out,
             json,
             metrics_only,
-        } => cmd_run(file, out, json, metrics_only),
+            tracking_only,
+        } => cmd_run(file, out, json, metrics_only, tracking_only),
         Command::Bode {
             file,
             omega,

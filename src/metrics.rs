@@ -12,6 +12,10 @@
 //! * `x3_rms_estimation_error`: RMS of `x3 - x̂3` over the samples.
 //! * `stability_margin = K - (l1/εo) max_k |x̃2(t_k)|` (eq 44): positive when
 //!   the sampled velocity-estimation error kept the reaching condition.
+//!
+//! The first five need only the error samples: [`TrackingAccumulator`] computes
+//! them alone (`esosmc run --tracking-only`), with the same arithmetic, so they
+//! equal those of the full [`ChannelAccumulator`] bit for bit.
 
 use serde::Serialize;
 
@@ -44,22 +48,100 @@ pub struct ChannelMetrics {
     pub samples: u64,
 }
 
-/// Running sums for one channel.
+/// The tracking-error metrics of one channel of one run: the subset of
+/// [`ChannelMetrics`] that needs only the error samples.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrackingMetrics {
+    /// Channel name (`x`, `q1`, `q2`).
+    pub channel: String,
+    /// Mean of |e| over the output samples, degrees (spec §6).
+    pub mean_abs_error_deg: f64,
+    /// RMS of e, degrees.
+    pub rms_error_deg: f64,
+    /// Max of |e|, degrees.
+    pub max_abs_error_deg: f64,
+    /// ∫|e| dt, rad·s.
+    pub iae: f64,
+    /// ∫ t |e| dt, rad·s².
+    pub itae: f64,
+    /// Number of output samples.
+    pub samples: u64,
+}
+
+/// Running sums of the tracking error of one channel.
 #[derive(Clone, Debug)]
-pub struct ChannelAccumulator {
-    margin_terms: Option<(f64, f64)>,
+pub struct TrackingAccumulator {
     n: u64,
     sum_abs_e: f64,
     sum_sq_e: f64,
     max_abs_e: f64,
     iae: f64,
     itae: f64,
+    prev: Option<(f64, f64)>, // (t, |e|)
+}
+
+impl Default for TrackingAccumulator {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl TrackingAccumulator {
+    /// An empty accumulator.
+    pub fn new() -> Self {
+        TrackingAccumulator {
+            n: 0,
+            sum_abs_e: 0.0,
+            sum_sq_e: 0.0,
+            max_abs_e: 0.0,
+            iae: 0.0,
+            itae: 0.0,
+            prev: None,
+        }
+    }
+
+    /// Adds the error `e` sampled at `t` (samples in time order).
+    #[inline]
+    pub fn push(&mut self, t: f64, e: f64) {
+        let ae = e.abs();
+        self.n += 1;
+        self.sum_abs_e += ae;
+        self.sum_sq_e += e * e;
+        self.max_abs_e = self.max_abs_e.max(ae);
+        if let Some((t0, ae0)) = self.prev {
+            let h = t - t0;
+            self.iae += 0.5 * h * (ae0 + ae);
+            self.itae += 0.5 * h * (t0 * ae0 + t * ae);
+        }
+        self.prev = Some((t, ae));
+    }
+
+    /// The metrics so far.
+    pub fn finish(&self, channel: &str) -> TrackingMetrics {
+        let n = self.n.max(1) as f64;
+        TrackingMetrics {
+            channel: channel.to_string(),
+            mean_abs_error_deg: (self.sum_abs_e / n).to_degrees(),
+            rms_error_deg: (self.sum_sq_e / n).sqrt().to_degrees(),
+            max_abs_error_deg: self.max_abs_e.to_degrees(),
+            iae: self.iae,
+            itae: self.itae,
+            samples: self.n,
+        }
+    }
+}
+
+/// Running sums for one channel.
+#[derive(Clone, Debug)]
+pub struct ChannelAccumulator {
+    margin_terms: Option<(f64, f64)>,
+    tracking: TrackingAccumulator,
     tv: f64,
     energy: f64,
     max_abs_u: f64,
     sum_sq_x3: f64,
     max_abs_x2_err: f64,
-    prev: Option<(f64, f64, f64)>, // (t, |e|, u)
+    prev: Option<(f64, f64)>, // (t, u)
 }
 
 /// What one output sample of a channel contributes.
@@ -82,12 +164,7 @@ impl ChannelAccumulator {
     pub fn new(margin_terms: Option<(f64, f64)>) -> Self {
         ChannelAccumulator {
             margin_terms,
-            n: 0,
-            sum_abs_e: 0.0,
-            sum_sq_e: 0.0,
-            max_abs_e: 0.0,
-            iae: 0.0,
-            itae: 0.0,
+            tracking: TrackingAccumulator::new(),
             tv: 0.0,
             energy: 0.0,
             max_abs_u: 0.0,
@@ -100,34 +177,29 @@ impl ChannelAccumulator {
     /// Adds one output sample (samples must come in time order).
     #[inline]
     pub fn push(&mut self, s: &MetricSample) {
-        let ae = s.e.abs();
-        self.n += 1;
-        self.sum_abs_e += ae;
-        self.sum_sq_e += s.e * s.e;
-        self.max_abs_e = self.max_abs_e.max(ae);
+        self.tracking.push(s.t, s.e);
         self.max_abs_u = self.max_abs_u.max(s.u.abs());
         self.sum_sq_x3 += s.x3_error * s.x3_error;
         self.max_abs_x2_err = self.max_abs_x2_err.max(s.x2_error.abs());
-        if let Some((t0, ae0, u0)) = self.prev {
+        if let Some((t0, u0)) = self.prev {
             let h = s.t - t0;
-            self.iae += 0.5 * h * (ae0 + ae);
-            self.itae += 0.5 * h * (t0 * ae0 + s.t * ae);
             self.tv += (s.u - u0).abs();
             self.energy += 0.5 * h * (u0 * u0 + s.u * s.u);
         }
-        self.prev = Some((s.t, ae, s.u));
+        self.prev = Some((s.t, s.u));
     }
 
     /// The metrics so far.
     pub fn finish(&self, channel: &str) -> ChannelMetrics {
-        let n = self.n.max(1) as f64;
+        let n = self.tracking.n.max(1) as f64;
+        let e = self.tracking.finish(channel);
         ChannelMetrics {
-            channel: channel.to_string(),
-            mean_abs_error_deg: (self.sum_abs_e / n).to_degrees(),
-            rms_error_deg: (self.sum_sq_e / n).sqrt().to_degrees(),
-            max_abs_error_deg: self.max_abs_e.to_degrees(),
-            iae: self.iae,
-            itae: self.itae,
+            channel: e.channel,
+            mean_abs_error_deg: e.mean_abs_error_deg,
+            rms_error_deg: e.rms_error_deg,
+            max_abs_error_deg: e.max_abs_error_deg,
+            iae: e.iae,
+            itae: e.itae,
             control_tv: self.tv,
             control_energy: self.energy,
             max_abs_control: self.max_abs_u,
@@ -135,7 +207,7 @@ impl ChannelAccumulator {
             stability_margin: self
                 .margin_terms
                 .map(|(k, gain)| k - gain * self.max_abs_x2_err),
-            samples: self.n,
+            samples: e.samples,
         }
     }
 }

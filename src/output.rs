@@ -1,7 +1,7 @@
 //! What a run writes: the metrics document (JSON), the time series (CSV) and the
 //! text table, and the all-or-nothing output folder.
 
-use crate::metrics::ChannelMetrics;
+use crate::metrics::{ChannelMetrics, TrackingMetrics};
 use crate::scenario::{ChannelParams, Scenario};
 use crate::simulate::ControllerResult;
 use serde::Serialize;
@@ -9,18 +9,19 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-/// The metrics document of one scenario (`esosmc run --json`).
+/// The metrics document of one scenario (`esosmc run --json`; with
+/// `--tracking-only`, `M` is [`TrackingMetrics`]).
 #[derive(Clone, Debug, Serialize)]
-pub struct MetricsDocument<'a> {
+pub struct MetricsDocument<'a, M = ChannelMetrics> {
     /// Scenario name.
     pub scenario: &'a str,
     /// One entry per controller, in the scenario's order.
-    pub results: Vec<ControllerEntry<'a>>,
+    pub results: Vec<ControllerEntry<'a, M>>,
 }
 
 /// One controller in a [`MetricsDocument`].
 #[derive(Clone, Debug, Serialize)]
-pub struct ControllerEntry<'a> {
+pub struct ControllerEntry<'a, M = ChannelMetrics> {
     /// Display name.
     pub controller: &'a str,
     /// Kind.
@@ -28,14 +29,14 @@ pub struct ControllerEntry<'a> {
     /// Parameters per channel.
     pub parameters: &'a [ChannelParams],
     /// Metrics per channel.
-    pub channels: &'a [ChannelMetrics],
+    pub channels: &'a [M],
 }
 
 /// Builds the metrics document.
-pub fn metrics_document<'a>(
+pub fn metrics_document<'a, M>(
     scenario: &'a Scenario,
-    results: &'a [ControllerResult],
-) -> MetricsDocument<'a> {
+    results: &'a [ControllerResult<M>],
+) -> MetricsDocument<'a, M> {
     MetricsDocument {
         scenario: &scenario.name,
         results: results
@@ -147,6 +148,37 @@ pub fn table(scenario: &Scenario, results: &[ControllerResult]) -> String {
                 m.control_tv,
                 m.max_abs_control,
                 margin
+            );
+        }
+    }
+    s
+}
+
+/// A plain-text table of the tracking-error metrics (`esosmc run
+/// --tracking-only`).
+pub fn tracking_table(
+    scenario: &Scenario,
+    results: &[ControllerResult<TrackingMetrics>],
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "scenario {}: {}", scenario.name, scenario.description);
+    let _ = writeln!(
+        s,
+        "{:<22} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12}",
+        "controller", "ch", "mean|e| (deg)", "rms (deg)", "max (deg)", "iae", "itae"
+    );
+    for r in results {
+        for m in &r.metrics {
+            let _ = writeln!(
+                s,
+                "{:<22} {:<4} {:>14.6} {:>12.6} {:>12.6} {:>12.6} {:>12.6}",
+                r.name,
+                m.channel,
+                m.mean_abs_error_deg,
+                m.rms_error_deg,
+                m.max_abs_error_deg,
+                m.iae,
+                m.itae
             );
         }
     }

@@ -1,7 +1,9 @@
 //! Recorded time series of a run, and the metrics of a run, as sinks of the
 //! runner.
 
-use crate::metrics::{ChannelAccumulator, ChannelMetrics, MetricSample};
+use crate::metrics::{
+    ChannelAccumulator, ChannelMetrics, MetricSample, TrackingAccumulator, TrackingMetrics,
+};
 use crate::runner::{ChannelSample, Sink};
 use crate::scenario::ControllerSpec;
 
@@ -72,6 +74,44 @@ impl Sink for MetricsSink {
                 x3_error: s.x3 - s.terms.xhat.x3,
                 x2_error: s.velocity - s.terms.xhat.x2,
             });
+        }
+    }
+}
+
+/// Streaming tracking-error metrics of one run ([`TrackingMetrics`]): no time
+/// series, and no evaluation of the law or the plant at the output samples in
+/// continuous mode ([`Sink::TRACKING_ONLY`]). For gain sweeps that rank on the
+/// tracking error.
+#[derive(Clone, Debug)]
+pub struct TrackingSink {
+    channels: Vec<TrackingAccumulator>,
+}
+
+impl TrackingSink {
+    /// Accumulators for `channels` channels.
+    pub fn new(channels: usize) -> Self {
+        TrackingSink {
+            channels: vec![TrackingAccumulator::new(); channels],
+        }
+    }
+
+    /// The metrics, with the given channel names.
+    pub fn finish(&self, names: &[String]) -> Vec<TrackingMetrics> {
+        self.channels
+            .iter()
+            .zip(names)
+            .map(|(a, n)| a.finish(n))
+            .collect()
+    }
+}
+
+impl Sink for TrackingSink {
+    const TRACKING_ONLY: bool = true;
+
+    #[inline]
+    fn sample(&mut self, t: f64, channels: &[ChannelSample]) {
+        for (acc, s) in self.channels.iter_mut().zip(channels) {
+            acc.push(t, s.e);
         }
     }
 }

@@ -51,11 +51,20 @@ pub struct ChannelSample {
 
 /// A consumer of output samples (a recorder, a metrics accumulator, or both).
 pub trait Sink {
+    /// True when the sink reads only the tracking fields of a sample (`r`, `y`,
+    /// `velocity`, `e`). The continuous-mode runner then takes them from the
+    /// integrator's state (RK4) or dense output (Dormand–Prince) without
+    /// evaluating the law and the plant at the sample, and leaves `terms`, `u`
+    /// and `x3` NaN; other runners fill every field as always.
+    const TRACKING_ONLY: bool = false;
+
     /// Called once per output sample, in time order, with one entry per channel.
     fn sample(&mut self, t: f64, channels: &[ChannelSample]);
 }
 
 impl<A: Sink, B: Sink> Sink for (A, B) {
+    const TRACKING_ONLY: bool = A::TRACKING_ONLY && B::TRACKING_ONLY;
+
     fn sample(&mut self, t: f64, channels: &[ChannelSample]) {
         self.0.sample(t, channels);
         self.1.sample(t, channels);

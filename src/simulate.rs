@@ -1,8 +1,8 @@
 //! Runs every controller of a scenario, in parallel, and collects the results in
 //! the scenario's order (so the output does not depend on the thread count).
 
-use crate::metrics::ChannelMetrics;
-use crate::record::{MetricsSink, Recording};
+use crate::metrics::{ChannelMetrics, TrackingMetrics};
+use crate::record::{MetricsSink, Recording, TrackingSink};
 use crate::runner::{run, Divergence};
 use crate::scenario::{ChannelParams, Scenario};
 use rayon::prelude::*;
@@ -16,9 +16,10 @@ pub enum Keep {
     MetricsOnly,
 }
 
-/// The outcome of one controller on a scenario.
+/// The outcome of one controller on a scenario, with every metric
+/// ([`ChannelMetrics`]) or the tracking-error ones only ([`TrackingMetrics`]).
 #[derive(Clone, Debug)]
-pub struct ControllerResult {
+pub struct ControllerResult<M = ChannelMetrics> {
     /// Controller name.
     pub name: String,
     /// Kind (`eso-smc`, `eso-pidsmc`).
@@ -26,7 +27,7 @@ pub struct ControllerResult {
     /// The parameters per channel.
     pub params: Vec<ChannelParams>,
     /// Metrics per channel.
-    pub metrics: Vec<ChannelMetrics>,
+    pub metrics: Vec<M>,
     /// The samples, unless the run was metrics-only.
     pub recording: Option<Recording>,
 }
@@ -75,6 +76,39 @@ pub fn run_all(scenario: &Scenario, keep: Keep) -> Result<Vec<ControllerResult>,
     (0..scenario.controllers.len())
         .into_par_iter()
         .map(|i| run_controller(scenario, i, keep))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .collect()
+}
+
+/// Runs controller `index` of `scenario` computing the tracking-error metrics
+/// only: in continuous mode the law and the plant are not evaluated at the
+/// output samples ([`TrackingSink`]). Equal, bit for bit, to the same fields of
+/// [`run_controller`]'s metrics.
+pub fn run_controller_tracking(
+    scenario: &Scenario,
+    index: usize,
+) -> Result<ControllerResult<TrackingMetrics>, Divergence> {
+    let spec = &scenario.controllers[index];
+    let names = channel_names(scenario);
+    let mut sink = TrackingSink::new(names.len());
+    run(scenario, index, &mut sink)?;
+    Ok(ControllerResult {
+        name: spec.name.clone(),
+        kind: spec.kind.as_str(),
+        params: spec.params.clone(),
+        metrics: sink.finish(&names),
+        recording: None,
+    })
+}
+
+/// [`run_all`] with the tracking-error metrics only ([`run_controller_tracking`]).
+pub fn run_all_tracking(
+    scenario: &Scenario,
+) -> Result<Vec<ControllerResult<TrackingMetrics>>, Divergence> {
+    (0..scenario.controllers.len())
+        .into_par_iter()
+        .map(|i| run_controller_tracking(scenario, i))
         .collect::<Vec<_>>()
         .into_iter()
         .collect()

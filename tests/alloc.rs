@@ -11,7 +11,7 @@
 //!   once, before the loop: the count does not grow with the duration;
 //! * the same holds for sampled-data mode.
 
-use esosmc::record::MetricsSink;
+use esosmc::record::{MetricsSink, TrackingSink};
 use esosmc::runner::run;
 use esosmc::scenario::Scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -70,14 +70,25 @@ fn scenario(file: &str, duration: f64, dopri5: bool) -> Scenario {
     Scenario::from_toml(&text, file).unwrap()
 }
 
-/// Heap allocations made by `run` for every controller of the scenario.
+/// Heap allocations made by `run` for every controller of the scenario, with
+/// every metric and with the tracking-error metrics only (the two counts must
+/// agree).
 fn run_allocations(s: &Scenario) -> Vec<u64> {
     (0..s.controllers.len())
         .map(|i| {
             let mut sink = MetricsSink::new(&s.controllers[i]);
             let before = allocations();
             run(s, i, &mut sink).unwrap();
-            allocations() - before
+            let full = allocations() - before;
+            let mut tracking = TrackingSink::new(s.plant.channels());
+            let before = allocations();
+            run(s, i, &mut tracking).unwrap();
+            assert_eq!(
+                allocations() - before,
+                full,
+                "tracking-only run, controller {i}"
+            );
+            full
         })
         .collect()
 }

@@ -246,3 +246,52 @@ fn integrator_keys() {
         assert!(e.contains(&format!("key `{key}`")), "{lines}: {e}");
     }
 }
+
+/// `--tracking-only` skips the law and the plant at the output samples; its
+/// five tracking metrics must still equal those of the full run bit for bit:
+/// RK4 and Dormand–Prince, one and two channels, a jump, and sampled-data mode
+/// (which fills every field as always).
+#[test]
+fn tracking_only_metrics_equal_the_full_runs_bit_for_bit() {
+    let hardware = Scenario::from_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/hardware/arm.toml"),
+    )
+    .unwrap();
+    let mut short_hardware = hardware.clone();
+    short_hardware.duration = 1.0;
+    let cases = [
+        ("case1 rk4", paper("case1.toml")),
+        ("case4 dopri5", with_dopri5(&paper("case4.toml"), 1e-7)),
+        ("arm dopri5", with_dopri5(&paper("manipulator.toml"), 1e-6)),
+        ("hardware arm", short_hardware),
+    ];
+    for (label, s) in cases {
+        for i in 0..s.controllers.len() {
+            let full = run_controller(&s, i, Keep::MetricsOnly).unwrap();
+            let tracking = esosmc::simulate::run_controller_tracking(&s, i).unwrap();
+            assert_eq!(full.metrics.len(), tracking.metrics.len());
+            for (f, t) in full.metrics.iter().zip(&tracking.metrics) {
+                let pairs = [
+                    (f.mean_abs_error_deg, t.mean_abs_error_deg),
+                    (f.rms_error_deg, t.rms_error_deg),
+                    (f.max_abs_error_deg, t.max_abs_error_deg),
+                    (f.iae, t.iae),
+                    (f.itae, t.itae),
+                ];
+                for (a, b) in pairs {
+                    assert_eq!(
+                        a.to_bits(),
+                        b.to_bits(),
+                        "{label} controller {i}: {a} vs {b}"
+                    );
+                }
+                assert!(
+                    f.mean_abs_error_deg > 0.0,
+                    "{label}: a run with no error tests nothing"
+                );
+                assert_eq!(f.samples, t.samples);
+                assert_eq!(f.channel, t.channel);
+            }
+        }
+    }
+}

@@ -265,6 +265,48 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
         })
     }
 
+    /// The output sample for a sink that reads only the tracking fields
+    /// ([`Sink::TRACKING_ONLY`]), from the plant's states `[q, q̇]` alone: no
+    /// law or plant evaluation; `terms`, `u` and `x3` are NaN.
+    #[inline]
+    fn tracking_sample(&self, t: f64, plant_state: &[f64]) -> [ChannelSample; C] {
+        let nan = Terms {
+            u: f64::NAN,
+            u_bar: f64::NAN,
+            s_hat: f64::NAN,
+            sigma: f64::NAN,
+            e_hat: f64::NAN,
+            z: f64::NAN,
+            xhat: EsoState {
+                x1: f64::NAN,
+                x2: f64::NAN,
+                x3: f64::NAN,
+            },
+        };
+        std::array::from_fn(|ch| {
+            let r = self.references[ch].eval(t)[0];
+            ChannelSample {
+                r,
+                y: plant_state[ch],
+                velocity: plant_state[C + ch],
+                e: plant_state[ch] - r,
+                terms: nan,
+                u: f64::NAN,
+                x3: f64::NAN,
+            }
+        })
+    }
+
+    /// The sample `sink` needs at `(t, x)`.
+    #[inline]
+    fn sample_for<S: Sink>(&self, t: f64, x: &[f64; N]) -> [ChannelSample; C] {
+        if S::TRACKING_ONLY {
+            self.tracking_sample(t, &x[..2 * C])
+        } else {
+            self.sample(t, x)
+        }
+    }
+
     /// The divergence check: every state finite and within the bound.
     #[inline(always)]
     fn check(&self, lp: &Loop, t: f64, x: &[f64; N], name: &str) -> Result<(), Divergence> {
@@ -414,7 +456,7 @@ fn rk4<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
         kernel: k,
         cap: f64::INFINITY,
     };
-    sink.sample(0.0, &k.sample(0.0, &x));
+    sink.sample(0.0, &k.sample_for::<S>(0.0, &x));
     let mut n = 0usize;
     for _ in 1..samples {
         for _ in 0..per_output {
@@ -429,7 +471,7 @@ fn rk4<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
             k.check(lp, t1, &x, name)?;
         }
         let t = n as f64 * dt;
-        sink.sample(t, &k.sample(t, &x));
+        sink.sample(t, &k.sample_for::<S>(t, &x));
     }
     stats.steps += n as u64;
     stats.evaluations += 4 * n as u64;
@@ -501,7 +543,7 @@ fn dopri5<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
         cap: f64::INFINITY,
     };
     let mut solver = Dopri5::new(&mut f, 0.0, x, tol, scenario.step);
-    sink.sample(0.0, &k.sample(0.0, &x));
+    sink.sample(0.0, &k.sample_for::<S>(0.0, &x));
     let mut next = 1usize;
     let mut t_next = time(1);
     for (i, &b) in jumps.iter().chain(std::iter::once(&t_end)).enumerate() {
@@ -516,8 +558,15 @@ fn dopri5<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
             }
             k.check(lp, solver.t(), solver.x(), name)?;
             while next < samples && t_next <= solver.t() {
-                let xs = solver.dense(t_next);
-                sink.sample(t_next, &k.sample(t_next, &xs));
+                let sample = if S::TRACKING_ONLY {
+                    // The plant's states only: 2 C of the N components.
+                    let mut q = [0.0; N];
+                    solver.dense_first(t_next, &mut q[..2 * C]);
+                    k.tracking_sample(t_next, &q[..2 * C])
+                } else {
+                    k.sample(t_next, &solver.dense(t_next))
+                };
+                sink.sample(t_next, &sample);
                 next += 1;
                 t_next = time(next);
             }
