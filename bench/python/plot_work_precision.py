@@ -9,9 +9,17 @@ the two joints) against the reference run of scipy's DOP853 at rtol = atol = 1e-
 esosmc's own Dormand-Prince run at rtol = 1e-13 is checked against that reference
 (and printed): it is a second, independent reference.
 
+Like for like: scipy's timed region integrates and samples the state at the 10 001
+output times (the metric is computed afterwards, untimed); esosmc's curves are its
+tracking-only runs (`tracking_s`: integration, the state at the 10 001 samples, and
+the tracking metrics accumulated, as `esosmc run --tracking-only`). A dashed curve
+shows esosmc's Dormand-Prince with all ten metrics (`wall_s`: the law and the plant
+evaluated at every sample, as `esosmc run --metrics-only`).
+
 For each accuracy level eps in 1e-3 ... 1e-8, each side's best time is the fastest of
 its runs whose error is <= eps (any method, any setting); the ratio is
-scipy_best / esosmc_best.
+scipy_best / esosmc_best; the same with all metrics and with the integration alone
+is printed beside it.
 
 Writes one PNG per case (log-log error against wall time per run) to OUTDIR, prints
 the ratio table, and writes OUTDIR/ratios.json.
@@ -51,8 +59,11 @@ def series(scipy, esosmc, case):
         if r["case"] != case:
             continue
         name = "esosmc RK4" if r["method"] == "rk4" else "esosmc Dormand-Prince 5(4)"
-        out.setdefault(name, []).append(
-            (r["wall_s"], abs(r["mean_abs_error_deg"] - ref) / abs(ref), r["param"]))
+        err = abs(r["mean_abs_error_deg"] - ref) / abs(ref)
+        out.setdefault(name, []).append((r["tracking_s"], err, r["param"]))
+        if r["method"] == "dopri5":
+            out.setdefault("esosmc Dormand-Prince 5(4), all metrics", []).append(
+                (r["wall_s"], err, r["param"]))
     return ref, out
 
 
@@ -69,6 +80,9 @@ def main(argv):
     styles = {
         "esosmc RK4": dict(marker="s", color="tab:blue"),
         "esosmc Dormand-Prince 5(4)": dict(marker="o", color="tab:green"),
+        "esosmc Dormand-Prince 5(4), all metrics": dict(marker="o", color="tab:green",
+                                                        linestyle="--", alpha=0.5,
+                                                        fillstyle="none"),
         "scipy RK45": dict(marker="^", color="tab:orange"),
         "scipy DOP853": dict(marker="v", color="tab:red"),
     }
@@ -82,7 +96,7 @@ def main(argv):
         fig, ax = plt.subplots(figsize=(7.5, 5.6))
         for name, pts in s.items():
             pts = sorted(pts)
-            if name == "esosmc Dormand-Prince 5(4)":
+            if name.startswith("esosmc Dormand-Prince 5(4)"):
                 pts = [p for p in pts if p[2] >= 1e-12]  # 1e-13 is the second reference
             ax.plot([p[0] for p in pts], [max(p[1], FLOOR) for p in pts], label=name,
                     linewidth=1.2, markersize=5, **styles[name])
@@ -93,7 +107,7 @@ def main(argv):
         ax.set_title(f"{title}: PIDSMC, T = 10 s, samples every 1 ms")
         ax.grid(True, which="both", alpha=0.3)
         ax.axhspan(1e-8, 1e-3, color="grey", alpha=0.07, lw=0)
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=4, fontsize=8,
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, fontsize=8,
                   frameon=False)
         note = "reference: scipy DOP853, rtol = atol = 1e-13"
         if own_dev is not None:
@@ -105,8 +119,11 @@ def main(argv):
         plt.close(fig)
 
         scipy_pts = [p for n, v in s.items() if n.startswith("scipy") for p in v]
-        ours_pts = [p for n, v in s.items() if n.startswith("esosmc")
+        ours_pts = [p for n, v in s.items() if n in ("esosmc RK4", "esosmc Dormand-Prince 5(4)")
                     for p in v if not (n.endswith("5(4)") and p[2] < 1e-12)]
+        full_pts = [p for p in s["esosmc Dormand-Prince 5(4), all metrics"] if p[2] >= 1e-12]
+        full_pts += [(r["wall_s"], abs(r["mean_abs_error_deg"] - ref) / abs(ref), r["param"])
+                     for r in esosmc["runs"] if r["case"] == case and r["method"] == "rk4"]
         # The integration alone (Dormand-Prince with two output samples), at the
         # accuracy of the full run.
         bare_pts = [(r["integration_only_s"],
@@ -117,25 +134,30 @@ def main(argv):
         for eps in LEVELS:
             a, b = best_time(scipy_pts, eps), best_time(ours_pts, eps)
             c = best_time(bare_pts, eps)
+            d = best_time(full_pts, eps)
             ratio = a / b if math.isfinite(a) and math.isfinite(b) else None
             bare = a / c if math.isfinite(a) and math.isfinite(c) else None
+            full = a / d if math.isfinite(a) and math.isfinite(d) else None
             if ratio is not None:
                 worst = min(worst, ratio)
             rows.append(dict(level=eps, scipy_best_s=a, esosmc_best_s=b, ratio=ratio,
+                             esosmc_all_metrics_s=d, all_metrics_ratio=full,
                              esosmc_integration_only_s=c, integration_only_ratio=bare))
         report["cases"][case] = dict(reference=ref, esosmc_dopri5_1e13_rel_dev=own_dev,
                                      levels=rows, figure=path)
         print(f"{case}: reference mean|e| = {ref!r} deg; esosmc dopri5 rtol 1e-13 differs by "
               f"{own_dev:.2e}" if own_dev is not None else f"{case}: reference {ref!r}")
         print(f"  {'level':>7} {'scipy best':>12} {'esosmc best':>12} {'ratio':>8}"
-              f"   {'integration only':>16} {'ratio':>8}")
+              f"   {'all metrics':>12} {'ratio':>6}   {'integration only':>16} {'ratio':>6}")
         for r in rows:
             ratio = f"{r['ratio']:8.1f}" if r["ratio"] is not None else "     n/a"
             bare = (f"{r['esosmc_integration_only_s'] * 1e3:14.3f}ms "
-                    f"{r['integration_only_ratio']:8.0f}"
-                    if r["integration_only_ratio"] is not None else f"{'n/a':>25}")
+                    f"{r['integration_only_ratio']:6.0f}"
+                    if r["integration_only_ratio"] is not None else f"{'n/a':>23}")
+            full = (f"{r['esosmc_all_metrics_s'] * 1e3:10.3f}ms {r['all_metrics_ratio']:6.0f}"
+                    if r["all_metrics_ratio"] is not None else f"{'n/a':>19}")
             print(f"  {r['level']:7.0e} {r['scipy_best_s'] * 1e3:10.3f}ms "
-                  f"{r['esosmc_best_s'] * 1e3:10.3f}ms {ratio}   {bare}")
+                  f"{r['esosmc_best_s'] * 1e3:10.3f}ms {ratio}   {full}   {bare}")
     report["worst_ratio"] = worst
     with open(os.path.join(outdir, "ratios.json"), "w") as f:
         json.dump(report, f, indent=1)
