@@ -1,5 +1,5 @@
 //! ESO-based sliding-mode control: the ESO-based SMC (PD surface, the paper's
-//! baseline, its ref. [38]) and the ESO-based PIDSMC (PID surface, the paper's
+//! baseline, its ref. \[38\]) and the ESO-based PIDSMC (PID surface, the paper's
 //! proposal).
 //!
 //! With the observer of [`crate::eso`], the estimated error `ê = x̂1 - r`, its
