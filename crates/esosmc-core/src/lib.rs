@@ -103,8 +103,9 @@ pub fn sat<T: Float>(z: T, eps: T) -> T {
 /// NaN propagating. The laws store `1/ε` when they are built and saturate with
 /// a multiplication: a division is the slowest arithmetic operation on the
 /// targets (14 cycles for `VDIV.F32` on a Cortex-M4F against 1 for `VMUL.F32`;
-/// on the benchmark host it halves the latency of one update), and the result
-/// differs from `z / ε` by at most one rounding.
+/// on the benchmark host it halves the latency of one update). The product
+/// rounds twice (`1/ε`, then `z · (1/ε)`), so it can differ from the correctly
+/// rounded `z / ε` by an ulp or so; it is exact when `ε` is a power of two.
 #[inline]
 pub(crate) fn sat_scaled<T: Float>(z: T, inv_eps: T) -> T {
     let q = z * inv_eps;
@@ -274,5 +275,27 @@ mod tests {
         assert_eq!(sat(0.3_f32, 0.0), 1.0);
         assert_eq!(sat(-0.3_f32, f32::NAN), -1.0);
         assert_eq!(sat(0.0_f32, -1.0), 0.0);
+    }
+
+    #[test]
+    fn sat_scaled_is_sat_to_an_ulp_and_exact_for_powers_of_two() {
+        for eps in [0.3_f64, 1.0, 1.7, 2.0, 1e-3, 0.125, 37.0] {
+            let inv = 1.0 / eps;
+            for k in -400..=400 {
+                let z = k as f64 * 0.01 * eps.max(1.0);
+                let (a, b) = (sat_scaled(z, inv), sat(z, eps));
+                if eps.log2().fract() == 0.0 {
+                    assert_eq!(a.to_bits(), b.to_bits(), "z {z}, eps {eps}");
+                } else {
+                    assert!(
+                        (a - b).abs() <= 2.0 * f64::EPSILON * b.abs(),
+                        "z {z}, eps {eps}: {a} vs {b}"
+                    );
+                }
+            }
+        }
+        assert!(sat_scaled(f64::NAN, 1.0).is_nan());
+        assert_eq!(sat_scaled(f64::INFINITY, 0.5), 1.0);
+        assert_eq!(sat_scaled(f64::NEG_INFINITY, 0.5), -1.0);
     }
 }

@@ -17,7 +17,8 @@
 //! The PD surface is the same law with `c2 = 0` and no integral state.
 //! The three divisions (by `εo`, `εc`, `b0`) are multiplications by reciprocals
 //! computed once in [`SlidingModeConfig::new`] and [`EsoGains`]' constructors:
-//! the same law to within one rounding per term, at half the latency of one
+//! the same law to within an ulp or so per term (exactly the same when the
+//! three are powers of two, as the paper's 1 are), at half the latency of one
 //! update (a division costs 14 cycles on a Cortex-M4F, a multiplication 1).
 //! The paper writes the σ terms as `(l/εo) x̃1` (Assumption 2); the two forms agree
 //! inside the boundary layer, and σ is what the running observer uses.
