@@ -24,6 +24,30 @@ fn table1<T: Float>(pid: bool) -> SlidingModeConfig<T> {
     SlidingModeConfig::new(observer, surface, n(50.0), n(1.0), n(1.0)).unwrap()
 }
 
+/// A state inside both boundary layers and one outside, alternated by the
+/// benchmarks so that both branches of each saturation run.
+fn two_states<T: Float>() -> [SlidingModeState<T>; 2] {
+    let n = |v: f64| T::from(v).unwrap();
+    [
+        SlidingModeState {
+            xhat: EsoState {
+                x1: n(0.2),
+                x2: n(0.1),
+                x3: n(-0.3),
+            },
+            z: n(0.01),
+        },
+        SlidingModeState {
+            xhat: EsoState {
+                x1: n(-1.5),
+                x2: n(4.0),
+                x3: n(20.0),
+            },
+            z: n(-0.4),
+        },
+    ]
+}
+
 /// Updates per timed block of the running-controller benchmark.
 const BLOCK: usize = 256;
 
@@ -41,26 +65,7 @@ const BLOCK: usize = 256;
 fn update<T: Float>(c: &mut Criterion, name: &str, pid: bool) {
     let cfg = table1::<T>(pid);
     let n = |v: f64| T::from(v).unwrap();
-    // A state inside both boundary layers and one outside, alternating, so
-    // that both branches of each saturation are exercised.
-    let states = [
-        SlidingModeState {
-            xhat: EsoState {
-                x1: n(0.2),
-                x2: n(0.1),
-                x3: n(-0.3),
-            },
-            z: n(0.01),
-        },
-        SlidingModeState {
-            xhat: EsoState {
-                x1: n(-1.5),
-                x2: n(4.0),
-                x3: n(20.0),
-            },
-            z: n(-0.4),
-        },
-    ];
+    let states = two_states::<T>();
     let reference = Reference::constant(n(1.0));
     let dt = n(1e-3);
     let mut k = 0usize;
@@ -108,24 +113,7 @@ fn update<T: Float>(c: &mut Criterion, name: &str, pid: bool) {
 fn output<T: Float>(c: &mut Criterion, name: &str) {
     let cfg = table1::<T>(true);
     let n = |v: f64| T::from(v).unwrap();
-    let states = [
-        SlidingModeState {
-            xhat: EsoState {
-                x1: n(0.2),
-                x2: n(0.1),
-                x3: n(-0.3),
-            },
-            z: n(0.01),
-        },
-        SlidingModeState {
-            xhat: EsoState {
-                x1: n(-1.5),
-                x2: n(4.0),
-                x3: n(20.0),
-            },
-            z: n(-0.4),
-        },
-    ];
+    let states = two_states::<T>();
     let reference = Reference::constant(n(1.0));
     let y = n(0.25);
     let mut k = 0usize;

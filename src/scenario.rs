@@ -810,6 +810,16 @@ impl Cx<'_> {
     }
 }
 
+/// Where a constructor's error points: at `width` when it refused that width
+/// as too small to invert, else at `other` (the key the error is about).
+fn too_small_at<A, B>(e: ConfigError, width: &Spanned<A>, other: &Spanned<B>) -> Range<usize> {
+    if e == ConfigError::TooSmall("eps_o") || e == ConfigError::TooSmall("eps_c") {
+        width.span()
+    } else {
+        other.span()
+    }
+}
+
 /// Requires `v` to be given, naming the table's line when it is not.
 fn required<'v, T>(
     cx: &Cx,
@@ -1337,26 +1347,14 @@ impl RawChannel {
         let (observer, bandwidth) = match (&self.observer_bandwidth, &self.l) {
             (Some(a), None) => {
                 let bw = cx.positive(a, &k("observer_bandwidth"))?;
-                let g = EsoGains::from_bandwidth(bw, eps_o).map_err(|e| {
-                    let at = if e == ConfigError::TooSmall("eps_o") {
-                        eps_o_n.span()
-                    } else {
-                        a.span()
-                    };
-                    cx.config(e, at, key)
-                })?;
+                let g = EsoGains::from_bandwidth(bw, eps_o)
+                    .map_err(|e| cx.config(e, too_small_at(e, &eps_o_n, a), key))?;
                 (g, Some(bw))
             }
             (None, Some(l)) => {
                 let [l1, l2, l3] = l.get_ref().0;
-                let g = EsoGains::new(l1.0, l2.0, l3.0, eps_o).map_err(|e| {
-                    let at = if e == ConfigError::TooSmall("eps_o") {
-                        eps_o_n.span()
-                    } else {
-                        l.span()
-                    };
-                    cx.config(e, at, key)
-                })?;
+                let g = EsoGains::new(l1.0, l2.0, l3.0, eps_o)
+                    .map_err(|e| cx.config(e, too_small_at(e, &eps_o_n, l), key))?;
                 (g, None)
             }
             (Some(a), Some(_)) => {
@@ -1392,14 +1390,8 @@ impl RawChannel {
         let eps_c = cx.positive(&eps_c_n, &k("eps_c"))?;
         let b0_n = need(&self.b0, "b0")?;
         let b0 = b0_n.get_ref().0;
-        let cfg = SlidingModeConfig::new(observer, surface, kk, eps_c, b0).map_err(|e| {
-            let at = if e == ConfigError::TooSmall("eps_c") {
-                eps_c_n.span()
-            } else {
-                b0_n.span()
-            };
-            cx.config(e, at, key)
-        })?;
+        let cfg = SlidingModeConfig::new(observer, surface, kk, eps_c, b0)
+            .map_err(|e| cx.config(e, too_small_at(e, &eps_c_n, &b0_n), key))?;
         Ok((
             ChannelLaw::SlidingMode(cfg),
             ChannelParams::SlidingMode(SlidingModeParams {

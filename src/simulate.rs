@@ -73,9 +73,18 @@ pub fn run_controller(
 /// Runs every controller of `scenario` (in parallel), in the scenario's order.
 /// The first divergence, in the scenario's order, is returned as the error.
 pub fn run_all(scenario: &Scenario, keep: Keep) -> Result<Vec<ControllerResult>, Divergence> {
+    each_controller(scenario, |i| run_controller(scenario, i, keep))
+}
+
+/// `run` for every controller of `scenario`, in parallel, collected in the
+/// scenario's order; the first divergence in that order is the error.
+fn each_controller<M: Send>(
+    scenario: &Scenario,
+    run: impl Fn(usize) -> Result<ControllerResult<M>, Divergence> + Sync + Send,
+) -> Result<Vec<ControllerResult<M>>, Divergence> {
     (0..scenario.controllers.len())
         .into_par_iter()
-        .map(|i| run_controller(scenario, i, keep))
+        .map(run)
         .collect::<Vec<_>>()
         .into_iter()
         .collect()
@@ -106,10 +115,5 @@ pub fn run_controller_tracking(
 pub fn run_all_tracking(
     scenario: &Scenario,
 ) -> Result<Vec<ControllerResult<TrackingMetrics>>, Divergence> {
-    (0..scenario.controllers.len())
-        .into_par_iter()
-        .map(|i| run_controller_tracking(scenario, i))
-        .collect::<Vec<_>>()
-        .into_iter()
-        .collect()
+    each_controller(scenario, |i| run_controller_tracking(scenario, i))
 }
