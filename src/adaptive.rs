@@ -322,26 +322,20 @@ impl<const N: usize> Dopri5<N> {
     /// exactly the step's end state at its end.
     #[inline]
     pub fn dense(&self, t: f64) -> [f64; N] {
-        let mut out = [0.0; N];
-        self.dense_first(t, &mut out);
-        out
+        std::array::from_fn(|i| self.dense_component(t, i))
     }
 
-    /// The first `out.len()` components of [`Self::dense`] (the same values, bit
-    /// for bit): what a caller that samples only some states needs.
-    #[inline]
-    pub fn dense_first(&self, t: f64, out: &mut [f64]) {
+    /// Component `i < N` of [`Self::dense`] (the same value, bit for bit): what
+    /// a caller that samples only some states needs.
+    #[inline(always)]
+    pub fn dense_component(&self, t: f64, i: usize) -> f64 {
         if t == self.t {
-            out.copy_from_slice(&self.x[..out.len()]);
-            return;
+            return self.x[i];
         }
         let theta = (t - self.t_prev) * self.inv_h_prev;
         let theta1 = 1.0 - theta;
         let r = &self.rcont;
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = r[0][i]
-                + theta * (r[1][i] + theta1 * (r[2][i] + theta * (r[3][i] + theta1 * r[4][i])));
-        }
+        r[0][i] + theta * (r[1][i] + theta1 * (r[2][i] + theta * (r[3][i] + theta1 * r[4][i])))
     }
 }
 

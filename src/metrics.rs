@@ -103,17 +103,56 @@ impl TrackingAccumulator {
     /// Adds the error `e` sampled at `t` (samples in time order).
     #[inline]
     pub fn push(&mut self, t: f64, e: f64) {
-        let ae = e.abs();
-        self.n += 1;
-        self.sum_abs_e += ae;
-        self.sum_sq_e += e * e;
-        self.max_abs_e = self.max_abs_e.max(ae);
+        self.push_all(&[t], &[e]);
+    }
+
+    /// Adds the errors `e[j]` sampled at `t[j]` (in time order; the shorter
+    /// slice sets the count): the same arithmetic as [`Self::push`] on each in
+    /// turn, bit for bit, with the running sums held in locals across the
+    /// batch instead of stored and reloaded per sample.
+    #[inline]
+    pub fn push_all(&mut self, t: &[f64], e: &[f64]) {
+        let len = t.len().min(e.len());
+        let (t, e) = (&t[..len], &e[..len]);
+        let (Some(&t_first), Some(&e_first)) = (t.first(), e.first()) else {
+            return;
+        };
+        let (mut n, mut sum_abs_e, mut sum_sq_e, mut max_abs_e) =
+            (self.n, self.sum_abs_e, self.sum_sq_e, self.max_abs_e);
+        let (mut iae, mut itae) = (self.iae, self.itae);
+        // The first sample of the batch pairs with the stored previous one, if
+        // any; every later one with its predecessor in the batch.
+        let ae = e_first.abs();
+        n += 1;
+        sum_abs_e += ae;
+        sum_sq_e += e_first * e_first;
+        max_abs_e = max_of(max_abs_e, ae);
         if let Some((t0, ae0)) = self.prev {
-            let h = t - t0;
-            self.iae += 0.5 * h * (ae0 + ae);
-            self.itae += 0.5 * h * (t0 * ae0 + t * ae);
+            let h = t_first - t0;
+            iae += 0.5 * h * (ae0 + ae);
+            itae += 0.5 * h * (t0 * ae0 + t_first * ae);
         }
-        self.prev = Some((t, ae));
+        let (mut t0, mut ae0) = (t_first, ae);
+        for (&t, &e) in t[1..].iter().zip(&e[1..]) {
+            let ae = e.abs();
+            n += 1;
+            sum_abs_e += ae;
+            sum_sq_e += e * e;
+            max_abs_e = max_of(max_abs_e, ae);
+            let h = t - t0;
+            iae += 0.5 * h * (ae0 + ae);
+            itae += 0.5 * h * (t0 * ae0 + t * ae);
+            (t0, ae0) = (t, ae);
+        }
+        *self = TrackingAccumulator {
+            n,
+            sum_abs_e,
+            sum_sq_e,
+            max_abs_e,
+            iae,
+            itae,
+            prev: Some((t0, ae0)),
+        };
     }
 
     /// The metrics so far.
@@ -128,6 +167,17 @@ impl TrackingAccumulator {
             itae: self.itae,
             samples: self.n,
         }
+    }
+}
+
+/// `f64::max(m, a)` for a running maximum `m` that is never NaN, with one
+/// comparison: a NaN `a` leaves `m`, as `f64::max` does.
+#[inline(always)]
+fn max_of(m: f64, a: f64) -> f64 {
+    if a > m {
+        a
+    } else {
+        m
     }
 }
 

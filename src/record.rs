@@ -114,4 +114,11 @@ impl Sink for TrackingSink {
             acc.push(t, s.e);
         }
     }
+
+    #[inline]
+    fn tracking_errors(&mut self, t: &[f64], e: &[&[f64]]) {
+        for (acc, e) in self.channels.iter_mut().zip(e) {
+            acc.push_all(t, e);
+        }
+    }
 }

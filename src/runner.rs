@@ -20,7 +20,7 @@ use crate::effects::{DelayLine, Gaussian};
 use crate::integrate::rk4_step;
 use crate::scenario::{ControllerSpec, Mode, Scenario};
 use crate::signal::Signal;
-use esosmc_core::Terms;
+use esosmc_core::{EsoState, Terms};
 use std::fmt;
 
 mod continuous;
@@ -49,17 +49,59 @@ pub struct ChannelSample {
     pub x3: f64,
 }
 
+impl ChannelSample {
+    /// Every field NaN: what a tracking-only sample leaves unset.
+    pub const NAN: ChannelSample = ChannelSample {
+        r: f64::NAN,
+        y: f64::NAN,
+        velocity: f64::NAN,
+        e: f64::NAN,
+        terms: Terms {
+            u: f64::NAN,
+            u_bar: f64::NAN,
+            s_hat: f64::NAN,
+            sigma: f64::NAN,
+            e_hat: f64::NAN,
+            z: f64::NAN,
+            xhat: EsoState {
+                x1: f64::NAN,
+                x2: f64::NAN,
+                x3: f64::NAN,
+            },
+        },
+        u: f64::NAN,
+        x3: f64::NAN,
+    };
+}
+
 /// A consumer of output samples (a recorder, a metrics accumulator, or both).
 pub trait Sink {
-    /// True when the sink reads only the tracking fields of a sample (`r`, `y`,
-    /// `velocity`, `e`). The continuous-mode runner then takes them from the
-    /// integrator's state (RK4) or dense output (Dormand–Prince) without
-    /// evaluating the law and the plant at the sample, and leaves `terms`, `u`
-    /// and `x3` NaN; other runners fill every field as always.
+    /// True when the sink reads only the time and the tracking error `e` of a
+    /// sample. The continuous-mode runner then takes `e` from the integrator's
+    /// state (RK4) or dense output (Dormand–Prince) without evaluating the law
+    /// and the plant at the sample, and the Dormand–Prince runner hands the
+    /// samples of each step over in one call, [`Self::tracking_errors`]; other
+    /// runners call [`Self::sample`] with every field filled, as always.
     const TRACKING_ONLY: bool = false;
 
     /// Called once per output sample, in time order, with one entry per channel.
     fn sample(&mut self, t: f64, channels: &[ChannelSample]);
+
+    /// Consecutive output samples of a [`Self::TRACKING_ONLY`] sink, in time
+    /// order: `e[ch][j]` is channel `ch`'s tracking error at `t[j]`. The
+    /// default passes them to [`Self::sample`] one by one, every field other
+    /// than `e` NaN; a sink overrides it to keep its running sums in registers
+    /// across the batch.
+    fn tracking_errors(&mut self, t: &[f64], e: &[&[f64]]) {
+        let channels = e.len().min(MAX_CHANNELS);
+        for (j, &tj) in t.iter().enumerate() {
+            let mut s = [ChannelSample::NAN; MAX_CHANNELS];
+            for (sample, series) in s.iter_mut().zip(&e[..channels]) {
+                sample.e = series.get(j).copied().unwrap_or(f64::NAN);
+            }
+            self.sample(tj, &s[..channels]);
+        }
+    }
 }
 
 impl<A: Sink, B: Sink> Sink for (A, B) {
@@ -68,6 +110,11 @@ impl<A: Sink, B: Sink> Sink for (A, B) {
     fn sample(&mut self, t: f64, channels: &[ChannelSample]) {
         self.0.sample(t, channels);
         self.1.sample(t, channels);
+    }
+
+    fn tracking_errors(&mut self, t: &[f64], e: &[&[f64]]) {
+        self.0.tracking_errors(t, e);
+        self.1.tracking_errors(t, e);
     }
 }
 

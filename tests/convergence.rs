@@ -295,3 +295,59 @@ fn tracking_only_metrics_equal_the_full_runs_bit_for_bit() {
         }
     }
 }
+
+/// A tracking-only sink that keeps the trait's default `tracking_errors`
+/// (one `sample` call per sample): the batched path of `TrackingSink` must
+/// give the same metrics bit for bit.
+struct OneByOne(Vec<esosmc::metrics::TrackingAccumulator>);
+
+impl esosmc::runner::Sink for OneByOne {
+    const TRACKING_ONLY: bool = true;
+
+    fn sample(&mut self, t: f64, channels: &[esosmc::runner::ChannelSample]) {
+        assert_eq!(channels.len(), self.0.len());
+        for (acc, s) in self.0.iter_mut().zip(channels) {
+            assert!(
+                s.u.is_nan() && s.terms.u.is_nan(),
+                "tracking-only samples leave u unset"
+            );
+            acc.push(t, s.e);
+        }
+    }
+}
+
+#[test]
+fn batched_tracking_samples_equal_one_by_one() {
+    for (label, s) in [
+        ("case4", with_dopri5(&paper("case4.toml"), 1e-6)),
+        ("arm", with_dopri5(&paper("manipulator.toml"), 1e-5)),
+    ] {
+        let channels = s.plant.channels();
+        let names = esosmc::simulate::channel_names(&s);
+        let mut batched = esosmc::record::TrackingSink::new(channels);
+        let mut single = OneByOne(vec![esosmc::metrics::TrackingAccumulator::new(); channels]);
+        esosmc::runner::run_counted(&s, 1, &mut batched).unwrap();
+        esosmc::runner::run_counted(&s, 1, &mut single).unwrap();
+        let a = batched.finish(&names);
+        let b: Vec<_> = single
+            .0
+            .iter()
+            .zip(&names)
+            .map(|(acc, n)| acc.finish(n))
+            .collect();
+        assert_eq!(a.len(), channels);
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.samples, 10_001, "{label}");
+            for (p, q) in [
+                (x.mean_abs_error_deg, y.mean_abs_error_deg),
+                (x.rms_error_deg, y.rms_error_deg),
+                (x.max_abs_error_deg, y.max_abs_error_deg),
+                (x.iae, y.iae),
+                (x.itae, y.itae),
+            ] {
+                assert!(p > 0.0, "{label}: a zero metric tests nothing");
+                assert_eq!(p.to_bits(), q.to_bits(), "{label}: {p} vs {q}");
+            }
+        }
+    }
+}

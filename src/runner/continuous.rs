@@ -47,6 +47,15 @@ impl<'a> Source<'a> {
             Source::General(s) => eval_general(s, t),
         }
     }
+
+    /// `v` at `t` alone, as [`Signal::value`].
+    #[inline(always)]
+    fn value(&self, t: f64) -> f64 {
+        match self {
+            Source::Constant(v) => v[0],
+            Source::General(s) => value_general(s, t),
+        }
+    }
 }
 
 /// A plant of `C` channels, resolved once per run: the same arithmetic as
@@ -177,6 +186,18 @@ fn eval_general(s: &Signal, t: f64) -> [f64; 3] {
     s.eval(t)
 }
 
+#[inline(never)]
+fn value_general(s: &Signal, t: f64) -> f64 {
+    s.value(t)
+}
+
+/// Most output samples handed to a tracking-only sink in one call.
+const TRACKING_BATCH: usize = 64;
+
+/// Sample times and per-channel errors of one batch (kept for the whole run,
+/// not zeroed per step).
+type TrackingBatch<const C: usize> = ([f64; TRACKING_BATCH], [[f64; TRACKING_BATCH]; C]);
+
 /// What one evaluation of the loop produced, per channel.
 struct Evaluation<const C: usize> {
     terms: [Terms<f64>; C],
@@ -265,36 +286,57 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
         })
     }
 
-    /// The output sample for a sink that reads only the tracking fields
+    /// The output sample for a sink that reads only the tracking error
     /// ([`Sink::TRACKING_ONLY`]), from the plant's states `[q, q̇]` alone: no
     /// law or plant evaluation; `terms`, `u` and `x3` are NaN.
     #[inline]
     fn tracking_sample(&self, t: f64, plant_state: &[f64]) -> [ChannelSample; C] {
-        let nan = Terms {
-            u: f64::NAN,
-            u_bar: f64::NAN,
-            s_hat: f64::NAN,
-            sigma: f64::NAN,
-            e_hat: f64::NAN,
-            z: f64::NAN,
-            xhat: EsoState {
-                x1: f64::NAN,
-                x2: f64::NAN,
-                x3: f64::NAN,
-            },
-        };
         std::array::from_fn(|ch| {
-            let r = self.references[ch].eval(t)[0];
+            let r = self.references[ch].value(t);
             ChannelSample {
                 r,
                 y: plant_state[ch],
                 velocity: plant_state[C + ch],
                 e: plant_state[ch] - r,
-                terms: nan,
-                u: f64::NAN,
-                x3: f64::NAN,
+                ..ChannelSample::NAN
             }
         })
+    }
+
+    /// Hands the output samples `t_next, t_next + ..., ≤ solver.t()` inside the
+    /// solver's last step to a [`Sink::TRACKING_ONLY`] sink, in batches: the
+    /// errors `q_ch - r_ch` from the dense output of the positions alone, the
+    /// same values as [`Self::tracking_sample`] on [`Dopri5::dense`]. Returns
+    /// the index of the first sample after the step.
+    #[inline]
+    fn track_step<S: Sink>(
+        &self,
+        solver: &Dopri5<N>,
+        mut next: usize,
+        samples: usize,
+        time: impl Fn(usize) -> f64,
+        (ts, es): &mut TrackingBatch<C>,
+        sink: &mut S,
+    ) -> usize {
+        let end = solver.t();
+        let mut t_next = time(next);
+        while next < samples && t_next <= end {
+            let mut m = 0;
+            while m < TRACKING_BATCH && next < samples && t_next <= end {
+                ts[m] = t_next;
+                m += 1;
+                next += 1;
+                t_next = time(next);
+            }
+            for (j, &t) in ts[..m].iter().enumerate() {
+                for (ch, e) in es.iter_mut().enumerate() {
+                    e[j] = solver.dense_component(t, ch) - self.references[ch].value(t);
+                }
+            }
+            let series: [&[f64]; C] = std::array::from_fn(|ch| &es[ch][..m]);
+            sink.tracking_errors(&ts[..m], &series);
+        }
+        next
     }
 
     /// The sample `sink` needs at `(t, x)`.
@@ -534,7 +576,8 @@ fn dopri5<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
 ) -> Result<RunStats, Divergence> {
     // The sample times of the RK4 grid, `t_k = (k · steps_per_output) · dt`.
     let (dt, per_output) = (scenario.step, scenario.steps_per_output());
-    let time = |k: usize| (k * per_output) as f64 * dt;
+    // (Through i64: one conversion instruction, the same value below 2^53.)
+    let time = |k: usize| (k * per_output) as i64 as f64 * dt;
     let samples = scenario.output_samples();
     let t_end = time(samples - 1);
     let jumps = jumps(scenario, t_end);
@@ -546,6 +589,7 @@ fn dopri5<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
     sink.sample(0.0, &k.sample_for::<S>(0.0, &x));
     let mut next = 1usize;
     let mut t_next = time(1);
+    let mut batch: TrackingBatch<C> = ([0.0; TRACKING_BATCH], [[0.0; TRACKING_BATCH]; C]);
     for (i, &b) in jumps.iter().chain(std::iter::once(&t_end)).enumerate() {
         let is_jump = i < jumps.len();
         let mut fl = Derivative {
@@ -557,16 +601,12 @@ fn dopri5<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
                 return Err(step_failure(k, lp, &solver, e, name));
             }
             k.check(lp, solver.t(), solver.x(), name)?;
+            if S::TRACKING_ONLY {
+                next = k.track_step(&solver, next, samples, time, &mut batch, sink);
+                t_next = time(next);
+            }
             while next < samples && t_next <= solver.t() {
-                let sample = if S::TRACKING_ONLY {
-                    // The plant's states only: 2 C of the N components.
-                    let mut q = [0.0; N];
-                    solver.dense_first(t_next, &mut q[..2 * C]);
-                    k.tracking_sample(t_next, &q[..2 * C])
-                } else {
-                    k.sample(t_next, &solver.dense(t_next))
-                };
-                sink.sample(t_next, &sample);
+                sink.sample(t_next, &k.sample(t_next, &solver.dense(t_next)));
                 next += 1;
                 t_next = time(next);
             }
