@@ -1,5 +1,6 @@
 //! Work-precision sweep of esosmc on the paper's case 1, case 4 and the arm:
-//! RK4 at several fixed steps and Dormand–Prince 5(4) at several tolerances,
+//! RK4 at several fixed steps, Dormand–Prince 5(4), DOP853 and RODAS4 at
+//! several tolerances,
 //! each run timed in-process (no process start, no parsing: `runner::run_counted`
 //! into a metrics sink, then the metrics, exactly what `esosmc run
 //! --metrics-only` computes).
@@ -17,8 +18,8 @@
 //!   `esosmc run --tracking-only` computes: mean, RMS and max |e|, IAE, ITAE
 //!   from the integrator's state or dense output at the samples) — the same
 //!   work as the scipy side, which samples the state at the 10 001 times;
-//! * `integration_only_s` (Dormand–Prince only): two output samples instead of
-//!   10 001, the integration alone.
+//! * `integration_only_s` (the adaptive methods only): two output samples
+//!   instead of 10 001, the integration alone.
 //!
 //! Run: `cargo run --release --example work_precision [-- --min-time 0.3]
 //! [--case case1|case4|arm]`.
@@ -36,7 +37,7 @@ use std::time::Instant;
 struct Run {
     case: &'static str,
     method: &'static str,
-    /// RK4: the step (s); Dormand–Prince: rtol (atol = rtol · 1e-3).
+    /// RK4: the step (s); the adaptive methods: rtol (atol = rtol · 1e-3).
     param: f64,
     wall_s: f64,
     repeats: u32,
@@ -52,7 +53,8 @@ struct Run {
     tracking_mean_abs_error_deg: f64,
     /// The same run with two output samples (t = 0 and T) instead of 10 001:
     /// the integration alone, without the per-sample law evaluation and
-    /// metrics (Dormand–Prince only: its steps do not depend on the samples).
+    /// metrics (the adaptive methods only: their steps do not depend on the
+    /// samples).
     integration_only_s: Option<f64>,
 }
 
@@ -140,6 +142,22 @@ fn main() {
             });
             configs.push(("dopri5", rtol, s));
         }
+        for rtol in &rtols[..10] {
+            let mut s = base.clone();
+            s.integrator = Integrator::Dop853(Tolerances {
+                rtol: *rtol,
+                atol: rtol * 1e-3,
+            });
+            configs.push(("dop853", *rtol, s));
+        }
+        for rtol in &rtols[..8] {
+            let mut s = base.clone();
+            s.integrator = Integrator::Rodas4(Tolerances {
+                rtol: *rtol,
+                atol: rtol * 1e-3,
+            });
+            configs.push(("rodas4", *rtol, s));
+        }
         for (method, param, s) in configs {
             let (wall_s, repeats, mean, st) = timed(&s, min_time);
             let (tracking_s, _, tracking_mean, _) = timed_with(&s, min_time, once_tracking);
@@ -148,7 +166,7 @@ fn main() {
                 mean.to_bits(),
                 "{case} {method} {param}: tracking-only mean |e| differs from the full run's"
             );
-            let integration_only_s = (method == "dopri5").then(|| {
+            let integration_only_s = (method != "rk4").then(|| {
                 let mut bare = s.clone();
                 bare.output_step = bare.duration;
                 timed(&bare, min_time).0

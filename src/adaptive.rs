@@ -339,6 +339,108 @@ impl<const N: usize> Dopri5<N> {
     }
 }
 
+/// What the simulator needs of an adaptive integrator ([`Dopri5`],
+/// [`crate::dop853::Dop853`], [`crate::rosenbrock::Rodas4`]): steps that end where it says, and dense
+/// output inside the last one.
+pub trait Adaptive<const N: usize> {
+    /// The method's name in messages (`dopri5`, `dop853`, `rodas4`).
+    const NAME: &'static str;
+
+    /// The current time.
+    fn t(&self) -> f64;
+
+    /// The current state.
+    fn x(&self) -> &[f64; N];
+
+    /// One accepted step ending at or before `t_stop` (on it when within 1% of
+    /// a step).
+    fn step<F: Rhs<N>>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>>;
+
+    /// Readies the dense output of the last accepted step, with that step's
+    /// right-hand side (for a method whose interpolant needs evaluations of
+    /// its own, taken only for steps that are sampled); a no-op by default.
+    #[inline]
+    fn prepare_dense<F: Rhs<N>>(&mut self, _f: &mut F) {}
+
+    /// Component `i` of the dense output at `t` inside the last accepted step
+    /// (after [`Self::prepare_dense`]), exactly the state at its end.
+    fn dense_component(&self, t: f64, i: usize) -> f64;
+
+    /// Called after a step that ended on a jump of the right-hand side in
+    /// time, before the next step: whatever the method keeps of `f` at the
+    /// current point is re-evaluated from the right.
+    fn restart<F: Rhs<N>>(&mut self, f: &mut F);
+
+    /// The work done so far.
+    fn stats(&self) -> Stats;
+
+    /// [`Self::dense_component`] `i` at every time of `ts` (increasing, inside
+    /// the last step) into `out`: the same values bit for bit, in a loop the
+    /// compiler can vectorise.
+    fn dense_batch(&self, ts: &[f64], i: usize, out: &mut [f64]);
+
+    /// The dense output at `t`, every component.
+    #[inline]
+    fn dense(&self, t: f64) -> [f64; N] {
+        std::array::from_fn(|i| self.dense_component(t, i))
+    }
+}
+
+impl<const N: usize> Adaptive<N> for Dopri5<N> {
+    const NAME: &'static str = "dopri5";
+
+    #[inline]
+    fn t(&self) -> f64 {
+        Dopri5::t(self)
+    }
+
+    #[inline]
+    fn x(&self) -> &[f64; N] {
+        Dopri5::x(self)
+    }
+
+    #[inline]
+    fn step<F: Rhs<N>>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>> {
+        Dopri5::step(self, f, t_stop)
+    }
+
+    #[inline(always)]
+    fn dense_component(&self, t: f64, i: usize) -> f64 {
+        Dopri5::dense_component(self, t, i)
+    }
+
+    fn restart<F: Rhs<N>>(&mut self, f: &mut F) {
+        Dopri5::restart(self, f);
+    }
+
+    #[inline]
+    fn dense_batch(&self, ts: &[f64], i: usize, out: &mut [f64]) {
+        let (t_prev, inv_h) = (self.t_prev, self.inv_h_prev);
+        let [r0, r1, r2, r3, r4] = self.rcont.map(|r| r[i]);
+        for (o, &t) in out.iter_mut().zip(ts) {
+            let theta = (t - t_prev) * inv_h;
+            let theta1 = 1.0 - theta;
+            *o = r0 + theta * (r1 + theta1 * (r2 + theta * (r3 + theta1 * r4)));
+        }
+        // Of increasing times inside the step only the last can be its end.
+        end_exactly(ts, out, self.t, self.x[i]);
+    }
+
+    fn stats(&self) -> Stats {
+        Dopri5::stats(self)
+    }
+}
+
+/// The last of `out` set to `x_end` when the last of `ts` is the step's end
+/// `t_end`: dense output gives the end state exactly there.
+#[inline]
+pub(crate) fn end_exactly(ts: &[f64], out: &mut [f64], t_end: f64, x_end: f64) {
+    let n = ts.len().min(out.len());
+    if n > 0 && ts[n - 1] == t_end {
+        out[n - 1] = x_end;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,7 +10,8 @@
 //!
 //! * [`signal`]: references and disturbances with analytic derivatives.
 //! * [`plant`]: the paper's second-order channel and the two-link arm.
-//! * [`integrate`]: fixed-step RK4.
+//! * [`integrate`]: fixed-step RK4; [`adaptive`]: Dormand–Prince 5(4);
+//!   [`dop853`]: Dormand–Prince 8(5,3); [`rosenbrock`]: RODAS4 for stiff loops.
 //! * [`controller`]: the laws of a scenario behind one interface.
 //! * [`scenario`]: strict TOML parsing with file/line/key errors.
 //! * [`runner`]: the closed loop, continuous-time or sampled-data.
@@ -24,6 +25,7 @@ pub mod adaptive;
 pub mod analysis;
 pub mod bode;
 pub mod controller;
+pub mod dop853;
 pub mod effects;
 pub mod hardware;
 pub mod integrate;
@@ -34,6 +36,7 @@ pub mod plot;
 pub mod record;
 pub mod report;
 pub mod reproduce;
+pub mod rosenbrock;
 pub mod runner;
 pub mod scenario;
 pub mod signal;

@@ -72,11 +72,17 @@ pub enum Integrator {
     /// Adaptive Dormand–Prince 5(4) with these tolerances; `step_s` is the
     /// first trial step.
     Dopri5(Tolerances),
+    /// Adaptive Dormand–Prince 8(5,3) (DOP853, for tight tolerances) with
+    /// these tolerances; `step_s` is the first trial step.
+    Dop853(Tolerances),
+    /// Adaptive RODAS4 (L-stable Rosenbrock, order 4(3), for stiff loops) with
+    /// these tolerances; `step_s` is the first trial step.
+    Rodas4(Tolerances),
 }
 
-/// Default relative tolerance of `integrator = "dopri5"`.
+/// Default relative tolerance of the adaptive integrators (`dopri5`, `dop853`, `rodas4`).
 pub const DEFAULT_RTOL: f64 = 1e-6;
-/// Default absolute tolerance of `integrator = "dopri5"`.
+/// Default absolute tolerance of the adaptive integrators (`dopri5`, `dop853`, `rodas4`).
 pub const DEFAULT_ATOL: f64 = 1e-9;
 /// The smallest relative tolerance accepted (a few units of round-off).
 pub const MIN_RTOL: f64 = 1e-14;
@@ -1637,13 +1643,15 @@ impl RawScenario {
                 forbidden(cx, &sim.atol, "simulation.atol", "integrator rk4")?;
                 Integrator::Rk4
             }
-            Some(("dopri5", span)) => {
+            Some((method @ ("dopri5" | "dop853" | "rodas4"), span)) => {
                 if mode != Mode::Continuous {
                     return Err(cx.err(
                         span,
                         "simulation.integrator",
-                        "dopri5 integrates continuous mode only (sampled mode steps the \
-                         plant with RK4 between samples)",
+                        format!(
+                            "{method} integrates continuous mode only (sampled mode steps \
+                             the plant with RK4 between samples)"
+                        ),
                     ));
                 }
                 let rtol = match &sim.rtol {
@@ -1664,10 +1672,19 @@ impl RawScenario {
                     None => DEFAULT_ATOL,
                     Some(a) => cx.positive(a, "simulation.atol")?,
                 };
-                Integrator::Dopri5(Tolerances { rtol, atol })
+                let tol = Tolerances { rtol, atol };
+                match method {
+                    "dopri5" => Integrator::Dopri5(tol),
+                    "dop853" => Integrator::Dop853(tol),
+                    _ => Integrator::Rodas4(tol),
+                }
             }
             Some((_, span)) => {
-                return Err(cx.err(span, "simulation.integrator", "expected `rk4` or `dopri5`"));
+                return Err(cx.err(
+                    span,
+                    "simulation.integrator",
+                    "expected `rk4`, `dopri5`, `dop853` or `rodas4`",
+                ));
             }
         };
 

@@ -146,9 +146,37 @@ impl Signal {
         }
     }
 
-    /// The value alone.
+    /// The value alone: [`Self::eval`]'s first component, bit for bit,
+    /// without the derivatives.
+    #[inline]
     pub fn value(&self, t: f64) -> f64 {
-        self.eval(t)[0]
+        match self {
+            Signal::Constant { value } => *value,
+            Signal::Sum(terms) => terms.iter().fold(0.0, |acc, s| acc + s.value(t)),
+            Signal::Piecewise { breaks, pieces } => {
+                let i = breaks.iter().take_while(|&&b| t >= b).count();
+                pieces.get(i).map_or(0.0, |p| p.value(t))
+            }
+            Signal::Quintic {
+                start,
+                duration,
+                from,
+                to,
+            } => {
+                if t <= *start {
+                    *from
+                } else if t >= start + duration {
+                    *to
+                } else {
+                    let s = (t - start) / duration;
+                    let (s2, s3) = (s * s, s * s * s);
+                    from + (to - from) * (s3 * (10.0 - 15.0 * s + 6.0 * s2))
+                }
+            }
+            // The rest, the sine included (whose `sin_cos` need not round as
+            // `sin` alone does), through `eval`.
+            _ => self.eval(t)[0],
+        }
     }
 
     /// The signal at `t` as a controller [`Reference`].

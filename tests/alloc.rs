@@ -56,19 +56,23 @@ fn allocations() -> u64 {
     ALLOCATIONS.with(|c| c.get())
 }
 
-/// A scenario from the repository, with its duration and integrator replaced.
-fn scenario(file: &str, duration: f64, dopri5: bool) -> Scenario {
+/// A scenario from the repository, with its duration replaced and, unless
+/// `integrator` is `rk4`, integrated by that adaptive method.
+fn scenario(file: &str, duration: f64, integrator: &str) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
     let mut text = std::fs::read_to_string(&path).unwrap();
     text = text.replace("duration_s = 10.0", &format!("duration_s = {duration:?}"));
-    if dopri5 {
+    if integrator != "rk4" {
         text = text.replace(
             "[simulation]",
-            "[simulation]\nintegrator = \"dopri5\"\nrtol = 1e-8\natol = 1e-11",
+            &format!("[simulation]\nintegrator = \"{integrator}\"\nrtol = 1e-8\natol = 1e-11"),
         );
     }
     Scenario::from_toml(&text, file).unwrap()
 }
+
+/// Every integrator of continuous mode.
+const INTEGRATORS: [&str; 4] = ["rk4", "dopri5", "dop853", "rodas4"];
 
 /// Heap allocations made by `run` for every controller of the scenario, with
 /// every metric and with the tracking-error metrics only (the two counts must
@@ -99,11 +103,11 @@ fn runs_without_jumps_allocate_nothing() {
         "scenarios/paper/case1.toml",
         "scenarios/paper/manipulator.toml",
     ] {
-        for dopri5 in [false, true] {
-            let s = scenario(file, 2.0, dopri5);
+        for integrator in INTEGRATORS {
+            let s = scenario(file, 2.0, integrator);
             assert!(s.step >= 1e-5);
             for (i, n) in run_allocations(&s).into_iter().enumerate() {
-                assert_eq!(n, 0, "{file}, dopri5 {dopri5}, controller {i}");
+                assert_eq!(n, 0, "{file}, {integrator}, controller {i}");
             }
         }
     }
@@ -111,21 +115,20 @@ fn runs_without_jumps_allocate_nothing() {
 
 #[test]
 fn allocations_do_not_grow_with_the_duration() {
-    // Case 4 (a piecewise disturbance with one switch) in both integrators, and
-    // the sampled-data arm.
-    let cases = [
-        ("scenarios/paper/case4.toml", false),
-        ("scenarios/paper/case4.toml", true),
-        ("scenarios/hardware/arm.toml", false),
-    ];
-    for (file, dopri5) in cases {
+    // Case 4 (a piecewise disturbance with one switch) in every integrator,
+    // and the sampled-data arm.
+    let cases = INTEGRATORS
+        .map(|i| ("scenarios/paper/case4.toml", i))
+        .into_iter()
+        .chain([("scenarios/hardware/arm.toml", "rk4")]);
+    for (file, integrator) in cases {
         // The switch of case 4 is at 5 s: both durations cross it.
-        let short = run_allocations(&scenario(file, 6.0, dopri5));
-        let long = run_allocations(&scenario(file, 10.0, dopri5));
-        assert_eq!(short, long, "{file}, dopri5 {dopri5}");
+        let short = run_allocations(&scenario(file, 6.0, integrator));
+        let long = run_allocations(&scenario(file, 10.0, integrator));
+        assert_eq!(short, long, "{file}, {integrator}");
         assert!(
             long.iter().all(|&n| n <= 4),
-            "{file}, dopri5 {dopri5}: {long:?}"
+            "{file}, {integrator}: {long:?}"
         );
     }
 }

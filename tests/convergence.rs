@@ -1,5 +1,5 @@
-//! The adaptive Dormand–Prince integrator against fixed-step RK4: its metrics
-//! converge to RK4's as the tolerance tightens; it samples at the exact output
+//! The adaptive integrators (Dormand–Prince 5(4), DOP853, RODAS4) against
+//! fixed-step RK4: their metrics converge to RK4's as the tolerance tightens; it samples at the exact output
 //! times and lands on the jumps of the signals; and its streamed metrics equal
 //! the recorded run's, bit for bit, on one thread or many.
 
@@ -17,13 +17,32 @@ fn paper(file: &str) -> Scenario {
 
 /// `s` integrated by Dormand–Prince at `rtol`, `atol = rtol · 1e-3`.
 fn with_dopri5(s: &Scenario, rtol: f64) -> Scenario {
-    let mut out = s.clone();
-    out.integrator = Integrator::Dopri5(Tolerances {
+    with_method(s, "dopri5", rtol)
+}
+
+/// `s` integrated by the adaptive `method` at `rtol`, `atol = rtol · 1e-3`.
+fn with_method(s: &Scenario, method: &str, rtol: f64) -> Scenario {
+    let tol = Tolerances {
         rtol,
         atol: rtol * 1e-3,
-    });
+    };
+    let mut out = s.clone();
+    out.integrator = match method {
+        "dopri5" => Integrator::Dopri5(tol),
+        "dop853" => Integrator::Dop853(tol),
+        "rodas4" => Integrator::Rodas4(tol),
+        _ => unreachable!("{method}"),
+    };
     out
 }
+
+/// The adaptive methods, each with the tolerances of its convergence check
+/// (RODAS4, of fourth order, is not run as tight as the explicit pair).
+const ADAPTIVE: [(&str, [f64; 5]); 3] = [
+    ("dopri5", [1e-4, 1e-6, 1e-8, 1e-10, 1e-12]),
+    ("dop853", [1e-4, 1e-6, 1e-8, 1e-10, 1e-12]),
+    ("rodas4", [1e-3, 1e-5, 1e-7, 1e-9, 1e-10]),
+];
 
 /// Mean |e| (degrees) of every channel of every controller.
 fn means(results: &[ControllerResult]) -> Vec<f64> {
@@ -41,25 +60,30 @@ fn max_relative_difference(a: &[f64], b: &[f64]) -> f64 {
 }
 
 #[test]
-fn dopri5_converges_to_rk4_as_the_tolerance_tightens() {
+fn adaptive_methods_converge_to_rk4_as_the_tolerance_tightens() {
     for file in ["case1.toml", "case4.toml", "manipulator.toml"] {
         let s = paper(file);
         assert_eq!(s.integrator, Integrator::Rk4);
         let rk4 = means(&run_all(&s, Keep::MetricsOnly).unwrap());
-        let diffs: Vec<f64> = [1e-4, 1e-6, 1e-8, 1e-10, 1e-12]
-            .into_iter()
-            .map(|rtol| {
-                let r = run_all(&with_dopri5(&s, rtol), Keep::MetricsOnly).unwrap();
-                max_relative_difference(&means(&r), &rk4)
-            })
-            .collect();
-        // Shrinking (allowing a little noise once RK4's own error, ~1e-11, is
-        // reached), and below 1e-8 at the tight end.
-        for w in diffs.windows(2) {
-            assert!(w[1] < w[0] * 3.0 + 1e-10, "{file}: {diffs:?}");
+        for (method, rtols) in ADAPTIVE {
+            let diffs: Vec<f64> = rtols
+                .into_iter()
+                .map(|rtol| {
+                    let r = run_all(&with_method(&s, method, rtol), Keep::MetricsOnly).unwrap();
+                    max_relative_difference(&means(&r), &rk4)
+                })
+                .collect();
+            // Shrinking (allowing a little noise once RK4's own error, ~1e-11,
+            // is reached), and below 1e-8 at the tight end.
+            for w in diffs.windows(2) {
+                assert!(w[1] < w[0] * 3.0 + 1e-10, "{file} {method}: {diffs:?}");
+            }
+            assert!(diffs[4] < diffs[0] * 1e-3, "{file} {method}: {diffs:?}");
+            assert!(
+                diffs[3] < 1e-8 && diffs[4] < 1e-8,
+                "{file} {method}: {diffs:?}"
+            );
         }
-        assert!(diffs[4] < diffs[0] * 1e-3, "{file}: {diffs:?}");
-        assert!(diffs[3] < 1e-8 && diffs[4] < 1e-8, "{file}: {diffs:?}");
     }
 }
 
@@ -131,6 +155,33 @@ fn both_integrators_land_on_jumps_between_samples() {
         (a.control_energy, b.control_energy),
     ] {
         assert!(((x - y) / x).abs() < 1e-9, "{x} vs {y}");
+    }
+    // The other adaptive methods land on the same jumps and samples.
+    for (method, rtol) in [("dop853", 1e-12), ("rodas4", 1e-10)] {
+        let other = run_controller(
+            &step_scenario(
+                0.312345,
+                &format!(
+                    "integrator = \"{method}\"\nrtol = {rtol:e}\natol = {:e}",
+                    rtol * 1e-3
+                ),
+            ),
+            0,
+            Keep::TimeSeries,
+        )
+        .unwrap();
+        let c = &other.metrics[0];
+        for (x, y) in [
+            (a.mean_abs_error_deg, c.mean_abs_error_deg),
+            (a.iae, c.iae),
+            (a.control_energy, c.control_energy),
+        ] {
+            assert!(((x - y) / x).abs() < 1e-8, "{method}: {x} vs {y}");
+        }
+        let rec = other.recording.unwrap();
+        assert_eq!(rec.times, rk4.recording.as_ref().unwrap().times, "{method}");
+        assert_eq!(rec.channels[0][313].r, 0.5);
+        assert_eq!(rec.channels[0][312].r, 0.0);
     }
     // Without the split, RK4 would see the jump in one stage of one step: an
     // error of first order in the step. With it, the error is RK4's own.
@@ -230,8 +281,29 @@ fn integrator_keys() {
             atol: 1e-12
         })
     );
+    for (name, want) in [
+        ("dop853", Integrator::Dop853 as fn(Tolerances) -> Integrator),
+        ("rodas4", Integrator::Rodas4),
+    ] {
+        assert_eq!(
+            with_simulation(&format!(
+                "integrator = \"{name}\"\nrtol = 1e-7\natol = 1e-10"
+            ))
+            .unwrap()
+            .integrator,
+            want(Tolerances {
+                rtol: 1e-7,
+                atol: 1e-10
+            })
+        );
+    }
     for (lines, key) in [
         ("integrator = \"euler\"", "simulation.integrator"),
+        ("integrator = \"rodas4\"\nrtol = 1e-16", "simulation.rtol"),
+        (
+            "integrator = \"dop853\"\nmode = \"sampled\"\nsample_period_s = 1e-3",
+            "simulation.integrator",
+        ),
         ("rtol = 1e-6", "simulation.rtol"),
         ("integrator = \"rk4\"\natol = 1e-6", "simulation.atol"),
         ("integrator = \"dopri5\"\nrtol = 1e-16", "simulation.rtol"),
@@ -263,6 +335,18 @@ fn tracking_only_metrics_equal_the_full_runs_bit_for_bit() {
         ("case1 rk4", paper("case1.toml")),
         ("case4 dopri5", with_dopri5(&paper("case4.toml"), 1e-7)),
         ("arm dopri5", with_dopri5(&paper("manipulator.toml"), 1e-6)),
+        (
+            "case4 dop853",
+            with_method(&paper("case4.toml"), "dop853", 1e-7),
+        ),
+        (
+            "arm rodas4",
+            with_method(&paper("manipulator.toml"), "rodas4", 1e-5),
+        ),
+        (
+            "case1 rodas4",
+            with_method(&paper("case1.toml"), "rodas4", 1e-4),
+        ),
         ("hardware arm", short_hardware),
     ];
     for (label, s) in cases {
@@ -321,6 +405,14 @@ fn batched_tracking_samples_equal_one_by_one() {
     for (label, s) in [
         ("case4", with_dopri5(&paper("case4.toml"), 1e-6)),
         ("arm", with_dopri5(&paper("manipulator.toml"), 1e-5)),
+        (
+            "case4 dop853",
+            with_method(&paper("case4.toml"), "dop853", 1e-6),
+        ),
+        (
+            "arm rodas4",
+            with_method(&paper("manipulator.toml"), "rodas4", 1e-4),
+        ),
     ] {
         let channels = s.plant.channels();
         let names = esosmc::simulate::channel_names(&s);

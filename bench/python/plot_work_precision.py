@@ -4,6 +4,9 @@ Inputs (JSON):
   scipy   bench/python/scipy_results.json      (bench/python/work_precision.py)
   esosmc  the output of `cargo run --release --example work_precision`
 
+esosmc's methods: RK4 (fixed steps), Dormand-Prince 5(4), DOP853 and RODAS4
+(tolerances).
+
 Error measure: relative error of the PIDSMC's mean |e| (for the arm, the mean over
 the two joints) against the reference run of scipy's DOP853 at rtol = atol = 1e-13.
 esosmc's own Dormand-Prince run at rtol = 1e-13 is checked against that reference
@@ -42,6 +45,8 @@ CASES = (("case1", "Case 1 (r = 1 rad, d = 0)"),
          ("arm", "Two-link arm (quintic moves)"))
 LEVELS = [10.0 ** -k for k in range(3, 9)]
 FLOOR = 1e-16  # errors below this are plotted at the floor
+NAMES = {"rk4": "esosmc RK4", "dopri5": "esosmc Dormand-Prince 5(4)",
+         "dop853": "esosmc DOP853", "rodas4": "esosmc RODAS4 (Rosenbrock)"}
 
 
 def load(path):
@@ -58,7 +63,7 @@ def series(scipy, esosmc, case):
     for r in esosmc["runs"]:
         if r["case"] != case:
             continue
-        name = "esosmc RK4" if r["method"] == "rk4" else "esosmc Dormand-Prince 5(4)"
+        name = NAMES[r["method"]]
         err = abs(r["mean_abs_error_deg"] - ref) / abs(ref)
         out.setdefault(name, []).append((r["tracking_s"], err, r["param"]))
         if r["method"] == "dopri5":
@@ -68,8 +73,17 @@ def series(scipy, esosmc, case):
 
 
 def best_time(points, eps):
-    times = [t for (t, e, _) in points if e <= eps]
+    times = [p[0] for p in points if p[1] <= eps]
     return min(times) if times else math.inf
+
+
+def best_setting(points, eps):
+    """The method and parameter of the fastest point reaching eps."""
+    ok = [p for p in points if p[1] <= eps]
+    if not ok:
+        return None
+    t, _, param, name = min(ok)
+    return f"{name.replace('esosmc ', '').split(' (')[0]} {param:.0e}"
 
 
 def main(argv):
@@ -80,6 +94,8 @@ def main(argv):
     styles = {
         "esosmc RK4": dict(marker="s", color="tab:blue"),
         "esosmc Dormand-Prince 5(4)": dict(marker="o", color="tab:green"),
+        "esosmc DOP853": dict(marker="P", color="tab:olive"),
+        "esosmc RODAS4 (Rosenbrock)": dict(marker="D", color="tab:purple"),
         "esosmc Dormand-Prince 5(4), all metrics": dict(marker="o", color="tab:green",
                                                         linestyle="--", alpha=0.5,
                                                         fillstyle="none"),
@@ -119,11 +135,13 @@ def main(argv):
         plt.close(fig)
 
         scipy_pts = [p for n, v in s.items() if n.startswith("scipy") for p in v]
-        ours_pts = [p for n, v in s.items() if n in ("esosmc RK4", "esosmc Dormand-Prince 5(4)")
+        # (Each point also names its method, for the table.)
+        ours_pts = [p + (n,) for n, v in s.items() if n in NAMES.values()
                     for p in v if not (n.endswith("5(4)") and p[2] < 1e-12)]
         full_pts = [p for p in s["esosmc Dormand-Prince 5(4), all metrics"] if p[2] >= 1e-12]
         full_pts += [(r["wall_s"], abs(r["mean_abs_error_deg"] - ref) / abs(ref), r["param"])
-                     for r in esosmc["runs"] if r["case"] == case and r["method"] == "rk4"]
+                     for r in esosmc["runs"]
+                     if r["case"] == case and r["method"] in ("rk4", "dop853", "rodas4")]
         # The integration alone (Dormand-Prince with two output samples), at the
         # accuracy of the full run.
         bare_pts = [(r["integration_only_s"],
@@ -141,6 +159,7 @@ def main(argv):
             if ratio is not None:
                 worst = min(worst, ratio)
             rows.append(dict(level=eps, scipy_best_s=a, esosmc_best_s=b, ratio=ratio,
+                             esosmc_best_setting=best_setting(ours_pts, eps),
                              esosmc_all_metrics_s=d, all_metrics_ratio=full,
                              esosmc_integration_only_s=c, integration_only_ratio=bare))
         report["cases"][case] = dict(reference=ref, esosmc_dopri5_1e13_rel_dev=own_dev,
@@ -148,7 +167,8 @@ def main(argv):
         print(f"{case}: reference mean|e| = {ref!r} deg; esosmc dopri5 rtol 1e-13 differs by "
               f"{own_dev:.2e}" if own_dev is not None else f"{case}: reference {ref!r}")
         print(f"  {'level':>7} {'scipy best':>12} {'esosmc best':>12} {'ratio':>8}"
-              f"   {'all metrics':>12} {'ratio':>6}   {'integration only':>16} {'ratio':>6}")
+              f"   {'all metrics':>12} {'ratio':>6}   {'integration only':>16} {'ratio':>6}"
+              f"   esosmc best by")
         for r in rows:
             ratio = f"{r['ratio']:8.1f}" if r["ratio"] is not None else "     n/a"
             bare = (f"{r['esosmc_integration_only_s'] * 1e3:14.3f}ms "
@@ -157,7 +177,8 @@ def main(argv):
             full = (f"{r['esosmc_all_metrics_s'] * 1e3:10.3f}ms {r['all_metrics_ratio']:6.0f}"
                     if r["all_metrics_ratio"] is not None else f"{'n/a':>19}")
             print(f"  {r['level']:7.0e} {r['scipy_best_s'] * 1e3:10.3f}ms "
-                  f"{r['esosmc_best_s'] * 1e3:10.3f}ms {ratio}   {full}   {bare}")
+                  f"{r['esosmc_best_s'] * 1e3:10.3f}ms {ratio}   {full}   {bare}"
+                  f"   {r['esosmc_best_setting']}")
     report["worst_ratio"] = worst
     with open(os.path.join(outdir, "ratios.json"), "w") as f:
         json.dump(report, f, indent=1)

@@ -16,10 +16,12 @@
 //! them with its dense output.
 
 use super::{ChannelSample, Divergence, Loop, RunStats, Sink, MAX_STATE};
-use crate::adaptive::{Dopri5, StepError, Tolerances};
+use crate::adaptive::{Adaptive, Dopri5, StepError};
 use crate::controller::{ChannelLaw, LAW_STATE_LEN};
+use crate::dop853::Dop853;
 use crate::integrate::{rk4_step, Rhs};
 use crate::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
+use crate::rosenbrock::Rodas4;
 use crate::scenario::{Integrator, Scenario};
 use crate::signal::Signal;
 use esosmc_core::{EsoState, Reference, SlidingModeConfig, SlidingModeState, Terms};
@@ -267,6 +269,15 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
         Evaluation { terms, u, acc }
     }
 
+    /// Whether the loop's derivative depends on time: a reference or a
+    /// disturbance that is not constant.
+    fn time_dependent(&self) -> bool {
+        self.references
+            .iter()
+            .chain(&self.disturbances)
+            .any(|s| !matches!(s, Source::Constant(_)))
+    }
+
     /// The output sample at `(t, x)`.
     #[inline]
     fn sample(&self, t: f64, x: &[f64; N]) -> [ChannelSample; C] {
@@ -309,9 +320,9 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
     /// same values as [`Self::tracking_sample`] on [`Dopri5::dense`]. Returns
     /// the index of the first sample after the step.
     #[inline]
-    fn track_step<S: Sink>(
+    fn track_step<S: Sink, A: Adaptive<N>>(
         &self,
-        solver: &Dopri5<N>,
+        solver: &A,
         mut next: usize,
         samples: usize,
         time: impl Fn(usize) -> f64,
@@ -328,9 +339,16 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
                 next += 1;
                 t_next = time(next);
             }
-            for (j, &t) in ts[..m].iter().enumerate() {
-                for (ch, e) in es.iter_mut().enumerate() {
-                    e[j] = solver.dense_component(t, ch) - self.references[ch].value(t);
+            for (ch, e) in es.iter_mut().enumerate() {
+                let e = &mut e[..m];
+                solver.dense_batch(&ts[..m], ch, e);
+                match self.references[ch] {
+                    Source::Constant([r, ..]) => e.iter_mut().for_each(|e| *e -= r),
+                    Source::General(s) => {
+                        for (e, &t) in e.iter_mut().zip(&ts[..m]) {
+                            *e -= value_general(s, t);
+                        }
+                    }
                 }
             }
             let series: [&[f64]; C] = std::array::from_fn(|ch| &es[ch][..m]);
@@ -475,7 +493,26 @@ fn integrate<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
 ) -> Result<RunStats, Divergence> {
     match scenario.integrator {
         Integrator::Rk4 => rk4(k, scenario, lp, name, x, sink),
-        Integrator::Dopri5(tol) => dopri5(k, scenario, lp, name, x, tol, sink),
+        Integrator::Dopri5(tol) => {
+            let mut f = Derivative {
+                kernel: k,
+                cap: f64::INFINITY,
+            };
+            let solver = Dopri5::new(&mut f, 0.0, x, tol, scenario.step);
+            adaptive(k, scenario, lp, name, solver, sink)
+        }
+        Integrator::Dop853(tol) => {
+            let mut f = Derivative {
+                kernel: k,
+                cap: f64::INFINITY,
+            };
+            let solver = Dop853::new(&mut f, 0.0, x, tol, scenario.step);
+            adaptive(k, scenario, lp, name, solver, sink)
+        }
+        Integrator::Rodas4(tol) => {
+            let solver = Rodas4::new(0.0, x, tol, scenario.step, k.time_dependent());
+            adaptive(k, scenario, lp, name, solver, sink)
+        }
     }
 }
 
@@ -563,15 +600,15 @@ fn rk4_across_jumps<P: Channels<C>, L: Law, const C: usize, const N: usize>(
         .unwrap_or(f64::INFINITY)
 }
 
-/// Adaptive Dormand–Prince 5(4), from the first trial step `step_s`, in
-/// segments between the jumps; samples by dense output.
-fn dopri5<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
+/// An adaptive integration (Dormand–Prince 5(4), DOP853 or RODAS4, started from the
+/// first trial step `step_s`), in segments between the jumps; samples by dense
+/// output.
+fn adaptive<S: Sink, P: Channels<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     scenario: &Scenario,
     lp: &Loop,
     name: &str,
-    x: [f64; N],
-    tol: Tolerances,
+    mut solver: A,
     sink: &mut S,
 ) -> Result<RunStats, Divergence> {
     // The sample times of the RK4 grid, `t_k = (k · steps_per_output) · dt`.
@@ -585,8 +622,7 @@ fn dopri5<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
         kernel: k,
         cap: f64::INFINITY,
     };
-    let mut solver = Dopri5::new(&mut f, 0.0, x, tol, scenario.step);
-    sink.sample(0.0, &k.sample_for::<S>(0.0, &x));
+    sink.sample(0.0, &k.sample_for::<S>(0.0, solver.x()));
     let mut next = 1usize;
     let mut t_next = time(1);
     let mut batch: TrackingBatch<C> = ([0.0; TRACKING_BATCH], [[0.0; TRACKING_BATCH]; C]);
@@ -601,6 +637,10 @@ fn dopri5<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
                 return Err(step_failure(k, lp, &solver, e, name));
             }
             k.check(lp, solver.t(), solver.x(), name)?;
+            // (A sample at the step's end needs no interpolant.)
+            if next < samples && t_next < solver.t() {
+                solver.prepare_dense(&mut fl);
+            }
             if S::TRACKING_ONLY {
                 next = k.track_step(&solver, next, samples, time, &mut batch, sink);
                 t_next = time(next);
@@ -626,10 +666,10 @@ fn dopri5<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
 
 /// The divergence for a failed adaptive step.
 #[cold]
-fn step_failure<P: Channels<C>, L: Law, const C: usize, const N: usize>(
+fn step_failure<P: Channels<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     lp: &Loop,
-    solver: &Dopri5<N>,
+    solver: &A,
     e: StepError<N>,
     name: &str,
 ) -> Divergence {
@@ -643,14 +683,14 @@ fn step_failure<P: Channels<C>, L: Law, const C: usize, const N: usize>(
     // A finite state with a non-finite derivative, or a step too small for
     // the time resolution.
     let (state, value) = match e {
-        StepError::StepSizeUnderflow { h, .. } => ("dopri5 step size", h),
-        StepError::NonFinite { .. } => ("derivative", f64::NAN),
+        StepError::StepSizeUnderflow { h, .. } => (format!("{} step size", A::NAME), h),
+        StepError::NonFinite { .. } => ("derivative".to_string(), f64::NAN),
     };
     Divergence {
         time: t,
         controller: name.to_string(),
         channel: lp.scenario.plant.channel_name(0),
-        state: state.to_string(),
+        state,
         value,
         bound: 10.0 * f64::EPSILON * t.abs(),
     }
