@@ -173,8 +173,13 @@ impl Signal {
                     from + (to - from) * (s3 * (10.0 - 15.0 * s + 6.0 * s2))
                 }
             }
-            // The rest, the sine included (whose `sin_cos` need not round as
-            // `sin` alone does), through `eval`.
+            // `sin` alone: `sin_cos` is `(sin, cos)` (std), the same bits.
+            Signal::Sine {
+                amplitude,
+                omega,
+                phase,
+                offset,
+            } => offset + amplitude * (omega * t + phase).sin(),
             _ => self.eval(t)[0],
         }
     }

@@ -347,6 +347,11 @@ fn tracking_only_metrics_equal_the_full_runs_bit_for_bit() {
             "case1 rodas4",
             with_method(&paper("case1.toml"), "rodas4", 1e-4),
         ),
+        // A reference sum of a ramp and a sine (its value alone at the samples).
+        (
+            "case3 dop853",
+            with_method(&paper("case3.toml"), "dop853", 1e-6),
+        ),
         ("hardware arm", short_hardware),
     ];
     for (label, s) in cases {

@@ -252,7 +252,7 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
                 Some(l) => terms[ch].u.clamp(-l[ch], l[ch]),
                 None => terms[ch].u,
             };
-            d[ch] = self.disturbances[ch].eval(t)[0];
+            d[ch] = self.disturbances[ch].value(t);
         }
         let acc = self.plant.acc(&x[..2 * C], &u, &d);
         for ch in 0..C {
