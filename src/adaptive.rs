@@ -1,4 +1,6 @@
-//! Adaptive Dormand–Prince 5(4) integration with error control and dense output.
+//! Adaptive Dormand–Prince 5(4) integration with error control and dense output,
+//! and [`Adaptive`], what the simulator asks of every adaptive method (this one,
+//! [`crate::dop853::Dop853`] and [`crate::rosenbrock::Rodas4`]).
 //!
 //! Written here rather than taken from a crate, for the same reasons as
 //! [`crate::integrate`]: the method is a page of coefficients; the closed loop

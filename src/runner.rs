@@ -3,8 +3,9 @@
 //! Two modes (see [`Mode`]):
 //!
 //! * **continuous**, the reproduction: the controller states (observer and
-//!   integral) are integrated together with the plant by RK4 (or adaptive
-//!   Dormand–Prince 5(4), `simulation.integrator`), the control input being an
+//!   integral) are integrated together with the plant by RK4 (or an adaptive
+//!   method, Dormand–Prince 5(4), DOP853 or RODAS4: `simulation.integrator`),
+//!   the control input being an
 //!   algebraic function of the combined state at every stage, as in the paper's
 //!   Simulink model;
 //! * **sampled**: the controller's discrete `update` runs every `Ts` on the
@@ -78,8 +79,8 @@ impl ChannelSample {
 pub trait Sink {
     /// True when the sink reads only the time and the tracking error `e` of a
     /// sample. The continuous-mode runner then takes `e` from the integrator's
-    /// state (RK4) or dense output (Dormand–Prince) without evaluating the law
-    /// and the plant at the sample, and the Dormand–Prince runner hands the
+    /// state (RK4) or dense output (the adaptive methods) without evaluating the
+    /// law and the plant at the sample, and the adaptive runner hands the
     /// samples of each step over in one call, [`Self::tracking_errors`]; other
     /// runners call [`Self::sample`] with every field filled, as always.
     const TRACKING_ONLY: bool = false;

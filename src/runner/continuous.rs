@@ -1,19 +1,20 @@
 //! Continuous mode: the controller states integrated together with the plant,
-//! by fixed-step RK4 or by adaptive Dormand–Prince 5(4).
+//! by fixed-step RK4 or by an adaptive method ([`Adaptive`]: Dormand–Prince
+//! 5(4), DOP853, RODAS4).
 //!
 //! The loop is compiled once per channel count, with the state on an array of
 //! its exact length `N = 2 C + LAW_STATE_LEN · C` for `C` channels (6 for the
 //! second-order channel, 12 for the arm), constant signals resolved once, and
 //! the divergence check reduced to one comparison per state on the hot path.
 //!
-//! Both integrators end a step on every known jump of the signals
+//! Every integrator ends a step on every known jump of the signals
 //! ([`Signal::discontinuities`] of the references and disturbances): the stages
 //! at the jump time itself are evaluated from the left (at the largest `f64`
 //! below it), and the steps after it start from the right-hand value. A jump
-//! that falls inside a fixed RK4 step splits that step in two. Both integrators
-//! sample at the same times, those of the RK4 grid, `t_k = (k · m) · dt` with
-//! `m` steps per output sample: RK4 lands on them, Dormand–Prince interpolates
-//! them with its dense output.
+//! that falls inside a fixed RK4 step splits that step in two. All sample at
+//! the same times, those of the RK4 grid, `t_k = (k · m) · dt` with `m` steps
+//! per output sample: RK4 lands on them, the adaptive methods interpolate them
+//! with their dense output.
 
 use super::{ChannelSample, Divergence, Loop, RunStats, Sink, MAX_STATE};
 use crate::adaptive::{Adaptive, Dopri5, StepError};
@@ -317,7 +318,7 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
     /// Hands the output samples `t_next, t_next + ..., ≤ solver.t()` inside the
     /// solver's last step to a [`Sink::TRACKING_ONLY`] sink, in batches: the
     /// errors `q_ch - r_ch` from the dense output of the positions alone, the
-    /// same values as [`Self::tracking_sample`] on [`Dopri5::dense`]. Returns
+    /// same values as [`Self::tracking_sample`] on [`Adaptive::dense`]. Returns
     /// the index of the first sample after the step.
     #[inline]
     fn track_step<S: Sink, A: Adaptive<N>>(
