@@ -216,16 +216,7 @@ impl<const N: usize> Dopri5<N> {
         let k1 = self.f0;
         let mut rejected = false;
         loop {
-            let mut h = self.h;
-            let last = t + 1.01 * h >= t_stop;
-            if last {
-                h = t_stop - t;
-            }
-            // Also catches h = 0 and NaN.
-            if h.is_nan() || h <= (10.0 * f64::EPSILON * t.abs()).max(f64::MIN_POSITIVE) {
-                return Err(StepError::StepSizeUnderflow { t, h });
-            }
-            let t_new = if last { t_stop } else { t + h };
+            let (h, t_new, last) = trial(t, self.h, t_stop)?;
 
             let mut y = [0.0; N];
             let (mut k2, mut k3, mut k4, mut k5, mut k6, mut k7) =
@@ -431,6 +422,24 @@ impl<const N: usize> Adaptive<N> for Dopri5<N> {
     fn stats(&self) -> Stats {
         Dopri5::stats(self)
     }
+}
+
+/// The trial step from `t` with the proposed length `h` toward `t_stop`:
+/// `(h, t_new, last)`, the step stretched or cut to end exactly on `t_stop`
+/// (`last`) when it would reach within 1% of a step of it. A step too small for
+/// the time resolution at `t` (or zero, or NaN) is an error.
+#[inline(always)]
+pub(crate) fn trial<const N: usize>(
+    t: f64,
+    h: f64,
+    t_stop: f64,
+) -> Result<(f64, f64, bool), StepError<N>> {
+    let last = t + 1.01 * h >= t_stop;
+    let h = if last { t_stop - t } else { h };
+    if h.is_nan() || h <= (10.0 * f64::EPSILON * t.abs()).max(f64::MIN_POSITIVE) {
+        return Err(StepError::StepSizeUnderflow { t, h });
+    }
+    Ok((h, if last { t_stop } else { t + h }, last))
 }
 
 /// The last of `out` set to `x_end` when the last of `ts` is the step's end

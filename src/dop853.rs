@@ -27,7 +27,7 @@
 // compiler rounds each to the nearest f64.
 #![allow(clippy::excessive_precision)]
 
-use crate::adaptive::{end_exactly, Adaptive, Stats, StepError, Tolerances};
+use crate::adaptive::{end_exactly, trial, Adaptive, Stats, StepError, Tolerances};
 use crate::integrate::Rhs;
 
 const C2: f64 = 0.526001519587677318785587544488e-01;
@@ -281,15 +281,7 @@ impl<const N: usize> Dop853<N> {
         let k1 = self.f0;
         let mut rejected = false;
         loop {
-            let mut h = self.h;
-            let last = t + 1.01 * h >= t_stop;
-            if last {
-                h = t_stop - t;
-            }
-            if h.is_nan() || h <= (10.0 * f64::EPSILON * t.abs()).max(f64::MIN_POSITIVE) {
-                return Err(StepError::StepSizeUnderflow { t, h });
-            }
-            let t_new = if last { t_stop } else { t + h };
+            let (h, t_new, last) = trial(t, self.h, t_stop)?;
 
             let mut y = [0.0; N];
             let z = [0.0; N];

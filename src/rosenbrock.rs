@@ -51,7 +51,7 @@
 // compiler rounds each to the nearest f64.
 #![allow(clippy::excessive_precision)]
 
-use crate::adaptive::{end_exactly, Adaptive, Stats, StepError, Tolerances};
+use crate::adaptive::{end_exactly, trial, Adaptive, Stats, StepError, Tolerances};
 use crate::integrate::Rhs;
 
 // RODAS coefficient set 1 (Hairer & Wanner).
@@ -274,16 +274,7 @@ impl<const N: usize> Rodas4<N> {
 
         let mut rejected = false;
         loop {
-            let mut h = self.h;
-            let last = t + 1.01 * h >= t_stop;
-            if last {
-                h = t_stop - t;
-            }
-            // Also catches h = 0 and NaN.
-            if h.is_nan() || h <= (10.0 * f64::EPSILON * t.abs()).max(f64::MIN_POSITIVE) {
-                return Err(StepError::StepSizeUnderflow { t, h });
-            }
-            let t_new = if last { t_stop } else { t + h };
+            let (h, t_new, last) = trial(t, self.h, t_stop)?;
 
             let diag = 1.0 / (GAMMA * h);
             let mut e = [[0.0; N]; N];

@@ -72,6 +72,15 @@ pub enum Signal {
     },
 }
 
+/// The quintic's position profile `p(s) = s³ (10 - 15 s + 6 s²)` on
+/// `0 ≤ s ≤ 1`, one expression for [`Signal::eval`] and [`Signal::value`] so
+/// that both round alike.
+#[inline]
+fn quintic_profile(s: f64) -> f64 {
+    let (s2, s3) = (s * s, s * s * s);
+    s3 * (10.0 - 15.0 * s + 6.0 * s2)
+}
+
 impl Signal {
     /// The zero signal.
     pub fn zero() -> Self {
@@ -132,8 +141,7 @@ impl Signal {
                     [*to, 0.0, 0.0]
                 } else {
                     let s = (t - start) / duration;
-                    let (s2, s3) = (s * s, s * s * s);
-                    let p = s3 * (10.0 - 15.0 * s + 6.0 * s2);
+                    let (s2, p) = (s * s, quintic_profile(s));
                     let dp = 30.0 * s2 * (1.0 - 2.0 * s + s2);
                     let ddp = 60.0 * s * (1.0 - 3.0 * s + 2.0 * s2);
                     [
@@ -168,9 +176,7 @@ impl Signal {
                 } else if t >= start + duration {
                     *to
                 } else {
-                    let s = (t - start) / duration;
-                    let (s2, s3) = (s * s, s * s * s);
-                    from + (to - from) * (s3 * (10.0 - 15.0 * s + 6.0 * s2))
+                    from + (to - from) * quintic_profile((t - start) / duration)
                 }
             }
             // `sin` alone: `sin_cos` is `(sin, cos)` (std), the same bits.
