@@ -258,7 +258,9 @@ impl<const N: usize> Dopri5<N> {
                 sum += (e / sc) * (e / sc);
             }
             let err = (sum / N as f64).sqrt();
-            if !err.is_finite() {
+            // (A non-finite state can come with a finite estimate: an
+            // overflowed component scales its own error to zero.)
+            if !err.is_finite() || x_new.iter().any(|v| !v.is_finite()) {
                 return Err(StepError::NonFinite { t: t_new, x: x_new });
             }
 

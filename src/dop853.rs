@@ -391,12 +391,15 @@ impl<const N: usize> Dop853<N> {
                 e5 += d5 * d5;
             }
             let deno = e5 + 0.01 * e3;
-            let err = if deno > 0.0 {
-                h.abs() * e5 / (N as f64 * deno).sqrt()
-            } else {
+            // Both sums zero: an exact step. NaN sums stay NaN.
+            let err = if deno == 0.0 {
                 0.0
+            } else {
+                h.abs() * e5 / (N as f64 * deno).sqrt()
             };
-            if !err.is_finite() {
+            // (A non-finite state can come with a finite estimate: an
+            // overflowed component scales its own error to zero.)
+            if !err.is_finite() || x_new.iter().any(|v| !v.is_finite()) {
                 return Err(StepError::NonFinite { t: t_new, x: x_new });
             }
             // err^(1/8) by three square roots.

@@ -359,7 +359,9 @@ impl<const N: usize> Rodas4<N> {
                 sum += (k6[i] / sc) * (k6[i] / sc);
             }
             let err = (sum / N as f64).sqrt();
-            if !err.is_finite() {
+            // (A non-finite state can come with a finite estimate: an
+            // overflowed component scales its own error to zero.)
+            if !err.is_finite() || x_new.iter().any(|v| !v.is_finite()) {
                 return Err(StepError::NonFinite { t: t_new, x: x_new });
             }
             // err^(1/4) by two square roots.

@@ -89,3 +89,43 @@ fn divergence_names_time_controller_channel_and_state_and_keeps_old_output() {
     std::fs::remove_dir_all(&dir).unwrap();
     assert!(Path::new(UNSTABLE).exists());
 }
+
+/// The same unstable loop under every adaptive integrator: the run stops with
+/// the divergence (when, where, why), exit 1, whatever the method.
+#[test]
+fn divergence_is_reported_by_every_adaptive_integrator() {
+    let text = std::fs::read_to_string(UNSTABLE).unwrap();
+    let dir =
+        std::env::temp_dir().join(format!("esosmc-divergence-adaptive-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for method in ["dopri5", "dop853", "rodas4"] {
+        let file = dir.join(format!("{method}.toml"));
+        let with = text.replace(
+            "mode = \"continuous\"",
+            &format!("mode = \"continuous\"\nintegrator = \"{method}\"\nrtol = 1e-8\natol = 1e-11"),
+        );
+        assert_ne!(with, text);
+        std::fs::write(&file, with).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_esosmc"))
+            .arg("run")
+            .arg(&file)
+            .env("RUST_BACKTRACE", "1")
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{method}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert_eq!(err.lines().count(), 1, "{method}: {err}");
+        for needle in [
+            "diverged at t = ",
+            "controller 'ESO-based SMC'",
+            "exceeds the bound",
+        ] {
+            assert!(
+                err.contains(needle),
+                "{method}: missing {needle:?} in {err}"
+            );
+        }
+        assert!(!err.contains("panicked"));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

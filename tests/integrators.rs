@@ -1,0 +1,141 @@
+//! The adaptive integrators on random problems: every step lands where it is
+//! told (exactly on each stop), the dense output gives the step's end state
+//! there, the work stays bounded, and a right-hand side that turns non-finite
+//! is reported as an error, never a panic or an endless loop. Dormand–Prince
+//! 5(4), DOP853 and RODAS4 alike, through the trait the simulator uses.
+
+use esosmc::adaptive::{Adaptive, Dopri5, StepError, Tolerances};
+use esosmc::dop853::Dop853;
+use esosmc::rosenbrock::Rodas4;
+
+/// xorshift64: a fixed, dependency-free stream of test inputs.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+/// One random problem: `x' = A x + sin(w t)` (twice), turning NaN from
+/// `t_nan` on when that is finite.
+#[derive(Clone, Copy)]
+struct Problem {
+    a: [[f64; 2]; 2],
+    w: f64,
+    t_nan: f64,
+}
+
+impl Problem {
+    fn eval(&self, t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
+        let forcing = (self.w * t).sin();
+        for (d, row) in dx.iter_mut().zip(&self.a) {
+            *d = row[0] * x[0] + row[1] * x[1] + forcing;
+        }
+        if t >= self.t_nan {
+            dx[1] = f64::NAN;
+        }
+    }
+}
+
+/// Runs `solver` through the stops; `Err` when a step failed (with the time
+/// reached).
+fn drive<A: Adaptive<2>>(
+    mut solver: A,
+    p: &Problem,
+    stops: &[f64],
+    label: &str,
+) -> Result<(), (f64, StepError<2>)> {
+    let mut f = |t: f64, x: &[f64; 2], dx: &mut [f64; 2]| p.eval(t, x, dx);
+    let mut steps = 0u64;
+    for &b in stops {
+        while solver.t() < b {
+            let before = solver.t();
+            solver.step(&mut f, b).map_err(|e| (before, e))?;
+            steps += 1;
+            assert!(steps < 2_000_000, "{label}: no end in sight");
+            assert!(solver.t() > before && solver.t() <= b, "{label}");
+            solver.prepare_dense(&mut f);
+            let end = solver.t();
+            for i in 0..2 {
+                assert_eq!(solver.dense_component(end, i), solver.x()[i], "{label}");
+            }
+        }
+        assert_eq!(solver.t(), b, "{label}: lands exactly on the stop");
+    }
+    Ok(())
+}
+
+#[test]
+fn random_problems_land_on_every_stop_and_fail_cleanly() {
+    let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+    let mut failures = [0u32; 3];
+    for case in 0..150 {
+        let a = [
+            [rng.range(-60.0, 5.0), rng.range(-20.0, 20.0)],
+            [rng.range(-20.0, 20.0), rng.range(-60.0, 5.0)],
+        ];
+        let nan = case % 4 == 0;
+        let p = Problem {
+            a,
+            w: rng.range(0.0, 30.0),
+            t_nan: if nan {
+                rng.range(0.1, 1.9)
+            } else {
+                f64::INFINITY
+            },
+        };
+        let rtol = 10f64.powf(rng.range(-11.0, -2.0));
+        let tol = Tolerances {
+            rtol,
+            atol: rtol * 10f64.powf(rng.range(-6.0, 0.0)),
+        };
+        let x0 = [rng.range(-2.0, 2.0), rng.range(-2.0, 2.0)];
+        let h0 = 10f64.powf(rng.range(-6.0, -1.0));
+        let mut stops: Vec<f64> = (0..rng.range(1.0, 6.0) as usize)
+            .map(|_| rng.range(0.0, 2.0))
+            .chain([2.0])
+            .collect();
+        stops.sort_by(f64::total_cmp);
+        let mut f = |t: f64, x: &[f64; 2], dx: &mut [f64; 2]| p.eval(t, x, dx);
+        let results = [
+            drive(Dopri5::new(&mut f, 0.0, x0, tol, h0), &p, &stops, "dopri5"),
+            drive(Dop853::new(&mut f, 0.0, x0, tol, h0), &p, &stops, "dop853"),
+            drive(Rodas4::new(0.0, x0, tol, h0, true), &p, &stops, "rodas4"),
+        ];
+        for (k, r) in results.iter().enumerate() {
+            match r {
+                Ok(()) => assert!(
+                    !nan,
+                    "case {case}, method {k}: NaN from {} went unseen",
+                    p.t_nan
+                ),
+                Err((t, e)) => {
+                    assert!(
+                        nan,
+                        "case {case}, method {k}: {e:?} at {t} on a finite problem"
+                    );
+                    // Failed on the step that first reached into the NaN region.
+                    assert!(*t <= p.t_nan, "case {case}, method {k}: went on past NaN");
+                    if let StepError::NonFinite { t: t_new, .. } = e {
+                        assert!(
+                            *t_new >= p.t_nan,
+                            "case {case}, method {k}: NaN before {}",
+                            p.t_nan
+                        );
+                    }
+                    failures[k] += 1;
+                }
+            }
+        }
+    }
+    // Every NaN case failed, in every method.
+    assert_eq!(failures, [38, 38, 38]);
+}
