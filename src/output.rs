@@ -2,7 +2,8 @@
 //! text table, and the all-or-nothing output folder.
 
 use crate::metrics::{ChannelMetrics, TrackingMetrics};
-use crate::scenario::{ChannelParams, Scenario};
+use crate::runner::RunStats;
+use crate::scenario::{ChannelParams, Integrator, Scenario};
 use crate::simulate::ControllerResult;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -15,6 +16,8 @@ use std::path::{Path, PathBuf};
 pub struct MetricsDocument<'a, M = ChannelMetrics> {
     /// Scenario name.
     pub scenario: &'a str,
+    /// How the runs were integrated.
+    pub integrator: IntegratorEntry,
     /// One entry per controller, in the scenario's order.
     pub results: Vec<ControllerEntry<'a, M>>,
 }
@@ -30,6 +33,41 @@ pub struct ControllerEntry<'a, M = ChannelMetrics> {
     pub parameters: &'a [ChannelParams],
     /// Metrics per channel.
     pub channels: &'a [M],
+    /// The integrator's work in this run.
+    pub work: RunStats,
+}
+
+/// The integrator of a [`MetricsDocument`]: `simulation.integrator` and its
+/// settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct IntegratorEntry {
+    /// `rk4`, `dopri5`, `dop853` or `rodas4` (sampled mode: `rk4`, the plant
+    /// between samples).
+    pub method: &'static str,
+    /// RK4's step, or the adaptive methods' first trial step (s).
+    pub step_s: f64,
+    /// Relative tolerance (the adaptive methods).
+    pub rtol: Option<f64>,
+    /// Absolute tolerance (the adaptive methods).
+    pub atol: Option<f64>,
+}
+
+impl IntegratorEntry {
+    /// The integrator of `scenario`.
+    pub fn of(scenario: &Scenario) -> Self {
+        let (method, tol) = match scenario.integrator {
+            Integrator::Rk4 => ("rk4", None),
+            Integrator::Dopri5(t) => ("dopri5", Some(t)),
+            Integrator::Dop853(t) => ("dop853", Some(t)),
+            Integrator::Rodas4(t) => ("rodas4", Some(t)),
+        };
+        IntegratorEntry {
+            method,
+            step_s: scenario.step,
+            rtol: tol.map(|t| t.rtol),
+            atol: tol.map(|t| t.atol),
+        }
+    }
 }
 
 /// Builds the metrics document.
@@ -39,6 +77,7 @@ pub fn metrics_document<'a, M>(
 ) -> MetricsDocument<'a, M> {
     MetricsDocument {
         scenario: &scenario.name,
+        integrator: IntegratorEntry::of(scenario),
         results: results
             .iter()
             .map(|r| ControllerEntry {
@@ -46,6 +85,7 @@ pub fn metrics_document<'a, M>(
                 kind: r.kind,
                 parameters: &r.params,
                 channels: &r.metrics,
+                work: r.work,
             })
             .collect(),
     }

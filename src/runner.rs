@@ -283,7 +283,7 @@ impl<'a> Loop<'a> {
 }
 
 /// Work counters of one run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct RunStats {
     /// Accepted integration steps.
     pub steps: u64,

@@ -3,7 +3,7 @@
 
 use crate::metrics::{ChannelMetrics, TrackingMetrics};
 use crate::record::{MetricsSink, Recording, TrackingSink};
-use crate::runner::{run, Divergence};
+use crate::runner::{run_counted, Divergence, RunStats};
 use crate::scenario::{ChannelParams, Scenario};
 use rayon::prelude::*;
 
@@ -30,6 +30,8 @@ pub struct ControllerResult<M = ChannelMetrics> {
     pub metrics: Vec<M>,
     /// The samples, unless the run was metrics-only.
     pub recording: Option<Recording>,
+    /// The integrator's work.
+    pub work: RunStats,
 }
 
 /// Channel names of the scenario's plant.
@@ -48,17 +50,17 @@ pub fn run_controller(
     let spec = &scenario.controllers[index];
     let names = channel_names(scenario);
     let metrics = MetricsSink::new(spec);
-    let (metrics, recording) = match keep {
+    let (metrics, recording, work) = match keep {
         Keep::MetricsOnly => {
             let mut sink = metrics;
-            run(scenario, index, &mut sink)?;
-            (sink, None)
+            let work = run_counted(scenario, index, &mut sink)?;
+            (sink, None, work)
         }
         Keep::TimeSeries => {
             let rec = Recording::with_capacity(names.len(), scenario.output_samples());
             let mut sink = (metrics, rec);
-            run(scenario, index, &mut sink)?;
-            (sink.0, Some(sink.1))
+            let work = run_counted(scenario, index, &mut sink)?;
+            (sink.0, Some(sink.1), work)
         }
     };
     Ok(ControllerResult {
@@ -67,6 +69,7 @@ pub fn run_controller(
         params: spec.params.clone(),
         metrics: metrics.finish(&names),
         recording,
+        work,
     })
 }
 
@@ -101,13 +104,14 @@ pub fn run_controller_tracking(
     let spec = &scenario.controllers[index];
     let names = channel_names(scenario);
     let mut sink = TrackingSink::new(names.len());
-    run(scenario, index, &mut sink)?;
+    let work = run_counted(scenario, index, &mut sink)?;
     Ok(ControllerResult {
         name: spec.name.clone(),
         kind: spec.kind.as_str(),
         params: spec.params.clone(),
         metrics: sink.finish(&names),
         recording: None,
+        work,
     })
 }
 

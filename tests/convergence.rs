@@ -448,3 +448,33 @@ fn batched_tracking_samples_equal_one_by_one() {
         }
     }
 }
+
+/// The metrics document names the integrator and gives each controller's work:
+/// RK4's fixed count, Dormand–Prince's six evaluations per attempted step (and
+/// one to start), the samples.
+#[test]
+fn the_document_reports_the_integrator_and_its_work() {
+    let s = paper("case1.toml");
+    let rk4 = run_all(&s, Keep::MetricsOnly).unwrap();
+    let dp = with_dopri5(&s, 1e-7);
+    let adaptive = run_all(&dp, Keep::MetricsOnly).unwrap();
+    for r in &rk4 {
+        assert_eq!(r.work.steps, 1_000_000);
+        assert_eq!(r.work.evaluations, 4_000_000);
+        assert_eq!(r.work.rejected, 0);
+        assert_eq!(r.work.samples, 10_001);
+    }
+    for r in &adaptive {
+        let w = r.work;
+        assert!(w.steps > 100 && w.steps < 10_000, "{w:?}");
+        assert_eq!(w.evaluations, 1 + 6 * (w.steps + w.rejected), "{w:?}");
+        assert_eq!(w.samples, 10_001);
+    }
+    let doc = serde_json::to_value(esosmc::output::metrics_document(&dp, &adaptive)).unwrap();
+    assert_eq!(doc["integrator"]["method"], "dopri5");
+    assert_eq!(doc["integrator"]["rtol"], 1e-7);
+    assert_eq!(doc["results"][1]["work"]["steps"], adaptive[1].work.steps);
+    let doc = serde_json::to_value(esosmc::output::metrics_document(&s, &rk4)).unwrap();
+    assert_eq!(doc["integrator"]["method"], "rk4");
+    assert!(doc["integrator"]["rtol"].is_null());
+}
