@@ -250,33 +250,45 @@ impl<const N: usize> Dop853<N> {
             },
         }
     }
+}
+
+/// The degree-7 dense-output polynomial at `θ`.
+#[inline(always)]
+fn interpolate(r: &[f64; 8], theta: f64) -> f64 {
+    let theta1 = 1.0 - theta;
+    let tail = r[4] + theta * (r[5] + theta1 * (r[6] + theta * r[7]));
+    r[0] + theta * (r[1] + theta1 * (r[2] + theta * (r[3] + theta1 * tail)))
+}
+
+impl<const N: usize> Adaptive<N> for Dop853<N> {
+    const NAME: &'static str = "dop853";
 
     /// The current time.
     #[inline]
-    pub fn t(&self) -> f64 {
+    fn t(&self) -> f64 {
         self.t
     }
 
     /// The current state.
     #[inline]
-    pub fn x(&self) -> &[f64; N] {
+    fn x(&self) -> &[f64; N] {
         &self.x
     }
 
     /// The work done so far.
-    pub fn stats(&self) -> Stats {
+    fn stats(&self) -> Stats {
         self.stats
     }
 
     /// Re-evaluates the first stage at the current point (after a step that
     /// ended on a jump in time).
-    pub fn restart<F: Rhs<N>>(&mut self, f: &mut F) {
+    fn restart<F: Rhs<N>>(&mut self, f: &mut F) {
         f.eval(self.t, &self.x, &mut self.f0);
         self.stats.evaluations += 1;
     }
 
     /// Takes one accepted step, as [`crate::adaptive::Dopri5::step`] does.
-    pub fn step<F: Rhs<N>>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>> {
+    fn step<F: Rhs<N>>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>> {
         let (t, x) = (self.t, self.x);
         let k1 = self.f0;
         let mut rejected = false;
@@ -433,7 +445,7 @@ impl<const N: usize> Dop853<N> {
 
     /// Builds the dense output of the last accepted step (three evaluations),
     /// once per step; call it with the right-hand side of that step.
-    pub fn prepare_dense<F: Rhs<N>>(&mut self, f: &mut F) {
+    fn prepare_dense<F: Rhs<N>>(&mut self, f: &mut F) {
         if self.dense_ready {
             return;
         }
@@ -510,57 +522,12 @@ impl<const N: usize> Dop853<N> {
     /// ```
     /// with `θ' = 1 - θ`.
     #[inline(always)]
-    pub fn dense_component(&self, t: f64, i: usize) -> f64 {
+    fn dense_component(&self, t: f64, i: usize) -> f64 {
         if t == self.t {
             return self.x[i];
         }
         let theta = (t - self.t_prev) * self.inv_h_prev;
         interpolate(&self.rcont.map(|r| r[i]), theta)
-    }
-}
-
-/// The degree-7 dense-output polynomial at `θ`.
-#[inline(always)]
-fn interpolate(r: &[f64; 8], theta: f64) -> f64 {
-    let theta1 = 1.0 - theta;
-    let tail = r[4] + theta * (r[5] + theta1 * (r[6] + theta * r[7]));
-    r[0] + theta * (r[1] + theta1 * (r[2] + theta * (r[3] + theta1 * tail)))
-}
-
-impl<const N: usize> Adaptive<N> for Dop853<N> {
-    const NAME: &'static str = "dop853";
-
-    #[inline]
-    fn t(&self) -> f64 {
-        Dop853::t(self)
-    }
-
-    #[inline]
-    fn x(&self) -> &[f64; N] {
-        Dop853::x(self)
-    }
-
-    #[inline]
-    fn step<F: Rhs<N>>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>> {
-        Dop853::step(self, f, t_stop)
-    }
-
-    #[inline]
-    fn prepare_dense<F: Rhs<N>>(&mut self, f: &mut F) {
-        Dop853::prepare_dense(self, f);
-    }
-
-    #[inline(always)]
-    fn dense_component(&self, t: f64, i: usize) -> f64 {
-        Dop853::dense_component(self, t, i)
-    }
-
-    fn restart<F: Rhs<N>>(&mut self, f: &mut F) {
-        Dop853::restart(self, f);
-    }
-
-    fn stats(&self) -> Stats {
-        Dop853::stats(self)
     }
 
     #[inline]
@@ -681,27 +648,5 @@ mod tests {
                 assert!(st.evaluations < d.stats().evaluations, "rtol {rtol}");
             }
         }
-    }
-
-    #[test]
-    fn a_jump_in_time_is_integrated_exactly_when_stepped_on() {
-        let mut f = |t: f64, _x: &[f64; 1], dx: &mut [f64; 1]| {
-            dx[0] = if t < 1.0 { 1.0 } else { -2.0 };
-        };
-        let tol = Tolerances {
-            rtol: 1e-8,
-            atol: 1e-10,
-        };
-        let mut s = Dop853::new(&mut f, 0.0, [0.0], tol, 0.1);
-        let mut left = |t: f64, x: &[f64; 1], dx: &mut [f64; 1]| f(t.min(1.0 - 1e-15), x, dx);
-        while s.t() < 1.0 {
-            s.step(&mut left, 1.0).unwrap();
-        }
-        s.restart(&mut f);
-        while s.t() < 3.0 {
-            s.step(&mut f, 3.0).unwrap();
-        }
-        assert!((s.x()[0] + 3.0).abs() < 1e-13, "{}", s.x()[0]);
-        assert_eq!(s.stats().rejected, 0);
     }
 }

@@ -217,21 +217,25 @@ impl<const N: usize> Rodas4<N> {
             stats: Stats::default(),
         }
     }
+}
+
+impl<const N: usize> Adaptive<N> for Rodas4<N> {
+    const NAME: &'static str = "rodas4";
 
     /// The current time.
     #[inline]
-    pub fn t(&self) -> f64 {
+    fn t(&self) -> f64 {
         self.t
     }
 
     /// The current state.
     #[inline]
-    pub fn x(&self) -> &[f64; N] {
+    fn x(&self) -> &[f64; N] {
         &self.x
     }
 
     /// The work done so far.
-    pub fn stats(&self) -> Stats {
+    fn stats(&self) -> Stats {
         self.stats
     }
 
@@ -240,7 +244,7 @@ impl<const N: usize> Rodas4<N> {
     /// 1% of a step of `t_stop` is stretched or shortened to end exactly on it
     /// (its last two stages evaluated at `t_stop` itself). The Jacobian is
     /// evaluated once per call, at the step's start, and kept for its retries.
-    pub fn step<F>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>>
+    fn step<F>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>>
     where
         F: Rhs<N>,
     {
@@ -404,16 +408,9 @@ impl<const N: usize> Rodas4<N> {
         }
     }
 
-    /// The solution at `t` inside the last accepted step by the third-order
-    /// dense output (module docs); exactly the step's end state at its end.
-    #[inline]
-    pub fn dense(&self, t: f64) -> [f64; N] {
-        std::array::from_fn(|i| self.dense_component(t, i))
-    }
-
     /// Component `i < N` of [`Self::dense`] (the same value, bit for bit).
     #[inline(always)]
-    pub fn dense_component(&self, t: f64, i: usize) -> f64 {
+    fn dense_component(&self, t: f64, i: usize) -> f64 {
         if t == self.t {
             return self.x[i];
         }
@@ -421,30 +418,6 @@ impl<const N: usize> Rodas4<N> {
         let theta1 = 1.0 - theta;
         let c = &self.cont;
         theta1 * c[0][i] + theta * (c[1][i] + theta1 * (c[2][i] + theta * c[3][i]))
-    }
-}
-
-impl<const N: usize> Adaptive<N> for Rodas4<N> {
-    const NAME: &'static str = "rodas4";
-
-    #[inline]
-    fn t(&self) -> f64 {
-        Rodas4::t(self)
-    }
-
-    #[inline]
-    fn x(&self) -> &[f64; N] {
-        Rodas4::x(self)
-    }
-
-    #[inline]
-    fn step<F: Rhs<N>>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>> {
-        Rodas4::step(self, f, t_stop)
-    }
-
-    #[inline(always)]
-    fn dense_component(&self, t: f64, i: usize) -> f64 {
-        Rodas4::dense_component(self, t, i)
     }
 
     /// Nothing to do: every step evaluates `f` at its start.
@@ -460,10 +433,6 @@ impl<const N: usize> Adaptive<N> for Rodas4<N> {
             *o = theta1 * c0 + theta * (c1 + theta1 * (c2 + theta * c3));
         }
         end_exactly(ts, out, self.t, self.x[i]);
-    }
-
-    fn stats(&self) -> Stats {
-        Rodas4::stats(self)
     }
 }
 
@@ -607,28 +576,6 @@ mod tests {
         }
         assert!(worst < 1e-6, "error {worst}");
         assert!(s.stats().accepted < 400, "{:?}", s.stats());
-    }
-
-    #[test]
-    fn a_jump_in_time_is_integrated_exactly_when_stepped_on() {
-        // x' = 1 for t < 1, x' = -2 from t = 1 on: x(3) = 1 - 4 = -3.
-        let mut f = |t: f64, _x: &[f64; 1], dx: &mut [f64; 1]| {
-            dx[0] = if t < 1.0 { 1.0 } else { -2.0 };
-        };
-        let tol = Tolerances {
-            rtol: 1e-8,
-            atol: 1e-10,
-        };
-        let mut s = Rodas4::new(0.0, [0.0], tol, 0.1, true);
-        let mut left = |t: f64, x: &[f64; 1], dx: &mut [f64; 1]| f(t.min(1.0 - 1e-15), x, dx);
-        while s.t() < 1.0 {
-            s.step(&mut left, 1.0).unwrap();
-        }
-        while s.t() < 3.0 {
-            s.step(&mut f, 3.0).unwrap();
-        }
-        assert!((s.x()[0] + 3.0).abs() < 1e-13, "{}", s.x()[0]);
-        assert_eq!(s.stats().rejected, 0);
     }
 
     #[test]

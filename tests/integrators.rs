@@ -139,3 +139,34 @@ fn random_problems_land_on_every_stop_and_fail_cleanly() {
     // Every NaN case failed, in every method.
     assert_eq!(failures, [38, 38, 38]);
 }
+
+/// `x' = 1` for `t < 1`, `x' = -2` from `t = 1` on, stepped onto the jump
+/// from the left and restarted from the right: `x(3) = -3` exactly, with no
+/// step rejected (piecewise-constant slopes are integrated exactly).
+fn jump_is_integrated_exactly<A: Adaptive<1>>(mut s: A, label: &str) {
+    let mut f = |t: f64, _x: &[f64; 1], dx: &mut [f64; 1]| {
+        dx[0] = if t < 1.0 { 1.0 } else { -2.0 };
+    };
+    let mut left = |t: f64, x: &[f64; 1], dx: &mut [f64; 1]| f(t.min(1.0 - 1e-15), x, dx);
+    while s.t() < 1.0 {
+        s.step(&mut left, 1.0).unwrap();
+    }
+    s.restart(&mut f);
+    while s.t() < 3.0 {
+        s.step(&mut f, 3.0).unwrap();
+    }
+    assert!((s.x()[0] + 3.0).abs() < 1e-13, "{label}: {}", s.x()[0]);
+    assert_eq!(s.stats().rejected, 0, "{label}");
+}
+
+#[test]
+fn a_jump_in_time_is_integrated_exactly_by_every_method() {
+    let tol = Tolerances {
+        rtol: 1e-8,
+        atol: 1e-10,
+    };
+    let mut f = |_t: f64, _x: &[f64; 1], dx: &mut [f64; 1]| dx[0] = 1.0;
+    jump_is_integrated_exactly(Dopri5::new(&mut f, 0.0, [0.0], tol, 0.1), "dopri5");
+    jump_is_integrated_exactly(Dop853::new(&mut f, 0.0, [0.0], tol, 0.1), "dop853");
+    jump_is_integrated_exactly(Rodas4::new(0.0, [0.0], tol, 0.1, true), "rodas4");
+}
