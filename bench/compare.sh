@@ -16,10 +16,13 @@
 #    examples/work_precision.rs) and scipy (bench/python/work_precision.py), the
 #    diagrams (bench/figures/) and the speed ratio at accuracies 1e-3 ... 1e-8.
 # 4. Criterion: the controller update (f64, f32), the ESO step, one RK4 step of
-#    the closed loop.
+#    the closed loop, the libm calls of one evaluation of each problem.
+# 5. The evaluation budget of 300x (needs parts 3 and 4): per case and level, the
+#    most evaluations a run 300x faster than scipy may take when each costs at
+#    least its libm calls and the control law (bench/python/evaluation_budget.py).
 #
 # --quick: T = 100 s for part 1 and one repetition; --no-scipy: reuse
-# bench/python/scipy_results.json; --no-criterion: skip part 4.
+# bench/python/scipy_results.json; --no-criterion: skip parts 4 and 5.
 # Python: /tmp/benchenv (created from bench/python/requirements.txt if missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -145,13 +148,18 @@ WORST=$("$PY" -c "import json; print(json.load(open('bench/figures/ratios.json')
 UPDATE_NS=""
 if [ "$CRITERION" = 1 ]; then
     echo "== 4. criterion"
-    cargo bench --quiet --bench controller --bench closed_loop -- \
+    cargo bench --quiet --bench controller --bench closed_loop --bench libm -- \
         --warm-up-time 1 --measurement-time 3 2>/dev/null > "$OUT/criterion.txt"
     grep -E "^[A-Za-z0-9_./-]+ |^[A-Za-z0-9_./-]+$|time:|thrpt:" "$OUT/criterion.txt" | grep -vE "^Found|%\]" \
         | sed -E 's/^ +/    /; s/^([^ ])/  \1/'
     # The middle (point) estimate of criterion's [low estimate high].
     UPDATE_NS=$(grep -E "^pidsmc_update_f64 .*time:" "$OUT/criterion.txt" \
         | sed -E 's/.*\[[0-9.]+ [a-z]+ ([0-9.]+ [a-z]+).*/\1/' || true)
+
+    echo "== 5. the evaluation budget of 300x (floor: libm calls + control law per evaluation)"
+    "$PY" bench/python/evaluation_budget.py bench/python/scipy_results.json \
+        bench/results/esosmc_work_precision.json target/criterion \
+        --json bench/results/evaluation_budget.json | sed 's/^/  /'
 fi
 
 # ------------------------------------------------------------------- summary
