@@ -24,7 +24,7 @@ its runs whose error is <= eps (any method, any setting); the ratio is
 scipy_best / esosmc_best; the same with all metrics and with the integration alone
 is printed beside it.
 
-Writes one PNG per case (log-log error against wall time per run) to OUTDIR, prints
+Writes one PNG and one SVG per case (log-log error against wall time per run) to OUTDIR, prints
 the ratio table, and writes OUTDIR/ratios.json.
 
 Run:  /tmp/benchenv/bin/python bench/python/plot_work_precision.py SCIPY ESOSMC OUTDIR
@@ -39,6 +39,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+plt.rcParams["svg.hashsalt"] = "esosmc"  # deterministic element ids in the SVGs
 
 CASES = (("case1", "Case 1 (r = 1 rad, d = 0)"),
          ("case4", "Case 4 (50 sin 9t, then 50 sin 24t)"),
@@ -116,6 +118,13 @@ def main(argv):
                 pts = [p for p in pts if p[2] >= 1e-12]  # 1e-13 is the second reference
             ax.plot([p[0] for p in pts], [max(p[1], FLOOR) for p in pts], label=name,
                     linewidth=1.2, markersize=5, **styles[name])
+        # The 300x target: scipy's best time reaching each accuracy, divided by 300.
+        scipy_all = [p for n, v in s.items() if n.startswith("scipy") for p in v]
+        grid = [10 ** (-3 - 5 * k / 200) for k in range(201)]
+        target = [(best_time(scipy_all, eps) / 300, eps) for eps in grid]
+        target = [p for p in target if math.isfinite(p[0])]
+        ax.plot([p[0] for p in target], [p[1] for p in target], color="grey",
+                linestyle=":", linewidth=1.2, label="scipy's best / 300 (target)")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("wall time per run (s)")
@@ -132,6 +141,8 @@ def main(argv):
         fig.tight_layout()
         path = os.path.join(outdir, f"work_precision_{case}.png")
         fig.savefig(path, dpi=120)
+        # No date and fixed element ids: the same data give the same bytes.
+        fig.savefig(path[:-len(".png")] + ".svg", metadata={"Date": None})
         plt.close(fig)
 
         scipy_pts = [p for n, v in s.items() if n.startswith("scipy") for p in v]
