@@ -158,7 +158,7 @@ if [ "$CRITERION" = 1 ]; then
 
     echo "== 5. the evaluation budget of 300x (floor: libm calls + control law per evaluation)"
     "$PY" bench/python/evaluation_budget.py bench/python/scipy_results.json \
-        bench/results/esosmc_work_precision.json target/criterion \
+        bench/results/esosmc_work_precision.json "${CARGO_TARGET_DIR:-target}/criterion" \
         --json bench/results/evaluation_budget.json | sed 's/^/  /'
 fi
 

@@ -24,8 +24,9 @@ its runs whose error is <= eps (any method, any setting); the ratio is
 scipy_best / esosmc_best; the same with all metrics and with the integration alone
 is printed beside it.
 
-Writes one PNG and one SVG per case (log-log error against wall time per run) to OUTDIR, prints
-the ratio table, and writes OUTDIR/ratios.json.
+Writes one PNG and one SVG per case (log-log error against wall time per run, with
+scipy's best / 300 dotted) to OUTDIR, prints the ratio table, and writes
+OUTDIR/ratios.json.
 
 Run:  /tmp/benchenv/bin/python bench/python/plot_work_precision.py SCIPY ESOSMC OUTDIR
 """
