@@ -90,8 +90,8 @@ def main(argv):
                 # the run is spending on it; the run nearest to the target.
                 def rest(p):
                     return t_star * 1e9 / p[2] - floor, p[0] * 1e9 / p[2] - floor
-                near = max((p for p in o_ok if rest(p)[0] > 0),
-                           key=lambda p: rest(p)[0] / rest(p)[1])
+                near = max((p for p in o_ok if rest(p)[0] >= 0),
+                           key=lambda p: rest(p)[0] / max(rest(p)[1], 1e-12))
                 left, spent = rest(near)
                 row.update(left_per_evaluation_ns=left, spent_per_evaluation_ns=spent,
                            nearest_by=f"{near[3]} {near[4]:.0e}")
