@@ -19,6 +19,7 @@
 //! * [`analysis`]: the paper's transfer functions and the exact linearisation.
 //! * [`output`]: CSV, JSON and text tables.
 //! * [`simulate`]: runs every controller of a scenario.
+//! * [`sweep`]: one scenario over a grid of values of its keys.
 #![deny(missing_docs)]
 
 pub mod adaptive;
@@ -42,5 +43,6 @@ pub mod scenario;
 pub mod signal;
 pub mod simulate;
 pub mod study;
+pub mod sweep;
 
 pub use esosmc_core as core;

@@ -38,6 +38,28 @@ enum Command {
         #[arg(long)]
         tracking_only: bool,
     },
+    /// Run a scenario over a grid of values of its keys (gains, tolerances,
+    /// anything in the file) and write one CSV row per point, controller and
+    /// channel. A run that diverges is a row that says so, not a failure.
+    Sweep {
+        /// The scenario file (TOML).
+        file: PathBuf,
+        /// An axis of the grid, `KEY=VALUES` (repeatable; the first varies
+        /// slowest). KEY as errors name it, `[*]` for every element:
+        /// `controller[*].channel[0].k`. VALUES: `v1,v2,…`, `start:stop:count`
+        /// (both ends included) or `start:stop:count:log`.
+        #[arg(long = "set", value_name = "KEY=VALUES", required = true)]
+        set: Vec<String>,
+        /// Write the CSV to FILE (replaced only when the sweep succeeds) and
+        /// print the best point of each controller; without it the CSV goes to
+        /// stdout.
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Every metric (the law and plant evaluated at the output samples), not
+        /// only the tracking-error ones.
+        #[arg(long)]
+        full: bool,
+    },
     /// Frequency analysis of a scenario's controllers: the paper's transfer
     /// functions (eqs 53, 60, 61, A31) beside the exact linearisation.
     Bode {
@@ -182,6 +204,68 @@ fn cmd_run(
         emit(&table(&scenario, &results))?;
     }
     Ok(())
+}
+
+fn cmd_sweep(
+    file: PathBuf,
+    set: Vec<String>,
+    out: Option<PathBuf>,
+    full: bool,
+) -> Result<(), Failure> {
+    use esosmc::sweep::{self, Grid};
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    let grid = Grid::new(&file, &set).map_err(input_error)?;
+    // The output file is written beside its target and renamed into place at
+    // the end: an unwritable path fails before work, a failed sweep leaves no
+    // partial file.
+    let staged = out
+        .as_deref()
+        .map(|p| {
+            let mut name = p.file_name().unwrap_or_default().to_os_string();
+            name.push(".partial");
+            let tmp = p.with_file_name(name);
+            std::fs::File::create(&tmp)
+                .map(|f| (f, tmp.clone(), p.to_path_buf()))
+                .map_err(|e| input_error(format!("{}: {e}", p.display())))
+        })
+        .transpose()?;
+    let runs: u64 = grid
+        .scenarios
+        .iter()
+        .map(|s| s.controllers.len() as u64)
+        .sum();
+    let bar = ProgressBar::with_draw_target(Some(runs), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template("sweep {bar:30} {pos}/{len} runs, {eta} left") {
+        bar.set_style(style);
+    }
+    let outcomes = sweep::run(&grid, full, || bar.inc(1));
+    bar.finish_and_clear();
+    match staged {
+        Some((f, tmp, target)) => {
+            let written = sweep::write_csv(std::io::BufWriter::new(f), &grid, &outcomes, full)
+                .and_then(|()| std::fs::rename(&tmp, &target).map_err(|e| e.to_string()));
+            if let Err(e) = written {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(run_error(format!("{}: {e}", target.display())));
+            }
+            emit(&format!(
+                "{}wrote {} points, {runs} runs ({}) to {}\n",
+                sweep::summary(&grid, &outcomes),
+                grid.len(),
+                if full {
+                    "every metric"
+                } else {
+                    "tracking metrics"
+                },
+                target.display()
+            ))
+        }
+        None => {
+            let mut buf = Vec::new();
+            sweep::write_csv(&mut buf, &grid, &outcomes, full).map_err(run_error)?;
+            emit(&String::from_utf8_lossy(&buf))
+        }
+    }
 }
 
 fn cmd_bode(
@@ -369,6 +453,12 @@ fn main() -> ExitCode {
             metrics_only,
             tracking_only,
         } => cmd_run(file, out, json, metrics_only, tracking_only),
+        Command::Sweep {
+            file,
+            set,
+            out,
+            full,
+        } => cmd_sweep(file, set, out, full),
         Command::Bode {
             file,
             omega,

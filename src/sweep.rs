@@ -1,0 +1,661 @@
+//! Parameter sweeps: one scenario file run over a grid of values of its keys
+//! (`esosmc sweep FILE --set KEY=VALUES …`).
+//!
+//! * A key is a path in the file, written as errors name it:
+//!   `controller[1].channel[0].k`, `simulation.integrator`; `[*]` stands for
+//!   every element of an array (`controller[*].channel[*].k`). Every table and
+//!   array on the way must exist in the file; the last key may be new (a
+//!   scenario key the file leaves at its default).
+//! * VALUES is a list `v1,v2,…` (each a TOML value; a bare word is a string:
+//!   `rk4,dopri5`), a linear range `start:stop:count` (both ends included) or a
+//!   geometric one `start:stop:count:log`.
+//! * The grid is the Cartesian product of the axes, the first axis varying
+//!   slowest. Every point is built and validated as a scenario before anything
+//!   runs, so a bad value is refused up front with the point and the key; then
+//!   every (point, controller) pair runs in parallel and the rows come out in
+//!   grid order, the same bytes whatever the thread count.
+//! * A run that diverges is a result of the sweep, not a failure of it: its
+//!   rows say `diverged`, with when, where and why.
+
+use crate::metrics::{ChannelMetrics, TrackingMetrics};
+use crate::runner::Divergence;
+use crate::scenario::Scenario;
+use crate::simulate::{run_controller, run_controller_tracking, Keep};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// The largest grid a sweep accepts.
+pub const MAX_POINTS: usize = 1_000_000;
+
+/// One step of a key path.
+#[derive(Clone, Debug, PartialEq)]
+enum Segment {
+    /// A table key.
+    Key(String),
+    /// One element of an array.
+    Index(usize),
+    /// Every element of an array (`[*]`).
+    Every,
+}
+
+/// One axis of the grid: a key and the values it takes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// The key as written (`controller[1].channel[0].k`).
+    pub key: String,
+    path: Vec<Segment>,
+    /// The values, in order.
+    pub values: Vec<toml::Value>,
+}
+
+impl Axis {
+    /// Parses `KEY=VALUES` (see the module documentation).
+    pub fn parse(spec: &str) -> Result<Axis, String> {
+        let fail = |why: &str| format!("--set `{spec}`: {why}");
+        let (key, values) = spec
+            .split_once('=')
+            .ok_or_else(|| fail("expected KEY=VALUES"))?;
+        let key = key.trim();
+        let path = parse_path(key).map_err(|w| fail(&w))?;
+        let values = parse_values(values.trim()).map_err(|w| fail(&w))?;
+        Ok(Axis {
+            key: key.to_string(),
+            path,
+            values,
+        })
+    }
+}
+
+/// `name(.name | [index] | [*])*`.
+fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
+    let mut path = Vec::new();
+    for part in key.split('.') {
+        let (name, mut rest) = match part.find('[') {
+            Some(i) => (&part[..i], &part[i..]),
+            None => (part, ""),
+        };
+        let valid = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
+        if name.is_empty() || !name.chars().all(valid) {
+            return Err(format!(
+                "`{part}` is not a key (letters, digits, `_` and `-`, then optional [index] or [*])"
+            ));
+        }
+        path.push(Segment::Key(name.to_string()));
+        while !rest.is_empty() {
+            let close = rest
+                .find(']')
+                .filter(|_| rest.starts_with('['))
+                .ok_or_else(|| format!("`{part}`: expected [index] or [*]"))?;
+            let inner = &rest[1..close];
+            path.push(if inner == "*" {
+                Segment::Every
+            } else {
+                Segment::Index(
+                    inner.parse().map_err(|_| {
+                        format!("`{part}`: `{inner}` is not an index (0, 1, … or *)")
+                    })?,
+                )
+            });
+            rest = &rest[close + 1..];
+        }
+    }
+    Ok(path)
+}
+
+/// A list, `start:stop:count` or `start:stop:count:log`.
+fn parse_values(text: &str) -> Result<Vec<toml::Value>, String> {
+    if text.is_empty() {
+        return Err("no values".to_string());
+    }
+    let parts: Vec<&str> = text.split(':').map(str::trim).collect();
+    if parts.len() == 1 {
+        return text
+            .split(',')
+            .map(|v| parse_literal(v.trim()))
+            .collect::<Result<Vec<_>, _>>();
+    }
+    let log = match parts.len() {
+        3 => false,
+        4 if parts[3] == "log" => true,
+        _ => return Err("expected v1,v2,…, start:stop:count or start:stop:count:log".to_string()),
+    };
+    let number = |s: &str| -> Result<f64, String> {
+        s.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("`{s}` is not a finite number"))
+    };
+    let (start, stop) = (number(parts[0])?, number(parts[1])?);
+    let count: usize = parts[2]
+        .parse()
+        .ok()
+        .filter(|&n| n >= 1)
+        .ok_or_else(|| format!("count `{}` must be a whole number ≥ 1", parts[2]))?;
+    if count > MAX_POINTS {
+        return Err(format!("count {count} exceeds {MAX_POINTS}"));
+    }
+    if log && !(start > 0.0 && stop > 0.0) {
+        return Err("a geometric range needs start and stop greater than zero".to_string());
+    }
+    Ok((0..count)
+        .map(|i| {
+            // Both ends exactly; a single value is `start`.
+            let v = if i == 0 {
+                start
+            } else if i + 1 == count {
+                stop
+            } else {
+                let f = i as f64 / (count - 1) as f64;
+                if log {
+                    start * (stop / start).powf(f)
+                } else {
+                    start + (stop - start) * f
+                }
+            };
+            toml::Value::Float(v)
+        })
+        .collect())
+}
+
+/// A TOML literal (`5`, `2.5`, `true`, `"x"`), or a bare word as a string.
+fn parse_literal(text: &str) -> Result<toml::Value, String> {
+    if text.is_empty() {
+        return Err("an empty value in the list".to_string());
+    }
+    match toml::from_str::<toml::Table>(&format!("v = {text}")) {
+        Ok(mut t) => Ok(t
+            .remove("v")
+            .unwrap_or(toml::Value::String(text.to_string()))),
+        Err(_) if !text.contains(['"', '\'', '[', '{', '=']) => {
+            Ok(toml::Value::String(text.to_string()))
+        }
+        Err(_) => Err(format!("`{text}` is not a TOML value")),
+    }
+}
+
+/// Sets `value` at `path` in `v` (every element for `[*]`); `at` names the
+/// path walked so far, for errors.
+fn set(v: &mut toml::Value, path: &[Segment], value: &toml::Value, at: &str) -> Result<(), String> {
+    let Some((first, rest)) = path.split_first() else {
+        *v = like(value, v);
+        return Ok(());
+    };
+    match first {
+        Segment::Key(k) => {
+            let toml::Value::Table(t) = v else {
+                return Err(format!("`{at}` is not a table"));
+            };
+            let here = if at.is_empty() {
+                k.clone()
+            } else {
+                format!("{at}.{k}")
+            };
+            match t.get_mut(k.as_str()) {
+                Some(child) => set(child, rest, value, &here),
+                None if rest.is_empty() => {
+                    t.insert(k.clone(), value.clone());
+                    Ok(())
+                }
+                None => Err(format!("`{here}` is not in the file")),
+            }
+        }
+        Segment::Index(i) => {
+            let toml::Value::Array(a) = v else {
+                return Err(format!("`{at}` is not an array"));
+            };
+            let n = a.len();
+            let child = a
+                .get_mut(*i)
+                .ok_or_else(|| format!("`{at}` has {n} element(s), no [{i}]"))?;
+            set(child, rest, value, &format!("{at}[{i}]"))
+        }
+        Segment::Every => {
+            let toml::Value::Array(a) = v else {
+                return Err(format!("`{at}` is not an array"));
+            };
+            if a.is_empty() {
+                return Err(format!("`{at}[*]` matches nothing: the array is empty"));
+            }
+            for (i, child) in a.iter_mut().enumerate() {
+                set(child, rest, value, &format!("{at}[{i}]"))?;
+            }
+            Ok(())
+        }
+    }
+}
+
+/// `new` in the number type of the value it replaces: `3` for a float key is
+/// `3.0`, and a whole `2048.0` from a range for an integer key is `2048`.
+fn like(new: &toml::Value, old: &toml::Value) -> toml::Value {
+    match (old, new) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
+        (toml::Value::Integer(_), toml::Value::Float(f))
+            if f.fract() == 0.0 && f.abs() <= 2f64.powi(53) =>
+        {
+            toml::Value::Integer(*f as i64)
+        }
+        _ => new.clone(),
+    }
+}
+
+/// A value as it appears in the CSV and in messages.
+pub fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        toml::Value::Float(f) => format!("{f}"),
+        other => other.to_string(),
+    }
+}
+
+/// A validated grid: the axes and the scenario of every point.
+#[derive(Debug)]
+pub struct Grid {
+    /// The axes, first varying slowest.
+    pub axes: Vec<Axis>,
+    /// The scenario of each point, in grid order.
+    pub scenarios: Vec<Scenario>,
+}
+
+impl Grid {
+    /// Reads `file`, parses the `--set` specs and builds and validates the
+    /// scenario of every point. Errors are one line naming the file, the spec
+    /// or the point and key.
+    pub fn new(file: &Path, specs: &[String]) -> Result<Grid, String> {
+        // The file itself first, with its own line and key on error.
+        Scenario::from_file(file).map_err(|e| e.to_string())?;
+        let name = file.display().to_string();
+        let text = std::fs::read_to_string(file).map_err(|e| format!("{name}: {e}"))?;
+        let base: toml::Value = toml::from_str::<toml::Table>(&text)
+            .map(toml::Value::Table)
+            .map_err(|e| format!("{name}: {e}"))?;
+        if specs.is_empty() {
+            return Err("give at least one --set KEY=VALUES".to_string());
+        }
+        let axes = specs
+            .iter()
+            .map(|s| Axis::parse(s))
+            .collect::<Result<Vec<_>, _>>()?;
+        let points = axes.iter().try_fold(1usize, |n, a| {
+            n.checked_mul(a.values.len()).filter(|&n| n <= MAX_POINTS)
+        });
+        let points = points.ok_or_else(|| {
+            format!("the grid has more than {MAX_POINTS} points; sweep fewer values")
+        })?;
+        let mut scenarios = Vec::with_capacity(points);
+        for i in 0..points {
+            let values = Self::values_of(&axes, i);
+            let label = || {
+                let set: Vec<String> = axes
+                    .iter()
+                    .zip(&values)
+                    .map(|(a, v)| format!("{} = {}", a.key, value_text(v)))
+                    .collect();
+                format!("{name} (sweep point {i}: {})", set.join(", "))
+            };
+            let mut doc = base.clone();
+            for (a, v) in axes.iter().zip(&values) {
+                set(&mut doc, &a.path, v, "")
+                    .map_err(|e| format!("{name}: --set `{}`: {e}", a.key))?;
+            }
+            let text = toml::to_string(&doc).map_err(|e| format!("{}: {e}", label()))?;
+            let s = Scenario::from_toml(&text, &label()).map_err(|mut e| {
+                // Lines refer to the generated text, not to the file.
+                e.line = None;
+                e.to_string()
+            })?;
+            scenarios.push(s);
+        }
+        Ok(Grid { axes, scenarios })
+    }
+
+    /// The value of each axis at point `i` (first axis slowest).
+    fn values_of(axes: &[Axis], mut i: usize) -> Vec<toml::Value> {
+        let mut out = vec![toml::Value::Boolean(false); axes.len()];
+        for (k, a) in axes.iter().enumerate().rev() {
+            out[k] = a.values[i % a.values.len()].clone();
+            i /= a.values.len();
+        }
+        out
+    }
+
+    /// The value of each axis at point `i`.
+    pub fn point(&self, i: usize) -> Vec<toml::Value> {
+        Self::values_of(&self.axes, i)
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.scenarios.len()
+    }
+
+    /// Whether the grid has no point (never, once built).
+    pub fn is_empty(&self) -> bool {
+        self.scenarios.is_empty()
+    }
+}
+
+/// The metrics of one run, per channel.
+#[derive(Clone, Debug)]
+pub enum Metrics {
+    /// Tracking-error metrics only (the default).
+    Tracking(Vec<TrackingMetrics>),
+    /// Every metric (`--full`).
+    Full(Vec<ChannelMetrics>),
+}
+
+/// One controller at one point.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// Grid point.
+    pub point: usize,
+    /// Controller name.
+    pub controller: String,
+    /// Its metrics, or where it diverged.
+    pub result: Result<Metrics, Divergence>,
+}
+
+/// Runs every controller at every point, in parallel; `done` is called after
+/// each run (for a progress bar). The outcomes are in grid order, then the
+/// scenario's controller order.
+pub fn run(grid: &Grid, full: bool, done: impl Fn() + Sync) -> Vec<Outcome> {
+    let pairs: Vec<(usize, usize)> = grid
+        .scenarios
+        .iter()
+        .enumerate()
+        .flat_map(|(p, s)| (0..s.controllers.len()).map(move |c| (p, c)))
+        .collect();
+    pairs
+        .into_par_iter()
+        .map(|(p, c)| {
+            let s = &grid.scenarios[p];
+            let result = if full {
+                run_controller(s, c, Keep::MetricsOnly).map(|r| Metrics::Full(r.metrics))
+            } else {
+                run_controller_tracking(s, c).map(|r| Metrics::Tracking(r.metrics))
+            };
+            done();
+            Outcome {
+                point: p,
+                controller: s.controllers[c].name.clone(),
+                result,
+            }
+        })
+        .collect()
+}
+
+/// The metric columns, tracking-only or full.
+fn metric_columns(full: bool) -> &'static [&'static str] {
+    const TRACKING: &[&str] = &[
+        "mean_abs_error_deg",
+        "rms_error_deg",
+        "max_abs_error_deg",
+        "iae",
+        "itae",
+        "samples",
+    ];
+    const FULL: &[&str] = &[
+        "mean_abs_error_deg",
+        "rms_error_deg",
+        "max_abs_error_deg",
+        "iae",
+        "itae",
+        "samples",
+        "control_tv",
+        "control_energy",
+        "max_abs_control",
+        "x3_rms_estimation_error",
+        "stability_margin",
+    ];
+    if full {
+        FULL
+    } else {
+        TRACKING
+    }
+}
+
+/// Writes one row per point, controller and channel:
+/// `point, <axis keys…>, controller, channel, status, <metrics…>, detail`.
+/// A diverged run has `status = diverged`, empty metrics and the divergence in
+/// `detail`.
+pub fn write_csv<W: std::io::Write>(
+    w: W,
+    grid: &Grid,
+    outcomes: &[Outcome],
+    full: bool,
+) -> Result<(), String> {
+    let mut out = csv::Writer::from_writer(w);
+    let metrics = metric_columns(full);
+    let mut header: Vec<&str> = vec!["point"];
+    header.extend(grid.axes.iter().map(|a| a.key.as_str()));
+    header.extend(["controller", "channel", "status"]);
+    header.extend(metrics);
+    header.push("detail");
+    out.write_record(&header).map_err(|e| e.to_string())?;
+    for o in outcomes {
+        let s = &grid.scenarios[o.point];
+        let mut lead: Vec<String> = vec![o.point.to_string()];
+        lead.extend(grid.point(o.point).iter().map(value_text));
+        lead.push(o.controller.clone());
+        let rows: Vec<(String, &str, Vec<String>, String)> = match &o.result {
+            Ok(Metrics::Tracking(m)) => m
+                .iter()
+                .map(|c| {
+                    let v = vec![
+                        c.mean_abs_error_deg.to_string(),
+                        c.rms_error_deg.to_string(),
+                        c.max_abs_error_deg.to_string(),
+                        c.iae.to_string(),
+                        c.itae.to_string(),
+                        c.samples.to_string(),
+                    ];
+                    (c.channel.clone(), "ok", v, String::new())
+                })
+                .collect(),
+            Ok(Metrics::Full(m)) => m
+                .iter()
+                .map(|c| {
+                    let v = vec![
+                        c.mean_abs_error_deg.to_string(),
+                        c.rms_error_deg.to_string(),
+                        c.max_abs_error_deg.to_string(),
+                        c.iae.to_string(),
+                        c.itae.to_string(),
+                        c.samples.to_string(),
+                        c.control_tv.to_string(),
+                        c.control_energy.to_string(),
+                        c.max_abs_control.to_string(),
+                        c.x3_rms_estimation_error.to_string(),
+                        c.stability_margin.map_or(String::new(), |v| v.to_string()),
+                    ];
+                    (c.channel.clone(), "ok", v, String::new())
+                })
+                .collect(),
+            Err(d) => (0..s.plant.channels())
+                .map(|ch| {
+                    (
+                        s.plant.channel_name(ch),
+                        "diverged",
+                        vec![String::new(); metrics.len()],
+                        d.to_string(),
+                    )
+                })
+                .collect(),
+        };
+        for (channel, status, values, detail) in rows {
+            let mut rec = lead.clone();
+            rec.push(channel);
+            rec.push(status.to_string());
+            rec.extend(values);
+            rec.push(detail);
+            out.write_record(&rec).map_err(|e| e.to_string())?;
+        }
+    }
+    out.flush().map_err(|e| e.to_string())
+}
+
+/// Per controller: the point with the smallest mean |e| (averaged over the
+/// channels) among the runs that did not diverge, and how many diverged. One
+/// line each.
+pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
+    let mut names: Vec<&str> = Vec::new();
+    for o in outcomes {
+        if !names.contains(&o.controller.as_str()) {
+            names.push(&o.controller);
+        }
+    }
+    let mut text = String::new();
+    for name in names {
+        let mine: Vec<&Outcome> = outcomes.iter().filter(|o| o.controller == name).collect();
+        let diverged = mine.iter().filter(|o| o.result.is_err()).count();
+        let mean = |o: &Outcome| -> Option<f64> {
+            let v: Vec<f64> = match o.result.as_ref().ok()? {
+                Metrics::Tracking(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
+                Metrics::Full(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
+            };
+            Some(v.iter().sum::<f64>() / v.len() as f64)
+        };
+        // The first of equal bests, in grid order.
+        let best = mine
+            .iter()
+            .filter_map(|o| mean(o).map(|m| (m, o.point)))
+            .fold(None, |b: Option<(f64, usize)>, x| match b {
+                Some(b) if b.0 <= x.0 => Some(b),
+                _ => Some(x),
+            });
+        let runs = mine.len();
+        match best {
+            Some((m, p)) => {
+                let at: Vec<String> = grid
+                    .axes
+                    .iter()
+                    .zip(grid.point(p))
+                    .map(|(a, v)| format!("{} = {}", a.key, value_text(&v)))
+                    .collect();
+                text += &format!(
+                    "{name}: best mean |e| {m:.6} deg at point {p} ({}); {diverged} of {runs} runs diverged\n",
+                    at.join(", ")
+                );
+            }
+            None => text += &format!("{name}: all {runs} runs diverged\n"),
+        }
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_parse_with_indices_and_wildcards() {
+        assert_eq!(
+            parse_path("controller[1].channel[*].k").unwrap(),
+            vec![
+                Segment::Key("controller".into()),
+                Segment::Index(1),
+                Segment::Key("channel".into()),
+                Segment::Every,
+                Segment::Key("k".into()),
+            ]
+        );
+        for bad in ["", "a..b", "a[", "a[x]", "a]", "a b", "a[1]x"] {
+            assert!(parse_path(bad).is_err(), "{bad:?} should be refused");
+        }
+    }
+
+    #[test]
+    fn ranges_include_both_ends_and_lists_keep_types() {
+        let v = parse_values("1:2:5").unwrap();
+        let f: Vec<f64> = v.iter().map(|v| v.as_float().unwrap()).collect();
+        assert_eq!(f, [1.0, 1.25, 1.5, 1.75, 2.0]);
+        let g: Vec<f64> = parse_values("1:1000:4:log")
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect();
+        assert_eq!(g[0], 1.0);
+        assert_eq!(g[3], 1000.0);
+        approx::assert_relative_eq!(g[1], 10.0, max_relative = 1e-14);
+        approx::assert_relative_eq!(g[2], 100.0, max_relative = 1e-14);
+        assert_eq!(parse_values("7:9:1").unwrap(), [toml::Value::Float(7.0)]);
+        assert_eq!(
+            parse_values("3, 2.5, rk4, \"a b\", true").unwrap(),
+            [
+                toml::Value::Integer(3),
+                toml::Value::Float(2.5),
+                toml::Value::String("rk4".into()),
+                toml::Value::String("a b".into()),
+                toml::Value::Boolean(true),
+            ]
+        );
+        for bad in [
+            "",
+            "1:2",
+            "1:2:0",
+            "1:2:x",
+            "0:1:3:log",
+            "1:2:3:lin",
+            "1,,2",
+            "nan:1:2",
+        ] {
+            assert!(parse_values(bad).is_err(), "{bad:?} should be refused");
+        }
+    }
+
+    #[test]
+    fn set_reaches_every_element_and_refuses_missing_tables() {
+        let mut v: toml::Value = toml::from_str::<toml::Table>(
+            "[[c]]\n[[c.ch]]\nk = 1\n[[c.ch]]\nk = 2\n[[c]]\n[[c.ch]]\nk = 3\n",
+        )
+        .map(toml::Value::Table)
+        .unwrap();
+        let path = parse_path("c[*].ch[*].k").unwrap();
+        set(&mut v, &path, &toml::Value::Integer(9), "").unwrap();
+        let ks: Vec<i64> = v["c"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|c| c["ch"].as_array().unwrap().iter())
+            .map(|ch| ch["k"].as_integer().unwrap())
+            .collect();
+        assert_eq!(ks, [9, 9, 9]);
+        // A new last key is added; a missing table on the way is an error.
+        set(
+            &mut v,
+            &parse_path("c[1].new").unwrap(),
+            &toml::Value::Integer(1),
+            "",
+        )
+        .unwrap();
+        assert_eq!(v["c"][1]["new"].as_integer(), Some(1));
+        let e = set(
+            &mut v,
+            &parse_path("d.k").unwrap(),
+            &toml::Value::Integer(1),
+            "",
+        );
+        assert_eq!(e.unwrap_err(), "`d` is not in the file");
+        let e = set(
+            &mut v,
+            &parse_path("c[5].k").unwrap(),
+            &toml::Value::Integer(1),
+            "",
+        );
+        assert_eq!(e.unwrap_err(), "`c` has 2 element(s), no [5]");
+    }
+
+    #[test]
+    fn points_run_first_axis_slowest() {
+        let axes = vec![
+            Axis::parse("a=1,2").unwrap(),
+            Axis::parse("b=10,20,30").unwrap(),
+        ];
+        let pts: Vec<(i64, i64)> = (0..6)
+            .map(|i| {
+                let v = Grid::values_of(&axes, i);
+                (v[0].as_integer().unwrap(), v[1].as_integer().unwrap())
+            })
+            .collect();
+        assert_eq!(pts, [(1, 10), (1, 20), (1, 30), (2, 10), (2, 20), (2, 30)]);
+    }
+}

@@ -1,0 +1,324 @@
+//! `esosmc sweep`: every point is the scenario a hand-edited file gives, the
+//! rows come in grid order with the metrics of a run of that file, a diverging
+//! point is a row, bad sweeps are refused before any output, and the CSV does
+//! not depend on the thread count.
+
+use esosmc::scenario::Scenario;
+use esosmc::simulate::run_all_tracking;
+use esosmc::sweep::Grid;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn case1() -> PathBuf {
+    root().join("scenarios/paper/case1.toml")
+}
+
+fn esosmc(args: &[&str], threads: &str) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .env("RAYON_NUM_THREADS", threads)
+        .output()
+        .expect("the binary runs")
+}
+
+/// A fresh, empty folder under the target directory.
+fn scratch(name: &str) -> PathBuf {
+    let d = root().join("target").join("test-sweep").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `text` with its `n`-th (0-based) line starting with `prefix` replaced by `line`.
+fn edit(text: &str, prefix: &str, n: usize, line: &str) -> String {
+    let mut seen = 0;
+    let out: Vec<String> = text
+        .lines()
+        .map(|l| {
+            if l.starts_with(prefix) {
+                seen += 1;
+                if seen == n + 1 {
+                    return line.to_string();
+                }
+            }
+            l.to_string()
+        })
+        .collect();
+    assert!(seen > n, "no line {n} starting with {prefix:?}");
+    out.join("\n") + "\n"
+}
+
+#[test]
+fn a_key_set_to_its_own_value_gives_the_file_itself() {
+    // Every scenario shipped: the file read back through the sweep's edit is
+    // the same scenario, to the last bit of every number.
+    let mut files: Vec<PathBuf> = ["paper", "hardware", "study"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(root().join("scenarios").join(d)).unwrap())
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 8);
+    for f in files {
+        let s = Scenario::from_file(&f).unwrap();
+        let grid = Grid::new(&f, &[format!("name={}", s.name)]).unwrap();
+        assert_eq!(grid.len(), 1);
+        let mut g = grid.scenarios[0].clone();
+        assert_eq!(g.name, s.name);
+        g.name.clone_from(&s.name);
+        assert_eq!(g, s, "{}", f.display());
+    }
+}
+
+#[test]
+fn points_are_the_files_edited_by_hand_first_axis_slowest() {
+    let text = std::fs::read_to_string(case1()).unwrap();
+    let grid = Grid::new(
+        &case1(),
+        &[
+            "controller[1].channel[0].k=20,80".to_string(),
+            "controller[*].channel[0].c1=2:6:3".to_string(),
+        ],
+    )
+    .unwrap();
+    assert_eq!(grid.len(), 6);
+    let dir = scratch("by-hand");
+    let mut i = 0;
+    for k in ["20.0", "80.0"] {
+        for c1 in ["2.0", "4.0", "6.0"] {
+            let t = edit(&text, "k = ", 1, &format!("k = {k}"));
+            let t = edit(&t, "c1 = ", 0, &format!("c1 = {c1}"));
+            let t = edit(&t, "c1 = ", 1, &format!("c1 = {c1}"));
+            let path = dir.join(format!("point{i}.toml"));
+            std::fs::write(&path, t).unwrap();
+            let mut by_hand = Scenario::from_file(&path).unwrap();
+            by_hand.name.clone_from(&grid.scenarios[i].name);
+            assert_eq!(grid.scenarios[i], by_hand, "point {i}: k = {k}, c1 = {c1}");
+            i += 1;
+        }
+    }
+}
+
+#[test]
+fn rows_carry_the_metrics_of_a_run_of_the_edited_file() {
+    let dir = scratch("rows");
+    let sets = [
+        "--set",
+        "controller[*].channel[0].k=30,60",
+        "--set",
+        "simulation.integrator=dopri5",
+        "--set",
+        "simulation.duration_s=2.0",
+    ];
+    let file = case1();
+    let mut args = vec!["sweep", file.to_str().unwrap()];
+    args.extend(sets);
+    let out = esosmc(&args, "2");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut csv = csv::Reader::from_reader(out.stdout.as_slice());
+    let header: Vec<String> = csv.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(
+        header,
+        [
+            "point",
+            "controller[*].channel[0].k",
+            "simulation.integrator",
+            "simulation.duration_s",
+            "controller",
+            "channel",
+            "status",
+            "mean_abs_error_deg",
+            "rms_error_deg",
+            "max_abs_error_deg",
+            "iae",
+            "itae",
+            "samples",
+            "detail"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 4); // 2 points × 2 controllers × 1 channel
+    let text = std::fs::read_to_string(&file).unwrap();
+    for (p, k) in ["30.0", "60.0"].iter().enumerate() {
+        // The point by hand, run through the library (the CSV's numbers are
+        // Rust's shortest round-trip text, so parsing them back is exact).
+        let mut t = edit(&text, "k = ", 0, &format!("k = {k}"));
+        t = edit(&t, "k = ", 1, &format!("k = {k}"));
+        t = edit(&t, "duration_s = ", 0, "duration_s = 2.0");
+        t = t.replace("[simulation]\n", "[simulation]\nintegrator = \"dopri5\"\n");
+        let path = dir.join(format!("point{p}.toml"));
+        std::fs::write(&path, t).unwrap();
+        let s = Scenario::from_file(&path).unwrap();
+        let results = run_all_tracking(&s).unwrap();
+        assert_eq!(results.len(), 2);
+        for (c, result) in results.iter().enumerate() {
+            let row = &rows[2 * p + c];
+            assert_eq!(&row[0], p.to_string().as_str());
+            assert_eq!(&row[4], result.name);
+            assert_eq!(&row[6], "ok");
+            let m = &result.metrics[0];
+            let expect = [
+                m.mean_abs_error_deg,
+                m.rms_error_deg,
+                m.max_abs_error_deg,
+                m.iae,
+                m.itae,
+            ];
+            for (j, e) in expect.iter().enumerate() {
+                let ours: f64 = row[7 + j].parse().unwrap();
+                assert_eq!(ours.to_bits(), e.to_bits(), "point {p}, column {}", 7 + j);
+            }
+            assert_eq!(&row[12], "2001");
+        }
+    }
+}
+
+#[test]
+fn a_diverging_point_is_a_row_that_says_when_where_and_why() {
+    let file = case1();
+    let out = esosmc(
+        &[
+            "sweep",
+            file.to_str().unwrap(),
+            "--set",
+            "plant.input_gain=1,-1",
+            "--set",
+            "simulation.divergence_bound=1000",
+            "--set",
+            "simulation.integrator=dopri5",
+        ],
+        "2",
+    );
+    assert_eq!(out.status.code(), Some(0));
+    let mut csv = csv::Reader::from_reader(out.stdout.as_slice());
+    let rows: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 4);
+    for r in &rows[..2] {
+        assert_eq!(&r[6], "ok");
+        assert!(r[7].parse::<f64>().unwrap() > 0.0);
+    }
+    for r in &rows[2..] {
+        assert_eq!(&r[6], "diverged");
+        assert!(r.iter().skip(7).take(6).all(str::is_empty), "{r:?}");
+        assert!(
+            r[13].starts_with("simulation diverged at t = "),
+            "{}",
+            &r[13]
+        );
+        assert!(r[13].contains("exceeds the bound 1e3"), "{}", &r[13]);
+    }
+}
+
+#[test]
+fn bad_sweeps_are_refused_before_any_output() {
+    let dir = scratch("bad");
+    let out_file = dir.join("sweep.csv");
+    std::fs::write(&out_file, "previous\n").unwrap();
+    let file = case1();
+    for (set, expect) in [
+        (
+            "controller[*].channel[0].k=10,-5",
+            "(sweep point 1: controller[*].channel[0].k = -5): key `controller[0].channel[0].k`: must be greater than zero",
+        ),
+        ("controller[7].channel[0].k=1", "`controller` has 2 element(s), no [7]"),
+        ("controller[*].chanel[0].k=1", "`controller[0].chanel` is not in the file"),
+        ("controller[*].channel[0].kk=1", "unknown key `kk`"),
+        ("controller[0].channel[0].c2=1", "not a parameter of eso-smc"),
+        ("simulation.integrator=rk5", "expected `rk4`, `dopri5`, `dop853` or `rodas4`"),
+        ("k=1:2", "expected v1,v2,…, start:stop:count or start:stop:count:log"),
+        ("k=1:2:0", "count `0` must be a whole number ≥ 1"),
+        ("k=0:1:3:log", "a geometric range needs start and stop greater than zero"),
+        ("k", "expected KEY=VALUES"),
+    ] {
+        let out = esosmc(
+            &[
+                "sweep",
+                file.to_str().unwrap(),
+                "--set",
+                set,
+                "--out",
+                out_file.to_str().unwrap(),
+            ],
+            "2",
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{set}: {err}");
+        assert_eq!(err.lines().count(), 1, "{set}: {err}");
+        assert!(err.starts_with("esosmc: error: "), "{set}: {err}");
+        assert!(err.contains(expect), "{set}: {err}");
+        assert!(out.stdout.is_empty());
+        assert_eq!(std::fs::read_to_string(&out_file).unwrap(), "previous\n");
+        assert!(!dir.join("sweep.csv.partial").exists());
+    }
+    // A grid over a million points is refused, whatever the product.
+    let out = esosmc(
+        &[
+            "sweep",
+            file.to_str().unwrap(),
+            "--set",
+            "plant.input_gain=1:2:1000",
+            "--set",
+            "simulation.divergence_bound=1:2:1001",
+        ],
+        "2",
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("more than 1000000 points"));
+}
+
+#[test]
+fn the_csv_file_is_the_same_bytes_on_one_thread_and_on_two() {
+    let dir = scratch("threads");
+    let file = case1();
+    let mut csvs = Vec::new();
+    for threads in ["1", "2"] {
+        let target = dir.join(format!("sweep{threads}.csv"));
+        let out = esosmc(
+            &[
+                "sweep",
+                file.to_str().unwrap(),
+                "--set",
+                "controller[*].channel[0].observer_bandwidth=5:40:3:log",
+                "--set",
+                "simulation.integrator=dop853",
+                "--set",
+                "simulation.duration_s=2.0",
+                "--full",
+                "--out",
+                target.to_str().unwrap(),
+            ],
+            threads,
+        );
+        assert_eq!(out.status.code(), Some(0));
+        let summary = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            summary.contains("ESO-based PIDSMC: best mean |e|"),
+            "{summary}"
+        );
+        assert!(
+            summary.contains("wrote 3 points, 6 runs (every metric)"),
+            "{summary}"
+        );
+        assert!(!Path::new(&format!("{}.partial", target.display())).exists());
+        csvs.push(std::fs::read(&target).unwrap());
+    }
+    assert_eq!(csvs[0], csvs[1]);
+    let text = String::from_utf8(csvs.remove(0)).unwrap();
+    assert_eq!(text.lines().count(), 1 + 3 * 2);
+    assert!(text
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with("stability_margin,detail"));
+}
