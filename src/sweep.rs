@@ -24,8 +24,9 @@ use crate::simulate::{run_controller, run_controller_tracking, Keep};
 use rayon::prelude::*;
 use std::path::Path;
 
-/// The largest grid a sweep accepts.
-pub const MAX_POINTS: usize = 1_000_000;
+/// The largest grid a sweep accepts (every point's scenario is built before
+/// the runs: a larger sweep is better split).
+pub const MAX_POINTS: usize = 100_000;
 
 /// One step of a key path.
 #[derive(Clone, Debug, PartialEq)]
@@ -642,6 +643,25 @@ mod tests {
             "",
         );
         assert_eq!(e.unwrap_err(), "`c` has 2 element(s), no [5]");
+    }
+
+    #[test]
+    fn no_spec_panics() {
+        // Every string of up to five characters over the spec's alphabet: each
+        // is parsed or refused with a message, none panics.
+        let alphabet: Vec<char> = "a[]*.=:,1-\"log é".chars().collect();
+        let mut specs = vec![String::new()];
+        for _ in 0..5 {
+            specs = specs
+                .iter()
+                .flat_map(|s| alphabet.iter().map(move |c| format!("{s}{c}")))
+                .collect();
+            for spec in &specs {
+                if let Err(e) = Axis::parse(spec) {
+                    assert!(e.starts_with("--set `"), "{spec:?}: {e}");
+                }
+            }
+        }
     }
 
     #[test]

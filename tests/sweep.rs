@@ -261,7 +261,7 @@ fn bad_sweeps_are_refused_before_any_output() {
         assert_eq!(std::fs::read_to_string(&out_file).unwrap(), "previous\n");
         assert!(!dir.join("sweep.csv.partial").exists());
     }
-    // A grid over a million points is refused, whatever the product.
+    // A grid over 100 000 points is refused, whatever the product.
     let out = esosmc(
         &[
             "sweep",
@@ -269,12 +269,12 @@ fn bad_sweeps_are_refused_before_any_output() {
             "--set",
             "plant.input_gain=1:2:1000",
             "--set",
-            "simulation.divergence_bound=1:2:1001",
+            "simulation.divergence_bound=1:2:101",
         ],
         "2",
     );
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("more than 1000000 points"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("more than 100000 points"));
 }
 
 #[test]
