@@ -3,7 +3,8 @@
 use clap::{Parser, Subcommand};
 use esosmc::output::{metrics_document, table, tracking_table, write_timeseries, StagedDir};
 use esosmc::scenario::Scenario;
-use esosmc::simulate::{run_all, run_all_tracking, Keep};
+use esosmc::simulate::{run_all_tracking_with, run_all_with, total_samples, Keep};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -150,6 +151,15 @@ fn emit(text: &str) -> Result<(), Failure> {
     }
 }
 
+/// A progress bar on stderr (drawn only on a terminal, cleared when done).
+fn progress_bar(total: u64, template: &str) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template(template) {
+        bar.set_style(style);
+    }
+    bar
+}
+
 fn cmd_run(
     file: PathBuf,
     out: Option<PathBuf>,
@@ -164,8 +174,16 @@ fn cmd_run(
         .map(StagedDir::new)
         .transpose()
         .map_err(input_error)?;
+    // Simulated output samples, all controllers together.
+    let bar = progress_bar(
+        total_samples(&scenario),
+        "simulating {bar:30} {percent:>3}% {eta} left",
+    );
+    let progress = |n: u64| bar.inc(n);
     if tracking_only {
-        let results = run_all_tracking(&scenario).map_err(run_error)?;
+        let results = run_all_tracking_with(&scenario, &progress);
+        bar.finish_and_clear();
+        let results = results.map_err(run_error)?;
         let doc = metrics_document(&scenario, &results);
         let doc_json = serde_json::to_string_pretty(&doc).map_err(run_error)?;
         if let Some(staged) = staged {
@@ -185,7 +203,9 @@ fn cmd_run(
     } else {
         Keep::TimeSeries
     };
-    let results = run_all(&scenario, keep).map_err(run_error)?;
+    let results = run_all_with(&scenario, keep, &progress);
+    bar.finish_and_clear();
+    let results = results.map_err(run_error)?;
     let doc = metrics_document(&scenario, &results);
     let doc_json = serde_json::to_string_pretty(&doc).map_err(run_error)?;
     if let Some(staged) = staged {
@@ -213,7 +233,6 @@ fn cmd_sweep(
     full: bool,
 ) -> Result<(), Failure> {
     use esosmc::sweep::{self, Grid};
-    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
     let grid = Grid::new(&file, &set).map_err(input_error)?;
     // The output file is written beside its target and renamed into place at
     // the end: an unwritable path fails before work, a failed sweep leaves no
@@ -234,10 +253,7 @@ fn cmd_sweep(
         .iter()
         .map(|s| s.controllers.len() as u64)
         .sum();
-    let bar = ProgressBar::with_draw_target(Some(runs), ProgressDrawTarget::stderr());
-    if let Ok(style) = ProgressStyle::with_template("sweep {bar:30} {pos}/{len} runs, {eta} left") {
-        bar.set_style(style);
-    }
+    let bar = progress_bar(runs, "sweep {bar:30} {pos}/{len} runs, {eta} left");
     let outcomes = sweep::run(&grid, full, || bar.inc(1));
     bar.finish_and_clear();
     match staged {

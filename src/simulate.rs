@@ -3,9 +3,77 @@
 
 use crate::metrics::{ChannelMetrics, TrackingMetrics};
 use crate::record::{MetricsSink, Recording, TrackingSink};
-use crate::runner::{run_counted, Divergence, RunStats};
+use crate::runner::{run_counted, ChannelSample, Divergence, RunStats, Sink};
 use crate::scenario::{ChannelParams, Scenario};
 use rayon::prelude::*;
+
+/// Told how many more output samples the runs have produced (a progress bar's
+/// `inc`); called from the runs' threads, every few thousand samples and at
+/// the end of each run.
+pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
+
+/// Samples between two [`Progress`] calls.
+const PROGRESS_EVERY: u64 = 4096;
+
+/// `inner`, counting the samples it is given for a [`Progress`].
+struct Counted<'s, 'p, S> {
+    inner: &'s mut S,
+    pending: u64,
+    progress: Progress<'p>,
+}
+
+impl<'s, 'p, S: Sink> Counted<'s, 'p, S> {
+    fn new(inner: &'s mut S, progress: Progress<'p>) -> Self {
+        Counted {
+            inner,
+            pending: 0,
+            progress,
+        }
+    }
+
+    #[inline]
+    fn tick(&mut self, n: u64) {
+        self.pending += n;
+        if self.pending >= PROGRESS_EVERY {
+            (self.progress)(self.pending);
+            self.pending = 0;
+        }
+    }
+}
+
+impl<S> Drop for Counted<'_, '_, S> {
+    /// The samples not yet reported, when the run ends or fails.
+    fn drop(&mut self) {
+        if self.pending > 0 {
+            (self.progress)(self.pending);
+        }
+    }
+}
+
+impl<S: Sink> Sink for Counted<'_, '_, S> {
+    const TRACKING_ONLY: bool = S::TRACKING_ONLY;
+
+    #[inline]
+    fn sample(&mut self, t: f64, channels: &[ChannelSample]) {
+        self.inner.sample(t, channels);
+        self.tick(1);
+    }
+
+    #[inline]
+    fn tracking_errors(&mut self, t: &[f64], e: &[&[f64]]) {
+        self.inner.tracking_errors(t, e);
+        self.tick(t.len() as u64);
+    }
+}
+
+/// A [`Progress`] that ignores what it is told.
+fn silent(_: u64) {}
+
+/// The output samples all the controllers of `scenario` produce: the total of
+/// what a [`Progress`] is told over a run that does not diverge.
+pub fn total_samples(scenario: &Scenario) -> u64 {
+    scenario.output_samples() as u64 * scenario.controllers.len() as u64
+}
 
 /// Whether to keep the time series.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -47,19 +115,29 @@ pub fn run_controller(
     index: usize,
     keep: Keep,
 ) -> Result<ControllerResult, Divergence> {
+    run_controller_with(scenario, index, keep, &silent)
+}
+
+/// [`run_controller`], telling `progress` of the samples as they come.
+pub fn run_controller_with(
+    scenario: &Scenario,
+    index: usize,
+    keep: Keep,
+    progress: Progress<'_>,
+) -> Result<ControllerResult, Divergence> {
     let spec = &scenario.controllers[index];
     let names = channel_names(scenario);
     let metrics = MetricsSink::new(spec);
     let (metrics, recording, work) = match keep {
         Keep::MetricsOnly => {
             let mut sink = metrics;
-            let work = run_counted(scenario, index, &mut sink)?;
+            let work = run_counted(scenario, index, &mut Counted::new(&mut sink, progress))?;
             (sink, None, work)
         }
         Keep::TimeSeries => {
             let rec = Recording::with_capacity(names.len(), scenario.output_samples());
             let mut sink = (metrics, rec);
-            let work = run_counted(scenario, index, &mut sink)?;
+            let work = run_counted(scenario, index, &mut Counted::new(&mut sink, progress))?;
             (sink.0, Some(sink.1), work)
         }
     };
@@ -76,7 +154,19 @@ pub fn run_controller(
 /// Runs every controller of `scenario` (in parallel), in the scenario's order.
 /// The first divergence, in the scenario's order, is returned as the error.
 pub fn run_all(scenario: &Scenario, keep: Keep) -> Result<Vec<ControllerResult>, Divergence> {
-    each_controller(scenario, |i| run_controller(scenario, i, keep))
+    run_all_with(scenario, keep, &silent)
+}
+
+/// [`run_all`], telling `progress` of the samples as they come (in all, over a
+/// run that does not diverge, [`total_samples`]).
+pub fn run_all_with(
+    scenario: &Scenario,
+    keep: Keep,
+    progress: Progress<'_>,
+) -> Result<Vec<ControllerResult>, Divergence> {
+    each_controller(scenario, |i| {
+        run_controller_with(scenario, i, keep, progress)
+    })
 }
 
 /// `run` for every controller of `scenario`, in parallel, collected in the
@@ -101,10 +191,19 @@ pub fn run_controller_tracking(
     scenario: &Scenario,
     index: usize,
 ) -> Result<ControllerResult<TrackingMetrics>, Divergence> {
+    run_controller_tracking_with(scenario, index, &silent)
+}
+
+/// [`run_controller_tracking`], telling `progress` of the samples as they come.
+pub fn run_controller_tracking_with(
+    scenario: &Scenario,
+    index: usize,
+    progress: Progress<'_>,
+) -> Result<ControllerResult<TrackingMetrics>, Divergence> {
     let spec = &scenario.controllers[index];
     let names = channel_names(scenario);
     let mut sink = TrackingSink::new(names.len());
-    let work = run_counted(scenario, index, &mut sink)?;
+    let work = run_counted(scenario, index, &mut Counted::new(&mut sink, progress))?;
     Ok(ControllerResult {
         name: spec.name.clone(),
         kind: spec.kind.as_str(),
@@ -119,5 +218,15 @@ pub fn run_controller_tracking(
 pub fn run_all_tracking(
     scenario: &Scenario,
 ) -> Result<Vec<ControllerResult<TrackingMetrics>>, Divergence> {
-    each_controller(scenario, |i| run_controller_tracking(scenario, i))
+    run_all_tracking_with(scenario, &silent)
+}
+
+/// [`run_all_tracking`], telling `progress` of the samples as they come.
+pub fn run_all_tracking_with(
+    scenario: &Scenario,
+    progress: Progress<'_>,
+) -> Result<Vec<ControllerResult<TrackingMetrics>>, Divergence> {
+    each_controller(scenario, |i| {
+        run_controller_tracking_with(scenario, i, progress)
+    })
 }
