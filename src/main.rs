@@ -365,7 +365,15 @@ fn cmd_study(file: PathBuf, json: bool, out: Option<PathBuf>) -> Result<(), Fail
         .map(StagedDir::new)
         .transpose()
         .map_err(input_error)?;
-    let doc = esosmc::study::study(&scenario).map_err(run_error)?;
+    // The study's runs are many and short: a spinner with the time elapsed.
+    let spinner = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template("{spinner} studying {elapsed}") {
+        spinner.set_style(style);
+    }
+    spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+    let doc = esosmc::study::study(&scenario);
+    spinner.finish_and_clear();
+    let doc = doc.map_err(run_error)?;
     let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
     if let Some(staged) = staged {
         staged
