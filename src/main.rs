@@ -60,6 +60,11 @@ enum Command {
         /// only the tracking-error ones.
         #[arg(long)]
         full: bool,
+        /// Also draw FILE's stem .png and .svg (needs --out): mean |e| against
+        /// the first axis with several values, one panel per controller, one
+        /// line per value of the second such axis (log x for a `:log` range).
+        #[arg(long, requires = "out")]
+        plot: bool,
     },
     /// Frequency analysis of a scenario's controllers: the paper's transfer
     /// functions (eqs 53, 60, 61, A31) beside the exact linearisation.
@@ -226,23 +231,33 @@ fn cmd_run(
     Ok(())
 }
 
+/// `path` with `suffix` added to its file name (`a/b.csv` → `a/b.csv.partial`).
+fn beside(path: &std::path::Path, suffix: &str) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(suffix);
+    path.with_file_name(name)
+}
+
 fn cmd_sweep(
     file: PathBuf,
     set: Vec<String>,
     out: Option<PathBuf>,
     full: bool,
+    plot: bool,
 ) -> Result<(), Failure> {
     use esosmc::sweep::{self, Grid};
     let grid = Grid::new(&file, &set).map_err(input_error)?;
+    if plot {
+        sweep::plot_axes(&grid).map_err(input_error)?;
+        esosmc::plot::register_fonts().map_err(run_error)?;
+    }
     // The output file is written beside its target and renamed into place at
     // the end: an unwritable path fails before work, a failed sweep leaves no
     // partial file.
     let staged = out
         .as_deref()
         .map(|p| {
-            let mut name = p.file_name().unwrap_or_default().to_os_string();
-            name.push(".partial");
-            let tmp = p.with_file_name(name);
+            let tmp = beside(p, ".partial");
             std::fs::File::create(&tmp)
                 .map(|f| (f, tmp.clone(), p.to_path_buf()))
                 .map_err(|e| input_error(format!("{}: {e}", p.display())))
@@ -258,14 +273,56 @@ fn cmd_sweep(
     bar.finish_and_clear();
     match staged {
         Some((f, tmp, target)) => {
+            // The figure's files as `<stem>.partial.png|svg` first, then every
+            // file renamed into place.
+            let stem = target.with_extension("");
+            let figures: Vec<(PathBuf, PathBuf)> = if plot {
+                ["png", "svg"]
+                    .iter()
+                    .map(|ext| {
+                        (
+                            beside(&stem, &format!(".partial.{ext}")),
+                            stem.with_extension(ext),
+                        )
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
             let written = sweep::write_csv(std::io::BufWriter::new(f), &grid, &outcomes, full)
-                .and_then(|()| std::fs::rename(&tmp, &target).map_err(|e| e.to_string()));
+                .and_then(|()| {
+                    if !plot {
+                        return Ok(());
+                    }
+                    let name = stem.file_name().unwrap_or_default().to_string_lossy();
+                    let title = format!(
+                        "Sweep of {}: mean |e| by {}",
+                        file.display(),
+                        grid.axes[sweep::plot_axes(&grid)?.0].key
+                    );
+                    let fig = sweep::figure(&grid, &outcomes, &name, &title)?;
+                    fig.write_png(&figures[0].0)?;
+                    std::fs::write(&figures[1].0, fig.to_svg()?).map_err(|e| e.to_string())
+                })
+                .and_then(|()| {
+                    std::iter::once((tmp.clone(), target.clone()))
+                        .chain(figures.iter().cloned())
+                        .try_for_each(|(from, to)| std::fs::rename(from, to))
+                        .map_err(|e| e.to_string())
+                });
             if let Err(e) = written {
                 let _ = std::fs::remove_file(&tmp);
+                for (t, _) in &figures {
+                    let _ = std::fs::remove_file(t);
+                }
                 return Err(run_error(format!("{}: {e}", target.display())));
             }
+            let also: String = figures
+                .iter()
+                .map(|(_, f)| format!(" and {}", f.display()))
+                .collect();
             emit(&format!(
-                "{}wrote {} points, {runs} runs ({}) to {}\n",
+                "{}wrote {} points, {runs} runs ({}) to {}{also}\n",
                 sweep::summary(&grid, &outcomes),
                 grid.len(),
                 if full {
@@ -482,7 +539,8 @@ fn main() -> ExitCode {
             set,
             out,
             full,
-        } => cmd_sweep(file, set, out, full),
+            plot,
+        } => cmd_sweep(file, set, out, full, plot),
         Command::Bode {
             file,
             omega,

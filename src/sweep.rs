@@ -47,6 +47,8 @@ pub struct Axis {
     path: Vec<Segment>,
     /// The values, in order.
     pub values: Vec<toml::Value>,
+    /// Whether the values are a geometric range (`start:stop:count:log`).
+    pub geometric: bool,
 }
 
 impl Axis {
@@ -58,11 +60,14 @@ impl Axis {
             .ok_or_else(|| fail("expected KEY=VALUES"))?;
         let key = key.trim();
         let path = parse_path(key).map_err(|w| fail(&w))?;
-        let values = parse_values(values.trim()).map_err(|w| fail(&w))?;
+        let values = values.trim();
+        let geometric = values.ends_with(":log");
+        let values = parse_values(values).map_err(|w| fail(&w))?;
         Ok(Axis {
             key: key.to_string(),
             path,
             values,
+            geometric,
         })
     }
 }
@@ -541,6 +546,126 @@ pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
         }
     }
     text
+}
+
+/// The axes a sweep's figure draws: x, the first axis with two or more
+/// values (numeric), and the series, the second such axis if any. Refused
+/// for a sweep with no varying axis or more than two.
+pub fn plot_axes(grid: &Grid) -> Result<(usize, Option<usize>), String> {
+    let varying: Vec<usize> = (0..grid.axes.len())
+        .filter(|&a| grid.axes[a].values.len() > 1)
+        .collect();
+    let (x, series) = match varying[..] {
+        [] => return Err("--plot needs an axis with two or more values".to_string()),
+        [x] => (x, None),
+        [x, s] => (x, Some(s)),
+        _ => {
+            return Err(format!(
+                "--plot draws one or two axes with several values; this sweep has {}",
+                varying.len()
+            ))
+        }
+    };
+    let axis = &grid.axes[x];
+    if let Some(v) = axis.values.iter().find(|v| number(v).is_none()) {
+        return Err(format!(
+            "--plot: the first varying axis, `{}`, must be numeric (found `{}`)",
+            axis.key,
+            value_text(v)
+        ));
+    }
+    Ok((x, series))
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// Colours of the series of a sweep's figure (one per value of the series axis).
+const PALETTE: [plotters::style::RGBColor; 8] = [
+    plotters::style::RGBColor(31, 119, 180),
+    plotters::style::RGBColor(217, 95, 2),
+    plotters::style::RGBColor(27, 158, 119),
+    plotters::style::RGBColor(117, 112, 179),
+    plotters::style::RGBColor(231, 41, 138),
+    plotters::style::RGBColor(102, 166, 30),
+    plotters::style::RGBColor(166, 118, 29),
+    plotters::style::RGBColor(80, 80, 80),
+];
+
+/// The sweep's figure: one panel per controller, mean |e| (the mean over the
+/// channels, as in [`summary`]) against the x axis of [`plot_axes`], one line
+/// per value of the series axis; runs that diverged are left out (the CSV says
+/// where).
+pub fn figure(
+    grid: &Grid,
+    outcomes: &[Outcome],
+    name: &str,
+    title: &str,
+) -> Result<crate::plot::Figure, String> {
+    use crate::plot::{Figure, LineKind, Panel, Series};
+    let (x, series) = plot_axes(grid)?;
+    let mut controllers: Vec<&str> = Vec::new();
+    for o in outcomes {
+        if !controllers.contains(&o.controller.as_str()) {
+            controllers.push(&o.controller);
+        }
+    }
+    let groups: Vec<Option<&toml::Value>> = match series {
+        Some(s) => grid.axes[s].values.iter().map(Some).collect(),
+        None => vec![None],
+    };
+    let mut panels = Vec::new();
+    for c in &controllers {
+        let mut lines = Vec::new();
+        for (g, group) in groups.iter().enumerate() {
+            let points: Vec<(f64, f64)> = outcomes
+                .iter()
+                .filter(|o| o.controller == *c)
+                .filter_map(|o| {
+                    let values = grid.point(o.point);
+                    if let (Some(s), Some(v)) = (series, group) {
+                        if &values[s] != *v {
+                            return None;
+                        }
+                    }
+                    let m: Vec<f64> = match o.result.as_ref().ok()? {
+                        Metrics::Tracking(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
+                        Metrics::Full(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
+                    };
+                    Some((number(&values[x])?, m.iter().sum::<f64>() / m.len() as f64))
+                })
+                .collect();
+            let color = PALETTE[g % PALETTE.len()];
+            let label = match (series, group) {
+                (Some(s), Some(v)) => format!("{} = {}", grid.axes[s].key, value_text(v)),
+                _ => "mean |e|".to_string(),
+            };
+            lines.push(Series::line(label, color, points.clone()));
+            lines.push(Series {
+                label: None,
+                kind: LineKind::Markers,
+                width: 7,
+                ..Series::line("", color, points)
+            });
+        }
+        let mut panel = Panel::lines(
+            c.to_string(),
+            grid.axes[x].key.clone(),
+            "mean |e| (deg)",
+            lines,
+        );
+        if grid.axes[x].geometric {
+            panel = panel.log_x();
+        }
+        panels.push(panel);
+    }
+    let columns = panels.len().min(2);
+    Ok(Figure::grid(name, title, panels, columns))
 }
 
 #[cfg(test)]

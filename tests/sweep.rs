@@ -322,3 +322,111 @@ fn the_csv_file_is_the_same_bytes_on_one_thread_and_on_two() {
         .unwrap()
         .ends_with("stability_margin,detail"));
 }
+
+#[test]
+fn plot_draws_the_figure_beside_the_csv_or_refuses_up_front() {
+    let dir = scratch("plot");
+    let file = case1();
+    let target = dir.join("gains.csv");
+    let args = |extra: &[&'static str]| {
+        let mut a = vec![
+            "sweep".to_string(),
+            file.to_str().unwrap().to_string(),
+            "--set".to_string(),
+            "controller[*].channel[0].k=20:80:4".to_string(),
+            "--set".to_string(),
+            "controller[*].channel[0].observer_bandwidth=5:40:2:log".to_string(),
+            "--set".to_string(),
+            "simulation.integrator=dopri5".to_string(),
+            "--set".to_string(),
+            "simulation.duration_s=2.0".to_string(),
+            "--out".to_string(),
+            target.to_str().unwrap().to_string(),
+        ];
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    let run = |a: Vec<String>| {
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        esosmc(&a, "2")
+    };
+    let mut bytes = Vec::new();
+    for _ in 0..2 {
+        let out = run(args(&["--plot"]));
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let png = std::fs::read(dir.join("gains.png")).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        let svg = std::fs::read_to_string(dir.join("gains.svg")).unwrap();
+        for text in [
+            "ESO-based SMC",
+            "ESO-based PIDSMC",
+            "controller[*].channel[0].observer_bandwidth = 5",
+            "controller[*].channel[0].observer_bandwidth = 40",
+        ] {
+            assert!(svg.contains(text), "the SVG lacks {text:?}");
+        }
+        let names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names.len(), 3, "{names:?}"); // no partial file left
+        bytes.push((png, svg));
+    }
+    assert!(
+        bytes[0] == bytes[1],
+        "the figure's bytes differ between two runs"
+    );
+
+    // Three varying axes, a non-numeric first axis, no --out: refused before work.
+    for (extra, expect) in [
+        (
+            vec!["--set", "controller[*].channel[0].c1=2,5", "--plot"],
+            "--plot draws one or two axes with several values; this sweep has 3",
+        ),
+        (
+            vec!["--set", "simulation.integrator=rk4,dopri5", "--plot"],
+            "this sweep has 3",
+        ),
+    ] {
+        let mut a = args(&[]);
+        a.extend(extra.iter().map(|s| s.to_string()));
+        let out = run(a);
+        assert_eq!(out.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&out.stderr).contains(expect));
+    }
+    let out = esosmc(
+        &[
+            "sweep",
+            file.to_str().unwrap(),
+            "--set",
+            "simulation.integrator=rk4,dopri5",
+            "--set",
+            "simulation.duration_s=1.0,2.0",
+            "--plot",
+            "--out",
+            target.to_str().unwrap(),
+        ],
+        "2",
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains(
+        "the first varying axis, `simulation.integrator`, must be numeric (found `rk4`)"
+    ));
+    let out = esosmc(
+        &[
+            "sweep",
+            file.to_str().unwrap(),
+            "--set",
+            "name=a,b",
+            "--plot",
+        ],
+        "2",
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--out"));
+}
