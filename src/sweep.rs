@@ -389,33 +389,76 @@ pub fn run(grid: &Grid, full: bool, done: impl Fn() + Sync) -> Vec<Outcome> {
         .collect()
 }
 
-/// The metric columns, tracking-only or full.
-fn metric_columns(full: bool) -> &'static [&'static str] {
-    const TRACKING: &[&str] = &[
-        "mean_abs_error_deg",
-        "rms_error_deg",
-        "max_abs_error_deg",
-        "iae",
-        "itae",
-        "samples",
-    ];
-    const FULL: &[&str] = &[
-        "mean_abs_error_deg",
-        "rms_error_deg",
-        "max_abs_error_deg",
-        "iae",
-        "itae",
-        "samples",
-        "control_tv",
-        "control_energy",
-        "max_abs_control",
-        "x3_rms_estimation_error",
-        "stability_margin",
-    ];
-    if full {
-        FULL
-    } else {
-        TRACKING
+/// The tracking-error metric columns, then the ones `--full` adds.
+const TRACKING_COLUMNS: [&str; 6] = [
+    "mean_abs_error_deg",
+    "rms_error_deg",
+    "max_abs_error_deg",
+    "iae",
+    "itae",
+    "samples",
+];
+const FULL_COLUMNS: [&str; 5] = [
+    "control_tv",
+    "control_energy",
+    "max_abs_control",
+    "x3_rms_estimation_error",
+    "stability_margin",
+];
+
+impl Metrics {
+    /// Per channel: its name and the values of its columns, as text.
+    fn rows(&self) -> Vec<(String, Vec<String>)> {
+        let text = |v: f64| v.to_string();
+        match self {
+            Metrics::Tracking(m) => m
+                .iter()
+                .map(|c| {
+                    let v = [
+                        c.mean_abs_error_deg,
+                        c.rms_error_deg,
+                        c.max_abs_error_deg,
+                        c.iae,
+                        c.itae,
+                    ];
+                    let mut v: Vec<String> = v.into_iter().map(text).collect();
+                    v.push(c.samples.to_string());
+                    (c.channel.clone(), v)
+                })
+                .collect(),
+            Metrics::Full(m) => m
+                .iter()
+                .map(|c| {
+                    let v = [
+                        c.mean_abs_error_deg,
+                        c.rms_error_deg,
+                        c.max_abs_error_deg,
+                        c.iae,
+                        c.itae,
+                    ];
+                    let mut v: Vec<String> = v.into_iter().map(text).collect();
+                    v.push(c.samples.to_string());
+                    let more = [
+                        c.control_tv,
+                        c.control_energy,
+                        c.max_abs_control,
+                        c.x3_rms_estimation_error,
+                    ];
+                    v.extend(more.into_iter().map(text));
+                    v.push(c.stability_margin.map_or(String::new(), text));
+                    (c.channel.clone(), v)
+                })
+                .collect(),
+        }
+    }
+
+    /// Mean |e| (degrees), the mean over the channels.
+    fn mean_abs_error_deg(&self) -> f64 {
+        let v: Vec<f64> = match self {
+            Metrics::Tracking(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
+            Metrics::Full(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
+        };
+        v.iter().sum::<f64>() / v.len() as f64
     }
 }
 
@@ -430,11 +473,14 @@ pub fn write_csv<W: std::io::Write>(
     full: bool,
 ) -> Result<(), String> {
     let mut out = csv::Writer::from_writer(w);
-    let metrics = metric_columns(full);
+    let mut metrics = TRACKING_COLUMNS.to_vec();
+    if full {
+        metrics.extend(FULL_COLUMNS);
+    }
     let mut header: Vec<&str> = vec!["point"];
     header.extend(grid.axes.iter().map(|a| a.key.as_str()));
     header.extend(["controller", "channel", "status"]);
-    header.extend(metrics);
+    header.extend(&metrics);
     header.push("detail");
     out.write_record(&header).map_err(|e| e.to_string())?;
     for o in outcomes {
@@ -443,38 +489,10 @@ pub fn write_csv<W: std::io::Write>(
         lead.extend(grid.point(o.point).iter().map(value_text));
         lead.push(o.controller.clone());
         let rows: Vec<(String, &str, Vec<String>, String)> = match &o.result {
-            Ok(Metrics::Tracking(m)) => m
-                .iter()
-                .map(|c| {
-                    let v = vec![
-                        c.mean_abs_error_deg.to_string(),
-                        c.rms_error_deg.to_string(),
-                        c.max_abs_error_deg.to_string(),
-                        c.iae.to_string(),
-                        c.itae.to_string(),
-                        c.samples.to_string(),
-                    ];
-                    (c.channel.clone(), "ok", v, String::new())
-                })
-                .collect(),
-            Ok(Metrics::Full(m)) => m
-                .iter()
-                .map(|c| {
-                    let v = vec![
-                        c.mean_abs_error_deg.to_string(),
-                        c.rms_error_deg.to_string(),
-                        c.max_abs_error_deg.to_string(),
-                        c.iae.to_string(),
-                        c.itae.to_string(),
-                        c.samples.to_string(),
-                        c.control_tv.to_string(),
-                        c.control_energy.to_string(),
-                        c.max_abs_control.to_string(),
-                        c.x3_rms_estimation_error.to_string(),
-                        c.stability_margin.map_or(String::new(), |v| v.to_string()),
-                    ];
-                    (c.channel.clone(), "ok", v, String::new())
-                })
+            Ok(m) => m
+                .rows()
+                .into_iter()
+                .map(|(channel, v)| (channel, "ok", v, String::new()))
                 .collect(),
             Err(d) => (0..s.plant.channels())
                 .map(|ch| {
@@ -513,13 +531,7 @@ pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
     for name in names {
         let mine: Vec<&Outcome> = outcomes.iter().filter(|o| o.controller == name).collect();
         let diverged = mine.iter().filter(|o| o.result.is_err()).count();
-        let mean = |o: &Outcome| -> Option<f64> {
-            let v: Vec<f64> = match o.result.as_ref().ok()? {
-                Metrics::Tracking(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
-                Metrics::Full(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
-            };
-            Some(v.iter().sum::<f64>() / v.len() as f64)
-        };
+        let mean = |o: &Outcome| o.result.as_ref().ok().map(Metrics::mean_abs_error_deg);
         // The first of equal bests, in grid order.
         let best = mine
             .iter()
@@ -633,11 +645,8 @@ pub fn figure(
                             return None;
                         }
                     }
-                    let m: Vec<f64> = match o.result.as_ref().ok()? {
-                        Metrics::Tracking(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
-                        Metrics::Full(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
-                    };
-                    Some((number(&values[x])?, m.iter().sum::<f64>() / m.len() as f64))
+                    let m = o.result.as_ref().ok()?.mean_abs_error_deg();
+                    Some((number(&values[x])?, m))
                 })
                 .collect();
             let color = PALETTE[g % PALETTE.len()];
