@@ -429,4 +429,19 @@ fn plot_draws_the_figure_beside_the_csv_or_refuses_up_front() {
     );
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--out"));
+    let out = esosmc(
+        &[
+            "sweep",
+            file.to_str().unwrap(),
+            "--set",
+            "name=a",
+            "--plot",
+            "--out",
+            target.to_str().unwrap(),
+        ],
+        "2",
+    );
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr)
+        .contains("--plot needs an axis with two or more values"));
 }
