@@ -9,8 +9,9 @@ the control law's output per channel (`benches/controller.rs`,
 `pidsmc_output_f64`): the floor. Nothing else is counted (not the observer's
 derivative, not the integrator's arithmetic, not the 10 001 samples), so the
 budget N* = T* / floor is generous: a run that needs more evaluations than N*
-to reach the level cannot be 300x faster than scipy on this machine, however
-its code is written.
+to reach the level cannot be 300x faster than scipy on this machine while it
+calls the platform's libm for its sines and cosines, however the rest of its
+code is written.
 
 For each case and level the table gives T*, N*, the fewest evaluations any
 esosmc run reaching the level used (and which), and the evaluations of scipy's
