@@ -183,6 +183,11 @@ fn parse_literal(text: &str) -> Result<toml::Value, String> {
 /// path walked so far, for errors.
 fn set(v: &mut toml::Value, path: &[Segment], value: &toml::Value, at: &str) -> Result<(), String> {
     let Some((first, rest)) = path.split_first() else {
+        if v.is_array() && !value.is_array() {
+            return Err(format!(
+                "`{at}` is an array: set its elements, `{at}[0]`, …, or all of them, `{at}[*]`"
+            ));
+        }
         *v = like(value, v);
         return Ok(());
     };
@@ -777,6 +782,16 @@ mod tests {
             "",
         );
         assert_eq!(e.unwrap_err(), "`c` has 2 element(s), no [5]");
+        let e = set(
+            &mut v,
+            &parse_path("c[0].ch").unwrap(),
+            &toml::Value::Integer(1),
+            "",
+        );
+        assert_eq!(
+            e.unwrap_err(),
+            "`c[0].ch` is an array: set its elements, `c[0].ch[0]`, …, or all of them, `c[0].ch[*]`"
+        );
     }
 
     #[test]
