@@ -454,21 +454,28 @@ pub(crate) fn end_exactly(ts: &[f64], out: &mut [f64], t_end: f64, x_end: f64) {
     }
 }
 
+/// Test problems shared by the integrators' unit tests.
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn oscillator(_t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
+pub(crate) mod test_problems {
+    /// A damped oscillator, ω = 3, ζ = 0.2, from x = (1, 0).
+    pub(crate) fn oscillator(_t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
         let (w, z) = (3.0_f64, 0.2_f64);
         dx[0] = x[1];
         dx[1] = -2.0 * z * w * x[1] - w * w * x[0];
     }
 
-    fn exact(t: f64) -> f64 {
+    /// Its exact position.
+    pub(crate) fn exact(t: f64) -> f64 {
         let (w, z) = (3.0_f64, 0.2_f64);
         let wd = w * (1.0 - z * z).sqrt();
         (-z * w * t).exp() * ((wd * t).cos() + z * w / wd * (wd * t).sin())
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_problems::{exact, oscillator};
+    use super::*;
 
     fn solve(rtol: f64) -> (f64, Stats) {
         let tol = Tolerances {
@@ -520,31 +527,6 @@ mod tests {
             assert_eq!(s.dense(s.t()), *s.x());
         }
         assert!(worst < 1e-8, "dense output error {worst}");
-    }
-
-    #[test]
-    fn a_jump_in_time_is_integrated_exactly_when_stepped_on() {
-        // x' = 1 for t < 1, x' = -2 from t = 1 on: x(3) = 1 - 4 = -3.
-        let mut f = |t: f64, _x: &[f64; 1], dx: &mut [f64; 1]| {
-            dx[0] = if t < 1.0 { 1.0 } else { -2.0 };
-        };
-        let tol = Tolerances {
-            rtol: 1e-8,
-            atol: 1e-10,
-        };
-        let mut s = Dopri5::new(&mut f, 0.0, [0.0], tol, 0.1);
-        // Up to the jump, evaluating from the left at t = 1.
-        let mut left = |t: f64, x: &[f64; 1], dx: &mut [f64; 1]| f(t.min(1.0 - 1e-15), x, dx);
-        while s.t() < 1.0 {
-            s.step(&mut left, 1.0).unwrap();
-        }
-        s.restart(&mut f);
-        while s.t() < 3.0 {
-            s.step(&mut f, 3.0).unwrap();
-        }
-        assert!((s.x()[0] + 3.0).abs() < 1e-13, "{}", s.x()[0]);
-        // Piecewise-constant slopes are integrated exactly: no rejection needed.
-        assert_eq!(s.stats().rejected, 0);
     }
 
     #[test]

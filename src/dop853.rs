@@ -544,18 +544,7 @@ impl<const N: usize> Adaptive<N> for Dop853<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn oscillator(_t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
-        let (w, z) = (3.0_f64, 0.2_f64);
-        dx[0] = x[1];
-        dx[1] = -2.0 * z * w * x[1] - w * w * x[0];
-    }
-
-    fn exact(t: f64) -> f64 {
-        let (w, z) = (3.0_f64, 0.2_f64);
-        let wd = w * (1.0 - z * z).sqrt();
-        (-z * w * t).exp() * ((wd * t).cos() + z * w / wd * (wd * t).sin())
-    }
+    use crate::adaptive::test_problems::{exact, oscillator};
 
     /// `x' = cos t · x` (time-dependent), `x = exp(sin t)`.
     fn growth(t: f64, x: &[f64; 1], dx: &mut [f64; 1]) {

@@ -439,24 +439,12 @@ impl<const N: usize> Adaptive<N> for Rodas4<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::adaptive::test_problems::{exact, oscillator};
 
     /// Prothero–Robinson: `x' = λ (x - g(t)) + g'(t)`, `g = sin`, exact
     /// solution `x = sin t` from `x(0) = 0` for any `λ`; stiff for `λ ≪ 0`.
     fn prothero_robinson(lambda: f64) -> impl FnMut(f64, &[f64; 1], &mut [f64; 1]) {
         move |t, x, dx| dx[0] = lambda * (x[0] - t.sin()) + t.cos()
-    }
-
-    /// Damped oscillator, exact solution below.
-    fn oscillator(_t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
-        let (w, z) = (3.0_f64, 0.2_f64);
-        dx[0] = x[1];
-        dx[1] = -2.0 * z * w * x[1] - w * w * x[0];
-    }
-
-    fn exact(t: f64) -> f64 {
-        let (w, z) = (3.0_f64, 0.2_f64);
-        let wd = w * (1.0 - z * z).sqrt();
-        (-z * w * t).exp() * ((wd * t).cos() + z * w / wd * (wd * t).sin())
     }
 
     /// Fixed steps of `h` (a tolerance no step can fail; every step lands on

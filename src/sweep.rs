@@ -415,34 +415,43 @@ impl Metrics {
     /// Per channel: its name and the values of its columns, as text.
     fn rows(&self) -> Vec<(String, Vec<String>)> {
         let text = |v: f64| v.to_string();
+        // The tracking columns, common to both kinds.
+        let head = |c: &str, m: [f64; 5], samples: u64| {
+            let mut v: Vec<String> = m.into_iter().map(text).collect();
+            v.push(samples.to_string());
+            (c.to_string(), v)
+        };
         match self {
             Metrics::Tracking(m) => m
                 .iter()
                 .map(|c| {
-                    let v = [
-                        c.mean_abs_error_deg,
-                        c.rms_error_deg,
-                        c.max_abs_error_deg,
-                        c.iae,
-                        c.itae,
-                    ];
-                    let mut v: Vec<String> = v.into_iter().map(text).collect();
-                    v.push(c.samples.to_string());
-                    (c.channel.clone(), v)
+                    head(
+                        &c.channel,
+                        [
+                            c.mean_abs_error_deg,
+                            c.rms_error_deg,
+                            c.max_abs_error_deg,
+                            c.iae,
+                            c.itae,
+                        ],
+                        c.samples,
+                    )
                 })
                 .collect(),
             Metrics::Full(m) => m
                 .iter()
                 .map(|c| {
-                    let v = [
-                        c.mean_abs_error_deg,
-                        c.rms_error_deg,
-                        c.max_abs_error_deg,
-                        c.iae,
-                        c.itae,
-                    ];
-                    let mut v: Vec<String> = v.into_iter().map(text).collect();
-                    v.push(c.samples.to_string());
+                    let (name, mut v) = head(
+                        &c.channel,
+                        [
+                            c.mean_abs_error_deg,
+                            c.rms_error_deg,
+                            c.max_abs_error_deg,
+                            c.iae,
+                            c.itae,
+                        ],
+                        c.samples,
+                    );
                     let more = [
                         c.control_tv,
                         c.control_energy,
@@ -451,7 +460,7 @@ impl Metrics {
                     ];
                     v.extend(more.into_iter().map(text));
                     v.push(c.stability_margin.map_or(String::new(), text));
-                    (c.channel.clone(), v)
+                    (name, v)
                 })
                 .collect(),
         }
@@ -760,36 +769,23 @@ mod tests {
             .collect();
         assert_eq!(ks, [9, 9, 9]);
         // A new last key is added; a missing table on the way is an error.
-        set(
-            &mut v,
-            &parse_path("c[1].new").unwrap(),
-            &toml::Value::Integer(1),
-            "",
-        )
-        .unwrap();
+        let mut set_one = |path: &str| {
+            set(
+                &mut v,
+                &parse_path(path).unwrap(),
+                &toml::Value::Integer(1),
+                "",
+            )
+        };
+        set_one("c[1].new").unwrap();
+        let e_d = set_one("d.k");
+        let e_c5 = set_one("c[5].k");
+        let e_ch = set_one("c[0].ch");
         assert_eq!(v["c"][1]["new"].as_integer(), Some(1));
-        let e = set(
-            &mut v,
-            &parse_path("d.k").unwrap(),
-            &toml::Value::Integer(1),
-            "",
-        );
-        assert_eq!(e.unwrap_err(), "`d` is not in the file");
-        let e = set(
-            &mut v,
-            &parse_path("c[5].k").unwrap(),
-            &toml::Value::Integer(1),
-            "",
-        );
-        assert_eq!(e.unwrap_err(), "`c` has 2 element(s), no [5]");
-        let e = set(
-            &mut v,
-            &parse_path("c[0].ch").unwrap(),
-            &toml::Value::Integer(1),
-            "",
-        );
+        assert_eq!(e_d.unwrap_err(), "`d` is not in the file");
+        assert_eq!(e_c5.unwrap_err(), "`c` has 2 element(s), no [5]");
         assert_eq!(
-            e.unwrap_err(),
+            e_ch.unwrap_err(),
             "`c[0].ch` is an array: set its elements, `c[0].ch[0]`, …, or all of them, `c[0].ch[*]`"
         );
     }
