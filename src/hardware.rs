@@ -61,7 +61,7 @@ fn parse(path: &str, text: &str) -> Result<Scenario, ReproduceError> {
 /// Runs the suite and writes `out` (replaced as a whole).
 pub fn hardware(out: &Path) -> Result<HardwareReport, ReproduceError> {
     crate::plot::register_fonts()?;
-    let staged = StagedDir::new(out).map_err(ReproduceError::Output)?;
+    let staged = StagedDir::new(out)?;
     let scenarios = HARDWARE_SCENARIOS
         .iter()
         .map(|(p, t)| parse(p, t))
@@ -95,7 +95,9 @@ pub fn hardware(out: &Path) -> Result<HardwareReport, ReproduceError> {
         .par_iter()
         .map(|f| {
             f.write_png(&staged.path(&format!("{}.png", f.name)))?;
-            staged.write(&format!("{}.svg", f.name), f.to_svg()?.as_bytes())
+            staged
+                .write(&format!("{}.svg", f.name), f.to_svg()?.as_bytes())
+                .map_err(|e| e.to_string())
         })
         .collect::<Result<Vec<()>, String>>()?;
 

@@ -17,7 +17,9 @@
 //! * [`runner`]: the closed loop, continuous-time or sampled-data.
 //! * [`record`], [`metrics`]: what a run produces.
 //! * [`analysis`]: the paper's transfer functions and the exact linearisation.
-//! * [`output`]: CSV, JSON and text tables.
+//! * [`output`]: CSV, JSON and text tables; [`destination`]: output folders
+//!   and files that never replace a user's own ([`spool`]: time series
+//!   streamed to disk).
 //! * [`simulate`]: runs every controller of a scenario.
 //! * [`sweep`]: one scenario over a grid of values of its keys.
 #![deny(missing_docs)]
@@ -26,6 +28,7 @@ pub mod adaptive;
 pub mod analysis;
 pub mod bode;
 pub mod controller;
+pub mod destination;
 pub mod dop853;
 pub mod effects;
 pub mod hardware;
@@ -42,6 +45,7 @@ pub mod runner;
 pub mod scenario;
 pub mod signal;
 pub mod simulate;
+pub mod spool;
 pub mod study;
 pub mod sweep;
 

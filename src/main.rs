@@ -1,7 +1,9 @@
 //! The `esosmc` command line.
 
 use clap::{Parser, Subcommand};
-use esosmc::output::{metrics_document, table, tracking_table, write_timeseries, StagedDir};
+use esosmc::output::{
+    metrics_document, table, tracking_table, OutputError, StagedDir, StagedFiles,
+};
 use esosmc::scenario::Scenario;
 use esosmc::simulate::{run_all_tracking_with, run_all_with, total_samples, Keep};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -22,8 +24,8 @@ enum Command {
     Run {
         /// The scenario file (TOML).
         file: PathBuf,
-        /// Write DIR/timeseries.csv and DIR/metrics.json (the folder is replaced
-        /// as a whole).
+        /// Write DIR/timeseries.csv and DIR/metrics.json. DIR must be new,
+        /// empty or an earlier esosmc output (it is then replaced as a whole).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
         /// Print the metrics document (JSON) instead of the table.
@@ -144,6 +146,20 @@ fn run_error(message: impl ToString) -> Failure {
     }
 }
 
+/// An output that cannot be written: exit 2 when refused before any work,
+/// 1 when it failed after.
+fn output_error(e: OutputError) -> Failure {
+    Failure {
+        code: e.exit_code(),
+        message: e.to_string(),
+    }
+}
+
+/// The staged output folder `out`, checked before any work.
+fn stage(out: Option<&std::path::Path>) -> Result<Option<StagedDir>, Failure> {
+    out.map(StagedDir::new).transpose().map_err(output_error)
+}
+
 /// Writes to stdout; a closed pipe (`esosmc … | head`) ends quietly.
 fn emit(text: &str) -> Result<(), Failure> {
     use std::io::Write;
@@ -174,11 +190,7 @@ fn cmd_run(
 ) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&file).map_err(input_error)?;
     // Prepare the output folder first, so an unwritable path fails before work.
-    let staged = out
-        .as_deref()
-        .map(StagedDir::new)
-        .transpose()
-        .map_err(input_error)?;
+    let staged = stage(out.as_deref())?;
     // Simulated output samples, all controllers together.
     let bar = progress_bar(
         total_samples(&scenario),
@@ -191,38 +203,30 @@ fn cmd_run(
         let results = results.map_err(run_error)?;
         let doc = metrics_document(&scenario, &results);
         let doc_json = serde_json::to_string_pretty(&doc).map_err(run_error)?;
-        if let Some(staged) = staged {
-            staged
-                .write("metrics.json", format!("{doc_json}\n").as_bytes())
-                .map_err(run_error)?;
-            staged.commit().map_err(run_error)?;
-        }
+        commit_metrics(staged, &doc_json)?;
         return if json {
             emit(&format!("{doc_json}\n"))
         } else {
             emit(&tracking_table(&scenario, &results))
         };
     }
-    let keep = if metrics_only || staged.is_none() {
-        Keep::MetricsOnly
-    } else {
-        Keep::TimeSeries
+    let results = match &staged {
+        // The time series streams to the staging folder as it is simulated.
+        Some(dir) if !metrics_only => {
+            esosmc::spool::run_all_to_csv(&scenario, dir, "timeseries.csv", &progress).map_err(
+                |e| match e {
+                    esosmc::spool::StreamError::Output(e) => output_error(e),
+                    e => run_error(e),
+                },
+            )
+        }
+        _ => run_all_with(&scenario, Keep::MetricsOnly, &progress).map_err(run_error),
     };
-    let results = run_all_with(&scenario, keep, &progress);
     bar.finish_and_clear();
-    let results = results.map_err(run_error)?;
+    let results = results?;
     let doc = metrics_document(&scenario, &results);
     let doc_json = serde_json::to_string_pretty(&doc).map_err(run_error)?;
-    if let Some(staged) = staged {
-        if keep == Keep::TimeSeries {
-            let f = std::fs::File::create(staged.path("timeseries.csv")).map_err(run_error)?;
-            write_timeseries(std::io::BufWriter::new(f), &scenario, &results).map_err(run_error)?;
-        }
-        staged
-            .write("metrics.json", format!("{doc_json}\n").as_bytes())
-            .map_err(run_error)?;
-        staged.commit().map_err(run_error)?;
-    }
+    commit_metrics(staged, &doc_json)?;
     if json {
         emit(&format!("{doc_json}\n"))?;
     } else {
@@ -231,11 +235,15 @@ fn cmd_run(
     Ok(())
 }
 
-/// `path` with `suffix` added to its file name (`a/b.csv` → `a/b.csv.partial`).
-fn beside(path: &std::path::Path, suffix: &str) -> PathBuf {
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(suffix);
-    path.with_file_name(name)
+/// Adds `metrics.json` to the staged folder, if any, and commits it.
+fn commit_metrics(staged: Option<StagedDir>, doc_json: &str) -> Result<(), Failure> {
+    let Some(staged) = staged else {
+        return Ok(());
+    };
+    staged
+        .write("metrics.json", format!("{doc_json}\n").as_bytes())
+        .map_err(output_error)?;
+    staged.commit().map_err(output_error)
 }
 
 fn cmd_sweep(
@@ -251,18 +259,35 @@ fn cmd_sweep(
         sweep::plot_axes(&grid).map_err(input_error)?;
         esosmc::plot::register_fonts().map_err(run_error)?;
     }
-    // The output file is written beside its target and renamed into place at
-    // the end: an unwritable path fails before work, a failed sweep leaves no
-    // partial file.
-    let staged = out
+    // The CSV (and the figure's files) are staged beside their targets and
+    // renamed into place at the end: every refusal comes before any work, a
+    // failed sweep leaves no partial file.
+    if let (Some(p), true) = (&out, plot) {
+        let ext = p.extension().map(|e| e.to_ascii_lowercase());
+        if ext.as_deref().is_some_and(|e| e == "png" || e == "svg") {
+            return Err(input_error(format!(
+                "{}: refused: --plot writes the figure beside the CSV as {} and {}, \
+                 so the CSV cannot be named .{}: give --out a .csv name",
+                p.display(),
+                p.with_extension("png").display(),
+                p.with_extension("svg").display(),
+                ext.unwrap_or_default().to_string_lossy()
+            )));
+        }
+    }
+    let targets: Option<Vec<PathBuf>> = out.as_deref().map(|p| {
+        let mut t = vec![p.to_path_buf()];
+        if plot {
+            let stem = p.with_extension("");
+            t.extend(["png", "svg"].map(|ext| stem.with_extension(ext)));
+        }
+        t
+    });
+    let staged = targets
         .as_deref()
-        .map(|p| {
-            let tmp = beside(p, ".partial");
-            std::fs::File::create(&tmp)
-                .map(|f| (f, tmp.clone(), p.to_path_buf()))
-                .map_err(|e| input_error(format!("{}: {e}", p.display())))
-        })
-        .transpose()?;
+        .map(StagedFiles::new)
+        .transpose()
+        .map_err(output_error)?;
     let runs: u64 = grid
         .scenarios
         .iter()
@@ -271,74 +296,54 @@ fn cmd_sweep(
     let bar = progress_bar(runs, "sweep {bar:30} {pos}/{len} runs, {eta} left");
     let outcomes = sweep::run(&grid, full, || bar.inc(1));
     bar.finish_and_clear();
-    match staged {
-        Some((f, tmp, target)) => {
-            // The figure's files as `<stem>.partial.png|svg` first, then every
-            // file renamed into place.
-            let stem = target.with_extension("");
-            let figures: Vec<(PathBuf, PathBuf)> = if plot {
-                ["png", "svg"]
-                    .iter()
-                    .map(|ext| {
-                        (
-                            beside(&stem, &format!(".partial.{ext}")),
-                            stem.with_extension(ext),
-                        )
-                    })
-                    .collect()
-            } else {
-                Vec::new()
-            };
-            let written = sweep::write_csv(std::io::BufWriter::new(f), &grid, &outcomes, full)
-                .and_then(|()| {
-                    if !plot {
-                        return Ok(());
-                    }
-                    let name = stem.file_name().unwrap_or_default().to_string_lossy();
-                    let title = format!(
-                        "Sweep of {}: mean |e| by {}",
-                        file.display(),
-                        grid.axes[sweep::plot_axes(&grid)?.0].key
-                    );
-                    let fig = sweep::figure(&grid, &outcomes, &name, &title)?;
-                    fig.write_png(&figures[0].0)?;
-                    std::fs::write(&figures[1].0, fig.to_svg()?).map_err(|e| e.to_string())
-                })
-                .and_then(|()| {
-                    std::iter::once((tmp.clone(), target.clone()))
-                        .chain(figures.iter().cloned())
-                        .try_for_each(|(from, to)| std::fs::rename(from, to))
-                        .map_err(|e| e.to_string())
-                });
-            if let Err(e) = written {
-                let _ = std::fs::remove_file(&tmp);
-                for (t, _) in &figures {
-                    let _ = std::fs::remove_file(t);
-                }
-                return Err(run_error(format!("{}: {e}", target.display())));
-            }
-            let also: String = figures
-                .iter()
-                .map(|(_, f)| format!(" and {}", f.display()))
-                .collect();
-            emit(&format!(
-                "{}wrote {} points, {runs} runs ({}) to {}{also}\n",
-                sweep::summary(&grid, &outcomes),
-                grid.len(),
-                if full {
-                    "every metric"
-                } else {
-                    "tracking metrics"
-                },
-                target.display()
-            ))
-        }
-        None => {
-            let mut buf = Vec::new();
-            sweep::write_csv(&mut buf, &grid, &outcomes, full).map_err(run_error)?;
-            emit(&String::from_utf8_lossy(&buf))
-        }
+    let (Some(staged), Some(targets)) = (staged, targets) else {
+        let mut buf = Vec::new();
+        sweep::write_csv(&mut buf, &grid, &outcomes, full).map_err(run_error)?;
+        return emit(&String::from_utf8_lossy(&buf));
+    };
+    let target = &targets[0];
+    let csv = staged.file(0).map_err(output_error)?;
+    sweep::write_csv(std::io::BufWriter::new(csv), &grid, &outcomes, full)
+        .map_err(|e| run_error(format!("{}: {e}", target.display())))?;
+    if plot {
+        let name = target
+            .with_extension("")
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        let axis = sweep::plot_axes(&grid).map_err(run_error)?.0;
+        let title = format!(
+            "Sweep of {}: mean |e| by {}",
+            file.display(),
+            grid.axes[axis].key
+        );
+        let fig = sweep::figure(&grid, &outcomes, &name, &title).map_err(run_error)?;
+        let (png, svg) = (staged.path(1), staged.path(2));
+        let (Some(png), Some(svg)) = (png, svg) else {
+            return Err(run_error("the staged figures are missing"));
+        };
+        fig.write_png(png).map_err(run_error)?;
+        let text = fig.to_svg().map_err(run_error)?;
+        std::fs::write(svg, text)
+            .map_err(|e| run_error(format!("{}: {e}", targets[2].display())))?;
     }
+    staged.commit().map_err(output_error)?;
+    let also: String = targets[1..]
+        .iter()
+        .map(|f| format!(" and {}", f.display()))
+        .collect();
+    emit(&format!(
+        "{}wrote {} points, {runs} runs ({}) to {}{also}\n",
+        sweep::summary(&grid, &outcomes),
+        grid.len(),
+        if full {
+            "every metric"
+        } else {
+            "tracking metrics"
+        },
+        target.display()
+    ))
 }
 
 fn cmd_bode(
@@ -359,21 +364,17 @@ fn cmd_bode(
         }
         None => esosmc::bode::default_omega(),
     };
-    let staged = out
-        .as_deref()
-        .map(StagedDir::new)
-        .transpose()
-        .map_err(input_error)?;
+    let staged = stage(out.as_deref())?;
     let doc = esosmc::bode::analyse(&scenario, &omega);
     let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
     if let Some(staged) = staged {
         staged
             .write("bode.json", format!("{text}\n").as_bytes())
-            .map_err(run_error)?;
+            .map_err(output_error)?;
         staged
             .write("bode.csv", esosmc::bode::to_csv(&doc).as_bytes())
-            .map_err(run_error)?;
-        staged.commit().map_err(run_error)?;
+            .map_err(output_error)?;
+        staged.commit().map_err(output_error)?;
     }
     if json {
         emit(&format!("{text}\n"))?;
@@ -417,11 +418,7 @@ fn cmd_bode(
 
 fn cmd_study(file: PathBuf, json: bool, out: Option<PathBuf>) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&file).map_err(input_error)?;
-    let staged = out
-        .as_deref()
-        .map(StagedDir::new)
-        .transpose()
-        .map_err(input_error)?;
+    let staged = stage(out.as_deref())?;
     // The study's runs are many and short: a spinner with the time elapsed.
     let spinner = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
     if let Ok(style) = ProgressStyle::with_template("{spinner} studying {elapsed}") {
@@ -435,8 +432,8 @@ fn cmd_study(file: PathBuf, json: bool, out: Option<PathBuf>) -> Result<(), Fail
     if let Some(staged) = staged {
         staged
             .write("study.json", format!("{text}\n").as_bytes())
-            .map_err(run_error)?;
-        staged.commit().map_err(run_error)?;
+            .map_err(output_error)?;
+        staged.commit().map_err(output_error)?;
     }
     if json {
         return emit(&format!("{text}\n"));

@@ -1,14 +1,13 @@
 //! What a run writes: the metrics document (JSON), the time series (CSV) and the
-//! text table, and the all-or-nothing output folder.
+//! text table. Where they are written: [`crate::destination`].
 
+pub use crate::destination::{OutputError, StagedDir, StagedFiles};
 use crate::metrics::{ChannelMetrics, TrackingMetrics};
-use crate::runner::RunStats;
+use crate::runner::{ChannelSample, RunStats};
 use crate::scenario::{ChannelParams, Integrator, Scenario};
 use crate::simulate::ControllerResult;
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
 
 /// The metrics document of one scenario (`esosmc run --json`; with
 /// `--tracking-only`, `M` is [`TrackingMetrics`]).
@@ -105,25 +104,73 @@ pub fn slug(name: &str) -> String {
     out.trim_matches('-').to_string()
 }
 
-/// Writes the time series as CSV: `t`, `r.<ch>` per channel, then per controller
-/// and channel `<controller>.<ch>.{y,e,u,xhat1,xhat2,xhat3,x3,s_hat}`.
+/// The quantities of a channel sample the time series holds, in column
+/// order: `y, e, u, xhat1, xhat2, xhat3, x3, s_hat`.
+pub const TIMESERIES_FIELDS: [&str; 8] = ["y", "e", "u", "xhat1", "xhat2", "xhat3", "x3", "s_hat"];
+
+/// The values of [`TIMESERIES_FIELDS`] of one channel sample.
+pub fn timeseries_values(s: &ChannelSample) -> [f64; 8] {
+    let x = &s.terms.xhat;
+    [s.y, s.e, s.u, x.x1, x.x2, x.x3, s.x3, s.terms.s_hat]
+}
+
+/// The time-series CSV, written row by row: `t`, `r.<ch>` per channel, then
+/// per controller and channel `<controller>.<ch>.<field>` for each of
+/// [`TIMESERIES_FIELDS`].
+pub struct TimeseriesCsv<W: std::io::Write> {
+    w: csv::Writer<W>,
+    row: Vec<String>,
+}
+
+impl<W: std::io::Write> TimeseriesCsv<W> {
+    /// Writes the header for `scenario`'s channels and the controllers
+    /// `controllers` (display names), in that order.
+    pub fn new(out: W, scenario: &Scenario, controllers: &[&str]) -> std::io::Result<Self> {
+        let names = crate::simulate::channel_names(scenario);
+        let mut w = csv::Writer::from_writer(out);
+        let mut header = vec!["t".to_string()];
+        header.extend(names.iter().map(|n| format!("r.{n}")));
+        for c in controllers {
+            for n in &names {
+                header.extend(
+                    TIMESERIES_FIELDS
+                        .iter()
+                        .map(|f| format!("{}.{n}.{f}", slug(c))),
+                );
+            }
+        }
+        w.write_record(&header).map_err(std::io::Error::from)?;
+        let row = Vec::with_capacity(header.len());
+        Ok(TimeseriesCsv { w, row })
+    }
+
+    /// One row: the time, the reference of each channel, and the
+    /// [`timeseries_values`] of each controller's channels in header order.
+    pub fn row(&mut self, t: f64, references: &[f64], values: &[[f64; 8]]) -> std::io::Result<()> {
+        self.row.clear();
+        self.row.push(t.to_string());
+        self.row.extend(references.iter().map(f64::to_string));
+        for v in values {
+            self.row.extend(v.iter().map(f64::to_string));
+        }
+        self.w.write_record(&self.row).map_err(std::io::Error::from)
+    }
+
+    /// Flushes and returns the writer.
+    pub fn finish(self) -> std::io::Result<W> {
+        self.w.into_inner().map_err(|e| e.into_error())
+    }
+}
+
+/// Writes the time series as CSV ([`TimeseriesCsv`]) from recorded runs.
 /// Every controller must have been run with its time series kept.
 pub fn write_timeseries<W: std::io::Write>(
     out: W,
     scenario: &Scenario,
     results: &[ControllerResult],
 ) -> std::io::Result<()> {
-    let names = crate::simulate::channel_names(scenario);
-    let mut w = csv::Writer::from_writer(out);
-    let mut header = vec!["t".to_string()];
-    header.extend(names.iter().map(|n| format!("r.{n}")));
-    const FIELDS: [&str; 8] = ["y", "e", "u", "xhat1", "xhat2", "xhat3", "x3", "s_hat"];
-    for r in results {
-        for n in &names {
-            header.extend(FIELDS.iter().map(|f| format!("{}.{n}.{f}", slug(&r.name))));
-        }
-    }
-    w.write_record(&header)?;
+    let controllers: Vec<&str> = results.iter().map(|r| r.name.as_str()).collect();
+    let mut csv = TimeseriesCsv::new(out, scenario, &controllers)?;
     let recs: Vec<_> = results
         .iter()
         .map(|r| {
@@ -133,27 +180,20 @@ pub fn write_timeseries<W: std::io::Write>(
         })
         .collect::<Result<_, _>>()?;
     let Some(first) = recs.first() else {
-        return w.flush();
+        return csv.finish().map(drop);
     };
-    let mut row: Vec<String> = Vec::with_capacity(header.len());
+    let mut refs = Vec::new();
+    let mut values = Vec::new();
     for (k, t) in first.times.iter().enumerate() {
-        row.clear();
-        row.push(t.to_string());
-        for ch in &first.channels {
-            row.push(ch[k].r.to_string());
-        }
+        refs.clear();
+        refs.extend(first.channels.iter().map(|ch| ch[k].r));
+        values.clear();
         for rec in &recs {
-            for ch in &rec.channels {
-                let s = &ch[k];
-                let x = &s.terms.xhat;
-                for v in [s.y, s.e, s.u, x.x1, x.x2, x.x3, s.x3, s.terms.s_hat] {
-                    row.push(v.to_string());
-                }
-            }
+            values.extend(rec.channels.iter().map(|ch| timeseries_values(&ch[k])));
         }
-        w.write_record(&row)?;
+        csv.row(*t, &refs, &values)?;
     }
-    w.flush()
+    csv.finish().map(drop)
 }
 
 /// A plain-text table of the main metrics.
@@ -223,91 +263,4 @@ pub fn tracking_table(
         }
     }
     s
-}
-
-/// An output folder written all or nothing: files go to a hidden sibling
-/// folder, which replaces the target as a whole on [`StagedDir::commit`]. If
-/// the staging is dropped without a commit, it is removed and the target is
-/// untouched.
-pub struct StagedDir {
-    target: PathBuf,
-    staging: PathBuf,
-    committed: bool,
-}
-
-impl StagedDir {
-    /// Prepares to write `target`. Fails with a message naming the folder when
-    /// its parent cannot be created or written.
-    pub fn new(target: &Path) -> Result<Self, String> {
-        let parent = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        if target.exists() && !target.is_dir() {
-            return Err(format!("{}: exists and is not a folder", target.display()));
-        }
-        // The nearest existing ancestor must be a folder we can write into.
-        if let Some(file) = parent.ancestors().find(|a| a.exists() && !a.is_dir()) {
-            return Err(format!(
-                "{}: cannot write the output folder: {} is a file, not a folder",
-                target.display(),
-                file.display()
-            ));
-        }
-        std::fs::create_dir_all(&parent)
-            .map_err(|e| format!("{}: cannot create the output folder: {e}", target.display()))?;
-        let base = target
-            .file_name()
-            .map_or("out".into(), |n| n.to_string_lossy().into_owned());
-        let staging = parent.join(format!(".{base}.partial-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&staging);
-        std::fs::create_dir(&staging).map_err(|e| {
-            format!(
-                "{}: cannot write the output folder in {}: {e}",
-                target.display(),
-                parent.display()
-            )
-        })?;
-        Ok(StagedDir {
-            target: target.to_path_buf(),
-            staging,
-            committed: false,
-        })
-    }
-
-    /// Path of a file inside the staging folder.
-    pub fn path(&self, name: &str) -> PathBuf {
-        self.staging.join(name)
-    }
-
-    /// Writes `bytes` to `name` inside the staging folder.
-    pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), String> {
-        let p = self.path(name);
-        if let Some(dir) = p.parent() {
-            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        }
-        let mut f = std::fs::File::create(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-        f.write_all(bytes)
-            .map_err(|e| format!("{}: {e}", p.display()))
-    }
-
-    /// Replaces the target folder by the staged one.
-    pub fn commit(mut self) -> Result<(), String> {
-        if self.target.exists() {
-            std::fs::remove_dir_all(&self.target)
-                .map_err(|e| format!("{}: cannot replace: {e}", self.target.display()))?;
-        }
-        std::fs::rename(&self.staging, &self.target)
-            .map_err(|e| format!("{}: cannot write: {e}", self.target.display()))?;
-        self.committed = true;
-        Ok(())
-    }
-}
-
-impl Drop for StagedDir {
-    fn drop(&mut self) {
-        if !self.committed {
-            let _ = std::fs::remove_dir_all(&self.staging);
-        }
-    }
 }

@@ -17,8 +17,14 @@ pub struct Recording {
 }
 
 impl Recording {
-    /// An empty recording for `channels` channels, with room for `samples`.
+    /// The most samples [`Self::with_capacity`] reserves.
+    pub const MAX_RESERVED: usize = 1 << 17;
+
+    /// An empty recording for `channels` channels, with room for `samples`
+    /// (at most [`Self::MAX_RESERVED`] reserved up front; more grow as they
+    /// come).
     pub fn with_capacity(channels: usize, samples: usize) -> Self {
+        let samples = samples.min(Self::MAX_RESERVED);
         Recording {
             times: Vec::with_capacity(samples),
             channels: (0..channels).map(|_| Vec::with_capacity(samples)).collect(),

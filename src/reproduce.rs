@@ -170,6 +170,16 @@ impl std::fmt::Display for ReproduceError {
 
 impl std::error::Error for ReproduceError {}
 
+impl From<crate::destination::OutputError> for ReproduceError {
+    fn from(e: crate::destination::OutputError) -> Self {
+        if e.exit_code() == 2 {
+            ReproduceError::Output(e.to_string())
+        } else {
+            ReproduceError::Failed(e.to_string())
+        }
+    }
+}
+
 impl From<String> for ReproduceError {
     fn from(m: String) -> Self {
         ReproduceError::Failed(m)
@@ -224,7 +234,7 @@ pub fn reproduce(scenarios: Vec<Scenario>, opts: &Options) -> Result<Reproductio
     }
     crate::plot::register_fonts()?;
     // Prepare the output folder first, so an unwritable path fails before work.
-    let staged = StagedDir::new(&opts.out).map_err(ReproduceError::Output)?;
+    let staged = StagedDir::new(&opts.out)?;
 
     let multi = MultiProgress::with_draw_target(if opts.progress {
         ProgressDrawTarget::stderr()
@@ -357,7 +367,9 @@ fn run_probes(
 
 fn write_figure(staged: &StagedDir, f: &Figure) -> Result<(), String> {
     f.write_png(&staged.path(&format!("{}.png", f.name)))?;
-    staged.write(&format!("{}.svg", f.name), f.to_svg()?.as_bytes())
+    staged
+        .write(&format!("{}.svg", f.name), f.to_svg()?.as_bytes())
+        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -16,14 +16,14 @@ pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
 const PROGRESS_EVERY: u64 = 4096;
 
 /// `inner`, counting the samples it is given for a [`Progress`].
-struct Counted<'s, 'p, S> {
+pub(crate) struct Counted<'s, 'p, S> {
     inner: &'s mut S,
     pending: u64,
     progress: Progress<'p>,
 }
 
 impl<'s, 'p, S: Sink> Counted<'s, 'p, S> {
-    fn new(inner: &'s mut S, progress: Progress<'p>) -> Self {
+    pub(crate) fn new(inner: &'s mut S, progress: Progress<'p>) -> Self {
         Counted {
             inner,
             pending: 0,
@@ -67,7 +67,7 @@ impl<S: Sink> Sink for Counted<'_, '_, S> {
 }
 
 /// A [`Progress`] that ignores what it is told.
-fn silent(_: u64) {}
+pub(crate) fn silent(_: u64) {}
 
 /// The output samples all the controllers of `scenario` produce: the total of
 /// what a [`Progress`] is told over a run that does not diverge.

@@ -227,7 +227,7 @@ fn build<T: Gen>(g: &RawGains<T>) -> Result<SlidingModeConfig<T>, TestCaseError>
             s
         }
         Err(_) => {
-            let c2_ok = g.c2.map_or(true, |c2| c2.is_finite() && c2 >= T::zero());
+            let c2_ok = g.c2.is_none_or(|c2| c2.is_finite() && c2 >= T::zero());
             prop_assert!(!finite_positive(g.c1) || !c2_ok);
             return Err(TestCaseError::reject("refused surface"));
         }
