@@ -225,36 +225,36 @@ fn existing_output_folder_is_replaced_as_a_whole() {
     let dir = scratch("replace");
     let scenario = short_scenario(&dir, 1e6);
     let target = dir.join("out");
-    std::fs::create_dir_all(target.join("sub")).expect("mkdir");
-    std::fs::write(target.join("stale.txt"), "old").expect("write");
-    std::fs::write(target.join("sub").join("stale.csv"), "old").expect("write");
-    let out = esosmc(&[
-        "run".as_ref(),
-        scenario.as_os_str(),
-        "--out".as_ref(),
-        target.as_os_str(),
-    ]);
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run".as_ref(),
+            scenario.as_os_str(),
+            "--out".as_ref(),
+            target.as_os_str(),
+        ];
+        args.extend(extra.iter().map(std::ffi::OsStr::new));
+        esosmc(&args)
+    };
+    let out = run(&[]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert_eq!(names_in(&target), ["metrics.json", "timeseries.csv"]);
+    assert_eq!(
+        names_in(&target),
+        [".esosmc-manifest", "metrics.json", "timeseries.csv"]
+    );
     let csv = std::fs::read_to_string(target.join("timeseries.csv")).expect("csv");
     assert_eq!(csv.lines().count(), 1 + 11, "header and t = 0 … 10 ms");
     // No staging folder is left next to the output.
     assert_eq!(names_in(&dir), ["out", "short-1e6.toml"]);
 
     // --metrics-only replaces it too: the time series is gone.
-    let out = esosmc(&[
-        "run".as_ref(),
-        scenario.as_os_str(),
-        "--out".as_ref(),
-        target.as_os_str(),
-        "--metrics-only".as_ref(),
-    ]);
+    let out = run(&["--metrics-only"]);
     assert!(out.status.success());
-    assert_eq!(names_in(&target), ["metrics.json"]);
+    assert_eq!(names_in(&target), [".esosmc-manifest", "metrics.json"]);
+    assert_eq!(names_in(&dir), ["out", "short-1e6.toml"]);
 }
 
 #[test]
@@ -263,7 +263,6 @@ fn failed_run_leaves_the_output_folder_untouched() {
     let diverging = short_scenario(&dir, 1e-3);
     let target = dir.join("out");
     std::fs::create_dir_all(&target).expect("mkdir");
-    std::fs::write(target.join("previous.txt"), "keep me").expect("write");
     let out = esosmc(&[
         "run".as_ref(),
         diverging.as_os_str(),
@@ -274,11 +273,7 @@ fn failed_run_leaves_the_output_folder_untouched() {
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("diverged"), "{stderr}");
     assert_eq!(stderr.matches('\n').count(), 1, "{stderr}");
-    assert_eq!(names_in(&target), ["previous.txt"]);
-    assert_eq!(
-        std::fs::read_to_string(target.join("previous.txt")).expect("read"),
-        "keep me"
-    );
+    assert!(names_in(&target).is_empty());
     assert_eq!(names_in(&dir), ["out", "short-1e-3.toml"]);
 
     // A refused scenario does not touch it either.
@@ -290,5 +285,5 @@ fn failed_run_leaves_the_output_folder_untouched() {
         target.as_os_str(),
     ]);
     refused(&out, "k-zero with --out");
-    assert_eq!(names_in(&target), ["previous.txt"]);
+    assert!(names_in(&target).is_empty());
 }

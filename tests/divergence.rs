@@ -38,8 +38,19 @@ fn reversed_actuator_is_unstable_by_analysis() {
 fn divergence_names_time_controller_channel_and_state_and_keeps_old_output() {
     let dir = std::env::temp_dir().join(format!("esosmc-divergence-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("metrics.json"), "previous run\n").unwrap();
+    // A previous esosmc output in the folder.
+    let previous = Command::new(env!("CARGO_BIN_EXE_esosmc"))
+        .args([
+            "run",
+            "scenarios/paper/case1.toml",
+            "--tracking-only",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(previous.status.success());
+    let previous = std::fs::read_to_string(dir.join("metrics.json")).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_esosmc"))
         .args(["run", UNSTABLE, "--out"])
         .arg(&dir)
@@ -72,7 +83,7 @@ fn divergence_names_time_controller_channel_and_state_and_keeps_old_output() {
     // The previous output is untouched, and nothing partial is left beside it.
     assert_eq!(
         std::fs::read_to_string(dir.join("metrics.json")).unwrap(),
-        "previous run\n"
+        previous
     );
     assert!(!dir.join("timeseries.csv").exists());
     let parent = dir.parent().unwrap();

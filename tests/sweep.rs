@@ -374,7 +374,9 @@ fn plot_draws_the_figure_beside_the_csv_or_refuses_up_front() {
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
-        assert_eq!(names.len(), 3, "{names:?}"); // no partial file left
+        // The CSV, the figures and esosmc's manifest: no partial file left.
+        assert_eq!(names.len(), 4, "{names:?}");
+        assert!(names.iter().any(|n| n == ".esosmc-manifest"), "{names:?}");
         bytes.push((png, svg));
     }
     assert!(
