@@ -337,8 +337,12 @@ struct FolderLock {
 impl FolderLock {
     fn take(folder: &Path) -> Result<Self, OutputError> {
         let f = File::open(folder).map_err(OutputError::io(folder, "open the folder"))?;
-        f.lock()
-            .map_err(OutputError::io(folder, "lock the folder"))?;
+        match f.lock() {
+            // A file system without locks: the checks at commit still hold,
+            // only check-then-swap is no longer one step.
+            Err(e) if e.kind() == std::io::ErrorKind::Unsupported => {}
+            r => r.map_err(OutputError::io(folder, "lock the folder"))?,
+        }
         Ok(FolderLock { _held: f })
     }
 }
