@@ -17,6 +17,9 @@
 //! * [`runner`]: the closed loop, continuous-time or sampled-data.
 //! * [`record`], [`metrics`]: what a run produces.
 //! * [`analysis`]: the paper's transfer functions and the exact linearisation.
+//! * [`loops`]: the scenario's plant and controllers linearised at an operating
+//!   point; [`margins`]: gain and phase margins of a loop; [`bode`]: both, per
+//!   controller and channel.
 //! * [`output`]: CSV, JSON and text tables.
 //! * [`simulate`]: runs every controller of a scenario.
 //! * [`sweep`]: one scenario over a grid of values of its keys.
@@ -30,6 +33,8 @@ pub mod dop853;
 pub mod effects;
 pub mod hardware;
 pub mod integrate;
+pub mod loops;
+pub mod margins;
 pub mod metrics;
 pub mod output;
 pub mod plant;

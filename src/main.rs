@@ -66,8 +66,10 @@ enum Command {
         #[arg(long, requires = "out")]
         plot: bool,
     },
-    /// Frequency analysis of a scenario's controllers: the paper's transfer
-    /// functions (eqs 53, 60, 61, A31) beside the exact linearisation.
+    /// Frequency analysis of every controller of a scenario on its own plant,
+    /// linearised at an equilibrium, beside the nominal model (the paper's
+    /// transfer functions, eqs 53, 60, 61, A31): closed-loop poles, stability,
+    /// gain and phase margins of the loop broken at the plant input.
     Bode {
         /// The scenario file (TOML).
         file: PathBuf,
@@ -75,11 +77,21 @@ enum Command {
         /// 0.01 to 1000, logarithmic).
         #[arg(long, value_name = "LIST", value_delimiter = ',')]
         omega: Option<Vec<f64>>,
+        /// Linearise at these positions, one per channel, velocity zero
+        /// (default: the scenario's initial positions).
+        #[arg(
+            long,
+            value_name = "LIST",
+            value_delimiter = ',',
+            allow_hyphen_values = true
+        )]
+        at: Option<Vec<f64>>,
         /// Print the analysis document (JSON).
         #[arg(long)]
         json: bool,
-        /// Write DIR/bode.json and DIR/bode.csv (the folder is replaced as a
-        /// whole).
+        /// Write DIR/bode.json, DIR/bode.csv, DIR/margins.csv and one Bode
+        /// figure per controller and channel, DIR/bode_<controller>_<channel>
+        /// .png and .svg (the folder is replaced as a whole).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
@@ -344,6 +356,7 @@ fn cmd_sweep(
 fn cmd_bode(
     file: PathBuf,
     omega: Option<Vec<f64>>,
+    at: Option<Vec<f64>>,
     json: bool,
     out: Option<PathBuf>,
 ) -> Result<(), Failure> {
@@ -359,12 +372,13 @@ fn cmd_bode(
         }
         None => esosmc::bode::default_omega(),
     };
+    let doc = esosmc::bode::analyse(&scenario, &omega, at.as_deref())
+        .map_err(|e| input_error(format!("--at: {e}")))?;
     let staged = out
         .as_deref()
         .map(StagedDir::new)
         .transpose()
         .map_err(input_error)?;
-    let doc = esosmc::bode::analyse(&scenario, &omega);
     let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
     if let Some(staged) = staged {
         staged
@@ -373,44 +387,25 @@ fn cmd_bode(
         staged
             .write("bode.csv", esosmc::bode::to_csv(&doc).as_bytes())
             .map_err(run_error)?;
+        staged
+            .write("margins.csv", esosmc::bode::margins_csv(&doc).as_bytes())
+            .map_err(run_error)?;
+        for f in esosmc::bode::figures(&doc) {
+            f.write_png(&staged.path(&format!("{}.png", f.name)))
+                .map_err(run_error)?;
+            staged
+                .write(
+                    &format!("{}.svg", f.name),
+                    f.to_svg().map_err(run_error)?.as_bytes(),
+                )
+                .map_err(run_error)?;
+        }
         staged.commit().map_err(run_error)?;
     }
     if json {
         emit(&format!("{text}\n"))?;
     } else {
-        let mut lines = String::new();
-        for c in &doc.controllers {
-            let poles: Vec<String> = c
-                .poles
-                .iter()
-                .map(|[re, im]| {
-                    if im.abs() < 1e-6 {
-                        format!("{re:.4}")
-                    } else {
-                        format!("{re:.4}{im:+.4}j")
-                    }
-                })
-                .collect();
-            lines += &format!(
-                "{} ({}), channel {}: poles {}\n",
-                c.name,
-                c.kind,
-                c.channel,
-                poles.join(", ")
-            );
-        }
-        for (ch, m) in doc.crossover.iter().enumerate() {
-            for (k, v) in m {
-                let v = v.map_or("none in 1e-3..1e3 rad/s".to_string(), |w| {
-                    format!("{w:.4} rad/s")
-                });
-                lines += &format!(
-                    "channel {}: {k} curves meet at {v}\n",
-                    scenario.plant.channel_name(ch)
-                );
-            }
-        }
-        emit(&lines)?;
+        emit(&esosmc::bode::to_text(&doc))?;
     }
     Ok(())
 }
@@ -544,9 +539,10 @@ fn main() -> ExitCode {
         Command::Bode {
             file,
             omega,
+            at,
             json,
             out,
-        } => cmd_bode(file, omega, json, out),
+        } => cmd_bode(file, omega, at, json, out),
         Command::Study { file, json, out } => cmd_study(file, json, out),
         Command::Reproduce { suite, out, json } => cmd_reproduce(suite, out, json),
     };
