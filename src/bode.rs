@@ -330,10 +330,10 @@ fn matrix2(m: &[[f64; 2]; 2]) -> String {
 fn linear_region(kind: ControllerKind) -> &'static str {
     match kind {
         ControllerKind::EsoSmc | ControllerKind::EsoPidSmc => {
-            "inside both boundary layers: sat(y - x̂1, εo) = (y - x̂1)/εo, sat(ŝ, εc) = ŝ/εc"
+            "inside both boundary layers, sat(y - x̂1, εo) = (y - x̂1)/εo and sat(ŝ, εc) = ŝ/εc"
         }
-        ControllerKind::Pid => "inside the output limit (the anti-windup term is zero there)",
-        ControllerKind::Adrc => "the law is linear (no saturation)",
+        ControllerKind::Pid => "inside the output limit, where the anti-windup term is zero",
+        ControllerKind::Adrc => "the whole law (it has no saturation)",
     }
 }
 
@@ -350,7 +350,7 @@ fn plant_doc(plant: &Plant, op: &OperatingPoint, model: &PlantModel) -> PlantDoc
             (
                 "second-order",
                 format!(
-                    "true plant at x1 = {at}, x2 = 0: b = {}, ∂f/∂x1 = {}, ∂f/∂x2 = {}",
+                    "true plant linearised at x1 = {at}, x2 = 0: b = {}, ∂f/∂x1 = {}, ∂f/∂x2 = {}",
                     num(p.input_gain),
                     num(f1),
                     num(f2)
@@ -367,7 +367,7 @@ fn plant_doc(plant: &Plant, op: &OperatingPoint, model: &PlantModel) -> PlantDoc
             (
                 "two-link-arm",
                 format!(
-                    "true arm at q = ({at}), q' = 0, τ = G(q): M⁻¹ = {}, ∂G/∂q = {}",
+                    "true arm linearised at q = ({at}), q' = 0, τ = G(q): M⁻¹ = {}, ∂G/∂q = {}",
                     matrix2(&j.m_inv),
                     matrix2(&j.gravity_stiffness)
                 ),
@@ -659,17 +659,12 @@ pub fn to_text(doc: &BodeDocument) -> String {
     for c in &doc.controllers {
         let _ = writeln!(
             s,
-            "\n{} ({}), channel {}: linearised {}",
+            "\n{} ({}), channel {} (linear region: {})",
             c.name, c.kind, c.channel, c.linear_region
         );
         for l in &c.loops {
             let m = &l.margins;
-            let title = if l.model == "plant" {
-                "true plant"
-            } else {
-                "nominal   "
-            };
-            let _ = writeln!(s, "  {title}  {}", l.label);
+            let _ = writeln!(s, "  [{}] {}", l.model, l.label);
             let _ = writeln!(
                 s,
                 "    stable: {} (max Re(pole) = {:.4}); poles of L: {} in the RHP, {} at 0",
@@ -697,7 +692,7 @@ pub fn to_text(doc: &BodeDocument) -> String {
                 .map_or("+inf".to_string(), |v| format!("{v:+.2}"));
             let _ = writeln!(
                 s,
-                "    loop gain may change within {lo} … {hi} dB before a pole crosses the imaginary axis"
+                "    no closed-loop pole crosses the imaginary axis while the loop gain changes within {lo} … {hi} dB"
             );
         }
     }
@@ -961,6 +956,12 @@ fn figure(c: &ControllerBode) -> Figure {
         );
     }
     let panel = |title: String, y: &str, series| Panel::lines(title, W_LABEL, y, series).log_x();
+    // An unstable loop has no steady-state response to a sinusoid.
+    let unstable = match c.loops.iter().find(|l| !l.stable) {
+        Some(l) if l.model == "plant" => " (true-plant loop UNSTABLE)",
+        Some(_) => " (nominal loop UNSTABLE)",
+        None => "",
+    };
     Figure::grid(
         figure_name(c),
         format!(
@@ -974,7 +975,7 @@ fn figure(c: &ControllerBode) -> Figure {
                 l_mag,
             ),
             panel(
-                "Disturbance to error e/d: magnitude".into(),
+                format!("Disturbance to error e/d: magnitude{unstable}"),
                 "magnitude (dB)",
                 e_mag,
             ),

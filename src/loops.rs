@@ -466,9 +466,9 @@ impl Loop {
             if open != Some(i) {
                 // u_i = Cc xc + Dc y_i enters the plant through Bu[:, i].
                 let mut top = a.view_mut((0, o), (np, nc));
-                top += &bu * k.c.transpose();
+                top += bu * k.c.transpose();
                 let mut plant = a.view_mut((0, 0), (np, np));
-                plant += &bu * c_row * k.d;
+                plant += bu * c_row * k.d;
             }
         }
         a
