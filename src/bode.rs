@@ -217,7 +217,7 @@ impl ControllerBode {
 /// The operating point of the linearisation.
 #[derive(Clone, Debug, Serialize)]
 pub struct OperatingPointDoc {
-    /// Where the positions come from: `initial state` or `--at`.
+    /// Where the positions come from: `the initial state` or `given by --at`.
     pub source: &'static str,
     /// Positions `q*`.
     pub position: Vec<f64>,
@@ -642,7 +642,7 @@ pub fn to_text(doc: &BodeDocument) -> String {
     let op = &doc.operating_point;
     let _ = writeln!(
         s,
-        "{}: {}; operating point from the {}, holding input u* = ({}).",
+        "{}: {}; operating point: {}, holding input u* = ({}).",
         doc.scenario,
         doc.plant.label,
         op.source,

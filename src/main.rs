@@ -372,8 +372,14 @@ fn cmd_bode(
         }
         None => esosmc::bode::default_omega(),
     };
-    let doc = esosmc::bode::analyse(&scenario, &omega, at.as_deref())
-        .map_err(|e| input_error(format!("--at: {e}")))?;
+    let doc = esosmc::bode::analyse(&scenario, &omega, at.as_deref()).map_err(|e| {
+        let source = if at.is_some() {
+            "--at".to_string()
+        } else {
+            file.display().to_string()
+        };
+        input_error(format!("{source}: {e}"))
+    })?;
     let staged = out
         .as_deref()
         .map(StagedDir::new)

@@ -176,7 +176,7 @@ fn a_stated_operating_point_changes_the_jacobian() {
     };
     assert_eq!(df(&at0), 5.0);
     assert!((df(&at1) - 5.0 * 1f64.cos()).abs() < 1e-15);
-    assert_eq!(at1.operating_point.source, "--at");
+    assert_eq!(at1.operating_point.source, "given by --at");
     assert!(analyse(&s, &[1.0], Some(&[1.0, 2.0])).is_err());
 }
 
