@@ -598,9 +598,9 @@ pub fn analyse(
         notes: notes(scenario, &op, from_initial),
         operating_point: OperatingPointDoc {
             source: if from_initial {
-                "initial state"
+                "the initial state"
             } else {
-                "--at"
+                "given by --at"
             },
             position: op.position.clone(),
             velocity: vec![0.0; channels],
