@@ -49,6 +49,8 @@ use toml::Spanned;
 pub const MAX_DURATION_S: f64 = 86_400.0;
 /// The most integration steps accepted in one run.
 pub const MAX_STEPS: u64 = 10_000_000_000;
+/// The largest input file accepted (bytes): 16 MiB.
+pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 
 /// How the controller runs against the plant.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,0 +1,272 @@
+//! What a run may cost, whatever its input: input files have a size limit
+//! (checked before they are read whole), a piecewise signal of a million
+//! pieces runs in seconds, and no value of the environment makes the binary
+//! panic.
+
+use esosmc::scenario::{Scenario, MAX_INPUT_BYTES};
+use esosmc::signal::Signal;
+use esosmc::simulate::{run_all, Keep};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+
+/// A fresh, empty folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("resources-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+/// Runs the binary with `env`; a run still going after `limit` is killed and
+/// fails the test.
+fn esosmc_within(args: &[&str], env: &[(&str, &str)], limit: Duration) -> Output {
+    let mut cmd = Command::new(BIN);
+    cmd.args(args)
+        .env("RUST_BACKTRACE", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let mut child = cmd.spawn().expect("the binary runs");
+    let start = Instant::now();
+    loop {
+        if child.try_wait().expect("wait").is_some() {
+            return child.wait_with_output().expect("output");
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("esosmc {args:?} still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// A one-controller scenario on the second-order plant with `disturbance`
+/// (TOML lines of a `[[disturbance]]` table) over `duration` s.
+fn scenario_text(duration: f64, disturbance: &str) -> String {
+    format!(
+        r#"name = "resources"
+[simulation]
+duration_s = {duration:?}
+step_s = 1e-5
+output_step_s = 1e-3
+[plant]
+kind = "second-order"
+input_gain = 1.0
+[[reference]]
+kind = "constant"
+value = 1.0
+[[disturbance]]
+{disturbance}
+[[controller]]
+name = "SMC"
+kind = "eso-smc"
+[[controller.channel]]
+b0 = 1.0
+observer_bandwidth = 15.0
+eps_o = 1.0
+k = 50.0
+eps_c = 1.0
+c1 = 5.0
+"#
+    )
+}
+
+/// Checks a refusal of input: exit 2, nothing on stdout, one line on stderr,
+/// no panic. Returns the line.
+fn refused(out: &Output, what: &str) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{what}: exit code; stderr: {err}"
+    );
+    assert!(out.stdout.is_empty(), "{what}: stdout not empty");
+    assert_eq!(err.lines().count(), 1, "{what}: one line: {err}");
+    assert!(!err.contains("panicked"), "{what}: {err}");
+    err
+}
+
+#[test]
+fn a_file_beyond_the_size_limit_is_refused_before_it_is_read() {
+    assert_eq!(MAX_INPUT_BYTES, 16 << 20);
+    let dir = scratch("big");
+    // 200 MB, sparse: a valid first line and then zeros.
+    let file = dir.join("big.toml");
+    let mut f = std::fs::File::create(&file).unwrap();
+    f.write_all(b"name = \"big\"\n").unwrap();
+    f.set_len(200 << 20).unwrap();
+    drop(f);
+    let name = file.to_str().unwrap();
+    for args in [
+        vec!["run", name],
+        vec!["bode", name],
+        vec!["study", name],
+        vec!["sweep", name, "--set", "name=x"],
+    ] {
+        let out = esosmc_within(&args, &[], Duration::from_secs(60));
+        let err = refused(&out, args[0]);
+        assert!(err.contains(name), "{err}");
+        assert!(err.contains("209715200 bytes"), "{err}");
+        assert!(err.contains("more than the 16 MiB"), "{err}");
+    }
+    // At the limit itself the file is read (and refused for what it says).
+    let at = dir.join("at.toml");
+    let mut f = std::fs::File::create(&at).unwrap();
+    f.write_all(b"name = \"at\"\n").unwrap();
+    f.set_len(MAX_INPUT_BYTES).unwrap();
+    drop(f);
+    let out = esosmc_within(&["run", at.to_str().unwrap()], &[], Duration::from_secs(60));
+    let err = refused(&out, "at the limit");
+    assert!(!err.contains("MiB"), "{err}");
+}
+
+/// A file whose size the file system does not tell (a device, a pipe) is read
+/// only up to the limit.
+#[cfg(target_os = "linux")]
+#[test]
+fn an_endless_input_is_read_only_up_to_the_limit() {
+    let out = esosmc_within(&["run", "/dev/zero"], &[], Duration::from_secs(60));
+    let err = refused(&out, "/dev/zero");
+    assert!(err.contains("more than the 16 MiB"), "{err}");
+}
+
+/// `n` pieces alternating 0 and 1 on `(0, duration)` as TOML lines.
+fn piecewise_toml(n: usize, duration: f64) -> String {
+    let breaks: Vec<String> = (1..n)
+        .map(|i| format!("{:?}", i as f64 * duration / n as f64))
+        .collect();
+    let pieces: Vec<String> = (0..n)
+        .map(|i| format!("{{kind=\"constant\",value={}}}", i % 2))
+        .collect();
+    format!(
+        "kind = \"piecewise\"\nbreaks_s = [{}]\npieces = [{}]",
+        breaks.join(","),
+        pieces.join(",")
+    )
+}
+
+/// 200 000 pieces through the binary: once a linear scan per evaluation (and
+/// per jump), minutes; now well under a second of simulation.
+#[test]
+fn a_piecewise_signal_of_many_pieces_runs_through_the_binary() {
+    let dir = scratch("pieces");
+    let file = dir.join("pieces.toml");
+    std::fs::write(&file, scenario_text(1.0, &piecewise_toml(200_000, 1.0))).unwrap();
+    assert!(std::fs::metadata(&file).unwrap().len() < MAX_INPUT_BYTES);
+    for extra in [&[][..], &["--tracking-only"]] {
+        let mut args = vec!["run", file.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let out = esosmc_within(&args, &[], Duration::from_secs(60));
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(String::from_utf8_lossy(&out.stdout).contains("SMC"));
+    }
+    let adaptive = dir.join("pieces-dopri5.toml");
+    let text = std::fs::read_to_string(&file).unwrap().replace(
+        "output_step_s = 1e-3",
+        "output_step_s = 1e-3\nintegrator = \"dopri5\"",
+    );
+    std::fs::write(&adaptive, text).unwrap();
+    let out = esosmc_within(
+        &["run", adaptive.to_str().unwrap(), "--tracking-only"],
+        &[],
+        Duration::from_secs(60),
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A million pieces (a file of 40 MB, beyond the input limit, so built in
+/// code): evaluation by binary search, every jump landed on in one pass.
+#[test]
+fn a_piecewise_signal_of_a_million_pieces_runs_in_seconds() {
+    let mut s = Scenario::from_toml(
+        &scenario_text(1.0, "kind = \"constant\"\nvalue = 0.0"),
+        "million.toml",
+    )
+    .unwrap();
+    let n = 1_000_000;
+    let breaks: Vec<f64> = (1..n).map(|i| i as f64 * 1.0 / n as f64).collect();
+    let pieces: Vec<Signal> = (0..n)
+        .map(|i| Signal::Constant {
+            value: (i % 2) as f64,
+        })
+        .collect();
+    let signal = Signal::Piecewise {
+        breaks: breaks.clone(),
+        pieces,
+    };
+    // The piece that holds each time, against a linear scan, at breaks and
+    // between them.
+    for &t in &[0.0, 0.5e-6, 1e-6, 0.25, 0.999_999, 1.0, 2.0] {
+        let i = breaks.iter().take_while(|&&b| t >= b).count();
+        assert_eq!(signal.value(t), (i % 2) as f64, "t = {t}");
+        assert_eq!(signal.eval(t), [(i % 2) as f64, 0.0, 0.0], "t = {t}");
+    }
+    s.disturbances[0] = signal;
+    // In a thread, so that a run that takes minutes fails the test instead
+    // of holding it.
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(run_all(&s, Keep::MetricsOnly).map(|r| r[0].metrics[0].samples));
+    });
+    let samples = rx
+        .recv_timeout(Duration::from_secs(120))
+        .expect("a million pieces still running after 120 s")
+        .expect("the run succeeds");
+    assert_eq!(samples, 1001);
+}
+
+#[test]
+fn no_thread_count_in_the_environment_panics() {
+    let dir = scratch("threads");
+    let file = dir.join("short.toml");
+    std::fs::write(
+        &file,
+        scenario_text(0.01, "kind = \"constant\"\nvalue = 0.0"),
+    )
+    .unwrap();
+    let file = file.to_str().unwrap();
+    // Accepted: a whole number (clamped to what the machine can run), or
+    // empty / 0 for the default.
+    for value in ["1", "2", "100000", "18446744073709551615", "0", ""] {
+        let out = esosmc_within(
+            &["run", file],
+            &[("RAYON_NUM_THREADS", value)],
+            Duration::from_secs(60),
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "RAYON_NUM_THREADS={value:?}: {err}"
+        );
+        assert!(String::from_utf8_lossy(&out.stdout).contains("SMC"));
+    }
+    // Refused with a message naming the variable.
+    for value in ["abc", "-1", "1.5", "18446744073709551616", " 2"] {
+        let out = esosmc_within(
+            &["run", file],
+            &[("RAYON_NUM_THREADS", value)],
+            Duration::from_secs(60),
+        );
+        let err = refused(&out, value);
+        assert!(err.contains("RAYON_NUM_THREADS"), "{value:?}: {err}");
+        assert!(err.contains("whole number"), "{value:?}: {err}");
+    }
+}

@@ -1,0 +1,345 @@
+//! A run ends `ok` only when it stayed bounded relative to the scenario's own
+//! scale and every result is finite; anything else is exit 1 with a message
+//! that says when, where and why (and a `sweep` row that says so).
+//!
+//! Each test is a failure once seen: a reversed actuator that ran to the end
+//! as `ok`, an overflowing disturbance printed as `inf`, a frequency that made
+//! the analysis NaN, and a switching gain that made the adaptive integrators
+//! take tiny steps forever.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A fresh, empty folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("verdicts-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+/// `scenarios/paper/NAME.toml` with each `(from, to)` replaced (each must occur).
+fn edited(name: &str, edits: &[(&str, &str)]) -> String {
+    let path = root().join("scenarios/paper").join(format!("{name}.toml"));
+    let mut text = std::fs::read_to_string(path).expect("shipped scenario");
+    for (from, to) in edits {
+        assert!(text.contains(from), "{name}.toml has no {from:?}");
+        text = text.replace(from, to);
+    }
+    text
+}
+
+/// Runs the binary; a run still going after `limit` is killed and fails the
+/// test (a hang is the failure some of these tests guard against).
+fn esosmc_within(args: &[&str], limit: Duration) -> Output {
+    let mut child = Command::new(BIN)
+        .args(args)
+        .env("RUST_BACKTRACE", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let start = Instant::now();
+    loop {
+        if child.try_wait().expect("wait").is_some() {
+            return child.wait_with_output().expect("output");
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("esosmc {args:?} still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn esosmc(args: &[&str]) -> Output {
+    esosmc_within(args, Duration::from_secs(120))
+}
+
+/// Checks a failed run: exit 1, nothing on stdout, one line on stderr, no
+/// panic. Returns that line.
+fn failed(out: &Output, what: &str) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{what}: exit code; stderr: {err}"
+    );
+    assert!(
+        out.stdout.is_empty(),
+        "{what}: stdout {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert_eq!(err.lines().count(), 1, "{what}: one line: {err}");
+    assert!(err.starts_with("esosmc: error: "), "{what}: {err}");
+    assert!(!err.contains("panicked"), "{what}: {err}");
+    err
+}
+
+/// The time `t = …` of a divergence message.
+fn time_of(msg: &str) -> f64 {
+    msg.split("t = ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no time in {msg}"))
+}
+
+/// Case 1 with the actuator reversed and doubled (b = -2) under laws that
+/// assume b0 = +2, with no `divergence_bound`: the plant runs away (|x| ≈ 1e4
+/// rad at 3 s, 6e5 at 10 s) and the run must stop early, naming it.
+fn reversed(dir: &Path) -> PathBuf {
+    let text = edited(
+        "case1",
+        &[
+            ("input_gain = 1.0", "input_gain = -2.0"),
+            ("b0 = 1.0", "b0 = 2.0"),
+        ],
+    );
+    let path = dir.join("reversed.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_reversed_actuator_is_caught_early_by_the_scale_of_the_scenario() {
+    let dir = scratch("reversed");
+    let file = reversed(&dir);
+    let file = file.to_str().unwrap();
+    for extra in [&[][..], &["--tracking-only"], &["--json"]] {
+        let mut args = vec!["run", file];
+        args.extend_from_slice(extra);
+        let err = failed(&esosmc(&args), &format!("run {extra:?}"));
+        for needle in [
+            "simulation diverged at t = ",
+            "controller 'ESO-based SMC'",
+            "channel x",
+            "|position| = ",
+            "exceeds the bound 1e3",
+            "scale",
+        ] {
+            assert!(
+                err.contains(needle),
+                "{extra:?}: missing {needle:?} in {err}"
+            );
+        }
+        let t = time_of(&err);
+        assert!(
+            t > 0.0 && t < 2.0,
+            "{extra:?}: caught at t = {t} s of 10: {err}"
+        );
+    }
+}
+
+#[test]
+fn a_reversed_actuator_is_caught_by_every_integrator() {
+    let dir = scratch("reversed-integrators");
+    let text = std::fs::read_to_string(reversed(&dir)).unwrap();
+    for method in ["rk4", "dopri5", "dop853", "rodas4"] {
+        let file = dir.join(format!("{method}.toml"));
+        let with = text.replace(
+            "mode = \"continuous\"",
+            &format!("mode = \"continuous\"\nintegrator = \"{method}\""),
+        );
+        std::fs::write(&file, with).unwrap();
+        let err = failed(&esosmc(&["run", file.to_str().unwrap()]), method);
+        assert!(err.contains("exceeds the bound"), "{method}: {err}");
+        assert!(time_of(&err) < 2.0, "{method}: {err}");
+    }
+}
+
+#[test]
+fn a_reversed_actuator_is_a_diverged_row_of_a_sweep() {
+    let file = root().join("scenarios/paper/case1.toml");
+    for full in [false, true] {
+        let mut args = vec![
+            "sweep",
+            file.to_str().unwrap(),
+            "--set",
+            "plant.input_gain=2,-2",
+            "--set",
+            "controller[*].channel[0].b0=2",
+        ];
+        if full {
+            args.push("--full");
+        }
+        let out = esosmc(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{err}");
+        let mut csv = csv::Reader::from_reader(out.stdout.as_slice());
+        let header = csv.headers().unwrap().clone();
+        let status = header.iter().position(|h| h == "status").unwrap();
+        let detail = header.iter().position(|h| h == "detail").unwrap();
+        let rows: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();
+        assert_eq!(rows.len(), 4);
+        for r in &rows[..2] {
+            assert_eq!(&r[status], "ok", "{r:?}");
+        }
+        for r in &rows[2..] {
+            assert_eq!(&r[status], "diverged", "{r:?}");
+            assert!(
+                r[detail].starts_with("simulation diverged at t = "),
+                "{r:?}"
+            );
+            assert!(r[detail].contains("|position|"), "{r:?}");
+            assert!(time_of(&r[detail]) < 2.0, "{r:?}");
+            // No metric of a diverged run is printed.
+            assert!((status + 1..detail).all(|i| r[i].is_empty()), "{r:?}");
+        }
+    }
+}
+
+/// Case 2 with a disturbance of amplitude 1e300 and the bound set out of the
+/// way: the states stay finite, the metrics overflow.
+#[test]
+fn an_overflowing_metric_is_a_failure_not_a_result() {
+    let dir = scratch("overflow");
+    let file = dir.join("overflow.toml");
+    std::fs::write(
+        &file,
+        edited(
+            "case2",
+            &[
+                ("amplitude = 10.0", "amplitude = 1e300"),
+                (
+                    "mode = \"continuous\"",
+                    "mode = \"continuous\"\ndivergence_bound = 1e308",
+                ),
+            ],
+        ),
+    )
+    .unwrap();
+    let file = file.to_str().unwrap();
+    for extra in [
+        &[][..],
+        &["--json"],
+        &["--tracking-only"],
+        &["--metrics-only"],
+    ] {
+        let mut args = vec!["run", file];
+        args.extend_from_slice(extra);
+        let err = failed(&esosmc(&args), &format!("{extra:?}"));
+        for needle in [
+            "controller 'ESO-based SMC'",
+            "channel x",
+            "is not finite",
+            "rms_error_deg = inf",
+        ] {
+            assert!(
+                err.contains(needle),
+                "{extra:?}: missing {needle:?} in {err}"
+            );
+        }
+    }
+    // Without the override, the scale of the scenario stops it at the start.
+    let plain = dir.join("plain.toml");
+    std::fs::write(
+        &plain,
+        edited("case2", &[("amplitude = 10.0", "amplitude = 1e300")]),
+    )
+    .unwrap();
+    let err = failed(&esosmc(&["run", plain.to_str().unwrap()]), "plain");
+    assert!(err.contains("simulation diverged at t = "), "{err}");
+}
+
+#[test]
+fn a_non_finite_analysis_is_a_failure_naming_the_value() {
+    let file = root().join("scenarios/paper/case1.toml");
+    for extra in [&[][..], &["--json"]] {
+        let mut args = vec!["bode", file.to_str().unwrap(), "--omega", "1e308"];
+        args.extend_from_slice(extra);
+        let err = failed(&esosmc(&args), &format!("{extra:?}"));
+        assert!(err.contains("is not finite"), "{err}");
+        assert!(err.contains("omega"), "{err}");
+        assert!(err.contains("ESO-based SMC"), "{err}");
+    }
+    // The default grid and ordinary frequencies still analyse.
+    for omega in [None, Some("0.5,1e3,1e5")] {
+        let mut args = vec!["bode", file.to_str().unwrap()];
+        if let Some(w) = omega {
+            args.extend(["--omega", w]);
+        }
+        let out = esosmc(&args);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{omega:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
+/// A switching gain of 1e77: RK4 and RODAS4 stop at once; the explicit
+/// adaptive methods once took ever smaller steps without end.
+#[test]
+fn every_integrator_stops_on_a_gain_it_cannot_integrate() {
+    let dir = scratch("huge-gain");
+    for method in ["rk4", "dopri5", "dop853", "rodas4"] {
+        let file = dir.join(format!("{method}.toml"));
+        std::fs::write(
+            &file,
+            edited(
+                "case1",
+                &[
+                    ("k = 50.0", "k = 1e77"),
+                    (
+                        "mode = \"continuous\"",
+                        &format!("mode = \"continuous\"\nintegrator = \"{method}\""),
+                    ),
+                ],
+            ),
+        )
+        .unwrap();
+        let out = esosmc_within(&["run", file.to_str().unwrap()], Duration::from_secs(60));
+        let err = failed(&out, method);
+        assert!(
+            err.contains("controller 'ESO-based SMC'"),
+            "{method}: {err}"
+        );
+        if method.starts_with("dop") {
+            assert!(
+                err.contains(&format!("{method} step size")) && err.contains("minimum"),
+                "{method}: {err}"
+            );
+        }
+    }
+}
+
+/// The adaptive integrators' budget of steps: a loop that needs far more
+/// steps than the scenario's own RK4 grid stops, naming the budget.
+#[test]
+fn an_adaptive_run_that_exceeds_its_step_budget_stops_naming_it() {
+    let dir = scratch("budget");
+    // K/εc = 1e9/s: DOPRI5 is held to steps of about 3e-9 s by stability,
+    // 30 000 times fewer than the 1e-4 s the file asks for.
+    let file = dir.join("stiff.toml");
+    std::fs::write(
+        &file,
+        edited(
+            "case1",
+            &[
+                ("k = 50.0", "k = 1e9"),
+                ("step_s = 1e-5", "step_s = 1e-4"),
+                ("duration_s = 10.0", "duration_s = 1.0"),
+                (
+                    "mode = \"continuous\"",
+                    "mode = \"continuous\"\nintegrator = \"dopri5\"",
+                ),
+            ],
+        ),
+    )
+    .unwrap();
+    let out = esosmc_within(&["run", file.to_str().unwrap()], Duration::from_secs(120));
+    let err = failed(&out, "stiff");
+    assert!(err.contains("dopri5"), "{err}");
+    assert!(err.contains("steps"), "{err}");
+    assert!(err.contains("rodas4"), "hint: {err}");
+}
