@@ -68,12 +68,16 @@ pub enum StepError<const N: usize> {
         /// The trial state.
         x: [f64; N],
     },
-    /// The step size needed fell below what the time resolution allows.
+    /// The step size needed fell below the integrator's minimum
+    /// ([`Adaptive::set_min_step`]) or below what the time resolution
+    /// allows.
     StepSizeUnderflow {
         /// Time reached.
         t: f64,
         /// The step size that was too small.
         h: f64,
+        /// The minimum it fell below.
+        min: f64,
     },
 }
 
@@ -139,6 +143,8 @@ pub struct Dopri5<const N: usize> {
     /// `f(t, x)`, the first stage of the next step (FSAL).
     f0: [f64; N],
     h: f64,
+    /// The shortest step allowed ([`Adaptive::set_min_step`]).
+    min_step: f64,
     /// `ln max(err, 1e-4)` of the last accepted step.
     ln_err_prev: f64,
     /// Start and reciprocal length of the last accepted step, for dense output.
@@ -164,6 +170,7 @@ impl<const N: usize> Dopri5<N> {
             x: x0,
             f0,
             h: h0,
+            min_step: 0.0,
             ln_err_prev: LN_ERR_FLOOR,
             t_prev: t0,
             inv_h_prev: 0.0,
@@ -216,7 +223,7 @@ impl<const N: usize> Dopri5<N> {
         let k1 = self.f0;
         let mut rejected = false;
         loop {
-            let (h, t_new, last) = trial(t, self.h, t_stop)?;
+            let (h, t_new, last) = trial(t, self.h, t_stop, self.min_step)?;
 
             let mut y = [0.0; N];
             let (mut k2, mut k3, mut k4, mut k5, mut k6, mut k7) =
@@ -369,6 +376,12 @@ pub trait Adaptive<const N: usize> {
     /// The work done so far.
     fn stats(&self) -> Stats;
 
+    /// Sets the shortest step the method may take (0 at the start: only the
+    /// resolution of time limits it). A step that lands on `t_stop` may be
+    /// shorter; any other step that would be is an error,
+    /// [`StepError::StepSizeUnderflow`].
+    fn set_min_step(&mut self, h: f64);
+
     /// [`Self::dense_component`] `i` at every time of `ts` (increasing, inside
     /// the last step) into `out`: the same values bit for bit, in a loop the
     /// compiler can vectorise.
@@ -424,22 +437,40 @@ impl<const N: usize> Adaptive<N> for Dopri5<N> {
     fn stats(&self) -> Stats {
         Dopri5::stats(self)
     }
+
+    fn set_min_step(&mut self, h: f64) {
+        self.min_step = h;
+    }
 }
 
 /// The trial step from `t` with the proposed length `h` toward `t_stop`:
 /// `(h, t_new, last)`, the step stretched or cut to end exactly on `t_stop`
 /// (`last`) when it would reach within 1% of a step of it. A step too small for
-/// the time resolution at `t` (or zero, or NaN) is an error.
+/// the time resolution at `t` (or zero, or NaN), or one not `last` and shorter
+/// than `min_step`, is an error.
 #[inline(always)]
 pub(crate) fn trial<const N: usize>(
     t: f64,
     h: f64,
     t_stop: f64,
+    min_step: f64,
 ) -> Result<(f64, f64, bool), StepError<N>> {
     let last = t + 1.01 * h >= t_stop;
     let h = if last { t_stop - t } else { h };
-    if h.is_nan() || h <= (10.0 * f64::EPSILON * t.abs()).max(f64::MIN_POSITIVE) {
-        return Err(StepError::StepSizeUnderflow { t, h });
+    let resolution = (10.0 * f64::EPSILON * t.abs()).max(f64::MIN_POSITIVE);
+    if h.is_nan() || h <= resolution {
+        return Err(StepError::StepSizeUnderflow {
+            t,
+            h,
+            min: resolution,
+        });
+    }
+    if !last && h < min_step {
+        return Err(StepError::StepSizeUnderflow {
+            t,
+            h,
+            min: min_step,
+        });
     }
     Ok((h, if last { t_stop } else { t + h }, last))
 }

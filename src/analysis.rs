@@ -469,7 +469,7 @@ pub fn sine_response(
         output_step: dt,
         mode: Mode::Continuous,
         integrator: Integrator::Rk4,
-        divergence_bound: f64::MAX,
+        divergence_bound: Some(f64::MAX),
         controllers: vec![ControllerSpec {
             name: "probe".into(),
             kind: if params.c2.is_some() {

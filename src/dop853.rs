@@ -212,6 +212,8 @@ pub struct Dop853<const N: usize> {
     /// `f(t, x)`, the first stage of the next step (FSAL).
     f0: [f64; N],
     h: f64,
+    /// The shortest step allowed ([`Adaptive::set_min_step`]).
+    min_step: f64,
     /// The last accepted step: its start, length, start state, and the
     /// stages the dense output is built from (1, 6..13).
     t_prev: f64,
@@ -237,6 +239,7 @@ impl<const N: usize> Dop853<N> {
             x: x0,
             f0,
             h: h0,
+            min_step: 0.0,
             t_prev: t0,
             h_prev: 0.0,
             inv_h_prev: 0.0,
@@ -280,6 +283,10 @@ impl<const N: usize> Adaptive<N> for Dop853<N> {
         self.stats
     }
 
+    fn set_min_step(&mut self, h: f64) {
+        self.min_step = h;
+    }
+
     /// Re-evaluates the first stage at the current point (after a step that
     /// ended on a jump in time).
     fn restart<F: Rhs<N>>(&mut self, f: &mut F) {
@@ -293,7 +300,7 @@ impl<const N: usize> Adaptive<N> for Dop853<N> {
         let k1 = self.f0;
         let mut rejected = false;
         loop {
-            let (h, t_new, last) = trial(t, self.h, t_stop)?;
+            let (h, t_new, last) = trial(t, self.h, t_stop, self.min_step)?;
 
             let mut y = [0.0; N];
             let z = [0.0; N];

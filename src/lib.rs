@@ -20,6 +20,9 @@
 //! * [`output`]: CSV, JSON and text tables.
 //! * [`simulate`]: runs every controller of a scenario.
 //! * [`sweep`]: one scenario over a grid of values of its keys.
+//! * [`scale`]: the scale of a scenario, and the divergence bound derived from it.
+//! * [`finite`]: the non-finite numbers of a result, by path.
+//! * [`threads`]: the thread pool, from `RAYON_NUM_THREADS`.
 #![deny(missing_docs)]
 
 pub mod adaptive;
@@ -28,6 +31,7 @@ pub mod bode;
 pub mod controller;
 pub mod dop853;
 pub mod effects;
+pub mod finite;
 pub mod hardware;
 pub mod integrate;
 pub mod metrics;
@@ -39,10 +43,12 @@ pub mod report;
 pub mod reproduce;
 pub mod rosenbrock;
 pub mod runner;
+pub mod scale;
 pub mod scenario;
 pub mod signal;
 pub mod simulate;
 pub mod study;
 pub mod sweep;
+pub mod threads;
 
 pub use esosmc_core as core;

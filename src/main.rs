@@ -365,6 +365,7 @@ fn cmd_bode(
         .transpose()
         .map_err(input_error)?;
     let doc = esosmc::bode::analyse(&scenario, &omega);
+    non_finite_analysis(&doc).map_err(run_error)?;
     let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
     if let Some(staged) = staged {
         staged
@@ -413,6 +414,34 @@ fn cmd_bode(
         emit(&lines)?;
     }
     Ok(())
+}
+
+/// The first number of the analysis that is not finite, as an error naming
+/// the controller, the value and, for a response, its frequency.
+fn non_finite_analysis(doc: &esosmc::bode::BodeDocument) -> Result<(), String> {
+    use esosmc::finite::first_non_finite;
+    let bad = |what: String, n: esosmc::finite::NonFinite| {
+        // A response's values are indexed by frequency: `…[j]` at the end.
+        let at = n
+            .path
+            .rsplit_once('[')
+            .and_then(|(_, j)| j.strip_suffix(']')?.parse::<usize>().ok())
+            .and_then(|j| doc.omega.get(j))
+            .map_or(String::new(), |w| format!(" at omega = {w:e} rad/s"));
+        Err(format!(
+            "the analysis of {what} is not finite: {n}{at} (a frequency in --omega, or a \
+             gain, beyond what the analysis can evaluate)"
+        ))
+    };
+    for c in &doc.controllers {
+        if let Some(n) = first_non_finite(c) {
+            return bad(format!("'{}', channel {}", c.name, c.channel), n);
+        }
+    }
+    match first_non_finite(doc) {
+        Some(n) => bad(format!("scenario {}", doc.scenario), n),
+        None => Ok(()),
+    }
 }
 
 fn cmd_study(file: PathBuf, json: bool, out: Option<PathBuf>) -> Result<(), Failure> {
@@ -526,6 +555,12 @@ fn cmd_reproduce(suite: Suite, out: Option<PathBuf>, json: bool) -> Result<(), F
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Before any parallel work: no value of RAYON_NUM_THREADS may panic.
+    if let Err(e) = esosmc::threads::init() {
+        eprintln!("esosmc: error: {e}");
+        let input = !matches!(e, esosmc::threads::ThreadsError::CannotStart(_));
+        return ExitCode::from(if input { 2 } else { 1 });
+    }
     let result = match cli.command {
         Command::Run {
             file,

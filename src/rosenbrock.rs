@@ -185,6 +185,8 @@ pub struct Rodas4<const N: usize> {
     t: f64,
     x: [f64; N],
     h: f64,
+    /// The shortest step allowed ([`Adaptive::set_min_step`]).
+    min_step: f64,
     /// The last accepted step and its error (at least 0.01), for the
     /// predictive controller; `h_old = 0` before the first.
     h_old: f64,
@@ -209,6 +211,7 @@ impl<const N: usize> Rodas4<N> {
             t: t0,
             x: x0,
             h: h0,
+            min_step: 0.0,
             h_old: 0.0,
             err_old: 1.0,
             t_prev: t0,
@@ -237,6 +240,10 @@ impl<const N: usize> Adaptive<N> for Rodas4<N> {
     /// The work done so far.
     fn stats(&self) -> Stats {
         self.stats
+    }
+
+    fn set_min_step(&mut self, h: f64) {
+        self.min_step = h;
     }
 
     /// Takes one accepted step, retrying with smaller steps until the error
@@ -278,7 +285,7 @@ impl<const N: usize> Adaptive<N> for Rodas4<N> {
 
         let mut rejected = false;
         loop {
-            let (h, t_new, last) = trial(t, self.h, t_stop)?;
+            let (h, t_new, last) = trial(t, self.h, t_stop, self.min_step)?;
 
             let diag = 1.0 / (GAMMA * h);
             let mut e = [[0.0; N]; N];

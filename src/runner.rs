@@ -19,6 +19,7 @@
 use crate::controller::{ChannelLaw, LAW_STATE_LEN};
 use crate::effects::{DelayLine, Gaussian};
 use crate::integrate::rk4_step;
+use crate::scale::{law_quantities, Bounds, Quantity};
 use crate::scenario::{ControllerSpec, Mode, Scenario};
 use crate::signal::Signal;
 use esosmc_core::{EsoState, Terms};
@@ -119,47 +120,111 @@ impl<A: Sink, B: Sink> Sink for (A, B) {
     }
 }
 
-/// A simulation stopped because its state left the finite, bounded region.
+/// Why a run did not end with a result that can be trusted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cause {
+    /// A state's magnitude exceeded its bound ([`Divergence::bound`]).
+    Bound,
+    /// A state became NaN or infinite.
+    NonFinite,
+    /// An adaptive integrator needed a step shorter than its minimum
+    /// ([`Divergence::value`] the step, [`Divergence::bound`] the minimum).
+    StepTooSmall,
+    /// An adaptive integrator used up its budget of steps
+    /// ([`Divergence::value`] the steps, [`Divergence::bound`] the budget).
+    StepBudget,
+    /// The run ended but one of its results is not finite
+    /// ([`Divergence::state`] names it).
+    NonFiniteResult,
+}
+
+impl Cause {
+    /// The status of such a run in a sweep's rows: `diverged` (a state out of
+    /// bounds or not finite), `stopped` (an integrator's work bound) or
+    /// `not-finite` (a result).
+    pub fn status(&self) -> &'static str {
+        match self {
+            Cause::Bound | Cause::NonFinite => "diverged",
+            Cause::StepTooSmall | Cause::StepBudget => "stopped",
+            Cause::NonFiniteResult => "not-finite",
+        }
+    }
+}
+
+/// A run that stopped, or ended, without a result that can be trusted: a
+/// state that left its bound or became non-finite, an integrator that hit
+/// its work bound, or a result that is not finite ([`Cause`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Divergence {
-    /// Time (s) at the end of the step where it was detected.
+    /// Why.
+    pub cause: Cause,
+    /// Time (s) at the end of the step where it was detected (the end of the
+    /// run for a result).
     pub time: f64,
     /// Controller name.
     pub controller: String,
-    /// Channel name.
+    /// Channel name (empty when the cause concerns no single channel).
     pub channel: String,
-    /// State name (`x1`, `x2`, `xhat3`, …).
+    /// State name (`position`, `velocity`, `xhat3`, …), the integrator's step
+    /// (`dopri5 step size`, `dopri5 steps`) or the result (`rms_error_deg`).
     pub state: String,
     /// Its value.
     pub value: f64,
-    /// The bound it exceeded.
+    /// The bound it exceeded, or the minimum it fell below.
     pub bound: f64,
+    /// How the bound was set (`1e3 × the scenario's scale P = 1e0 rad`,
+    /// `simulation.divergence_bound`, `1e-9 × step_s`).
+    pub basis: Box<str>,
 }
 
 impl fmt::Display for Divergence {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let why = if self.value.is_finite() && self.value.abs() <= self.bound {
-            // An adaptive step size that fell below the time resolution.
-            format!(
-                "{} = {:e} fell below the minimum {:e}",
-                self.state, self.value, self.bound
-            )
-        } else if self.value.is_finite() {
-            format!(
-                "|{}| = {:.6e} exceeds the bound {:e}",
-                self.state,
-                self.value.abs(),
-                self.bound
-            )
+        let who = if self.channel.is_empty() {
+            format!("controller '{}'", self.controller)
         } else {
-            format!("{} became {}", self.state, self.value)
+            format!("controller '{}', channel {}", self.controller, self.channel)
         };
-        write!(
-            f,
-            "simulation diverged at t = {:.6} s: controller '{}', channel {}: {} \
-             (unstable gains, or a step too large; see simulation.divergence_bound)",
-            self.time, self.controller, self.channel, why
-        )
+        let (state, value, bound, basis) = (&self.state, self.value, self.bound, &self.basis);
+        let t = self.time;
+        // A stiff loop is what the implicit method is for; a loop too fast
+        // even for it needs smaller gains or a fixed step.
+        let stiff = if state.starts_with("rodas4") {
+            "the loop is too fast for this integrator: try smaller gains, or \
+             integrator = \"rk4\" with a smaller step_s"
+        } else {
+            "the loop is too stiff or too fast for this integrator: try \
+             integrator = \"rodas4\", or smaller gains"
+        };
+        match self.cause {
+            Cause::Bound => write!(
+                f,
+                "simulation diverged at t = {t:.6} s: {who}: |{state}| = {:.6e} exceeds the \
+                 bound {bound:e} ({basis}; unstable gains, or a step too large; \
+                 simulation.divergence_bound sets one bound for every state)",
+                value.abs()
+            ),
+            Cause::NonFinite => write!(
+                f,
+                "simulation diverged at t = {t:.6} s: {who}: {state} became {value} \
+                 (unstable gains, or a step too large)"
+            ),
+            Cause::StepTooSmall => write!(
+                f,
+                "simulation stopped at t = {t:.6} s: {who}: {state} = {value:.3e} s fell \
+                 below the minimum {bound:.3e} s ({basis}); {stiff}"
+            ),
+            Cause::StepBudget => write!(
+                f,
+                "simulation stopped at t = {t:.6} s: {who}: {state} = {value} reached the \
+                 budget of {bound} steps ({basis}); {stiff}"
+            ),
+            Cause::NonFiniteResult => write!(
+                f,
+                "the run ended at t = {t:.6} s but a result is not finite: {who}: \
+                 {state} = {value} (values beyond the range of f64; \
+                 simulation.divergence_bound, when set, may be too loose)"
+            ),
+        }
     }
 }
 
@@ -170,6 +235,10 @@ struct Loop<'a> {
     scenario: &'a Scenario,
     laws: [Option<ChannelLaw>; MAX_CHANNELS],
     n: usize,
+    /// The divergence bound of each state of `[plant | controller]`.
+    bounds: [f64; MAX_STATE],
+    /// How they were made, for messages.
+    limits: Bounds,
 }
 
 /// What one evaluation of the loop produced, per channel.
@@ -185,10 +254,40 @@ impl<'a> Loop<'a> {
         for (slot, law) in laws.iter_mut().zip(&controller.channels) {
             *slot = Some(*law);
         }
-        Loop {
+        let n = scenario.plant.channels();
+        let limits = Bounds::new(scenario, controller);
+        let mut lp = Loop {
             scenario,
             laws,
-            n: scenario.plant.channels(),
+            n,
+            bounds: [f64::INFINITY; MAX_STATE],
+            limits,
+        };
+        for i in 0..2 * n + LAW_STATE_LEN * n {
+            let (ch, _, q) = lp.state(i);
+            lp.bounds[i] = lp.limits.of(ch, q).0;
+        }
+        lp
+    }
+
+    /// Channel, name and quantity of entry `i` of the combined state.
+    fn state(&self, i: usize) -> (usize, String, Quantity) {
+        let n = self.n;
+        if i < n {
+            (i, "position".to_string(), Quantity::Position)
+        } else if i < 2 * n {
+            (i - n, "velocity".to_string(), Quantity::Velocity)
+        } else {
+            let ch = (i - 2 * n) / LAW_STATE_LEN;
+            let k = (i - 2 * n) % LAW_STATE_LEN;
+            match self.laws.get(ch).copied().flatten() {
+                Some(law) => (
+                    ch,
+                    law.state_names()[k].to_string(),
+                    law_quantities(&law)[k],
+                ),
+                None => (ch, format!("state {i}"), Quantity::Position),
+            }
         }
     }
 
@@ -253,29 +352,29 @@ impl<'a> Loop<'a> {
         out
     }
 
-    /// First state that is non-finite or beyond the bound, as a [`Divergence`].
+    /// First state that is non-finite or beyond its bound, as a [`Divergence`].
     fn check(&self, t: f64, x: &[f64; MAX_STATE], name: &str) -> Result<(), Divergence> {
-        let bound = self.scenario.divergence_bound;
         let len = 2 * self.n + LAW_STATE_LEN * self.n;
-        match x[..len].iter().position(|v| v.is_nan() || v.abs() > bound) {
+        // NaN is not within any bound.
+        let within = |i: usize| x[i].abs() <= self.bounds[i];
+        match (0..len).find(|&i| !within(i)) {
             None => Ok(()),
             Some(i) => {
-                let (channel, state) = if i < 2 * self.n {
-                    let ch = i % self.n;
-                    let what = if i < self.n { "position" } else { "velocity" };
-                    (ch, what.to_string())
-                } else {
-                    let ch = (i - 2 * self.n) / LAW_STATE_LEN;
-                    let k = (i - 2 * self.n) % LAW_STATE_LEN;
-                    (ch, self.law(ch).state_names()[k].to_string())
-                };
+                let (ch, state, q) = self.state(i);
+                let (bound, basis) = self.limits.of(ch, q);
                 Err(Divergence {
+                    cause: if x[i].is_finite() {
+                        Cause::Bound
+                    } else {
+                        Cause::NonFinite
+                    },
                     time: t,
                     controller: name.to_string(),
-                    channel: self.scenario.plant.channel_name(channel),
+                    channel: self.scenario.plant.channel_name(ch),
                     state,
                     value: x[i],
                     bound,
+                    basis: basis.into(),
                 })
             }
         }
@@ -298,7 +397,8 @@ pub struct RunStats {
 
 /// Runs controller `controller` of `scenario`, feeding every output sample to
 /// `sink`. Stops with a [`Divergence`] as soon as a state is non-finite or
-/// exceeds `scenario.divergence_bound`.
+/// exceeds its bound (`scenario.divergence_bound`, or the scenario's scale:
+/// [`crate::scale`]), or an adaptive integrator reaches its work bound.
 pub fn run<S: Sink>(
     scenario: &Scenario,
     controller: usize,

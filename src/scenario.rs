@@ -30,7 +30,7 @@
 //! | `controller.channel.k` (switching gain `K`) | rad/s² |
 //! | `controller.channel.eps_c` (reaching-law boundary layer on `ŝ`) | rad/s |
 //! | `controller.channel.c1`, `c2` | 1/s, 1/s² |
-//! | `simulation.divergence_bound` | the states' own units |
+//! | `simulation.divergence_bound` | the states' own units (default: each state's own, from the scenario's scale: [`crate::scale`]) |
 
 use crate::adaptive::Tolerances;
 use crate::controller::{ChannelLaw, ControllerKind, Discretisation};
@@ -200,8 +200,11 @@ pub struct Scenario {
     pub mode: Mode,
     /// Integrator of continuous mode.
     pub integrator: Integrator,
-    /// A state whose magnitude exceeds this stops the run as diverged.
-    pub divergence_bound: f64,
+    /// One bound for every state (`simulation.divergence_bound`): a state
+    /// whose magnitude exceeds it stops the run as diverged. `None` (the
+    /// default) bounds each state by the scenario's own scale instead
+    /// ([`crate::scale`]).
+    pub divergence_bound: Option<f64>,
     /// Controllers to compare, run one after the other on the same plant.
     pub controllers: Vec<ControllerSpec>,
     /// Effects between controller and plant (noise, quantisation, limits,
@@ -227,27 +230,10 @@ impl Scenario {
         self.steps() / self.steps_per_output() + 1
     }
 
-    /// Reads and validates a scenario file.
+    /// Reads and validates a scenario file (at most [`MAX_INPUT_BYTES`]).
     pub fn from_file(path: &Path) -> Result<Scenario, ScenarioError> {
-        let file = path.display().to_string();
-        let bytes = std::fs::read(path).map_err(|e| ScenarioError {
-            file: file.clone(),
-            line: None,
-            key: None,
-            message: format!("cannot read the file: {e}"),
-        })?;
-        let text = String::from_utf8(bytes).map_err(|e| {
-            let bytes = e.as_bytes();
-            let valid = e.utf8_error().valid_up_to();
-            let before = std::str::from_utf8(bytes.get(..valid).unwrap_or_default()).unwrap_or("");
-            ScenarioError {
-                file: file.clone(),
-                line: Some(line_of(before, valid)),
-                key: key_at(before, valid),
-                message: format!("the file is not valid UTF-8 (byte offset {valid})"),
-            }
-        })?;
-        Scenario::from_toml(&text, &file)
+        let text = read_input(path)?;
+        Scenario::from_toml(&text, &path.display().to_string())
     }
 
     /// Parses and validates scenario text; `file` names it in errors.
@@ -258,6 +244,48 @@ impl Scenario {
         let cx = Cx { text, file };
         raw.validate(&cx)
     }
+}
+
+/// Reads an input file as text: at most [`MAX_INPUT_BYTES`], checked before
+/// the file is read whole (by its size when the file system tells it, and by
+/// reading no more than one byte past the limit when it does not: a device or
+/// a pipe), and valid UTF-8.
+pub fn read_input(path: &Path) -> Result<String, ScenarioError> {
+    use std::io::Read;
+    let file = path.display().to_string();
+    let fail = |message: String| ScenarioError {
+        file: file.clone(),
+        line: None,
+        key: None,
+        message,
+    };
+    let limit = format!(
+        "more than the {} MiB ({MAX_INPUT_BYTES} bytes) accepted for an input file",
+        MAX_INPUT_BYTES >> 20
+    );
+    let f = std::fs::File::open(path).map_err(|e| fail(format!("cannot read the file: {e}")))?;
+    let size = f.metadata().map(|m| m.len()).unwrap_or(0);
+    if size > MAX_INPUT_BYTES {
+        return Err(fail(format!("the file is {size} bytes, {limit}")));
+    }
+    let mut bytes = Vec::with_capacity(usize::try_from(size).unwrap_or(0));
+    f.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| fail(format!("cannot read the file: {e}")))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(fail(format!("the input is {limit}")));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let valid = e.utf8_error().valid_up_to();
+        let before = std::str::from_utf8(bytes.get(..valid).unwrap_or_default()).unwrap_or("");
+        ScenarioError {
+            file: file.clone(),
+            line: Some(line_of(before, valid)),
+            key: key_at(before, valid),
+            message: format!("the file is not valid UTF-8 (byte offset {valid})"),
+        }
+    })
 }
 
 /// A refused scenario: where, and why. Displays as one line,
@@ -1632,8 +1660,8 @@ impl RawScenario {
             }
         };
         let divergence_bound = match &sim.divergence_bound {
-            None => 1e6,
-            Some(b) => cx.positive(b, "simulation.divergence_bound")?,
+            None => None,
+            Some(b) => Some(cx.positive(b, "simulation.divergence_bound")?),
         };
         let integrator = match sim
             .integrator

@@ -72,6 +72,20 @@ pub enum Signal {
     },
 }
 
+/// The index of the piece of a [`Signal::Piecewise`] that holds at `t`: the
+/// number of breaks at or before `t` (by binary search over the increasing
+/// breaks: `O(log n)`; 0 for a NaN `t`).
+#[inline]
+fn piece_at(breaks: &[f64], t: f64) -> usize {
+    breaks.partition_point(|&b| t >= b)
+}
+
+/// The largest `|v''|` of the quintic profile per unit move, `10/√3` (at
+/// `τ = (3 ± √3)/6`), rounded up.
+const QUINTIC_MAX_ACCELERATION: f64 = 5.774;
+/// The largest `|v'|` of the quintic profile per unit move (at `τ = 1/2`).
+const QUINTIC_MAX_VELOCITY: f64 = 1.875;
+
 /// The quintic's position profile `p(s) = s³ (10 - 15 s + 6 s²)` on
 /// `0 ≤ s ≤ 1`, one expression for [`Signal::eval`] and [`Signal::value`] so
 /// that both round alike.
@@ -124,10 +138,9 @@ impl Signal {
                 let v = s.eval(t);
                 [acc[0] + v[0], acc[1] + v[1], acc[2] + v[2]]
             }),
-            Signal::Piecewise { breaks, pieces } => {
-                let i = breaks.iter().take_while(|&&b| t >= b).count();
-                pieces.get(i).map_or([0.0; 3], |p| p.eval(t))
-            }
+            Signal::Piecewise { breaks, pieces } => pieces
+                .get(piece_at(breaks, t))
+                .map_or([0.0; 3], |p| p.eval(t)),
             Signal::Quintic {
                 start,
                 duration,
@@ -162,8 +175,7 @@ impl Signal {
             Signal::Constant { value } => *value,
             Signal::Sum(terms) => terms.iter().fold(0.0, |acc, s| acc + s.value(t)),
             Signal::Piecewise { breaks, pieces } => {
-                let i = breaks.iter().take_while(|&&b| t >= b).count();
-                pieces.get(i).map_or(0.0, |p| p.value(t))
+                pieces.get(piece_at(breaks, t)).map_or(0.0, |p| p.value(t))
             }
             Signal::Quintic {
                 start,
@@ -187,6 +199,54 @@ impl Signal {
                 offset,
             } => offset + amplitude * (omega * t + phase).sin(),
             _ => self.eval(t)[0],
+        }
+    }
+
+    /// Upper bounds on `|v|`, `|v'|` and `|v''|` over `0 ≤ t ≤ t_end`: exact
+    /// for the simple kinds, by the triangle inequality for a sum, the largest
+    /// over all pieces for a piecewise signal. (Infinite when the signal's
+    /// own numbers overflow.) The scale of a scenario is built from them
+    /// ([`crate::scale`]).
+    pub fn magnitude(&self, t_end: f64) -> [f64; 3] {
+        match self {
+            Signal::Constant { value } => [value.abs(), 0.0, 0.0],
+            Signal::Step { before, after, .. } => [before.abs().max(after.abs()), 0.0, 0.0],
+            Signal::Ramp { slope, start, .. } => {
+                // Linear between its corners: the extremes are at the ends
+                // of the run and at the start of the ramp.
+                let v = [0.0, start.clamp(0.0, t_end.max(0.0)), t_end]
+                    .iter()
+                    .fold(0.0_f64, |m, &t| m.max(self.value(t).abs()));
+                let d = if *start <= t_end { slope.abs() } else { 0.0 };
+                [v, d, 0.0]
+            }
+            Signal::Sine {
+                amplitude,
+                omega,
+                offset,
+                ..
+            } => {
+                let a = amplitude.abs();
+                [offset.abs() + a, a * omega, a * omega * omega]
+            }
+            Signal::Sum(terms) => terms.iter().fold([0.0; 3], |acc, s| {
+                let m = s.magnitude(t_end);
+                [acc[0] + m[0], acc[1] + m[1], acc[2] + m[2]]
+            }),
+            Signal::Piecewise { pieces, .. } => pieces.iter().fold([0.0; 3], |acc, s| {
+                let m = s.magnitude(t_end);
+                [acc[0].max(m[0]), acc[1].max(m[1]), acc[2].max(m[2])]
+            }),
+            Signal::Quintic {
+                duration, from, to, ..
+            } => {
+                let d = (to - from).abs();
+                [
+                    from.abs().max(to.abs()),
+                    QUINTIC_MAX_VELOCITY * d / duration,
+                    QUINTIC_MAX_ACCELERATION * d / (duration * duration),
+                ]
+            }
         }
     }
 
@@ -306,6 +366,105 @@ mod tests {
             let v = q.eval(t);
             assert!(v[1].abs() < 1e-7 && v[2].abs() < 1e-7);
         }
+    }
+
+    #[test]
+    fn magnitudes_bound_the_signals_and_their_derivatives() {
+        let signals = [
+            Signal::Constant { value: -2.0 },
+            Signal::Step {
+                time: 1.0,
+                before: 0.5,
+                after: -3.0,
+            },
+            Signal::Ramp {
+                slope: -0.5,
+                start: 2.0,
+                offset: 1.0,
+            },
+            Signal::Ramp {
+                slope: 2.0,
+                start: -1.0,
+                offset: 0.0,
+            },
+            Signal::Sine {
+                amplitude: -10.0,
+                omega: 0.9,
+                phase: 0.3,
+                offset: 1.0,
+            },
+            Signal::Quintic {
+                start: 1.0,
+                duration: 4.0,
+                from: 0.5,
+                to: -2.0,
+            },
+            Signal::Sum(vec![
+                Signal::Ramp {
+                    slope: 0.5,
+                    start: 0.0,
+                    offset: 0.0,
+                },
+                Signal::Sine {
+                    amplitude: 1.0,
+                    omega: 3.0,
+                    phase: 0.0,
+                    offset: 0.0,
+                },
+            ]),
+            Signal::Piecewise {
+                breaks: vec![2.0, 5.0],
+                pieces: vec![
+                    Signal::Constant { value: 1.0 },
+                    Signal::Sine {
+                        amplitude: 4.0,
+                        omega: 2.0,
+                        phase: 0.0,
+                        offset: 0.0,
+                    },
+                    Signal::Constant { value: -7.0 },
+                ],
+            },
+        ];
+        let t_end = 10.0;
+        for s in &signals {
+            let m = s.magnitude(t_end);
+            let mut seen = [0.0_f64; 3];
+            for k in 0..=10_000 {
+                let v = s.eval(k as f64 * t_end / 10_000.0);
+                for i in 0..3 {
+                    seen[i] = seen[i].max(v[i].abs());
+                }
+            }
+            for i in 0..3 {
+                assert!(seen[i] <= m[i] * (1.0 + 1e-12), "{s:?}: {seen:?} vs {m:?}");
+            }
+            // Tight for the simple kinds: the largest value is reached.
+            if !matches!(s, Signal::Sum(_) | Signal::Sine { .. }) {
+                assert!(seen[0] >= 0.999 * m[0], "{s:?}: {seen:?} vs {m:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn piecewise_finds_its_piece_by_binary_search() {
+        let breaks: Vec<f64> = (1..1000).map(|i| i as f64 * 0.01).collect();
+        let p = Signal::Piecewise {
+            breaks: breaks.clone(),
+            pieces: (0..1000)
+                .map(|i| Signal::Constant { value: i as f64 })
+                .collect(),
+        };
+        for k in 0..2100 {
+            let t = k as f64 * 0.005 - 0.5;
+            let linear = breaks.iter().take_while(|&&b| t >= b).count() as f64;
+            assert_eq!(p.value(t), linear, "t = {t}");
+            assert_eq!(p.eval(t)[0], linear, "t = {t}");
+        }
+        for b in &breaks {
+            assert_eq!(p.value(*b), p.value(b + 1e-9), "at the break {b}");
+        }
+        assert_eq!(p.value(f64::NAN), 0.0);
     }
 
     #[test]

@@ -1,11 +1,13 @@
 //! Runs every controller of a scenario, in parallel, and collects the results in
 //! the scenario's order (so the output does not depend on the thread count).
 
+use crate::finite::non_finite;
 use crate::metrics::{ChannelMetrics, TrackingMetrics};
 use crate::record::{MetricsSink, Recording, TrackingSink};
-use crate::runner::{run_counted, ChannelSample, Divergence, RunStats, Sink};
-use crate::scenario::{ChannelParams, Scenario};
+use crate::runner::{run_counted, Cause, ChannelSample, Divergence, RunStats, Sink};
+use crate::scenario::{ChannelParams, ControllerSpec, Scenario};
 use rayon::prelude::*;
+use serde::Serialize;
 
 /// Told how many more output samples the runs have produced (a progress bar's
 /// `inc`); called from the runs' threads, every few thousand samples and at
@@ -141,18 +143,52 @@ pub fn run_controller_with(
             (sink.0, Some(sink.1), work)
         }
     };
+    let metrics = metrics.finish(&names);
+    finite(scenario, spec, &metrics)?;
     Ok(ControllerResult {
         name: spec.name.clone(),
         kind: spec.kind.as_str(),
         params: spec.params.clone(),
-        metrics: metrics.finish(&names),
+        metrics,
         recording,
         work,
     })
 }
 
+/// The metrics of a run that ended, per channel, all finite: the first that
+/// is not is the error ([`Cause::NonFiniteResult`]). A law without an
+/// observer has no estimation error: its `x3_rms_estimation_error` is NaN by
+/// definition and passes.
+fn finite<M: Serialize>(
+    scenario: &Scenario,
+    spec: &ControllerSpec,
+    metrics: &[M],
+) -> Result<(), Divergence> {
+    for (ch, m) in metrics.iter().enumerate() {
+        let observer = spec.channels.get(ch).map_or(true, |l| l.has_observer());
+        let bad = non_finite(m)
+            .into_iter()
+            .find(|n| !(n.value.is_nan() && !observer && n.path == "x3_rms_estimation_error"));
+        if let Some(n) = bad {
+            return Err(Divergence {
+                cause: Cause::NonFiniteResult,
+                time: scenario.duration,
+                controller: spec.name.clone(),
+                channel: scenario.plant.channel_name(ch),
+                state: n.path,
+                value: n.value,
+                bound: f64::NAN,
+                basis: Box::default(),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Runs every controller of `scenario` (in parallel), in the scenario's order.
-/// The first divergence, in the scenario's order, is returned as the error.
+/// The first divergence, in the scenario's order, is returned as the error:
+/// a state beyond its bound or not finite, an integrator's work bound, or a
+/// metric that is not finite ([`Cause`]).
 pub fn run_all(scenario: &Scenario, keep: Keep) -> Result<Vec<ControllerResult>, Divergence> {
     run_all_with(scenario, keep, &silent)
 }
@@ -204,11 +240,13 @@ pub fn run_controller_tracking_with(
     let names = channel_names(scenario);
     let mut sink = TrackingSink::new(names.len());
     let work = run_counted(scenario, index, &mut Counted::new(&mut sink, progress))?;
+    let metrics = sink.finish(&names);
+    finite(scenario, spec, &metrics)?;
     Ok(ControllerResult {
         name: spec.name.clone(),
         kind: spec.kind.as_str(),
         params: spec.params.clone(),
-        metrics: sink.finish(&names),
+        metrics,
         recording: None,
         work,
     })

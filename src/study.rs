@@ -123,7 +123,7 @@ pub fn largest_stable_period(
             ts,
             duration,
         )?;
-        s.divergence_bound = 1e4;
+        s.divergence_bound = Some(1e4);
         Ok(match positions(&s) {
             Err(_) => false,
             Ok(rec) => late_max(&rec) <= 10.0 * reference + 1e-3,

@@ -15,7 +15,9 @@
 //!   every (point, controller) pair runs in parallel and the rows come out in
 //!   grid order, the same bytes whatever the thread count.
 //! * A run that diverges is a result of the sweep, not a failure of it: its
-//!   rows say `diverged`, with when, where and why.
+//!   rows say `diverged` (a state beyond its bound: [`crate::scale`], or not
+//!   finite), `stopped` (an adaptive integrator's work bound) or
+//!   `not-finite` (a metric), with when, where and why, and no metric.
 
 use crate::metrics::{ChannelMetrics, TrackingMetrics};
 use crate::runner::Divergence;
@@ -273,9 +275,9 @@ impl Grid {
     /// or the point and key.
     pub fn new(file: &Path, specs: &[String]) -> Result<Grid, String> {
         // The file itself first, with its own line and key on error.
-        Scenario::from_file(file).map_err(|e| e.to_string())?;
+        let text = crate::scenario::read_input(file).map_err(|e| e.to_string())?;
         let name = file.display().to_string();
-        let text = std::fs::read_to_string(file).map_err(|e| format!("{name}: {e}"))?;
+        Scenario::from_toml(&text, &name).map_err(|e| e.to_string())?;
         let base: toml::Value = toml::from_str::<toml::Table>(&text)
             .map(toml::Value::Table)
             .map_err(|e| format!("{name}: {e}"))?;
@@ -478,7 +480,8 @@ impl Metrics {
 
 /// Writes one row per point, controller and channel:
 /// `point, <axis keys…>, controller, channel, status, <metrics…>, detail`.
-/// A diverged run has `status = diverged`, empty metrics and the divergence in
+/// A run without a result has the status of its [`crate::runner::Cause`]
+/// (`diverged`, `stopped`, `not-finite`), empty metrics and the message in
 /// `detail`.
 pub fn write_csv<W: std::io::Write>(
     w: W,
@@ -512,7 +515,7 @@ pub fn write_csv<W: std::io::Write>(
                 .map(|ch| {
                     (
                         s.plant.channel_name(ch),
-                        "diverged",
+                        d.cause.status(),
                         vec![String::new(); metrics.len()],
                         d.to_string(),
                     )

@@ -33,10 +33,23 @@ fn esosmc_within(args: &[&str], env: &[(&str, &str)], limit: Duration) -> Output
         cmd.env(k, v);
     }
     let mut child = cmd.spawn().expect("the binary runs");
+    // The pipes are drained while the child runs (a long message must not
+    // block it).
+    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            if let Some(mut p) = pipe {
+                let _ = p.read_to_end(&mut buf);
+            }
+            buf
+        })
+    };
+    let stdout = drain(child.stdout.take().map(|p| Box::new(p) as _));
+    let stderr = drain(child.stderr.take().map(|p| Box::new(p) as _));
     let start = Instant::now();
-    loop {
-        if child.try_wait().expect("wait").is_some() {
-            return child.wait_with_output().expect("output");
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            break status;
         }
         if start.elapsed() > limit {
             let _ = child.kill();
@@ -44,6 +57,11 @@ fn esosmc_within(args: &[&str], env: &[(&str, &str)], limit: Duration) -> Output
             panic!("esosmc {args:?} still running after {limit:?}");
         }
         std::thread::sleep(Duration::from_millis(20));
+    };
+    Output {
+        status,
+        stdout: stdout.join().expect("stdout"),
+        stderr: stderr.join().expect("stderr"),
     }
 }
 
@@ -116,12 +134,14 @@ fn a_file_beyond_the_size_limit_is_refused_before_it_is_read() {
         assert!(err.contains("209715200 bytes"), "{err}");
         assert!(err.contains("more than the 16 MiB"), "{err}");
     }
-    // At the limit itself the file is read (and refused for what it says).
+    // At the limit itself the file is read (and refused for what it says: a
+    // long comment and no table).
     let at = dir.join("at.toml");
-    let mut f = std::fs::File::create(&at).unwrap();
-    f.write_all(b"name = \"at\"\n").unwrap();
-    f.set_len(MAX_INPUT_BYTES).unwrap();
-    drop(f);
+    let head = b"name = \"at\"\n#";
+    let mut text = head.to_vec();
+    text.resize(MAX_INPUT_BYTES as usize - 1, b'x');
+    text.push(b'\n');
+    std::fs::write(&at, &text).unwrap();
     let out = esosmc_within(&["run", at.to_str().unwrap()], &[], Duration::from_secs(60));
     let err = refused(&out, "at the limit");
     assert!(!err.contains("MiB"), "{err}");
@@ -242,9 +262,17 @@ fn no_thread_count_in_the_environment_panics() {
     )
     .unwrap();
     let file = file.to_str().unwrap();
-    // Accepted: a whole number (clamped to what the machine can run), or
-    // empty / 0 for the default.
-    for value in ["1", "2", "100000", "18446744073709551615", "0", ""] {
+    // Accepted: a whole number (clamped to what the machine can run, however
+    // many digits), or empty / 0 for the default.
+    for value in [
+        "1",
+        "2",
+        "100000",
+        "18446744073709551615",
+        "18446744073709551616",
+        "0",
+        "",
+    ] {
         let out = esosmc_within(
             &["run", file],
             &[("RAYON_NUM_THREADS", value)],
@@ -259,7 +287,7 @@ fn no_thread_count_in_the_environment_panics() {
         assert!(String::from_utf8_lossy(&out.stdout).contains("SMC"));
     }
     // Refused with a message naming the variable.
-    for value in ["abc", "-1", "1.5", "18446744073709551616", " 2"] {
+    for value in ["abc", "-1", "+2", "1.5", " 2"] {
         let out = esosmc_within(
             &["run", file],
             &[("RAYON_NUM_THREADS", value)],
@@ -268,5 +296,20 @@ fn no_thread_count_in_the_environment_panics() {
         let err = refused(&out, value);
         assert!(err.contains("RAYON_NUM_THREADS"), "{value:?}: {err}");
         assert!(err.contains("whole number"), "{value:?}: {err}");
+    }
+    // Not Unicode.
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let out = Command::new(BIN)
+            .args(["run", file])
+            .env("RAYON_NUM_THREADS", std::ffi::OsStr::from_bytes(b"\xff2"))
+            .output()
+            .expect("the binary runs");
+        let err = refused(&out, "not Unicode");
+        assert!(
+            err.contains("RAYON_NUM_THREADS: not valid Unicode"),
+            "{err}"
+        );
     }
 }

@@ -16,7 +16,7 @@
 //! per output sample: RK4 lands on them, the adaptive methods interpolate them
 //! with their dense output.
 
-use super::{ChannelSample, Divergence, Loop, RunStats, Sink, MAX_STATE};
+use super::{Cause, ChannelSample, Divergence, Loop, RunStats, Sink, MAX_STATE};
 use crate::adaptive::{Adaptive, Dopri5, StepError};
 use crate::controller::{ChannelLaw, LAW_STATE_LEN};
 use crate::dop853::Dop853;
@@ -215,13 +215,14 @@ struct Kernel<'a, P, L, const C: usize, const N: usize> {
     references: [Source<'a>; C],
     disturbances: [Source<'a>; C],
     input_limit: Option<[f64; C]>,
-    bound: f64,
+    /// The divergence bound of each state.
+    bounds: [f64; N],
 }
 
 impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L, C, N> {
     const LAYOUT: () = assert!(N == 2 * C + LAW_STATE_LEN * C);
 
-    fn new(scenario: &'a Scenario, plant: P, laws: [L; C]) -> Self {
+    fn new(scenario: &'a Scenario, plant: P, laws: [L; C], bounds: [f64; N]) -> Self {
         #[allow(clippy::let_unit_value)]
         let () = Self::LAYOUT;
         Kernel {
@@ -234,7 +235,7 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
                 .input_limit
                 .as_ref()
                 .map(|l| std::array::from_fn(|ch| l[ch])),
-            bound: scenario.divergence_bound,
+            bounds,
         }
     }
 
@@ -368,11 +369,14 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
         }
     }
 
-    /// The divergence check: every state finite and within the bound.
+    /// The divergence check: every state finite and within its bound.
     #[inline(always)]
     fn check(&self, lp: &Loop, t: f64, x: &[f64; N], name: &str) -> Result<(), Divergence> {
         // `!(|v| <= bound)` also catches NaN; one branch for the whole state.
-        if x.iter().fold(true, |ok, v| ok & (v.abs() <= self.bound)) {
+        if x.iter()
+            .zip(&self.bounds)
+            .fold(true, |ok, (v, b)| ok & (v.abs() <= *b))
+        {
             Ok(())
         } else {
             Self::divergence(lp, t, x, name)
@@ -471,14 +475,15 @@ fn run_with<S: Sink, P: Channels<C>, const C: usize, const N: usize>(
     let mut x = [0.0; N];
     x[..C].copy_from_slice(&scenario.initial_position);
     x[C..2 * C].copy_from_slice(&scenario.initial_velocity);
+    let bounds: [f64; N] = std::array::from_fn(|i| lp.bounds[i]);
     match sliding_modes::<C>(laws) {
         Some(sm) => {
-            let k = Kernel::<_, _, C, N>::new(scenario, plant, sm);
+            let k = Kernel::<_, _, C, N>::new(scenario, plant, sm, bounds);
             integrate(&k, scenario, lp, name, x, sink)
         }
         None => {
             let any: [ChannelLaw; C] = std::array::from_fn(|ch| laws[ch]);
-            let k = Kernel::<_, _, C, N>::new(scenario, plant, any);
+            let k = Kernel::<_, _, C, N>::new(scenario, plant, any, bounds);
             integrate(&k, scenario, lp, name, x, sink)
         }
     }
@@ -499,7 +504,8 @@ fn integrate<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
                 kernel: k,
                 cap: f64::INFINITY,
             };
-            let solver = Dopri5::new(&mut f, 0.0, x, tol, scenario.step);
+            let mut solver = Dopri5::new(&mut f, 0.0, x, tol, scenario.step);
+            solver.set_min_step(min_step(scenario));
             adaptive(k, scenario, lp, name, solver, sink)
         }
         Integrator::Dop853(tol) => {
@@ -507,11 +513,13 @@ fn integrate<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
                 kernel: k,
                 cap: f64::INFINITY,
             };
-            let solver = Dop853::new(&mut f, 0.0, x, tol, scenario.step);
+            let mut solver = Dop853::new(&mut f, 0.0, x, tol, scenario.step);
+            solver.set_min_step(min_step(scenario));
             adaptive(k, scenario, lp, name, solver, sink)
         }
         Integrator::Rodas4(tol) => {
-            let solver = Rodas4::new(0.0, x, tol, scenario.step, k.time_dependent());
+            let mut solver = Rodas4::new(0.0, x, tol, scenario.step, k.time_dependent());
+            solver.set_min_step(min_step(scenario));
             adaptive(k, scenario, lp, name, solver, sink)
         }
     }
@@ -530,6 +538,8 @@ fn rk4<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
     let per_output = scenario.steps_per_output();
     let samples = scenario.output_samples();
     let jumps = jumps(scenario, scenario.duration);
+    // `jumps[cursor..]` are the jumps after the current step's start.
+    let mut cursor = 0usize;
     let mut next_jump = jumps.first().copied().unwrap_or(f64::INFINITY);
     let mut stats = RunStats::default();
     let mut f = Derivative {
@@ -543,7 +553,7 @@ fn rk4<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
             let t0 = n as f64 * dt;
             let t1 = (n + 1) as f64 * dt;
             if next_jump <= t1 {
-                next_jump = rk4_across_jumps(k, &jumps, t0, t1, &mut x, &mut stats);
+                next_jump = rk4_across_jumps(k, &jumps, &mut cursor, t0, t1, &mut x, &mut stats);
             } else {
                 rk4_step(&mut f, t0, dt, &mut x);
             }
@@ -560,13 +570,16 @@ fn rk4<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
 }
 
 /// The RK4 step `[t0, t1]` that contains the jumps `t0 < t_j ≤ t1`: split at
-/// each jump, the part before it evaluated from the left. Returns the next jump
-/// after `t1`. Off the hot path.
+/// each jump, the part before it evaluated from the left. `jumps[*cursor..]`
+/// are the jumps after `t0` (sorted); the cursor is moved past those the step
+/// takes, so that a run visits each jump once. Returns the next jump after
+/// `t1`. Off the hot path.
 #[cold]
 #[inline(never)]
 fn rk4_across_jumps<P: Channels<C>, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     jumps: &[f64],
+    cursor: &mut usize,
     t0: f64,
     t1: f64,
     x: &mut [f64; N],
@@ -574,7 +587,11 @@ fn rk4_across_jumps<P: Channels<C>, L: Law, const C: usize, const N: usize>(
 ) -> f64 {
     let mut a = t0;
     let mut parts = 0u64;
-    for &tj in jumps.iter().filter(|&&tj| tj > t0 && tj <= t1) {
+    let start = *cursor;
+    while jumps.get(*cursor).is_some_and(|&tj| tj <= t1) {
+        *cursor += 1;
+    }
+    for &tj in jumps[start..*cursor].iter().filter(|&&tj| tj > t0) {
         let mut f = Derivative {
             kernel: k,
             cap: left_of(tj),
@@ -594,11 +611,7 @@ fn rk4_across_jumps<P: Channels<C>, L: Law, const C: usize, const N: usize>(
     // The caller counts the step once; count its extra parts here.
     stats.steps += parts - 1;
     stats.evaluations += 4 * (parts - 1);
-    jumps
-        .iter()
-        .copied()
-        .find(|&tj| tj > t1)
-        .unwrap_or(f64::INFINITY)
+    jumps.get(*cursor).copied().unwrap_or(f64::INFINITY)
 }
 
 /// An adaptive integration (Dormand–Prince 5(4), DOP853 or RODAS4, started from the
@@ -627,6 +640,7 @@ fn adaptive<S: Sink, P: Channels<C>, L: Law, A: Adaptive<N>, const C: usize, con
     let mut next = 1usize;
     let mut t_next = time(1);
     let mut batch: TrackingBatch<C> = ([0.0; TRACKING_BATCH], [[0.0; TRACKING_BATCH]; C]);
+    let budget = step_budget(scenario);
     for (i, &b) in jumps.iter().chain(std::iter::once(&t_end)).enumerate() {
         let is_jump = i < jumps.len();
         let mut fl = Derivative {
@@ -638,6 +652,10 @@ fn adaptive<S: Sink, P: Channels<C>, L: Law, A: Adaptive<N>, const C: usize, con
                 return Err(step_failure(k, lp, &solver, e, name));
             }
             k.check(lp, solver.t(), solver.x(), name)?;
+            let work = solver.stats();
+            if work.accepted + work.rejected >= budget {
+                return Err(over_budget::<N, A>(lp, &solver, budget, name));
+            }
             // (A sample at the step's end needs no interpolant.)
             if next < samples && t_next < solver.t() {
                 solver.prepare_dense(&mut fl);
@@ -665,6 +683,57 @@ fn adaptive<S: Sink, P: Channels<C>, L: Law, A: Adaptive<N>, const C: usize, con
     })
 }
 
+/// The shortest step an adaptive integrator may take, as a fraction of
+/// `simulation.step_s` (except the step that lands on a jump or the end,
+/// which is as long as what is left).
+pub const MIN_STEP_FRACTION: f64 = 1e-9;
+
+/// The budget of an adaptive integration, in steps (accepted and rejected)
+/// per step of the scenario's RK4 grid (`duration_s / step_s`)...
+pub const STEP_BUDGET_PER_STEP: u64 = 100;
+/// ... and at least this many.
+pub const MIN_STEP_BUDGET: u64 = 1_000_000;
+
+/// The shortest step of an adaptive integration of `scenario` (s).
+fn min_step(scenario: &Scenario) -> f64 {
+    MIN_STEP_FRACTION * scenario.step
+}
+
+/// The most steps (accepted and rejected) of an adaptive integration of
+/// `scenario`.
+fn step_budget(scenario: &Scenario) -> u64 {
+    (scenario.steps() as u64)
+        .saturating_mul(STEP_BUDGET_PER_STEP)
+        .max(MIN_STEP_BUDGET)
+}
+
+/// The failure of an adaptive integration that used up its budget.
+#[cold]
+#[inline(never)]
+fn over_budget<const N: usize, A: Adaptive<N>>(
+    lp: &Loop,
+    solver: &A,
+    budget: u64,
+    name: &str,
+) -> Divergence {
+    let work = solver.stats();
+    Divergence {
+        cause: Cause::StepBudget,
+        time: solver.t(),
+        controller: name.to_string(),
+        channel: String::new(),
+        state: format!("{} steps", A::NAME),
+        value: (work.accepted + work.rejected) as f64,
+        bound: budget as f64,
+        basis: format!(
+            "{STEP_BUDGET_PER_STEP} × duration_s / step_s = {STEP_BUDGET_PER_STEP} × {}, \
+             at least {MIN_STEP_BUDGET}",
+            lp.scenario.steps()
+        )
+        .into(),
+    }
+}
+
 /// The divergence for a failed adaptive step.
 #[cold]
 fn step_failure<P: Channels<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
@@ -681,18 +750,34 @@ fn step_failure<P: Channels<C>, L: Law, A: Adaptive<N>, const C: usize, const N:
     if let Err(d) = k.check(lp, t, &x, name) {
         return d;
     }
-    // A finite state with a non-finite derivative, or a step too small for
-    // the time resolution.
-    let (state, value) = match e {
-        StepError::StepSizeUnderflow { h, .. } => (format!("{} step size", A::NAME), h),
-        StepError::NonFinite { .. } => ("derivative".to_string(), f64::NAN),
-    };
-    Divergence {
-        time: t,
-        controller: name.to_string(),
-        channel: lp.scenario.plant.channel_name(0),
-        state,
-        value,
-        bound: 10.0 * f64::EPSILON * t.abs(),
+    match e {
+        // A step too small for the integrator's minimum or for the time
+        // resolution.
+        StepError::StepSizeUnderflow { h, min, .. } => Divergence {
+            cause: Cause::StepTooSmall,
+            time: t,
+            controller: name.to_string(),
+            channel: String::new(),
+            state: format!("{} step size", A::NAME),
+            value: h,
+            bound: min,
+            basis: if min == min_step(lp.scenario) {
+                format!("{MIN_STEP_FRACTION:e} × step_s")
+            } else {
+                "the resolution of time at t".to_string()
+            }
+            .into(),
+        },
+        // A finite state with a non-finite derivative.
+        StepError::NonFinite { .. } => Divergence {
+            cause: Cause::NonFinite,
+            time: t,
+            controller: name.to_string(),
+            channel: String::new(),
+            state: "the derivative".to_string(),
+            value: f64::NAN,
+            bound: f64::NAN,
+            basis: Box::default(),
+        },
     }
 }
