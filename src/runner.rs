@@ -264,31 +264,48 @@ impl<'a> Loop<'a> {
             limits,
         };
         for i in 0..2 * n + LAW_STATE_LEN * n {
-            let (ch, _, q) = lp.state(i);
-            lp.bounds[i] = lp.limits.of(ch, q).0;
+            let (ch, q) = lp.quantity(i);
+            lp.bounds[i] = lp.limits.of(ch, q);
         }
         lp
     }
 
-    /// Channel, name and quantity of entry `i` of the combined state.
-    fn state(&self, i: usize) -> (usize, String, Quantity) {
+    /// Channel and quantity of entry `i` of the combined state.
+    fn quantity(&self, i: usize) -> (usize, Quantity) {
         let n = self.n;
         if i < n {
-            (i, "position".to_string(), Quantity::Position)
+            (i, Quantity::Position)
         } else if i < 2 * n {
-            (i - n, "velocity".to_string(), Quantity::Velocity)
+            (i - n, Quantity::Velocity)
         } else {
             let ch = (i - 2 * n) / LAW_STATE_LEN;
             let k = (i - 2 * n) % LAW_STATE_LEN;
-            match self.laws.get(ch).copied().flatten() {
-                Some(law) => (
-                    ch,
-                    law.state_names()[k].to_string(),
-                    law_quantities(&law)[k],
-                ),
-                None => (ch, format!("state {i}"), Quantity::Position),
-            }
+            let q = self
+                .laws
+                .get(ch)
+                .copied()
+                .flatten()
+                .map(|l| law_quantities(&l)[k]);
+            (ch, q.unwrap_or(Quantity::Position))
         }
+    }
+
+    /// Channel, name and quantity of entry `i` of the combined state.
+    fn state(&self, i: usize) -> (usize, String, Quantity) {
+        let (ch, q) = self.quantity(i);
+        let n = self.n;
+        let name = if i < n {
+            "position".to_string()
+        } else if i < 2 * n {
+            "velocity".to_string()
+        } else {
+            let k = (i - 2 * n) % LAW_STATE_LEN;
+            match self.laws.get(ch).copied().flatten() {
+                Some(law) => law.state_names()[k].to_string(),
+                None => format!("state {i}"),
+            }
+        };
+        (ch, name, q)
     }
 
     #[inline]
@@ -361,7 +378,7 @@ impl<'a> Loop<'a> {
             None => Ok(()),
             Some(i) => {
                 let (ch, state, q) = self.state(i);
-                let (bound, basis) = self.limits.of(ch, q);
+                let (bound, basis) = (self.limits.of(ch, q), self.limits.describe(ch, q));
                 Err(Divergence {
                     cause: if x[i].is_finite() {
                         Cause::Bound

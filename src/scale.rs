@@ -43,6 +43,7 @@
 
 use crate::controller::{ChannelLaw, LAW_STATE_LEN};
 use crate::plant::{Dynamics, Plant, TwoLinkArm};
+use crate::runner::MAX_CHANNELS;
 use crate::scenario::{ChannelParams, ControllerSpec, Scenario};
 
 /// How many times its scale a state may grow before the run is stopped as
@@ -161,22 +162,27 @@ fn inertia_bounds(arm: &TwoLinkArm) -> (f64, f64) {
     (lo, trace)
 }
 
-/// What the plant contributes: `(rates, accelerations it is driven by
-/// without input, the largest and the smallest acceleration per unit input,
-/// the factor from a disturbance to an acceleration)`.
-fn plant_terms(plant: &Plant) -> (Vec<f64>, f64, f64, f64, f64) {
+/// The largest of `values` (`f64::max` passes over a NaN).
+fn largest(values: &[f64]) -> f64 {
+    values.iter().copied().fold(0.0, f64::max)
+}
+
+/// What the plant contributes: `(its fastest rate, the acceleration it is
+/// driven by without input, the largest and the smallest acceleration per
+/// unit input, the factor from a disturbance to an acceleration)`.
+fn plant_terms(plant: &Plant) -> (f64, f64, f64, f64, f64) {
     match plant {
         Plant::SecondOrder(p) => {
-            let rates = match p.dynamics {
-                Dynamics::None => vec![],
-                Dynamics::VelocityCos { gain } => vec![gain.abs()],
+            let rate = match p.dynamics {
+                Dynamics::None => 0.0,
+                Dynamics::VelocityCos { gain } => gain.abs(),
                 Dynamics::Linear {
                     position_gain,
                     velocity_gain,
-                } => vec![position_gain.abs().sqrt(), velocity_gain.abs()],
+                } => largest(&[position_gain.abs().sqrt(), velocity_gain.abs()]),
             };
             let b = p.input_gain.abs();
-            (rates, 0.0, b, b, 1.0)
+            (rate, 0.0, b, b, 1.0)
         }
         Plant::TwoLinkArm(arm) => {
             let (lo, hi) = inertia_bounds(arm);
@@ -184,7 +190,7 @@ fn plant_terms(plant: &Plant) -> (Vec<f64>, f64, f64, f64, f64) {
             let gravity = arm.gravity * (m1 * arm.com[0] + m2 * arm.length[0] + m2 * arm.com[1]);
             let friction = arm.viscous_friction[0].max(arm.viscous_friction[1]);
             (
-                vec![(gravity / lo).sqrt(), friction / lo],
+                largest(&[(gravity / lo).sqrt(), friction / lo]),
                 gravity / lo,
                 1.0 / lo,
                 1.0 / hi,
@@ -203,28 +209,28 @@ fn observer_rate(g: &esosmc_core::EsoGains<f64>) -> f64 {
         .max((g.l3() / e).abs().cbrt())
 }
 
-/// A channel law's rates and the acceleration it can drive the plant with,
-/// `g` being the plant's largest acceleration per unit input.
-fn law_terms(law: &ChannelLaw, params: Option<&ChannelParams>, g: f64) -> (Vec<f64>, f64) {
+/// A channel law's fastest rate and the acceleration it can drive the plant
+/// with, `g` being the plant's largest acceleration per unit input.
+fn law_terms(law: &ChannelLaw, params: Option<&ChannelParams>, g: f64) -> (f64, f64) {
     match law {
         ChannelLaw::SlidingMode(c) | ChannelLaw::SlidingModeZoh(c, _) => {
             let s = c.surface();
             (
-                vec![
+                largest(&[
                     s.c1().abs(),
                     s.c2().abs().sqrt(),
                     (c.k() / c.eps_c()).abs(),
                     observer_rate(c.observer()),
-                ],
+                ]),
                 c.k().abs(),
             )
         }
         ChannelLaw::Adrc(c) | ChannelLaw::AdrcZoh(c, _) => (
-            vec![
+            largest(&[
                 observer_rate(c.observer()),
                 c.kd().abs(),
                 c.kp().abs().sqrt(),
-            ],
+            ]),
             0.0,
         ),
         ChannelLaw::Pid(c) => {
@@ -233,66 +239,65 @@ fn law_terms(law: &ChannelLaw, params: Option<&ChannelParams>, g: f64) -> (Vec<f
                 _ => (0.0, None),
             };
             (
-                vec![
+                largest(&[
                     g * c.kd(),
                     (g * c.kp()).sqrt(),
                     (g * c.ki()).cbrt(),
                     1.0 / c.tf(),
                     kt,
-                ],
+                ]),
                 limit.map_or(0.0, |l| g * l),
             )
         }
     }
 }
 
-/// The scale of each channel of `controller` on `scenario`.
-pub fn channel_scales(scenario: &Scenario, controller: &ControllerSpec) -> Vec<ChannelScale> {
+/// The scale of each channel of `controller` on `scenario` (entries past
+/// the plant's channels unused). Allocates nothing.
+pub fn channel_scales(
+    scenario: &Scenario,
+    controller: &ControllerSpec,
+) -> [ChannelScale; MAX_CHANNELS] {
     let t = scenario.duration;
-    let n = scenario.plant.channels();
-    let (mut rates, mut drive, g_max, g_min, d_gain) = plant_terms(&scenario.plant);
-    rates.push(1.0 / t);
+    let (mut w, mut drive, g_max, g_min, d_gain) = plant_terms(&scenario.plant);
+    w = w.max(1.0 / t);
     for (ch, law) in controller.channels.iter().enumerate() {
         let (r, a) = law_terms(law, controller.params.get(ch), g_max);
-        rates.extend(r);
+        w = w.max(r);
         drive = drive.max(a);
     }
     for d in &scenario.disturbances {
         drive = drive.max(d_gain * d.magnitude(t)[0]);
     }
-    // (`f64::max` passes over a NaN.)
-    let w = rates.into_iter().fold(0.0, f64::max);
     let w2 = w * w;
-    (0..n)
-        .map(|ch| {
-            let [r0, r1, r2] = scenario
-                .references
-                .get(ch)
-                .map_or([0.0; 3], |r| r.magnitude(t));
-            let q0 = scenario.initial_position.get(ch).map_or(0.0, |v| v.abs());
-            let v0 = scenario.initial_velocity.get(ch).map_or(0.0, |v| v.abs());
-            let p = [q0, v0 / w, r0, r1 / w, r2 / w2, drive / w2]
-                .into_iter()
-                .fold(MIN_POSITION_SCALE, f64::max);
-            let limit = match controller.params.get(ch) {
-                Some(ChannelParams::Pid(p)) => p.output_limit.unwrap_or(0.0),
-                _ => 0.0,
-            };
-            ChannelScale {
-                position: p,
-                rate: w,
-                input: (p * w2 / g_min).max(limit),
-                duration: t,
-            }
-        })
-        .collect()
+    std::array::from_fn(|ch| {
+        let [r0, r1, r2] = scenario
+            .references
+            .get(ch)
+            .map_or([0.0; 3], |r| r.magnitude(t));
+        let q0 = scenario.initial_position.get(ch).map_or(0.0, |v| v.abs());
+        let v0 = scenario.initial_velocity.get(ch).map_or(0.0, |v| v.abs());
+        let p = [q0, v0 / w, r0, r1 / w, r2 / w2, drive / w2]
+            .into_iter()
+            .fold(MIN_POSITION_SCALE, f64::max);
+        let limit = match controller.params.get(ch) {
+            Some(ChannelParams::Pid(p)) => p.output_limit.unwrap_or(0.0),
+            _ => 0.0,
+        };
+        ChannelScale {
+            position: p,
+            rate: w,
+            input: (p * w2 / g_min).max(limit),
+            duration: t,
+        }
+    })
 }
 
 /// Whether the bounds come from the scale or from `simulation.divergence_bound`.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Bounds {
     /// Derived from the scale of each channel.
-    Scale(Vec<ChannelScale>),
+    Scale([ChannelScale; MAX_CHANNELS]),
     /// One bound for every state (`simulation.divergence_bound`).
     Fixed(f64),
 }
@@ -306,14 +311,19 @@ impl Bounds {
         }
     }
 
-    /// The bound of one state, `q` of channel `ch`, and how it was made.
-    pub fn of(&self, ch: usize, q: Quantity) -> (f64, String) {
+    /// The bound of one state, `q` of channel `ch`.
+    pub fn of(&self, ch: usize, q: Quantity) -> f64 {
         match self {
-            Bounds::Fixed(b) => (*b, "simulation.divergence_bound".to_string()),
-            Bounds::Scale(s) => match s.get(ch) {
-                Some(s) => (s.bound(q), s.describe(q)),
-                None => (f64::INFINITY, "no scale".to_string()),
-            },
+            Bounds::Fixed(b) => *b,
+            Bounds::Scale(s) => s.get(ch).map_or(f64::INFINITY, |s| s.bound(q)),
+        }
+    }
+
+    /// How [`Self::of`] was made, for messages.
+    pub fn describe(&self, ch: usize, q: Quantity) -> String {
+        match self {
+            Bounds::Fixed(_) => "simulation.divergence_bound".to_string(),
+            Bounds::Scale(s) => s.get(ch).map_or("no scale".to_string(), |s| s.describe(q)),
         }
     }
 }
@@ -329,9 +339,7 @@ mod tests {
     #[test]
     fn case1_has_the_scale_of_its_reference_and_fastest_rate() {
         let s = case1();
-        let scales = channel_scales(&s, &s.controllers[0]);
-        assert_eq!(scales.len(), 1);
-        let c = scales[0];
+        let c = channel_scales(&s, &s.controllers[0])[0];
         // P: the 1 rad reference (K/W² = 50/2500 is below it).
         assert_eq!(c.position, 1.0);
         // W: K/εc = 50 /s, above 3a = 45, c1 = 5 and the plant's gain 5.
@@ -359,9 +367,11 @@ mod tests {
         assert_eq!(channel_scales(&s, &s.controllers[0])[0].position, 400.0);
         // An explicit bound replaces the scale.
         s.divergence_bound = Some(7.0);
+        let b = Bounds::new(&s, &s.controllers[0]);
+        assert_eq!(b.of(0, Quantity::Acceleration), 7.0);
         assert_eq!(
-            Bounds::new(&s, &s.controllers[0]).of(0, Quantity::Acceleration),
-            (7.0, "simulation.divergence_bound".to_string())
+            b.describe(0, Quantity::Acceleration),
+            "simulation.divergence_bound"
         );
         assert!(base.rate > 0.0);
     }
