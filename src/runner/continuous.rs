@@ -15,6 +15,15 @@
 //! the same times, those of the RK4 grid, `t_k = (k · m) · dt` with `m` steps
 //! per output sample: RK4 lands on them, the adaptive methods interpolate them
 //! with their dense output.
+//!
+//! Every integrator's work is bounded. RK4 takes `duration_s / step_s` steps
+//! (at most [`crate::scenario::MAX_STEPS`]) plus one per jump; an adaptive
+//! method stops with [`Cause::StepTooSmall`] when it needs a step shorter than
+//! [`MIN_STEP_FRACTION`] × `step_s` (but for the step that lands on a jump or
+//! the end), and with [`Cause::StepBudget`] after [`STEP_BUDGET_PER_STEP`] ×
+//! `duration_s / step_s` steps, accepted and rejected (at least
+//! [`MIN_STEP_BUDGET`]): a loop too stiff for an explicit method ends in
+//! seconds with a message, not in hours.
 
 use super::{Cause, ChannelSample, Divergence, Loop, RunStats, Sink, MAX_STATE};
 use crate::adaptive::{Adaptive, Dopri5, StepError};
