@@ -25,6 +25,9 @@
 //!   streamed to disk).
 //! * [`simulate`]: runs every controller of a scenario.
 //! * [`sweep`]: one scenario over a grid of values of its keys.
+//! * [`scale`]: the scale of a scenario, and the divergence bound derived from it.
+//! * [`finite`]: the non-finite numbers of a result, by path.
+//! * [`threads`]: the thread pool, from `RAYON_NUM_THREADS`.
 #![deny(missing_docs)]
 
 pub mod adaptive;
@@ -34,6 +37,7 @@ pub mod controller;
 pub mod destination;
 pub mod dop853;
 pub mod effects;
+pub mod finite;
 pub mod hardware;
 pub mod integrate;
 pub mod loops;
@@ -47,11 +51,13 @@ pub mod report;
 pub mod reproduce;
 pub mod rosenbrock;
 pub mod runner;
+pub mod scale;
 pub mod scenario;
 pub mod signal;
 pub mod simulate;
 pub mod spool;
 pub mod study;
 pub mod sweep;
+pub mod threads;
 
 pub use esosmc_core as core;
