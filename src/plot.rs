@@ -9,6 +9,12 @@
 //! Plotters does not clip lines to the plotting area, so series are clipped
 //! here (Liang–Barsky), and long series are decimated for drawing with a
 //! min/max-preserving rule ([`decimate`]) that keeps every peak visible.
+//! Plotters' bitmap backend joins the segments of a wide line by intersecting
+//! their offset edges, which, where a line turns back on itself (a chattering
+//! input), puts a vertex far outside the plot; lines are therefore split at
+//! such turns ([`split_at_reversals`]) and drawn as separate pieces. Titles
+//! and panel captions are set in a smaller size when they would not fit the
+//! width ([`fit_text`]), and cut with `…` only as a last resort.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -350,14 +356,24 @@ impl Figure {
         Ok(out)
     }
 
+    /// The title as drawn and its font size in pixels: 38 px at 1600 px
+    /// width, smaller (down to 24 px) when it would not fit, and cut with `…`
+    /// when it does not fit even then (see [`fit_text`]).
+    pub fn fitted_title(&self) -> (String, f64) {
+        let scale = self.size.0 as f64 / 1600.0;
+        let width = self.size.0 as f64 - 40.0 * scale;
+        fit_text(&self.title, width, 38.0 * scale, 24.0 * scale)
+    }
+
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         let scale = self.size.0 as f64 / 1600.0;
         let px = |v: f64| (v * scale).round().max(1.0) as u32;
         root.fill(&WHITE).map_err(err)?;
         let framed = root.margin(px(14.0), 0, 0, 0);
+        let (title, size) = self.fitted_title();
         let body = framed
-            .titled(&self.title, (FAMILY, px(38.0)).into_font().color(&BLACK))
+            .titled(&title, (FAMILY, size).into_font().color(&BLACK))
             .map_err(err)?;
         let shared = self.panels.len() > 1;
         let body = if shared {
@@ -495,6 +511,86 @@ fn draw_legend_strip<DB: DrawingBackend>(
         }
     }
     Ok(rest)
+}
+
+/// Width in pixels of `text` set in the embedded font at `size` px.
+fn text_width(text: &str, size: f64) -> f64 {
+    if register_fonts().is_err() {
+        // No font: a generous estimate (0.6 em per character).
+        return 0.6 * size * text.chars().count() as f64;
+    }
+    (FAMILY, size)
+        .into_font()
+        .box_size(text)
+        .map_or(0.6 * size * text.chars().count() as f64, |(w, _)| w as f64)
+}
+
+/// `text` fitted to `width` pixels: at `size` px when it fits, else at the
+/// size that makes it fit but not below `min_size`; at `min_size` a text that
+/// is still too wide is cut at a word (or character) boundary and ends with
+/// `…`. Returns the text and its size.
+pub fn fit_text(text: &str, width: f64, size: f64, min_size: f64) -> (String, f64) {
+    let w = text_width(text, size);
+    if w <= width {
+        return (text.to_string(), size);
+    }
+    let shrunk = (size * width / w).floor();
+    if shrunk >= min_size && text_width(text, shrunk) <= width {
+        return (text.to_string(), shrunk);
+    }
+    let chars: Vec<char> = text.chars().collect();
+    let mut n = chars.len();
+    while n > 0 {
+        n -= 1;
+        let head: String = chars[..n].iter().collect();
+        let cut = match head.rfind(' ') {
+            Some(i) if i > n / 2 => head[..i].trim_end().to_string(),
+            _ => head.trim_end().to_string(),
+        };
+        let candidate = format!("{}…", cut.trim_end_matches([',', ';', ':']));
+        if text_width(&candidate, min_size) <= width {
+            return (candidate, min_size);
+        }
+    }
+    ("…".to_string(), min_size)
+}
+
+/// Splits a polyline where it turns back sharply, so that each piece can be
+/// drawn wide without the bitmap backend's joins shooting out of the plot.
+/// `pixels` are the points in backend pixels (as plotters will draw them,
+/// one per point); a vertex where the line turns by more than 120° (an inner
+/// angle under 60°) ends one piece and starts the next. Repeated pixels are
+/// skipped when measuring the turn, as the backend skips them.
+pub fn split_at_reversals(points: &[(f64, f64)], pixels: &[(i32, i32)]) -> Vec<Vec<(f64, f64)>> {
+    let n = points.len().min(pixels.len());
+    let mut pieces = Vec::new();
+    let mut start = 0;
+    // The last two points with distinct pixels.
+    let (mut a, mut b): (Option<usize>, Option<usize>) = (None, None);
+    for i in 0..n {
+        let q = pixels[i];
+        if b.is_some_and(|b| pixels[b] == q) {
+            continue;
+        }
+        if let (Some(a), Some(b)) = (a, b) {
+            let (pa, pb) = (pixels[a], pixels[b]);
+            let u = ((pb.0 - pa.0) as f64, (pb.1 - pa.1) as f64);
+            let v = ((q.0 - pb.0) as f64, (q.1 - pb.1) as f64);
+            let cos = (u.0 * v.0 + u.1 * v.1) / (u.0.hypot(u.1) * v.0.hypot(v.1));
+            if cos < -0.5 {
+                // End the piece at the vertex (and its repeats); the next
+                // piece starts there.
+                pieces.push(points[start..i].to_vec());
+                start = i - 1;
+            }
+        }
+        a = b;
+        b = Some(i);
+    }
+    if n > start + 1 {
+        pieces.push(points[start..n].to_vec());
+    }
+    pieces
 }
 
 /// Keeps at most about `max_points` of a series (x increasing): the first and
@@ -832,8 +928,14 @@ fn draw_panel<DB: DrawingBackend>(
             .unwrap_or(4);
         px(60.0 + 14.0 * widest as f64)
     };
+    let (caption, caption_px) = fit_text(
+        &panel.title,
+        area.dim_in_pixel().0 as f64 - 44.0 * scale,
+        28.0 * scale,
+        20.0 * scale,
+    );
     let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, (FAMILY, px(28.0)).into_font())
+        .caption(&caption, (FAMILY, caption_px).into_font())
         .margin_top(px(6.0))
         .margin_bottom(px(10.0))
         .margin_left(px(14.0))
@@ -916,7 +1018,12 @@ fn draw_panel<DB: DrawingBackend>(
                 }
                 let pts = decimate(&pts, MAX_DRAWN_POINTS);
                 let mut labelled = false;
-                for piece in clip_polyline(&pts, xr, yr) {
+                let pieces = clip_polyline(&pts, xr, yr).into_iter().flat_map(|piece| {
+                    let pixels: Vec<(i32, i32)> =
+                        piece.iter().map(|p| chart.backend_coord(p)).collect();
+                    split_at_reversals(&piece, &pixels)
+                });
+                for piece in pieces.collect::<Vec<_>>() {
                     segments.extend(piece.windows(2).map(|w| (w[0], w[1])));
                     let ann = match s.kind {
                         LineKind::Dashed => chart.draw_series(DashedLineSeries::new(
@@ -1088,6 +1195,47 @@ mod tests {
         assert_eq!(pieces.len(), 2);
         assert_eq!(pieces[0], vec![(0.0, 0.0), (0.5, 1.0)]);
         assert_eq!(pieces[1], vec![(1.5, 1.0), (2.0, 0.0), (3.0, 0.5)]);
+    }
+
+    #[test]
+    fn a_line_is_split_where_it_turns_back() {
+        let pts: Vec<(f64, f64)> = (0..5).map(|i| (i as f64, (i % 2) as f64)).collect();
+        // A zigzag a pixel wide and 400 pixels tall: every vertex turns back.
+        let px: Vec<(i32, i32)> = (0..5).map(|i| (i, 400 * (i % 2))).collect();
+        let pieces = split_at_reversals(&pts, &px);
+        assert_eq!(pieces.len(), 4);
+        assert!(pieces.iter().all(|p| p.len() == 2));
+        assert_eq!(pieces[1], vec![pts[1], pts[2]]);
+        // A gentle curve, with a repeated pixel, stays whole.
+        let px = [(0, 0), (10, 1), (10, 1), (20, 3), (30, 6)];
+        let pts: Vec<(f64, f64)> = px.iter().map(|&(x, y)| (x as f64, y as f64)).collect();
+        assert_eq!(split_at_reversals(&pts, &px), vec![pts.clone()]);
+        // A right angle is not a reversal.
+        let px = [(0, 0), (10, 0), (10, 10)];
+        let pts: Vec<(f64, f64)> = px.iter().map(|&(x, y)| (x as f64, y as f64)).collect();
+        assert_eq!(split_at_reversals(&pts, &px).len(), 1);
+    }
+
+    #[test]
+    fn long_titles_shrink_then_are_cut_to_fit() {
+        register_fonts().unwrap();
+        let short = "Figure 7: tracking error, case 1";
+        assert_eq!(
+            fit_text(short, 1560.0, 38.0, 24.0),
+            (short.to_string(), 38.0)
+        );
+        let long = "Tracking error under hardware conditions: Second-order plant, case 3 \
+                    signals, 1 kHz sampling, noise, 12-bit encoder, limits, 1-sample delay";
+        let (text, size) = fit_text(long, 1560.0, 38.0, 24.0);
+        assert_eq!(text, long);
+        assert!((24.0..38.0).contains(&size), "{size}");
+        assert!(text_width(&text, size) <= 1560.0);
+        let (text, size) = fit_text(&long.repeat(3), 1560.0, 38.0, 24.0);
+        assert_eq!(size, 24.0);
+        assert!(
+            text.ends_with('…') && text_width(&text, size) <= 1560.0,
+            "{text}"
+        );
     }
 
     #[test]
