@@ -129,6 +129,17 @@ fn short_name(s: &Scenario) -> &str {
     s.name.strip_prefix("hardware-").unwrap_or(&s.name)
 }
 
+/// The plant in a few words, for figure titles: the description up to its
+/// first comma, in lower case (`second-order plant`, `two-link arm`).
+fn plant_label(s: &Scenario) -> String {
+    let head = s.description.split(',').next().unwrap_or(&s.name).trim();
+    let mut c = head.chars();
+    match c.next() {
+        Some(first) => first.to_lowercase().chain(c).collect(),
+        None => s.name.clone(),
+    }
+}
+
 /// Decimated `(t, f(sample))` points of one channel.
 fn trace(
     r: &ControllerResult,
@@ -172,22 +183,17 @@ fn run_figures(run: &HardwareRun) -> Vec<Figure> {
                 })
                 .collect()
         };
+    let label = plant_label(&run.scenario);
     let error = Figure::stacked(
         format!("hw_{name}_error"),
-        format!(
-            "Tracking error under hardware conditions: {}",
-            run.scenario.description
-        ),
+        format!("Tracking error under hardware conditions: {label}"),
         per_channel("tracking error e = y − r", "error (deg)", &|s| {
             s.e.to_degrees()
         }),
     );
     let control = Figure::stacked(
         format!("hw_{name}_control"),
-        format!(
-            "Applied input (after limits and delay): {}",
-            run.scenario.name
-        ),
+        format!("Applied input (after limits and delay): {label}"),
         per_channel(
             "applied input u",
             "u (input units; N·m for the arm)",
@@ -218,10 +224,7 @@ fn run_figures(run: &HardwareRun) -> Vec<Figure> {
         };
     let summary = Figure::grid(
         format!("hw_{name}_summary"),
-        format!(
-            "Error, chattering and effort of the four controllers: {}",
-            run.scenario.name
-        ),
+        format!("Error, chattering and effort of the four controllers: {label}"),
         vec![
             metric_panel("mean |e|", "mean |e| (deg)", &|m| m.mean_abs_error_deg),
             metric_panel("max |e|", "max |e| (deg)", &|m| m.max_abs_error_deg),
@@ -375,13 +378,103 @@ fn params_text(p: &ChannelParams) -> String {
     }
 }
 
-/// The leading comment block of an embedded scenario (its stated tuning rule).
-fn header_comment(text: &str) -> Vec<String> {
-    text.lines()
-        .take_while(|l| l.starts_with('#'))
-        .map(|l| l.trim_start_matches('#').trim().to_string())
-        .filter(|l| !l.is_empty())
-        .collect()
+/// The stated tuning rule of an embedded scenario, from its leading comment
+/// block: the paragraph that starts with "Tuning rule", then one item per
+/// controller kind (an indented line `kind  text`, continued by the more
+/// indented lines under it), then any closing paragraph.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct TuningRule {
+    /// The rule, as one paragraph.
+    rule: String,
+    /// (controller kinds, how the rule sets them), in file order.
+    items: Vec<(String, String)>,
+    /// Paragraphs after the items.
+    after: Vec<String>,
+}
+
+fn tuning_rule(text: &str) -> TuningRule {
+    let mut out = TuningRule::default();
+    let mut started = false;
+    for line in text.lines().take_while(|l| l.starts_with('#')) {
+        let body = line.trim_start_matches('#');
+        let trimmed = body.trim();
+        if !started {
+            started = trimmed.starts_with("Tuning rule");
+            if !started {
+                continue;
+            }
+        }
+        let indent = body.len() - body.trim_start().len();
+        let join = |to: &mut String, more: &str| {
+            if !to.is_empty() && !more.is_empty() {
+                to.push(' ');
+            }
+            to.push_str(more);
+        };
+        if trimmed.is_empty() {
+            if !out.items.is_empty() || !out.after.is_empty() {
+                out.after.push(String::new());
+            }
+        } else if indent <= 1 {
+            // A paragraph line: the rule, or text after the items.
+            if out.items.is_empty() && out.after.is_empty() {
+                join(&mut out.rule, trimmed);
+            } else {
+                if out.after.is_empty() {
+                    out.after.push(String::new());
+                }
+                let last = out.after.last_mut().expect("pushed");
+                join(last, trimmed);
+            }
+        } else if let (Some((kinds, rest)), true) = (trimmed.split_once("  "), indent <= 3) {
+            // `kind  text`: a new item.
+            out.items
+                .push((kinds.trim().to_string(), rest.trim().to_string()));
+        } else if let Some(last) = out.items.last_mut() {
+            join(&mut last.1, trimmed);
+        } else {
+            join(&mut out.rule, trimmed);
+        }
+    }
+    out.after.retain(|p| !p.is_empty());
+    out
+}
+
+/// `text` as a sentence: a capital first letter and a closing full stop.
+fn sentence(text: &str) -> String {
+    let text = text.trim();
+    let mut c = text.chars();
+    let mut s: String = match c.next() {
+        Some(first) => first.to_uppercase().chain(c).collect(),
+        None => return String::new(),
+    };
+    if !s.ends_with(['.', '!', '?', ':']) {
+        s.push('.');
+    }
+    s
+}
+
+/// `text` ending with a full stop (as it is, otherwise).
+fn full_stop(text: &str) -> String {
+    let text = text.trim();
+    if text.ends_with(['.', '!', '?']) {
+        text.to_string()
+    } else {
+        format!("{text}.")
+    }
+}
+
+/// Per-channel values with their unit, as `30` or `25 N·m (q1), 8 N·m (q2)`.
+fn per_channel(values: &[f64], names: &[String], unit: &str) -> String {
+    if values.len() == 1 {
+        return format!("{}{unit}", values[0]);
+    }
+    values
+        .iter()
+        .zip(names)
+        .map(|(v, n)| format!("{v}{unit} ({n})"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn report(runs: &[HardwareRun], doc: &StudyDocument, study_scenario: &Scenario) -> Document {
@@ -410,30 +503,71 @@ fn report(runs: &[HardwareRun], doc: &StudyDocument, study_scenario: &Scenario) 
             ),
             crate::scenario::Mode::Continuous => "continuous time".into(),
         };
+        let names: Vec<String> = (0..s.plant.channels())
+            .map(|c| s.plant.channel_name(c))
+            .collect();
+        let (unit, rate_unit) = match s.plant {
+            crate::plant::Plant::TwoLinkArm(_) => (" N·m", " N·m/s"),
+            crate::plant::Plant::SecondOrder(_) => ("", " per second"),
+        };
+        let delay = match fx.delay_samples {
+            0 => "none".to_string(),
+            1 => "1 sample".to_string(),
+            n => format!("{n} samples"),
+        };
         d.bullets(vec![
             format!(
-                "controller: {mode}; plant integrated by RK4 at {} s",
+                "Controller: {mode}; plant integrated by RK4 at {} s.",
                 s.step
             ),
-            format!(
-                "measurement noise: Gaussian, σ = {} rad (seed {})",
-                fx.noise_std, fx.noise_seed
-            ),
-            format!("quantisation: {:.6e} rad per count", fx.quantisation_step),
-            format!("actuator limit per channel: {:?}", fx.input_limit),
-            format!(
-                "actuator rate limit per channel: {:?} per second",
-                fx.rate_limit
-            ),
-            format!("input delay: {} sample(s)", fx.delay_samples),
+            if fx.noise_std > 0.0 {
+                format!(
+                    "Measurement noise: Gaussian, σ = {} rad (seed {}).",
+                    fx.noise_std, fx.noise_seed
+                )
+            } else {
+                "Measurement noise: none.".to_string()
+            },
+            if fx.quantisation_step > 0.0 {
+                format!("Quantisation: {:.6e} rad per count.", fx.quantisation_step)
+            } else {
+                "Quantisation: none.".to_string()
+            },
+            match &fx.input_limit {
+                Some(l) => format!("Actuator limit: |u| ≤ {}.", per_channel(l, &names, unit)),
+                None => "Actuator limit: none.".to_string(),
+            },
+            match &fx.rate_limit {
+                Some(l) => format!(
+                    "Actuator rate limit: |du/dt| ≤ {}.",
+                    per_channel(l, &names, rate_unit)
+                ),
+                None => "Actuator rate limit: none.".to_string(),
+            },
+            format!("Input delay: {delay}."),
         ]);
         d.heading(2, "Tuning rule and parameters");
-        d.bullets(
-            header_comment(text)
-                .into_iter()
-                .skip_while(|l| !l.starts_with("Tuning rule"))
-                .collect(),
-        );
+        let rule = tuning_rule(text);
+        if !rule.rule.is_empty() {
+            d.para(sentence(&rule.rule));
+        }
+        if !rule.items.is_empty() {
+            d.bullets(
+                rule.items
+                    .iter()
+                    .map(|(kinds, how)| {
+                        let kinds: Vec<String> = kinds
+                            .split(" / ")
+                            .map(|k| format!("`{}`", k.trim()))
+                            .collect();
+                        format!("{}: {}", kinds.join(" and "), full_stop(how))
+                    })
+                    .collect(),
+            );
+        }
+        for p in &rule.after {
+            d.para(sentence(p));
+        }
         let mut rows = Vec::new();
         for r in &run.results {
             for (c, p) in r.params.iter().enumerate() {
@@ -487,7 +621,7 @@ fn report(runs: &[HardwareRun], doc: &StudyDocument, study_scenario: &Scenario) 
                 .map(|r| format!("{} ({}°)", r.name, fmt(r.metrics[c].mean_abs_error_deg)))
                 .collect();
             notes.push(format!(
-                "channel {}: by mean |e|, best first: {}",
+                "Channel {}, by mean |e|, best first: {}.",
                 s.plant.channel_name(c),
                 ranking.join(", ")
             ));
@@ -496,7 +630,7 @@ fn report(runs: &[HardwareRun], doc: &StudyDocument, study_scenario: &Scenario) 
                 .min_by(|a, b| a.metrics[c].control_tv.total_cmp(&b.metrics[c].control_tv));
             if let Some(r) = calm {
                 notes.push(format!(
-                    "channel {}: least chattering (smallest Σ|Δu|): {} ({})",
+                    "Channel {}, least chattering (smallest Σ|Δu|): {} ({}).",
                     s.plant.channel_name(c),
                     r.name,
                     fmt(r.metrics[c].control_tv)
@@ -535,9 +669,9 @@ fn report(runs: &[HardwareRun], doc: &StudyDocument, study_scenario: &Scenario) 
                     )
                 });
             notes.push(format!(
-                "the true input gain of each joint at the start pose, diag(M⁻¹) = ({}, {}) rad/s² per N·m, \
+                "The true input gain of each joint at the start pose, diag(M⁻¹) = ({}, {}) rad/s² per N·m, \
                  against the nominal b0 = ({}) of the controllers; the coupling term (M⁻¹)₁₂ = {} is of the \
-                 same size. Where the mismatch is largest (joint {}), the worst law is {}",
+                 same size. Where the mismatch is largest (joint {}), the worst law is {}.",
                 fmt(b_true[0]),
                 fmt(b_true[1]),
                 b0.join(", "),
@@ -657,4 +791,37 @@ fn report(runs: &[HardwareRun], doc: &StudyDocument, study_scenario: &Scenario) 
         "Largest working Ts of each law, forward Euler beside the exact ZOH observer.",
     );
     d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tuning_rule_is_read_as_a_paragraph_and_one_item_per_kind() {
+        let rule = tuning_rule(HARDWARE_SCENARIOS[0].1);
+        assert!(rule.rule.starts_with("Tuning rule, the same for all four"));
+        assert!(rule.rule.ends_with("(c1 = 5, a = 15)."), "{}", rule.rule);
+        let kinds: Vec<&str> = rule.items.iter().map(|(k, _)| k.as_str()).collect();
+        assert_eq!(kinds, ["eso-smc / eso-pidsmc", "adrc", "pid"]);
+        assert!(rule.items[2].1.ends_with("output limit = actuator limit"));
+        assert!(rule.after.is_empty());
+        let arm = tuning_rule(HARDWARE_SCENARIOS[1].1);
+        assert_eq!(arm.items.len(), 3);
+        assert_eq!(arm.after.len(), 1);
+        assert!(arm.after[0].starts_with("The true input gain of joint 2"));
+    }
+
+    #[test]
+    fn sentences_and_channel_lists() {
+        assert_eq!(sentence("table 1 as published"), "Table 1 as published.");
+        assert_eq!(sentence("Done."), "Done.");
+        assert_eq!(full_stop("ωc = 5"), "ωc = 5.");
+        assert_eq!(sentence("the rule, per joint:"), "The rule, per joint:");
+        assert_eq!(per_channel(&[30.0], &["x".into()], ""), "30");
+        assert_eq!(
+            per_channel(&[25.0, 8.0], &["q1".into(), "q2".into()], " N·m"),
+            "25 N·m (q1), 8 N·m (q2)"
+        );
+    }
 }

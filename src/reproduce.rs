@@ -128,6 +128,19 @@ pub struct SineProbe {
     pub fits: Vec<SineFit>,
 }
 
+/// One way a reproduction's results differ from the paper's: a ratio
+/// PIDSMC/SMC whose verdict or value differs from the paper's, errors more
+/// than 10 % from the paper's, or a claim of the paper (case 4 "similar", the
+/// arm "much smaller") that the run does not bear out.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Difference {
+    /// A few words for the terminal (`case1 (Table 2) PIDSMC/SMC 1.655,
+    /// paper 0.644`).
+    pub short: String,
+    /// A sentence for the report.
+    pub long: String,
+}
+
 /// What a reproduction produced.
 #[derive(Clone, Debug)]
 pub struct Reproduction {
@@ -137,6 +150,10 @@ pub struct Reproduction {
     pub probes: Vec<SineProbe>,
     /// The files written, relative to the output folder, sorted.
     pub files: Vec<String>,
+    /// The output folder.
+    pub out: PathBuf,
+    /// Where the results differ from the paper's, as the report lists them.
+    pub differences: Vec<Difference>,
 }
 
 /// `{"scenarios": [<metrics document of each scenario>]}`.
@@ -177,7 +194,8 @@ impl From<String> for ReproduceError {
 }
 
 /// A plain-text summary: mean |e| (deg) of each controller and channel, with
-/// the paper's value where it has one.
+/// the paper's value where it has one, then one line saying where the results
+/// differ from the paper and where the report explains it.
 pub fn summary(rep: &Reproduction) -> String {
     use std::fmt::Write as _;
     let mut s = format!(
@@ -205,7 +223,28 @@ pub fn summary(rep: &Reproduction) -> String {
             }
         }
     }
+    s.push_str(&differences_line(rep));
+    s.push('\n');
     s
+}
+
+/// `Differs from the paper: …; see DIR/report.md §…` (or that nothing does).
+pub fn differences_line(rep: &Reproduction) -> String {
+    let report = rep.out.join("report.md");
+    let section = text::DIFFERENCES_HEADING;
+    if rep.differences.is_empty() {
+        return format!(
+            "Agrees with the paper (every ratio and error within {:.0} %); see {} §{section}",
+            100.0 * text::DIFFERENCE,
+            report.display()
+        );
+    }
+    let list: Vec<&str> = rep.differences.iter().map(|d| d.short.as_str()).collect();
+    format!(
+        "Differs from the paper: {}; see {} §{section}",
+        list.join("; "),
+        report.display()
+    )
 }
 
 fn progress_style(template: &str) -> ProgressStyle {
@@ -290,6 +329,7 @@ pub fn reproduce(scenarios: Vec<Scenario>, opts: &Options) -> Result<Reproductio
     draw_bar.finish_with_message("PNG + SVG");
 
     let doc = text::report(&runs, &probes, &figures);
+    let differences = text::differences(&runs);
     staged.write("report.md", doc.to_markdown().as_bytes())?;
     let html = doc.to_html(|name| std::fs::read(staged.path(&format!("{name}.png"))).ok());
     staged.write("report.html", html.as_bytes())?;
@@ -307,6 +347,8 @@ pub fn reproduce(scenarios: Vec<Scenario>, opts: &Options) -> Result<Reproductio
         runs,
         probes,
         files,
+        out: opts.out.clone(),
+        differences,
     })
 }
 
@@ -429,6 +471,22 @@ mod tests {
         let json: serde_json::Value =
             serde_json::from_slice(&std::fs::read(out.join("metrics.json")).unwrap()).unwrap();
         assert_eq!(json["scenarios"].as_array().unwrap().len(), 5);
+        // The summary's last line names each difference the report lists, and
+        // the report's section.
+        let summary = summary(&rep);
+        let last = summary.lines().last().unwrap();
+        assert_eq!(last, differences_line(&rep));
+        let section = format!("## {}", text::DIFFERENCES_HEADING);
+        assert!(md.contains(&section));
+        assert!(last.ends_with(&format!(
+            "see {} §{}",
+            out.join("report.md").display(),
+            text::DIFFERENCES_HEADING
+        )));
+        for d in &rep.differences {
+            assert!(last.contains(&d.short), "{last}");
+            assert!(md.contains(&d.long), "{} not in the report", d.long);
+        }
         std::fs::remove_dir_all(&out).unwrap();
     }
 

@@ -5,7 +5,7 @@ use super::evidence::{
     error_split, gains, loop_params, recording, replay_channel, sine_amplitude, step_evidence,
     surface_step, x3_rms, Replay, StepEvidence, SurfaceStep,
 };
-use super::{ScenarioRun, SineProbe, FIG5_PARAMS, PAPER_TABLES, SINE_AMPLITUDE};
+use super::{Difference, ScenarioRun, SineProbe, FIG5_PARAMS, PAPER_TABLES, SINE_AMPLITUDE};
 use crate::analysis::{crossover, exact_linearisation, LinearPlant, LoopParams, PaperModel};
 use crate::plant::{Dynamics, Plant};
 use crate::plot::Figure;
@@ -16,6 +16,13 @@ use crate::simulate::ControllerResult;
 
 /// A ratio PIDSMC/SMC counts as "similar" within this band.
 const SIMILAR: f64 = 0.02;
+
+/// Relative gap between this run's value and the paper's (a ratio PIDSMC/SMC
+/// or an error) beyond which the two differ.
+pub const DIFFERENCE: f64 = 0.10;
+
+/// The heading of the report's section on the differences from the paper.
+pub const DIFFERENCES_HEADING: &str = "Where this run and the paper disagree, and why";
 
 fn f6(v: f64) -> String {
     format!("{v:.6}")
@@ -869,6 +876,119 @@ fn frequency(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams, probes: &
     );
 }
 
+/// Where this run's results differ from the paper's, from the same numbers as
+/// the report's tables: for each of Tables 2-4, the ratio PIDSMC/SMC when its
+/// verdict (smaller, similar, larger) or its value (by more than
+/// [`DIFFERENCE`]) differs from the paper's, else the errors when they differ
+/// by more than [`DIFFERENCE`]; case 4 and the arm against the paper's words
+/// ("similar"; "much smaller", taken as a ratio below 1 − [`DIFFERENCE`]).
+pub fn differences(runs: &[ScenarioRun]) -> Vec<Difference> {
+    let far = |ours: f64, paper: f64| (ours / paper - 1.0).abs() > DIFFERENCE;
+    let mut out = Vec::new();
+    for (name, table, ps, pp) in PAPER_TABLES {
+        let Some(r) = runs.iter().find(|r| r.scenario.name == name) else {
+            continue;
+        };
+        let (smc, pid) = pair(r);
+        let (ours, paper) = (mean(pid, 0) / mean(smc, 0), pp / ps);
+        let errors = format!(
+            "SMC {}° and PIDSMC {}° against the paper's {}° and {}°",
+            f6(mean(smc, 0)),
+            f6(mean(pid, 0)),
+            f6(ps),
+            f6(pp)
+        );
+        let what = format!("{name} ({table})");
+        if verdict(ours) != verdict(paper) || far(ours, paper) {
+            let how = if verdict(ours) == verdict(paper) {
+                format!(
+                    "the PIDSMC's error is {} in both, by {} here",
+                    verdict(ours),
+                    if (ours - 1.0).abs() < (paper - 1.0).abs() {
+                        "less"
+                    } else {
+                        "more"
+                    }
+                )
+            } else {
+                format!(
+                    "the PIDSMC's error is {} here, {} in the paper",
+                    verdict(ours),
+                    verdict(paper)
+                )
+            };
+            out.push(Difference {
+                short: format!("{what} PIDSMC/SMC {}, paper {}", f3(ours), f3(paper)),
+                long: format!(
+                    "**{what}**: PIDSMC/SMC = {} against the paper's {}: {how}; {errors}.",
+                    f3(ours),
+                    f3(paper)
+                ),
+            });
+        } else if far(mean(smc, 0), ps) || far(mean(pid, 0), pp) {
+            out.push(Difference {
+                short: format!(
+                    "{what} errors {}× and {}× the paper's",
+                    f3(mean(smc, 0) / ps),
+                    f3(mean(pid, 0) / pp)
+                ),
+                long: format!(
+                    "**{what}**: the ratio PIDSMC/SMC agrees ({} against {}), the errors do \
+                     not: {errors}.",
+                    f3(ours),
+                    f3(paper)
+                ),
+            });
+        }
+    }
+    if let Some(r) = runs.iter().find(|r| r.scenario.name == "case4") {
+        let (smc, pid) = pair(r);
+        let ours = mean(pid, 0) / mean(smc, 0);
+        if verdict(ours) != "similar" {
+            out.push(Difference {
+                short: format!("case4 PIDSMC/SMC {}, paper \"similar\"", f3(ours)),
+                long: format!(
+                    "**case4**: PIDSMC/SMC = {}, the PIDSMC's error {}; the paper calls the \
+                     two similar.",
+                    f3(ours),
+                    verdict(ours)
+                ),
+            });
+        }
+    }
+    if let Some(arm) = runs.iter().find(|r| r.scenario.name == "manipulator") {
+        let (smc, pid) = pair(arm);
+        let joints: Vec<(String, f64)> = (0..smc.metrics.len())
+            .map(|ch| {
+                (
+                    smc.metrics[ch].channel.clone(),
+                    mean(pid, ch) / mean(smc, ch),
+                )
+            })
+            // "Much smaller": by more than DIFFERENCE.
+            .filter(|(_, ratio)| *ratio > 1.0 - DIFFERENCE)
+            .collect();
+        if !joints.is_empty() {
+            let names: Vec<&str> = joints.iter().map(|(n, _)| n.as_str()).collect();
+            let ratios: Vec<String> = joints.iter().map(|(_, r)| f3(*r)).collect();
+            out.push(Difference {
+                short: format!(
+                    "manipulator {} PIDSMC/SMC {}, paper \"much smaller\"",
+                    names.join(", "),
+                    ratios.join(", ")
+                ),
+                long: format!(
+                    "**manipulator** ({}): PIDSMC/SMC = {}; the paper says the PIDSMC's error \
+                     is much smaller.",
+                    names.join(", "),
+                    ratios.join(", ")
+                ),
+            });
+        }
+    }
+    out
+}
+
 fn disagreements(
     d: &mut Document,
     runs: &[ScenarioRun],
@@ -877,7 +997,25 @@ fn disagreements(
     smc_p: &LoopParams,
     pid_p: &LoopParams,
 ) {
-    d.heading(1, "Where this run and the paper disagree, and why");
+    d.heading(1, DIFFERENCES_HEADING);
+    let found = differences(runs);
+    if found.is_empty() {
+        d.para(format!(
+            "Every ratio and error of Tables 2-4 is within {} % of the paper's, and case 4 and \
+             the arm agree with its words.",
+            f0(100.0 * DIFFERENCE)
+        ));
+    } else {
+        d.para(format!(
+            "In short (a ratio PIDSMC/SMC differs when its verdict does, or when it is more than \
+             {} % from the paper's; an error, when it is more than {} % from the paper's; a \
+             ratio within ±{} % counts as similar):",
+            f0(100.0 * DIFFERENCE),
+            f0(100.0 * DIFFERENCE),
+            f0(100.0 * SIMILAR)
+        ));
+        d.bullets(found.into_iter().map(|x| x.long).collect());
+    }
 
     // The linear replay, the evidence for everything after case 1.
     d.heading(2, "The loop follows its exact linearisation");
@@ -1219,7 +1357,7 @@ fn chosen_values(d: &mut Document, runs: &[ScenarioRun]) {
     d.heading(1, "Values chosen by this project (not in the paper)");
     d.para(
         "Every value below is **ours** (scenarios.md); the column \"in this run\" is read \
-         from the scenarios that were run. None was tuned towards the paper's tables.",
+         from the scenarios that were run. No value was tuned towards the paper's tables.",
     );
     let c1 = &run(runs, "case1").scenario;
     let c2 = &run(runs, "case2").scenario;
@@ -1292,15 +1430,15 @@ fn chosen_values(d: &mut Document, runs: &[ScenarioRun]) {
         rows.push(vec![
             "arm geometry".into(),
             format!(
-                "L = {:?} m, lc = {:?} m, I = [{}, {}] kg·m², g = {} m/s², viscous friction \
-                 {:?} N·m·s/rad (masses {:?} kg from the paper)",
-                a.length,
-                a.com,
+                "L = ({}) m, lc = ({}) m, I = ({}, {}) kg·m², g = {} m/s², viscous friction \
+                 ({}) N·m·s/rad (masses ({}) kg from the paper)",
+                pair_text(a.length),
+                pair_text(a.com),
                 f6(a.inertia[0]),
                 f6(a.inertia[1]),
                 fmt_num(a.gravity),
-                a.viscous_friction,
-                a.mass
+                pair_text(a.viscous_friction),
+                pair_text(a.mass)
             ),
             "ours (uniform rods)".into(),
         ]);
@@ -1314,6 +1452,11 @@ fn chosen_values(d: &mut Document, runs: &[ScenarioRun]) {
     }
     rows.push(vec!["arm initial state".into(), init(arm), "ours".into()]);
     d.table(&["item", "in this run", "source"], rows);
+}
+
+/// Two values, `0.5, 0.4`.
+fn pair_text(v: [f64; 2]) -> String {
+    format!("{}, {}", fmt_num(v[0]), fmt_num(v[1]))
 }
 
 fn files(d: &mut Document, figures: &[Figure]) {
