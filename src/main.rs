@@ -113,6 +113,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Print a shell completion script: `esosmc completions bash >
+    /// ~/.local/share/bash-completion/completions/esosmc`.
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff): `esosmc man | man -l -`. With --out, write
+    /// one page per command instead, esosmc.1 and esosmc-SUBCOMMAND.1.
+    Man {
+        /// Write the pages to DIR (the folder is replaced as a whole).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
 }
 
 /// The suites of `esosmc reproduce`.
@@ -549,6 +563,8 @@ fn main() -> ExitCode {
         } => cmd_bode(file, omega, json, out),
         Command::Study { file, json, out } => cmd_study(file, json, out),
         Command::Reproduce { suite, out, json } => cmd_reproduce(suite, out, json),
+        Command::Completions { shell } => cmd_completions(shell),
+        Command::Man { out } => cmd_man(out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -557,4 +573,58 @@ fn main() -> ExitCode {
             ExitCode::from(f.code)
         }
     }
+}
+
+/// `esosmc completions SHELL`: the completion script on stdout.
+fn cmd_completions(shell: clap_complete::Shell) -> Result<(), Failure> {
+    use clap::CommandFactory;
+    let mut cmd = Cli::command();
+    let mut script = Vec::new();
+    clap_complete::generate(shell, &mut cmd, "esosmc", &mut script);
+    emit(&String::from_utf8_lossy(&script))
+}
+
+/// `esosmc man [--out DIR]`: the manual page on stdout, or one page per
+/// command in DIR.
+fn cmd_man(out: Option<PathBuf>) -> Result<(), Failure> {
+    use clap::CommandFactory;
+    // Built, every subcommand carries its page name (`esosmc-run`).
+    let mut cmd = Cli::command().disable_help_subcommand(true);
+    cmd.build();
+    let render = |man: &clap_mangen::Man| -> Result<Vec<u8>, Failure> {
+        let mut page = Vec::new();
+        man.render(&mut page).map_err(run_error)?;
+        Ok(title_first(&String::from_utf8_lossy(&page)).into_bytes())
+    };
+    let top = clap_mangen::Man::new(cmd.clone());
+    let Some(out) = out else {
+        return emit(&String::from_utf8_lossy(&render(&top)?));
+    };
+    let staged = StagedDir::new(&out).map_err(input_error)?;
+    let pages: Vec<clap_mangen::Man> = std::iter::once(top)
+        .chain(cmd.get_subcommands().cloned().map(clap_mangen::Man::new))
+        .collect();
+    for man in &pages {
+        staged
+            .write(&man.get_filename(), &render(man)?)
+            .map_err(run_error)?;
+    }
+    staged.commit().map_err(run_error)?;
+    emit(&format!(
+        "wrote {} manual pages to {}\n",
+        pages.len(),
+        out.display()
+    ))
+}
+
+/// A page with its `.TH` title line first: the renderer puts its definition of
+/// the apostrophe string (`.ie`/`.el`) above the title; below it the string
+/// is defined just as well, and the page starts as man pages do.
+fn title_first(page: &str) -> String {
+    let mut lines: Vec<&str> = page.lines().collect();
+    if let Some(i) = lines.iter().position(|l| l.starts_with(".TH ")) {
+        let title = lines.remove(i);
+        lines.insert(0, title);
+    }
+    lines.join("\n") + "\n"
 }
