@@ -250,6 +250,7 @@ impl Scenario {
 
     /// Parses and validates scenario text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
+        bare_carriage_return(text, file)?;
         let de = toml::Deserializer::new(text);
         let raw: RawScenario =
             serde_path_to_error::deserialize(de).map_err(|e| parse_error(text, file, e))?;
@@ -280,16 +281,81 @@ impl fmt::Display for ScenarioError {
         }
         write!(f, ": ")?;
         if let Some(k) = &self.key {
-            write!(f, "key `{k}`: ")?;
+            write!(f, "key `{}`: ", clip(k))?;
         }
-        // One line, whatever the underlying message.
+        // One line, whatever the underlying message, with any text it echoes
+        // from the file cut short.
         let msg: String = self
             .message
             .split_whitespace()
             .collect::<Vec<_>>()
             .join(" ");
-        write!(f, "{msg}")
+        write!(f, "{}", clip_quoted(&msg))
     }
+}
+
+/// The most characters of the user's text an error message repeats.
+pub const ECHO_CHARS: usize = 60;
+
+/// `text` cut to [`ECHO_CHARS`] characters, with `…` when cut: for repeating
+/// user text (a key, a value, a name) in an error message.
+pub fn clip(text: &str) -> std::borrow::Cow<'_, str> {
+    match text.char_indices().nth(ECHO_CHARS) {
+        Some((at, _)) => format!("{}…", &text[..at]).into(),
+        None => text.into(),
+    }
+}
+
+/// `message` with every quoted part (between backticks or double quotes) and
+/// every word longer than [`ECHO_CHARS`] cut short by [`clip`].
+pub fn clip_quoted(message: &str) -> String {
+    let mut out = String::with_capacity(message.len().min(4 * ECHO_CHARS));
+    let mut rest = message;
+    while let Some(open) = rest.find(['`', '"']) {
+        let quote = &rest[open..open + 1];
+        out.push_str(&clip_words(&rest[..=open]));
+        let tail = &rest[open + 1..];
+        match tail.find(quote) {
+            Some(close) => {
+                out.push_str(&clip(&tail[..close]));
+                out.push_str(quote);
+                rest = &tail[close + 1..];
+            }
+            None => {
+                rest = tail;
+            }
+        }
+    }
+    out.push_str(&clip_words(rest));
+    out
+}
+
+fn clip_words(text: &str) -> String {
+    text.split(' ').map(clip).collect::<Vec<_>>().join(" ")
+}
+
+/// TOML ends a line with LF or CRLF only: a carriage return not followed by a
+/// line feed is refused with its line and column (editors of old Macs wrote
+/// bare CRs; the parser would otherwise report a bare position).
+fn bare_carriage_return(text: &str, file: &str) -> Result<(), ScenarioError> {
+    let bytes = text.as_bytes();
+    let Some(at) =
+        (0..bytes.len()).find(|&i| bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'))
+    else {
+        return Ok(());
+    };
+    let line_start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let column = text[line_start..at].chars().count() + 1;
+    Err(ScenarioError {
+        file: file.to_string(),
+        line: Some(line_of(text, at)),
+        key: key_at(text, at),
+        message: format!(
+            "column {column}: a carriage return (CR) not followed by a line feed; TOML ends \
+             lines with LF or CRLF only, so a bare CR is not a line ending (save the file \
+             with LF or CRLF line endings)"
+        ),
+    })
 }
 
 impl std::error::Error for ScenarioError {}
@@ -1756,6 +1822,34 @@ impl RawScenario {
                     c.name.span(),
                     format!("controller[{i}].name"),
                     format!("duplicate controller name `{}`", spec.name),
+                ));
+            }
+            // The name also names the controller's columns in timeseries.csv.
+            let column = crate::output::slug(&spec.name);
+            if column.is_empty() {
+                return Err(cx.err(
+                    c.name.span(),
+                    format!("controller[{i}].name"),
+                    format!(
+                        "the name `{}` has no letter or digit, so it cannot name the \
+                         controller's columns in timeseries.csv",
+                        spec.name
+                    ),
+                ));
+            }
+            if let Some(j) = controllers
+                .iter()
+                .position(|o| crate::output::slug(&o.name) == column)
+            {
+                return Err(cx.err(
+                    c.name.span(),
+                    format!("controller[{i}].name"),
+                    format!(
+                        "controllers `{}` (controller[{j}]) and `{}` would both write the \
+                         columns `{column}.…` of timeseries.csv; give them names that differ \
+                         in their letters or digits",
+                        controllers[j].name, spec.name
+                    ),
                 ));
             }
             controllers.push(spec);

@@ -19,7 +19,7 @@
 
 use crate::metrics::{ChannelMetrics, TrackingMetrics};
 use crate::runner::Divergence;
-use crate::scenario::Scenario;
+use crate::scenario::{clip, clip_quoted, Scenario};
 use crate::simulate::{run_controller, run_controller_tracking, Keep};
 use rayon::prelude::*;
 use std::path::Path;
@@ -54,7 +54,7 @@ pub struct Axis {
 impl Axis {
     /// Parses `KEY=VALUES` (see the module documentation).
     pub fn parse(spec: &str) -> Result<Axis, String> {
-        let fail = |why: &str| format!("--set `{spec}`: {why}");
+        let fail = |why: &str| format!("--set `{}`: {why}", clip(spec));
         let (key, values) = spec
             .split_once('=')
             .ok_or_else(|| fail("expected KEY=VALUES"))?;
@@ -83,7 +83,8 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
         let valid = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
         if name.is_empty() || !name.chars().all(valid) {
             return Err(format!(
-                "`{part}` is not a key (letters, digits, `_` and `-`, then optional [index] or [*])"
+                "`{}` is not a key (letters, digits, `_` and `-`, then optional [index] or [*])",
+                clip(part)
             ));
         }
         path.push(Segment::Key(name.to_string()));
@@ -91,16 +92,18 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
             let close = rest
                 .find(']')
                 .filter(|_| rest.starts_with('['))
-                .ok_or_else(|| format!("`{part}`: expected [index] or [*]"))?;
+                .ok_or_else(|| format!("`{}`: expected [index] or [*]", clip(part)))?;
             let inner = &rest[1..close];
             path.push(if inner == "*" {
                 Segment::Every
             } else {
-                Segment::Index(
-                    inner.parse().map_err(|_| {
-                        format!("`{part}`: `{inner}` is not an index (0, 1, … or *)")
-                    })?,
-                )
+                Segment::Index(inner.parse().map_err(|_| {
+                    format!(
+                        "`{}`: `{}` is not an index (0, 1, … or *)",
+                        clip(part),
+                        clip(inner)
+                    )
+                })?)
             });
             rest = &rest[close + 1..];
         }
@@ -129,14 +132,14 @@ fn parse_values(text: &str) -> Result<Vec<toml::Value>, String> {
         s.parse::<f64>()
             .ok()
             .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("`{s}` is not a finite number"))
+            .ok_or_else(|| format!("`{}` is not a finite number", clip(s)))
     };
     let (start, stop) = (number(parts[0])?, number(parts[1])?);
     let count: usize = parts[2]
         .parse()
         .ok()
         .filter(|&n| n >= 1)
-        .ok_or_else(|| format!("count `{}` must be a whole number ≥ 1", parts[2]))?;
+        .ok_or_else(|| format!("count `{}` must be a whole number ≥ 1", clip(parts[2])))?;
     if count > MAX_POINTS {
         return Err(format!("count {count} exceeds {MAX_POINTS}"));
     }
@@ -153,7 +156,9 @@ fn parse_values(text: &str) -> Result<Vec<toml::Value>, String> {
             } else {
                 let f = i as f64 / (count - 1) as f64;
                 if log {
-                    start * (stop / start).powf(f)
+                    // start^(1-f) · stop^f: no overflow of stop/start over
+                    // many decades (1e-170 to 1e170 has its middle at 1).
+                    start.powf(1.0 - f) * stop.powf(f)
                 } else {
                     start + (stop - start) * f
                 }
@@ -175,7 +180,7 @@ fn parse_literal(text: &str) -> Result<toml::Value, String> {
         Err(_) if !text.contains(['"', '\'', '[', '{', '=']) => {
             Ok(toml::Value::String(text.to_string()))
         }
-        Err(_) => Err(format!("`{text}` is not a TOML value")),
+        Err(_) => Err(format!("`{}` is not a TOML value", clip(text))),
     }
 }
 
@@ -299,14 +304,15 @@ impl Grid {
                 let set: Vec<String> = axes
                     .iter()
                     .zip(&values)
-                    .map(|(a, v)| format!("{} = {}", a.key, value_text(v)))
+                    .map(|(a, v)| format!("{} = {}", clip(&a.key), clip(&value_text(v))))
                     .collect();
                 format!("{name} (sweep point {i}: {})", set.join(", "))
             };
             let mut doc = base.clone();
             for (a, v) in axes.iter().zip(&values) {
-                set(&mut doc, &a.path, v, "")
-                    .map_err(|e| format!("{name}: --set `{}`: {e}", a.key))?;
+                set(&mut doc, &a.path, v, "").map_err(|e| {
+                    format!("{name}: --set `{}`: {}", clip(&a.key), clip_quoted(&e))
+                })?;
             }
             let text = toml::to_string(&doc).map_err(|e| format!("{}: {e}", label()))?;
             let s = Scenario::from_toml(&text, &label()).map_err(|mut e| {
@@ -727,6 +733,24 @@ mod tests {
         approx::assert_relative_eq!(g[1], 10.0, max_relative = 1e-14);
         approx::assert_relative_eq!(g[2], 100.0, max_relative = 1e-14);
         assert_eq!(parse_values("7:9:1").unwrap(), [toml::Value::Float(7.0)]);
+        // Over many decades the ratio stop/start overflows; the range does not.
+        let wide: Vec<f64> = parse_values("1e-170:1e170:3:log")
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect();
+        assert_eq!(wide[0], 1e-170);
+        assert_eq!(wide[2], 1e170);
+        assert!((wide[1] - 1.0).abs() <= f64::EPSILON, "{}", wide[1]);
+        let wide: Vec<f64> = parse_values("1e-300:1e300:7:log")
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect();
+        for (k, v) in wide.iter().enumerate() {
+            let want = 10f64.powi(100 * k as i32 - 300);
+            approx::assert_relative_eq!(*v, want, max_relative = 1e-13);
+        }
         assert_eq!(
             parse_values("3, 2.5, rk4, \"a b\", true").unwrap(),
             [
