@@ -1,4 +1,4 @@
-//! Frequency-domain analysis of the ESO-based sliding-mode loop (spec §4).
+//! Frequency-domain analysis of the ESO-based sliding-mode loop (docs/model.md §5).
 //!
 //! Two descriptions of the same loop, side by side:
 //!
@@ -80,8 +80,8 @@ impl LoopParams {
 }
 
 /// The linear part of the plant channel around the operating point:
-/// `x2' = b u + f1 x1 + f2 x2 + d`. The spec's linearisation uses
-/// `f1 = f2 = 0, b = b0`.
+/// `x2' = b u + f1 x1 + f2 x2 + d`. The exact linearisation of docs/model.md §5
+/// uses `f1 = f2 = 0, b = b0`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct LinearPlant {
     /// True input gain `b`.
@@ -203,7 +203,7 @@ fn poly(coeffs: &[f64], s: Complex64) -> Complex64 {
         .fold(Complex64::new(0.0, 0.0), |acc, &c| acc * s + c)
 }
 
-/// The paper's transfer functions of one controller at `p = jω` (spec §4).
+/// The paper's transfer functions of one controller at `p = jω` (docs/model.md §5).
 pub struct PaperModel {
     p: LoopParams,
 }
@@ -339,7 +339,7 @@ mod tests {
 
     #[test]
     fn paper_polynomial_expansion_matches_a1_to_a4() {
-        // Po(p)(p + K/εc) = εo p⁴ + A1 p³ + A2 p² + A3 p + A4 (spec §4).
+        // Po(p)(p + K/εc) = εo p⁴ + A1 p³ + A2 p² + A3 p + A4 (docs/model.md §5).
         let p = LoopParams::from_bandwidth(30.0, 20.0, 0.7, 1.3, 5.0, Some(2.5));
         let m = PaperModel::new(p);
         let kk = p.k / p.eps_c;

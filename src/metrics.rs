@@ -24,7 +24,7 @@ use serde::Serialize;
 pub struct ChannelMetrics {
     /// Channel name (`x`, `q1`, `q2`).
     pub channel: String,
-    /// Mean of |e| over the output samples, degrees (spec §6).
+    /// Mean of |e| over the output samples, degrees (docs/model.md §7).
     pub mean_abs_error_deg: f64,
     /// RMS of e, degrees.
     pub rms_error_deg: f64,
@@ -54,7 +54,7 @@ pub struct ChannelMetrics {
 pub struct TrackingMetrics {
     /// Channel name (`x`, `q1`, `q2`).
     pub channel: String,
-    /// Mean of |e| over the output samples, degrees (spec §6).
+    /// Mean of |e| over the output samples, degrees (docs/model.md §7).
     pub mean_abs_error_deg: f64,
     /// RMS of e, degrees.
     pub rms_error_deg: f64,

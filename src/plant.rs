@@ -61,7 +61,7 @@ pub struct SecondOrder {
 }
 
 /// Parameters of the planar two-link revolute arm in a vertical plane
-/// (`controller.md` §5). Lengths in m, masses in kg, inertias in kg·m².
+/// (docs/model.md §6). Lengths in m, masses in kg, inertias in kg·m².
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TwoLinkArm {
     /// Link masses `m1, m2`.
@@ -79,7 +79,7 @@ pub struct TwoLinkArm {
 }
 
 impl TwoLinkArm {
-    /// The paper's arm as `scenarios.md` fixes it: m = (2, 1.5) kg, L = (0.5,
+    /// The paper's arm as docs/scenarios.md §3 fixes it: m = (2, 1.5) kg, L = (0.5,
     /// 0.4) m, uniform rods (lc = L/2, I = m L²/12), g = 9.81, no friction.
     pub fn paper() -> Self {
         let mass = [2.0, 1.5];

@@ -4,7 +4,7 @@
 //! the command works from any folder and runs exactly those files. It runs the
 //! five scenarios in parallel, probes the nominal linear loop with small
 //! sinusoids ([`crate::analysis::sine_response`]), draws every figure of
-//! `scenarios.md` (PNG and SVG) plus the analysis figures, and writes
+//! docs/scenarios.md §2 and §3 (PNG and SVG) plus the analysis figures, and writes
 //! `report.md`, a self-contained `report.html` and `metrics.json` into one
 //! output folder, all or nothing ([`StagedDir`]).
 //!

@@ -46,7 +46,7 @@ pub struct ChannelSample {
     pub terms: Terms<f64>,
     /// Applied input `u`.
     pub u: f64,
-    /// The true extended state `x3 = ẍ - b0 u` (spec §1).
+    /// The true extended state `x3 = ẍ - b0 u` (docs/model.md §2).
     pub x3: f64,
 }
 

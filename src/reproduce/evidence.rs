@@ -5,7 +5,7 @@
 //! paper's eq 60/61) driven by the recorded extended state x3(t).
 //!
 //! Why the replay is exact inside the boundary layers: with `b = b0`, the
-//! plant is `x2' = b0 u + x3` by the definition of x3 (spec §1), and in the
+//! plant is `x2' = b0 u + x3` by the definition of x3 (docs/model.md §2), and in the
 //! error coordinates `(x1 - r, x2 - ṙ, x̂1 - r, x̂2 - ṙ, x̂3, z)` the loop with both
 //! `sat` linear is `x' = A x + B x3`, `e = C x` with the `A, B, C` of
 //! [`exact_linearisation`] whatever the reference (the law's `ṙ, r̈`

@@ -1356,8 +1356,9 @@ fn disagreements(
 fn chosen_values(d: &mut Document, runs: &[ScenarioRun]) {
     d.heading(1, "Values chosen by this project (not in the paper)");
     d.para(
-        "Every value below is **ours** (scenarios.md); the column \"in this run\" is read \
-         from the scenarios that were run. No value was tuned towards the paper's tables.",
+        "Every value below is **ours**; the repository's `docs/choices.md` §1 gives the reason \
+         for each. The column \"in this run\" is read from the scenarios that were run. No value \
+         was tuned towards the paper's tables.",
     );
     let c1 = &run(runs, "case1").scenario;
     let c2 = &run(runs, "case2").scenario;
