@@ -756,7 +756,8 @@ fn linear_ticks(lo: f64, hi: f64, target: f64) -> (Vec<f64>, Vec<f64>, usize) {
     (bold, light, decimals)
 }
 
-/// Ticks of a log axis in log10 units: decades bold, 2…9 light.
+/// Ticks of a log axis in log10 units: decades bold, 2…9 light. An axis that
+/// spans fewer than three decade ticks also labels 2 and 5 times each decade.
 fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
     let mut bold = Vec::new();
     let mut light = Vec::new();
@@ -772,6 +773,20 @@ fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
             }
         }
         d += 1;
+    }
+    if bold.len() < 3 {
+        let (two, five) = (2f64.log10(), 5f64.log10());
+        let promoted: Vec<f64> = light
+            .iter()
+            .copied()
+            .filter(|v| {
+                let f = v - v.floor();
+                (f - two).abs() < 1e-9 || (f - five).abs() < 1e-9
+            })
+            .collect();
+        light.retain(|v| !promoted.contains(v));
+        bold.extend(promoted);
+        bold.sort_by(f64::total_cmp);
     }
     (bold, light)
 }
@@ -824,13 +839,14 @@ fn fmt_tick(v: f64, decimals: usize) -> String {
     }
 }
 
-/// Label of a decade tick `10^v`.
+/// Label of a log tick `10^v` (a decade, or 2 or 5 times one).
 fn fmt_decade(v: f64) -> String {
-    let d = v.round() as i32;
+    let d = v.floor() as i32;
+    let m = 10f64.powf(v - d as f64).round();
     if d >= 0 {
-        format!("{}", 10f64.powi(d))
+        format!("{}", m * 10f64.powi(d))
     } else {
-        format!("{:.*}", (-d) as usize, 10f64.powi(d))
+        format!("{:.*}", (-d) as usize, m * 10f64.powi(d))
     }
 }
 
@@ -1246,6 +1262,11 @@ mod tests {
         assert_eq!(fmt_tick(-0.0, 2), "0.00");
         assert_eq!(fmt_decade(-1.0), "0.1");
         assert_eq!(fmt_decade(2.0), "100");
+        assert_eq!(fmt_decade(2f64.log10() - 1.0), "0.2");
+        assert_eq!(fmt_decade(5f64.log10()), "5");
+        let (b, _) = log_ticks(0.25f64.log10(), 8f64.log10());
+        let labels: Vec<String> = b.iter().map(|v| fmt_decade(*v)).collect();
+        assert_eq!(labels, ["0.5", "1", "2", "5"]);
         let (b, l) = log_ticks(-1.0, 2.0);
         assert_eq!(b, vec![-1.0, 0.0, 1.0, 2.0]);
         assert_eq!(l.len(), 3 * 8);
