@@ -165,7 +165,7 @@ fn finite<M: Serialize>(
     metrics: &[M],
 ) -> Result<(), Divergence> {
     for (ch, m) in metrics.iter().enumerate() {
-        let observer = spec.channels.get(ch).map_or(true, |l| l.has_observer());
+        let observer = spec.channels.get(ch).is_none_or(|l| l.has_observer());
         let bad = non_finite(m)
             .into_iter()
             .find(|n| !(n.value.is_nan() && !observer && n.path == "x3_rms_estimation_error"));
