@@ -23,7 +23,7 @@ fn paper(file: &str) -> Scenario {
 /// Runs the last controller (PIDSMC) of `s` into a fresh metrics sink.
 fn run_once(s: &Scenario) {
     let i = s.controllers.len() - 1;
-    let mut sink = MetricsSink::new(&s.controllers[i]);
+    let mut sink = MetricsSink::new(s, i);
     run(black_box(s), i, &mut sink).unwrap();
     black_box(sink);
 }

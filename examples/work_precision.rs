@@ -61,7 +61,7 @@ struct Run {
 /// One run of the PIDSMC (the scenario's last controller): metrics and work.
 fn once(s: &Scenario) -> (f64, RunStats) {
     let i = s.controllers.len() - 1;
-    let mut sink = MetricsSink::new(&s.controllers[i]);
+    let mut sink = MetricsSink::new(s, i);
     let stats = run_counted(s, i, &mut sink).expect("the paper's runs do not diverge");
     let m = sink.finish(&channel_names(s));
     let mean = m.iter().map(|c| c.mean_abs_error_deg).sum::<f64>() / m.len() as f64;
@@ -71,7 +71,7 @@ fn once(s: &Scenario) -> (f64, RunStats) {
 /// One run of the PIDSMC computing the tracking-error metrics only.
 fn once_tracking(s: &Scenario) -> (f64, RunStats) {
     let i = s.controllers.len() - 1;
-    let mut sink = TrackingSink::new(s.plant.channels());
+    let mut sink = TrackingSink::new(s);
     let stats = run_counted(s, i, &mut sink).expect("the paper's runs do not diverge");
     let m = sink.finish(&channel_names(s));
     let mean = m.iter().map(|c| c.mean_abs_error_deg).sum::<f64>() / m.len() as f64;

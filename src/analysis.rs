@@ -470,6 +470,7 @@ pub fn sine_response(
         mode: Mode::Continuous,
         integrator: Integrator::Rk4,
         divergence_bound: f64::MAX,
+        units: vec![crate::metrics::Unit::Rad],
         controllers: vec![ControllerSpec {
             name: "probe".into(),
             kind: if params.c2.is_some() {

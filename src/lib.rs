@@ -15,7 +15,7 @@
 //! * [`controller`]: the laws of a scenario behind one interface.
 //! * [`scenario`]: strict TOML parsing with file/line/key errors.
 //! * [`runner`]: the closed loop, continuous-time or sampled-data.
-//! * [`record`], [`metrics`]: what a run produces.
+//! * [`record`], [`metrics`], [`step`]: what a run produces.
 //! * [`analysis`]: the paper's transfer functions and the exact linearisation.
 //! * [`output`]: CSV, JSON and text tables.
 //! * [`simulate`]: runs every controller of a scenario.
@@ -42,6 +42,7 @@ pub mod runner;
 pub mod scenario;
 pub mod signal;
 pub mod simulate;
+pub mod step;
 pub mod study;
 pub mod sweep;
 

@@ -1,11 +1,16 @@
 //! Per-channel tracking metrics, computed on the fly from the output samples.
 //!
 //! Every metric is a running sum over the output samples `t_k` (so a run can
-//! keep no time series at all), with integrals by the trapezoidal rule:
+//! keep no time series at all), with integrals by the trapezoidal rule. Errors
+//! are in the channel's own [`Unit`] (rad for an angle, m for a linear axis),
+//! degrees only for an angle:
 //!
-//! * `mean_abs_error_deg`: mean of `|e_k|` in degrees, the paper's "absolute
-//!   average error" (Tables 2-4); `rms_error_deg`, `max_abs_error_deg` likewise.
-//! * `iae = ∫|e| dt` (rad·s), `itae = ∫ t |e| dt` (rad·s²).
+//! * `mean_abs_error`: mean of `|e_k|`; `rms_error`, `max_abs_error`: RMS and
+//!   maximum (channel unit).
+//! * `mean_abs_error_deg`, `rms_error_deg`, `max_abs_error_deg`: the same in
+//!   degrees, for an angle channel only (the paper's "absolute average error",
+//!   Tables 2-4); NaN for a linear channel and absent from its JSON.
+//! * `iae = ∫|e| dt` (unit·s), `itae = ∫ t |e| dt` (unit·s²).
 //! * `control_tv = Σ |u_k - u_{k-1}|`: total variation of the input, a
 //!   chattering measure (input units).
 //! * `control_energy = ∫ u² dt`, `max_abs_control = max |u_k|`.
@@ -13,26 +18,84 @@
 //! * `stability_margin = K - (l1/εo) max_k |x̃2(t_k)|` (eq 44): positive when
 //!   the sampled velocity-estimation error kept the reaching condition.
 //!
-//! The first five need only the error samples: [`TrackingAccumulator`] computes
-//! them alone (`esosmc run --tracking-only`), with the same arithmetic, so they
-//! equal those of the full [`ChannelAccumulator`] bit for bit.
+//! * the step metrics ([`crate::step`]): rise time, settling time, overshoot,
+//!   peak, peak time and steady-state error, when the reference is a step.
+//!
+//! The error and step metrics need only the error samples:
+//! [`TrackingAccumulator`] computes them alone (`esosmc run --tracking-only`),
+//! with the same arithmetic, so they equal those of the full
+//! [`ChannelAccumulator`] bit for bit.
 
-use serde::Serialize;
+use crate::step::{ReferenceShape, StepAccumulator, StepMetrics};
+use serde::ser::SerializeStruct;
+use serde::{Serialize, Serializer};
+
+/// The unit of a channel's position (and of its error).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub enum Unit {
+    /// An angle, rad (errors also shown in degrees).
+    #[default]
+    #[serde(rename = "rad")]
+    Rad,
+    /// A length, m.
+    #[serde(rename = "m")]
+    M,
+}
+
+impl Unit {
+    /// Whether the channel is an angle.
+    pub fn is_angle(self) -> bool {
+        self == Unit::Rad
+    }
+
+    /// The unit's symbol, as in the JSON (`rad`, `m`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Unit::Rad => "rad",
+            Unit::M => "m",
+        }
+    }
+
+    /// The unit errors are shown in: `deg` for an angle, else the unit.
+    pub fn display(self) -> &'static str {
+        match self {
+            Unit::Rad => "deg",
+            Unit::M => "m",
+        }
+    }
+
+    /// `v` (in the unit) in the display unit: degrees for an angle.
+    pub fn to_display(self, v: f64) -> f64 {
+        match self {
+            Unit::Rad => v.to_degrees(),
+            Unit::M => v,
+        }
+    }
+}
 
 /// The metrics of one channel of one run.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ChannelMetrics {
     /// Channel name (`x`, `q1`, `q2`).
     pub channel: String,
-    /// Mean of |e| over the output samples, degrees (spec §6).
+    /// The channel's unit.
+    pub unit: Unit,
+    /// Mean of |e| over the output samples, degrees (spec §6); NaN for a
+    /// linear channel.
     pub mean_abs_error_deg: f64,
-    /// RMS of e, degrees.
+    /// RMS of e, degrees; NaN for a linear channel.
     pub rms_error_deg: f64,
-    /// Max of |e|, degrees.
+    /// Max of |e|, degrees; NaN for a linear channel.
     pub max_abs_error_deg: f64,
-    /// ∫|e| dt, rad·s.
+    /// Mean of |e|, in the channel's unit.
+    pub mean_abs_error: f64,
+    /// RMS of e, in the channel's unit.
+    pub rms_error: f64,
+    /// Max of |e|, in the channel's unit.
+    pub max_abs_error: f64,
+    /// ∫|e| dt, unit·s.
     pub iae: f64,
-    /// ∫ t |e| dt, rad·s².
+    /// ∫ t |e| dt, unit·s².
     pub itae: f64,
     /// Σ|Δu| over the output samples.
     pub control_tv: f64,
@@ -46,31 +109,131 @@ pub struct ChannelMetrics {
     pub stability_margin: Option<f64>,
     /// Number of output samples.
     pub samples: u64,
+    /// The step metrics ([`crate::step`]).
+    pub step: StepMetrics,
 }
 
 /// The tracking-error metrics of one channel of one run: the subset of
 /// [`ChannelMetrics`] that needs only the error samples.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct TrackingMetrics {
     /// Channel name (`x`, `q1`, `q2`).
     pub channel: String,
-    /// Mean of |e| over the output samples, degrees (spec §6).
+    /// The channel's unit.
+    pub unit: Unit,
+    /// Mean of |e| over the output samples, degrees (spec §6); NaN for a
+    /// linear channel.
     pub mean_abs_error_deg: f64,
-    /// RMS of e, degrees.
+    /// RMS of e, degrees; NaN for a linear channel.
     pub rms_error_deg: f64,
-    /// Max of |e|, degrees.
+    /// Max of |e|, degrees; NaN for a linear channel.
     pub max_abs_error_deg: f64,
-    /// ∫|e| dt, rad·s.
+    /// Mean of |e|, in the channel's unit.
+    pub mean_abs_error: f64,
+    /// RMS of e, in the channel's unit.
+    pub rms_error: f64,
+    /// Max of |e|, in the channel's unit.
+    pub max_abs_error: f64,
+    /// ∫|e| dt, unit·s.
     pub iae: f64,
-    /// ∫ t |e| dt, rad·s².
+    /// ∫ t |e| dt, unit·s².
     pub itae: f64,
     /// Number of output samples.
     pub samples: u64,
+    /// The step metrics ([`crate::step`]).
+    pub step: StepMetrics,
 }
 
-/// Running sums of the tracking error of one channel.
+/// Serialises the `_deg` errors of an angle channel (skipped otherwise).
+fn deg_fields<S: SerializeStruct>(st: &mut S, unit: Unit, v: [f64; 3]) -> Result<(), S::Error> {
+    const KEYS: [&str; 3] = ["mean_abs_error_deg", "rms_error_deg", "max_abs_error_deg"];
+    for (key, v) in KEYS.into_iter().zip(v) {
+        if unit.is_angle() {
+            st.serialize_field(key, &v)?;
+        } else {
+            st.skip_field(key)?;
+        }
+    }
+    Ok(())
+}
+
+/// Serialises the errors in the channel's unit and the step metrics, the keys
+/// that follow the older ones.
+fn unit_and_step_fields<S: SerializeStruct>(
+    st: &mut S,
+    v: [f64; 3],
+    m: &StepMetrics,
+) -> Result<(), S::Error> {
+    st.serialize_field("mean_abs_error", &v[0])?;
+    st.serialize_field("rms_error", &v[1])?;
+    st.serialize_field("max_abs_error", &v[2])?;
+    st.serialize_field("rise_time_s", &m.rise_time_s)?;
+    st.serialize_field("settling_time_s", &m.settling_time_s)?;
+    st.serialize_field("overshoot_percent", &m.overshoot_percent)?;
+    st.serialize_field("peak", &m.peak)?;
+    st.serialize_field("peak_time_s", &m.peak_time_s)?;
+    st.serialize_field("steady_state_error", &m.steady_state_error)?;
+    st.serialize_field("step_metrics_note", &m.note)
+}
+
+/// JSON keys in this order: `channel`, `unit`, the `_deg` errors (angle
+/// channels only), `iae`, `itae`, `control_tv`, `control_energy`,
+/// `max_abs_control`, `x3_rms_estimation_error`, `stability_margin`,
+/// `samples`, `mean_abs_error`, `rms_error`, `max_abs_error`, `rise_time_s`,
+/// `settling_time_s`, `overshoot_percent`, `peak`, `peak_time_s`,
+/// `steady_state_error`, `step_metrics_note`; null where undefined.
+impl Serialize for ChannelMetrics {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut st = s.serialize_struct("ChannelMetrics", 23)?;
+        st.serialize_field("channel", &self.channel)?;
+        st.serialize_field("unit", &self.unit)?;
+        let deg = [
+            self.mean_abs_error_deg,
+            self.rms_error_deg,
+            self.max_abs_error_deg,
+        ];
+        deg_fields(&mut st, self.unit, deg)?;
+        st.serialize_field("iae", &self.iae)?;
+        st.serialize_field("itae", &self.itae)?;
+        st.serialize_field("control_tv", &self.control_tv)?;
+        st.serialize_field("control_energy", &self.control_energy)?;
+        st.serialize_field("max_abs_control", &self.max_abs_control)?;
+        st.serialize_field("x3_rms_estimation_error", &self.x3_rms_estimation_error)?;
+        st.serialize_field("stability_margin", &self.stability_margin)?;
+        st.serialize_field("samples", &self.samples)?;
+        let own = [self.mean_abs_error, self.rms_error, self.max_abs_error];
+        unit_and_step_fields(&mut st, own, &self.step)?;
+        st.end()
+    }
+}
+
+/// JSON keys as [`ChannelMetrics`]'s, without the control and estimation
+/// ones.
+impl Serialize for TrackingMetrics {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut st = s.serialize_struct("TrackingMetrics", 18)?;
+        st.serialize_field("channel", &self.channel)?;
+        st.serialize_field("unit", &self.unit)?;
+        let deg = [
+            self.mean_abs_error_deg,
+            self.rms_error_deg,
+            self.max_abs_error_deg,
+        ];
+        deg_fields(&mut st, self.unit, deg)?;
+        st.serialize_field("iae", &self.iae)?;
+        st.serialize_field("itae", &self.itae)?;
+        st.serialize_field("samples", &self.samples)?;
+        let own = [self.mean_abs_error, self.rms_error, self.max_abs_error];
+        unit_and_step_fields(&mut st, own, &self.step)?;
+        st.end()
+    }
+}
+
+/// Running sums of the tracking error of one channel, and its step metrics.
 #[derive(Clone, Debug)]
 pub struct TrackingAccumulator {
+    unit: Unit,
+    step: StepAccumulator,
     n: u64,
     sum_abs_e: f64,
     sum_sq_e: f64,
@@ -87,9 +250,18 @@ impl Default for TrackingAccumulator {
 }
 
 impl TrackingAccumulator {
-    /// An empty accumulator.
+    /// An empty accumulator for a channel in rad whose reference is not known
+    /// (no step metrics): [`Self::for_channel`] with [`ReferenceShape::Unknown`].
     pub fn new() -> Self {
+        Self::for_channel(Unit::Rad, ReferenceShape::Unknown)
+    }
+
+    /// An empty accumulator for a channel in `unit` whose reference has
+    /// `shape` on the run's window.
+    pub fn for_channel(unit: Unit, shape: ReferenceShape) -> Self {
         TrackingAccumulator {
+            unit,
+            step: StepAccumulator::new(shape),
             n: 0,
             sum_abs_e: 0.0,
             sum_sq_e: 0.0,
@@ -117,6 +289,7 @@ impl TrackingAccumulator {
         let (Some(&t_first), Some(&e_first)) = (t.first(), e.first()) else {
             return;
         };
+        self.step.push_all(t, e);
         let (mut n, mut sum_abs_e, mut sum_sq_e, mut max_abs_e) =
             (self.n, self.sum_abs_e, self.sum_sq_e, self.max_abs_e);
         let (mut iae, mut itae) = (self.iae, self.itae);
@@ -145,6 +318,8 @@ impl TrackingAccumulator {
             (t0, ae0) = (t, ae);
         }
         *self = TrackingAccumulator {
+            unit: self.unit,
+            step: self.step,
             n,
             sum_abs_e,
             sum_sq_e,
@@ -158,14 +333,28 @@ impl TrackingAccumulator {
     /// The metrics so far.
     pub fn finish(&self, channel: &str) -> TrackingMetrics {
         let n = self.n.max(1) as f64;
+        let mean = self.sum_abs_e / n;
+        let rms = (self.sum_sq_e / n).sqrt();
+        let deg = |v: f64| {
+            if self.unit.is_angle() {
+                v.to_degrees()
+            } else {
+                f64::NAN
+            }
+        };
         TrackingMetrics {
             channel: channel.to_string(),
-            mean_abs_error_deg: (self.sum_abs_e / n).to_degrees(),
-            rms_error_deg: (self.sum_sq_e / n).sqrt().to_degrees(),
-            max_abs_error_deg: self.max_abs_e.to_degrees(),
+            unit: self.unit,
+            mean_abs_error_deg: deg(mean),
+            rms_error_deg: deg(rms),
+            max_abs_error_deg: deg(self.max_abs_e),
+            mean_abs_error: mean,
+            rms_error: rms,
+            max_abs_error: self.max_abs_e,
             iae: self.iae,
             itae: self.itae,
             samples: self.n,
+            step: self.step.finish(),
         }
     }
 }
@@ -199,7 +388,7 @@ pub struct ChannelAccumulator {
 pub struct MetricSample {
     /// Time (s).
     pub t: f64,
-    /// Tracking error `e = y - r` (rad).
+    /// Tracking error `e = y - r` (channel unit).
     pub e: f64,
     /// Applied input.
     pub u: f64,
@@ -210,11 +399,22 @@ pub struct MetricSample {
 }
 
 impl ChannelAccumulator {
-    /// An empty accumulator; `margin_terms = (K, l1/εo)` when the law has eq 44.
+    /// An empty accumulator for a channel in rad whose reference is not known
+    /// (no step metrics); `margin_terms = (K, l1/εo)` when the law has eq 44.
     pub fn new(margin_terms: Option<(f64, f64)>) -> Self {
+        Self::for_channel(margin_terms, Unit::Rad, ReferenceShape::Unknown)
+    }
+
+    /// An empty accumulator for a channel in `unit` whose reference has
+    /// `shape` on the run's window; `margin_terms` as for [`Self::new`].
+    pub fn for_channel(
+        margin_terms: Option<(f64, f64)>,
+        unit: Unit,
+        shape: ReferenceShape,
+    ) -> Self {
         ChannelAccumulator {
             margin_terms,
-            tracking: TrackingAccumulator::new(),
+            tracking: TrackingAccumulator::for_channel(unit, shape),
             tv: 0.0,
             energy: 0.0,
             max_abs_u: 0.0,
@@ -245,9 +445,13 @@ impl ChannelAccumulator {
         let e = self.tracking.finish(channel);
         ChannelMetrics {
             channel: e.channel,
+            unit: e.unit,
             mean_abs_error_deg: e.mean_abs_error_deg,
             rms_error_deg: e.rms_error_deg,
             max_abs_error_deg: e.max_abs_error_deg,
+            mean_abs_error: e.mean_abs_error,
+            rms_error: e.rms_error,
+            max_abs_error: e.max_abs_error,
             iae: e.iae,
             itae: e.itae,
             control_tv: self.tv,
@@ -258,6 +462,7 @@ impl ChannelAccumulator {
                 .margin_terms
                 .map(|(k, gain)| k - gain * self.max_abs_x2_err),
             samples: e.samples,
+            step: e.step,
         }
     }
 }

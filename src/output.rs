@@ -1,10 +1,11 @@
 //! What a run writes: the metrics document (JSON), the time series (CSV) and the
 //! text table, and the all-or-nothing output folder.
 
-use crate::metrics::{ChannelMetrics, TrackingMetrics};
+use crate::metrics::{ChannelMetrics, TrackingMetrics, Unit};
 use crate::runner::RunStats;
 use crate::scenario::{ChannelParams, Integrator, Scenario};
 use crate::simulate::ControllerResult;
+use crate::step::{StepMetrics, StepNote};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -156,46 +157,147 @@ pub fn write_timeseries<W: std::io::Write>(
     w.flush()
 }
 
-/// A plain-text table of the main metrics.
+/// A number for a table: `-` when undefined (`None` or NaN), else `prec`
+/// decimals.
+fn cell(v: Option<f64>, prec: usize) -> String {
+    match v {
+        Some(v) if !v.is_nan() => format!("{v:.prec$}"),
+        _ => "-".to_string(),
+    }
+}
+
+/// What the tables show of one channel of one run.
+struct Row<'a> {
+    controller: &'a str,
+    channel: &'a str,
+    unit: Unit,
+    errors: [f64; 3],
+    step: &'a StepMetrics,
+}
+
+impl<'a> Row<'a> {
+    fn full(controller: &'a str, m: &'a ChannelMetrics) -> Self {
+        Row {
+            controller,
+            channel: &m.channel,
+            unit: m.unit,
+            errors: [m.mean_abs_error, m.rms_error, m.max_abs_error],
+            step: &m.step,
+        }
+    }
+
+    fn tracking(controller: &'a str, m: &'a TrackingMetrics) -> Self {
+        Row {
+            controller,
+            channel: &m.channel,
+            unit: m.unit,
+            errors: [m.mean_abs_error, m.rms_error, m.max_abs_error],
+            step: &m.step,
+        }
+    }
+
+    /// mean, RMS and max |e| in the display unit (degrees for an angle).
+    fn errors(&self) -> [String; 3] {
+        self.errors
+            .map(|v| format!("{:.6}", self.unit.to_display(v)))
+    }
+}
+
+/// The step-response block of a table: one row per channel of each run, and
+/// why metrics are missing (`-`), once per channel and reason.
+fn step_table(s: &mut String, rows: &[Row]) {
+    let _ = writeln!(
+        s,
+        "step response (against the reference's final value; times from the step):"
+    );
+    let _ = writeln!(
+        s,
+        "{:<22} {:<4} {:<4} {:>10} {:>10} {:>11} {:>12} {:>10} {:>12}",
+        "controller",
+        "ch",
+        "unit",
+        "rise (s)",
+        "settle (s)",
+        "overshoot %",
+        "peak",
+        "t_peak (s)",
+        "ss error"
+    );
+    let mut notes: Vec<String> = Vec::new();
+    for r in rows {
+        let m = r.step;
+        let shown = |v: Option<f64>| v.map(|v| r.unit.to_display(v));
+        let _ = writeln!(
+            s,
+            "{:<22} {:<4} {:<4} {:>10} {:>10} {:>11} {:>12} {:>10} {:>12}",
+            r.controller,
+            r.channel,
+            r.unit.display(),
+            cell(m.rise_time_s, 4),
+            cell(m.settling_time_s, 4),
+            cell(m.overshoot_percent, 3),
+            cell(shown(m.peak), 6),
+            cell(m.peak_time_s, 4),
+            shown(m.steady_state_error)
+                .filter(|v| !v.is_nan())
+                .map_or("-".to_string(), |v| format!("{v:.3e}")),
+        );
+        if let Some(note) = m.note {
+            let line = format!("  {} {}: {note}", r.controller, r.channel);
+            let general = format!("  {}: {note}", r.channel);
+            // A reason owed to the reference is the same for every controller.
+            let text = match note {
+                StepNote::NoStep | StepNote::NoSampleAfterStep => line,
+                _ => general,
+            };
+            if !notes.contains(&text) {
+                notes.push(text);
+            }
+        }
+    }
+    for n in notes {
+        let _ = writeln!(s, "{n}");
+    }
+}
+
+/// A plain-text table of the main metrics, then the step response. Errors in
+/// degrees for an angle channel, in the channel's unit otherwise (the `unit`
+/// column); `-` where a metric is undefined.
 pub fn table(scenario: &Scenario, results: &[ControllerResult]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "scenario {}: {}", scenario.name, scenario.description);
     let _ = writeln!(
         s,
-        "{:<22} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12} {:>10}",
-        "controller",
-        "ch",
-        "mean|e| (deg)",
-        "rms (deg)",
-        "max (deg)",
-        "control_tv",
-        "max|u|",
-        "margin"
+        "{:<22} {:<4} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12} {:>10}",
+        "controller", "ch", "unit", "mean|e|", "rms", "max", "control_tv", "max|u|", "margin"
     );
+    let mut rows = Vec::new();
     for r in results {
         for m in &r.metrics {
-            let margin = m
-                .stability_margin
-                .map_or("-".to_string(), |v| format!("{v:.3}"));
+            let row = Row::full(&r.name, m);
+            let [mean, rms, max] = row.errors();
             let _ = writeln!(
                 s,
-                "{:<22} {:<4} {:>14.6} {:>12.6} {:>12.6} {:>12.3} {:>12.3} {:>10}",
+                "{:<22} {:<4} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12} {:>10}",
                 r.name,
                 m.channel,
-                m.mean_abs_error_deg,
-                m.rms_error_deg,
-                m.max_abs_error_deg,
-                m.control_tv,
-                m.max_abs_control,
-                margin
+                m.unit.display(),
+                mean,
+                rms,
+                max,
+                cell(Some(m.control_tv), 3),
+                cell(Some(m.max_abs_control), 3),
+                cell(m.stability_margin, 3)
             );
+            rows.push(row);
         }
     }
+    step_table(&mut s, &rows);
     s
 }
 
 /// A plain-text table of the tracking-error metrics (`esosmc run
-/// --tracking-only`).
+/// --tracking-only`), then the step response; units as in [`table`].
 pub fn tracking_table(
     scenario: &Scenario,
     results: &[ControllerResult<TrackingMetrics>],
@@ -204,24 +306,30 @@ pub fn tracking_table(
     let _ = writeln!(s, "scenario {}: {}", scenario.name, scenario.description);
     let _ = writeln!(
         s,
-        "{:<22} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12}",
-        "controller", "ch", "mean|e| (deg)", "rms (deg)", "max (deg)", "iae", "itae"
+        "{:<22} {:<4} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12}",
+        "controller", "ch", "unit", "mean|e|", "rms", "max", "iae", "itae"
     );
+    let mut rows = Vec::new();
     for r in results {
         for m in &r.metrics {
+            let row = Row::tracking(&r.name, m);
+            let [mean, rms, max] = row.errors();
             let _ = writeln!(
                 s,
-                "{:<22} {:<4} {:>14.6} {:>12.6} {:>12.6} {:>12.6} {:>12.6}",
+                "{:<22} {:<4} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12}",
                 r.name,
                 m.channel,
-                m.mean_abs_error_deg,
-                m.rms_error_deg,
-                m.max_abs_error_deg,
-                m.iae,
-                m.itae
+                m.unit.display(),
+                mean,
+                rms,
+                max,
+                cell(Some(m.iae), 6),
+                cell(Some(m.itae), 6)
             );
+            rows.push(row);
         }
     }
+    step_table(&mut s, &rows);
     s
 }
 

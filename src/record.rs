@@ -5,7 +5,8 @@ use crate::metrics::{
     ChannelAccumulator, ChannelMetrics, MetricSample, TrackingAccumulator, TrackingMetrics,
 };
 use crate::runner::{ChannelSample, Sink};
-use crate::scenario::ControllerSpec;
+use crate::scenario::Scenario;
+use crate::step::ReferenceShape;
 
 /// Every output sample of one run: `times[k]` and `channels[ch][k]`.
 #[derive(Clone, Debug, Default)]
@@ -35,6 +36,21 @@ impl Sink for Recording {
     }
 }
 
+/// The shape of each channel's reference over the run, `[0, duration]`, for
+/// the step metrics ([`ReferenceShape::of`]).
+pub fn reference_shapes(scenario: &Scenario) -> Vec<ReferenceShape> {
+    scenario
+        .references
+        .iter()
+        .map(|r| ReferenceShape::of(r, 0.0, scenario.duration))
+        .collect()
+}
+
+/// The unit of each channel (rad when the scenario lists none).
+fn units(scenario: &Scenario) -> impl Iterator<Item = crate::metrics::Unit> + '_ {
+    (0..scenario.plant.channels()).map(|c| scenario.units.get(c).copied().unwrap_or_default())
+}
+
 /// Streaming metrics of one run (no time series kept).
 #[derive(Clone, Debug)]
 pub struct MetricsSink {
@@ -42,13 +58,19 @@ pub struct MetricsSink {
 }
 
 impl MetricsSink {
-    /// Accumulators for each channel of `spec`.
-    pub fn new(spec: &ControllerSpec) -> Self {
+    /// Accumulators for each channel of controller `index` of `scenario`
+    /// (its laws, the channels' units and references). An index beyond the
+    /// controllers gives no margin terms.
+    pub fn new(scenario: &Scenario, index: usize) -> Self {
+        let laws = scenario.controllers.get(index).map(|c| &c.channels[..]);
         MetricsSink {
-            channels: spec
-                .channels
-                .iter()
-                .map(|law| ChannelAccumulator::new(law.margin_terms()))
+            channels: units(scenario)
+                .zip(reference_shapes(scenario))
+                .enumerate()
+                .map(|(c, (unit, shape))| {
+                    let margin = laws.and_then(|l| l.get(c)).and_then(|l| l.margin_terms());
+                    ChannelAccumulator::for_channel(margin, unit, shape)
+                })
                 .collect(),
         }
     }
@@ -88,10 +110,14 @@ pub struct TrackingSink {
 }
 
 impl TrackingSink {
-    /// Accumulators for `channels` channels.
-    pub fn new(channels: usize) -> Self {
+    /// Accumulators for each channel of `scenario` (their units and
+    /// references).
+    pub fn new(scenario: &Scenario) -> Self {
         TrackingSink {
-            channels: vec![TrackingAccumulator::new(); channels],
+            channels: units(scenario)
+                .zip(reference_shapes(scenario))
+                .map(|(unit, shape)| TrackingAccumulator::for_channel(unit, shape))
+                .collect(),
         }
     }
 

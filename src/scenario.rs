@@ -31,10 +31,16 @@
 //! | `controller.channel.eps_c` (reaching-law boundary layer on `ŝ`) | rad/s |
 //! | `controller.channel.c1`, `c2` | 1/s, 1/s² |
 //! | `simulation.divergence_bound` | the states' own units |
+//!
+//! "rad" above is the channel's unit: `plant.unit = "m"` declares a
+//! second-order channel a linear axis (positions in m, velocities in m/s, and
+//! so on); its errors are then reported in m, not degrees. The two-link arm's
+//! joints are rad.
 
 use crate::adaptive::Tolerances;
 use crate::controller::{ChannelLaw, ControllerKind, Discretisation};
 use crate::effects::{Effects, MAX_DELAY_SAMPLES};
+use crate::metrics::Unit;
 use crate::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
 use crate::signal::Signal;
 use esosmc_core::{AdrcConfig, ConfigError, EsoGains, PidConfig, SlidingModeConfig, Surface};
@@ -200,6 +206,9 @@ pub struct Scenario {
     pub integrator: Integrator,
     /// A state whose magnitude exceeds this stops the run as diverged.
     pub divergence_bound: f64,
+    /// The unit of each channel's position (`plant.unit`: rad by default, `m`
+    /// for a linear second-order axis; the arm's joints are rad).
+    pub units: Vec<Unit>,
     /// Controllers to compare, run one after the other on the same plant.
     pub controllers: Vec<ControllerSpec>,
     /// Effects between controller and plant (noise, quantisation, limits,
@@ -676,6 +685,7 @@ struct RawPlant {
     // second-order
     input_gain: Option<SNum>,
     dynamics: Option<RawDynamics>,
+    unit: Option<Spanned<String>>,
     // two-link-arm
     masses_kg: Option<Spanned<Fixed<2>>>,
     lengths_m: Option<Spanned<Fixed<2>>>,
@@ -1022,6 +1032,28 @@ impl RawSignal {
 }
 
 impl RawPlant {
+    /// `plant.unit`: `rad` (the default) or, for a second-order plant, `m`.
+    fn unit(&self, cx: &Cx) -> Result<Unit, ScenarioError> {
+        let Some(u) = &self.unit else {
+            return Ok(Unit::Rad);
+        };
+        let arm = self.kind.get_ref() == "two-link-arm";
+        match u.get_ref().as_str() {
+            "rad" => Ok(Unit::Rad),
+            "m" if !arm => Ok(Unit::M),
+            "m" => Err(cx.err(
+                u.span(),
+                "plant.unit",
+                "the two-link arm's joints are revolute: their unit is `rad`",
+            )),
+            other => Err(cx.err(
+                u.span(),
+                "plant.unit",
+                format!("expected `rad` (an angle) or `m` (a linear axis), found `{other}`"),
+            )),
+        }
+    }
+
     fn validate(&self, cx: &Cx) -> Result<Plant, ScenarioError> {
         let table = self.kind.span();
         match self.kind.get_ref().as_str() {
@@ -1528,6 +1560,7 @@ impl RawScenario {
         }
         let plant = self.plant.validate(cx)?;
         let n = plant.channels();
+        let units = vec![self.plant.unit(cx)?; n];
 
         // Timing.
         let sim = &self.simulation;
@@ -1777,8 +1810,19 @@ impl RawScenario {
             divergence_bound,
             effects: match &self.effects {
                 None => Effects::default(),
-                Some(e) => e.validate(cx, n, mode)?,
+                Some(e) => {
+                    if let (Some(Unit::M), Some(c)) = (units.first(), &e.encoder_counts_per_rev) {
+                        return Err(cx.err(
+                            c.span(),
+                            "effects.encoder_counts_per_rev",
+                            "a rotary encoder needs an angle channel (plant.unit = \"rad\"); \
+                             give quantisation_step for a linear axis",
+                        ));
+                    }
+                    e.validate(cx, n, mode)?
+                }
             },
+            units,
             controllers: match mode {
                 Mode::Continuous => controllers,
                 Mode::Sampled {

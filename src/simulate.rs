@@ -127,7 +127,7 @@ pub fn run_controller_with(
 ) -> Result<ControllerResult, Divergence> {
     let spec = &scenario.controllers[index];
     let names = channel_names(scenario);
-    let metrics = MetricsSink::new(spec);
+    let metrics = MetricsSink::new(scenario, index);
     let (metrics, recording, work) = match keep {
         Keep::MetricsOnly => {
             let mut sink = metrics;
@@ -202,7 +202,7 @@ pub fn run_controller_tracking_with(
 ) -> Result<ControllerResult<TrackingMetrics>, Divergence> {
     let spec = &scenario.controllers[index];
     let names = channel_names(scenario);
-    let mut sink = TrackingSink::new(names.len());
+    let mut sink = TrackingSink::new(scenario);
     let work = run_counted(scenario, index, &mut Counted::new(&mut sink, progress))?;
     Ok(ControllerResult {
         name: spec.name.clone(),

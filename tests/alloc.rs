@@ -80,11 +80,11 @@ const INTEGRATORS: [&str; 4] = ["rk4", "dopri5", "dop853", "rodas4"];
 fn run_allocations(s: &Scenario) -> Vec<u64> {
     (0..s.controllers.len())
         .map(|i| {
-            let mut sink = MetricsSink::new(&s.controllers[i]);
+            let mut sink = MetricsSink::new(s, i);
             let before = allocations();
             run(s, i, &mut sink).unwrap();
             let full = allocations() - before;
-            let mut tracking = TrackingSink::new(s.plant.channels());
+            let mut tracking = TrackingSink::new(s);
             let before = allocations();
             run(s, i, &mut tracking).unwrap();
             assert_eq!(

@@ -421,7 +421,7 @@ fn batched_tracking_samples_equal_one_by_one() {
     ] {
         let channels = s.plant.channels();
         let names = esosmc::simulate::channel_names(&s);
-        let mut batched = esosmc::record::TrackingSink::new(channels);
+        let mut batched = esosmc::record::TrackingSink::new(&s);
         let mut single = OneByOne(vec![esosmc::metrics::TrackingAccumulator::new(); channels]);
         esosmc::runner::run_counted(&s, 1, &mut batched).unwrap();
         esosmc::runner::run_counted(&s, 1, &mut single).unwrap();

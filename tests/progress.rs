@@ -49,14 +49,14 @@ fn every_sample_is_reported_once_and_results_are_unchanged() {
             if tracking {
                 let r = run_all_tracking_with(&s, &progress).unwrap();
                 for (i, c) in r.iter().enumerate() {
-                    let mut bare = TrackingSink::new(names.len());
+                    let mut bare = TrackingSink::new(&s);
                     run_counted(&s, i, &mut bare).unwrap();
                     assert_eq!(c.metrics, bare.finish(&names), "{name}");
                 }
             } else {
                 let r = run_all_with(&s, Keep::MetricsOnly, &progress).unwrap();
                 for (i, c) in r.iter().enumerate() {
-                    let mut bare = MetricsSink::new(&s.controllers[i]);
+                    let mut bare = MetricsSink::new(&s, i);
                     run_counted(&s, i, &mut bare).unwrap();
                     let bare = bare.finish(&names);
                     // NaN-free metrics compare with ==; bit equality via Debug.
