@@ -144,6 +144,26 @@ pub struct TrackingMetrics {
     pub step: StepMetrics,
 }
 
+impl ChannelMetrics {
+    /// The tracking-error subset ([`TrackingMetrics`]).
+    pub fn tracking(&self) -> TrackingMetrics {
+        TrackingMetrics {
+            channel: self.channel.clone(),
+            unit: self.unit,
+            mean_abs_error_deg: self.mean_abs_error_deg,
+            rms_error_deg: self.rms_error_deg,
+            max_abs_error_deg: self.max_abs_error_deg,
+            mean_abs_error: self.mean_abs_error,
+            rms_error: self.rms_error,
+            max_abs_error: self.max_abs_error,
+            iae: self.iae,
+            itae: self.itae,
+            samples: self.samples,
+            step: self.step,
+        }
+    }
+}
+
 /// Serialises the `_deg` errors of an angle channel (skipped otherwise).
 fn deg_fields<S: SerializeStruct>(st: &mut S, unit: Unit, v: [f64; 3]) -> Result<(), S::Error> {
     const KEYS: [&str; 3] = ["mean_abs_error_deg", "rms_error_deg", "max_abs_error_deg"];

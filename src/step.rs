@@ -506,7 +506,7 @@ mod tests {
     fn second_order_overshoot_and_peak_time_closed_forms() {
         // Underdamped unit step: overshoot exp(-pi zeta / sqrt(1 - zeta^2)) at
         // t_p = pi / omega_d.
-        for zeta in [0.1, 0.3, 0.5, 0.7] {
+        for zeta in [0.1_f64, 0.3, 0.5, 0.7] {
             let wn = 4.0;
             let wd = wn * (1.0 - zeta * zeta).sqrt();
             let phi = zeta.acos();

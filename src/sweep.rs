@@ -17,7 +17,7 @@
 //! * A run that diverges is a result of the sweep, not a failure of it: its
 //!   rows say `diverged`, with when, where and why.
 
-use crate::metrics::{ChannelMetrics, TrackingMetrics};
+use crate::metrics::{ChannelMetrics, TrackingMetrics, Unit};
 use crate::runner::Divergence;
 use crate::scenario::Scenario;
 use crate::simulate::{run_controller, run_controller_tracking, Keep};
@@ -394,14 +394,28 @@ pub fn run(grid: &Grid, full: bool, done: impl Fn() + Sync) -> Vec<Outcome> {
         .collect()
 }
 
-/// The tracking-error metric columns, then the ones `--full` adds.
-const TRACKING_COLUMNS: [&str; 6] = [
+/// The tracking-error metric columns (the `_deg` ones empty for a linear
+/// channel; the errors in the channel's `unit`; the step metrics of
+/// [`crate::step`], empty where undefined, with the reason), then the ones
+/// `--full` adds.
+const TRACKING_COLUMNS: [&str; 17] = [
     "mean_abs_error_deg",
     "rms_error_deg",
     "max_abs_error_deg",
     "iae",
     "itae",
     "samples",
+    "unit",
+    "mean_abs_error",
+    "rms_error",
+    "max_abs_error",
+    "rise_time_s",
+    "settling_time_s",
+    "overshoot_percent",
+    "peak",
+    "peak_time_s",
+    "steady_state_error",
+    "step_metrics_note",
 ];
 const FULL_COLUMNS: [&str; 5] = [
     "control_tv",
@@ -411,68 +425,73 @@ const FULL_COLUMNS: [&str; 5] = [
     "stability_margin",
 ];
 
+/// A number as CSV text: Rust's shortest round trip; empty when undefined.
+fn text(v: Option<f64>) -> String {
+    v.filter(|v| !v.is_nan())
+        .map_or(String::new(), |v| v.to_string())
+}
+
+/// The [`TRACKING_COLUMNS`] of one channel.
+fn tracking_row(c: &TrackingMetrics) -> Vec<String> {
+    let deg = |v: f64| text(c.unit.is_angle().then_some(v));
+    let m = &c.step;
+    vec![
+        deg(c.mean_abs_error_deg),
+        deg(c.rms_error_deg),
+        deg(c.max_abs_error_deg),
+        text(Some(c.iae)),
+        text(Some(c.itae)),
+        c.samples.to_string(),
+        c.unit.as_str().to_string(),
+        text(Some(c.mean_abs_error)),
+        text(Some(c.rms_error)),
+        text(Some(c.max_abs_error)),
+        text(m.rise_time_s),
+        text(m.settling_time_s),
+        text(m.overshoot_percent),
+        text(m.peak),
+        text(m.peak_time_s),
+        text(m.steady_state_error),
+        m.note.map_or(String::new(), |n| n.to_string()),
+    ]
+}
+
 impl Metrics {
     /// Per channel: its name and the values of its columns, as text.
     fn rows(&self) -> Vec<(String, Vec<String>)> {
-        let text = |v: f64| v.to_string();
-        // The tracking columns, common to both kinds.
-        let head = |c: &str, m: [f64; 5], samples: u64| {
-            let mut v: Vec<String> = m.into_iter().map(text).collect();
-            v.push(samples.to_string());
-            (c.to_string(), v)
-        };
         match self {
             Metrics::Tracking(m) => m
                 .iter()
-                .map(|c| {
-                    head(
-                        &c.channel,
-                        [
-                            c.mean_abs_error_deg,
-                            c.rms_error_deg,
-                            c.max_abs_error_deg,
-                            c.iae,
-                            c.itae,
-                        ],
-                        c.samples,
-                    )
-                })
+                .map(|c| (c.channel.clone(), tracking_row(c)))
                 .collect(),
             Metrics::Full(m) => m
                 .iter()
                 .map(|c| {
-                    let (name, mut v) = head(
-                        &c.channel,
-                        [
-                            c.mean_abs_error_deg,
-                            c.rms_error_deg,
-                            c.max_abs_error_deg,
-                            c.iae,
-                            c.itae,
-                        ],
-                        c.samples,
-                    );
+                    let mut v = tracking_row(&c.tracking());
                     let more = [
                         c.control_tv,
                         c.control_energy,
                         c.max_abs_control,
                         c.x3_rms_estimation_error,
                     ];
-                    v.extend(more.into_iter().map(text));
-                    v.push(c.stability_margin.map_or(String::new(), text));
-                    (name, v)
+                    v.extend(more.into_iter().map(|x| text(Some(x))));
+                    v.push(text(c.stability_margin));
+                    (c.channel.clone(), v)
                 })
                 .collect(),
         }
     }
 
-    /// Mean |e| (degrees), the mean over the channels.
-    fn mean_abs_error_deg(&self) -> f64 {
-        let v: Vec<f64> = match self {
-            Metrics::Tracking(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
-            Metrics::Full(m) => m.iter().map(|c| c.mean_abs_error_deg).collect(),
+    /// Mean |e| in the display unit (degrees for an angle channel, else the
+    /// channel's unit), the mean over the channels; and that unit.
+    fn mean_abs_error(&self) -> (f64, &'static str) {
+        let v: Vec<(f64, Unit)> = match self {
+            Metrics::Tracking(m) => m.iter().map(|c| (c.mean_abs_error, c.unit)).collect(),
+            Metrics::Full(m) => m.iter().map(|c| (c.mean_abs_error, c.unit)).collect(),
         };
-        v.iter().sum::<f64>() / v.len() as f64
+        let unit = v.first().map_or(Unit::Rad, |c| c.1);
+        let sum: f64 = v.iter().map(|(e, u)| u.to_display(*e)).sum();
+        (sum / v.len() as f64, unit.display())
     }
 }
 
@@ -545,18 +564,18 @@ pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
     for name in names {
         let mine: Vec<&Outcome> = outcomes.iter().filter(|o| o.controller == name).collect();
         let diverged = mine.iter().filter(|o| o.result.is_err()).count();
-        let mean = |o: &Outcome| o.result.as_ref().ok().map(Metrics::mean_abs_error_deg);
+        let mean = |o: &Outcome| o.result.as_ref().ok().map(Metrics::mean_abs_error);
         // The first of equal bests, in grid order.
         let best = mine
             .iter()
-            .filter_map(|o| mean(o).map(|m| (m, o.point)))
-            .fold(None, |b: Option<(f64, usize)>, x| match b {
+            .filter_map(|o| mean(o).map(|(m, unit)| (m, o.point, unit)))
+            .fold(None, |b: Option<(f64, usize, &str)>, x| match b {
                 Some(b) if b.0 <= x.0 => Some(b),
                 _ => Some(x),
             });
         let runs = mine.len();
         match best {
-            Some((m, p)) => {
+            Some((m, p, unit)) => {
                 let at: Vec<String> = grid
                     .axes
                     .iter()
@@ -564,7 +583,7 @@ pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
                     .map(|(a, v)| format!("{} = {}", a.key, value_text(&v)))
                     .collect();
                 text += &format!(
-                    "{name}: best mean |e| {m:.6} deg at point {p} ({}); {diverged} of {runs} runs diverged\n",
+                    "{name}: best mean |e| {m:.6} {unit} at point {p} ({}); {diverged} of {runs} runs diverged\n",
                     at.join(", ")
                 );
             }
@@ -646,6 +665,8 @@ pub fn figure(
         None => vec![None],
     };
     let mut panels = Vec::new();
+    // The unit of mean |e|, from the runs that did not diverge.
+    let mut unit = "deg";
     for c in &controllers {
         let mut lines = Vec::new();
         for (g, group) in groups.iter().enumerate() {
@@ -659,7 +680,8 @@ pub fn figure(
                             return None;
                         }
                     }
-                    let m = o.result.as_ref().ok()?.mean_abs_error_deg();
+                    let (m, u) = o.result.as_ref().ok()?.mean_abs_error();
+                    unit = u;
                     Some((number(&values[x])?, m))
                 })
                 .collect();
@@ -679,7 +701,7 @@ pub fn figure(
         let mut panel = Panel::lines(
             c.to_string(),
             grid.axes[x].key.clone(),
-            "mean |e| (deg)",
+            format!("mean |e| ({unit})"),
             lines,
         );
         if grid.axes[x].geometric {

@@ -144,6 +144,17 @@ fn rows_carry_the_metrics_of_a_run_of_the_edited_file() {
             "iae",
             "itae",
             "samples",
+            "unit",
+            "mean_abs_error",
+            "rms_error",
+            "max_abs_error",
+            "rise_time_s",
+            "settling_time_s",
+            "overshoot_percent",
+            "peak",
+            "peak_time_s",
+            "steady_state_error",
+            "step_metrics_note",
             "detail"
         ]
     );
@@ -180,6 +191,25 @@ fn rows_carry_the_metrics_of_a_run_of_the_edited_file() {
                 assert_eq!(ours.to_bits(), e.to_bits(), "point {p}, column {}", 7 + j);
             }
             assert_eq!(&row[12], "2001");
+            assert_eq!(&row[13], "rad");
+            // Case 1's constant reference is a step: its metrics, bit for bit.
+            let st = &m.step;
+            let step = [
+                st.rise_time_s,
+                st.settling_time_s,
+                st.overshoot_percent,
+                st.peak,
+                st.peak_time_s,
+                st.steady_state_error,
+            ];
+            for (j, e) in step.iter().enumerate() {
+                // Empty when undefined (the PIDSMC has not settled at 2 s).
+                let ours = Some(&row[17 + j])
+                    .filter(|v| !v.is_empty())
+                    .map(|v| v.parse::<f64>().unwrap().to_bits());
+                assert_eq!(ours, e.map(f64::to_bits), "column {}", 17 + j);
+            }
+            assert_eq!(&row[23], "");
         }
     }
 }
@@ -210,13 +240,17 @@ fn a_diverging_point_is_a_row_that_says_when_where_and_why() {
     }
     for r in &rows[2..] {
         assert_eq!(&r[6], "diverged");
-        assert!(r.iter().skip(7).take(6).all(str::is_empty), "{r:?}");
+        // Every metric column empty, the divergence in `detail`, the last.
+        let detail = &r[r.len() - 1];
         assert!(
-            r[13].starts_with("simulation diverged at t = "),
-            "{}",
-            &r[13]
+            r.iter().skip(7).take(r.len() - 8).all(str::is_empty),
+            "{r:?}"
         );
-        assert!(r[13].contains("exceeds the bound 1e3"), "{}", &r[13]);
+        assert!(
+            detail.starts_with("simulation diverged at t = "),
+            "{detail}"
+        );
+        assert!(detail.contains("exceeds the bound 1e3"), "{detail}");
     }
 }
 
