@@ -33,7 +33,7 @@ enum Command {
         #[arg(long)]
         metrics_only: bool,
         /// Compute only the tracking-error metrics (mean, RMS and max |e|, IAE,
-        /// ITAE) on the fly, without evaluating the law and the plant at the
+        /// ITAE, the step metrics) on the fly, without evaluating the law and the plant at the
         /// output samples: for gain sweeps that rank on tracking. Implies
         /// --metrics-only.
         #[arg(long)]

@@ -306,10 +306,28 @@ impl TrackingAccumulator {
     pub fn push_all(&mut self, t: &[f64], e: &[f64]) {
         let len = t.len().min(e.len());
         let (t, e) = (&t[..len], &e[..len]);
+        // The step metrics in the same loop: one pass over the samples.
+        match self.step.begin(t, e) {
+            Some((k0, mut run)) => {
+                self.sums(t, e, |k, t, e| {
+                    if k >= k0 {
+                        run.update(t, e)
+                    }
+                });
+                self.step.end(run);
+            }
+            None => self.sums(t, e, |_, _, _| {}),
+        }
+    }
+
+    /// The error sums over a batch, calling `each(k, t[k], e[k])` for every
+    /// sample in turn.
+    #[inline(always)]
+    fn sums(&mut self, t: &[f64], e: &[f64], mut each: impl FnMut(usize, f64, f64)) {
         let (Some(&t_first), Some(&e_first)) = (t.first(), e.first()) else {
             return;
         };
-        self.step.push_all(t, e);
+        each(0, t_first, e_first);
         let (mut n, mut sum_abs_e, mut sum_sq_e, mut max_abs_e) =
             (self.n, self.sum_abs_e, self.sum_sq_e, self.max_abs_e);
         let (mut iae, mut itae) = (self.iae, self.itae);
@@ -326,7 +344,8 @@ impl TrackingAccumulator {
             itae += 0.5 * h * (t0 * ae0 + t_first * ae);
         }
         let (mut t0, mut ae0) = (t_first, ae);
-        for (&t, &e) in t[1..].iter().zip(&e[1..]) {
+        for (k, (&t, &e)) in t[1..].iter().zip(&e[1..]).enumerate() {
+            each(k + 1, t, e);
             let ae = e.abs();
             n += 1;
             sum_abs_e += ae;

@@ -315,6 +315,55 @@ struct Start {
     band: f64,
 }
 
+/// The running values of a [`StepAccumulator`] over a batch of samples of
+/// the step, held in locals (so that a caller can interleave them with its
+/// own sums in one loop).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StepRun {
+    st: Start,
+    time: f64,
+    rise_low: Option<f64>,
+    rise_high: Option<f64>,
+    settled: Option<f64>,
+    beyond: f64,
+    peak_dev: f64,
+    peak_tau: f64,
+    peak_e: f64,
+}
+
+impl StepRun {
+    /// Adds the error `e` at `t` (at or after the step, in time order).
+    #[inline(always)]
+    pub(crate) fn update(&mut self, t: f64, e: f64) {
+        let st = &self.st;
+        // The remaining error in the direction of the step: |e_0| at the
+        // start, 0 at the final value, negative beyond it.
+        let q = st.sign * e;
+        if self.rise_high.is_none() {
+            if self.rise_low.is_none() && q <= st.low {
+                self.rise_low = Some(t - self.time);
+            }
+            if q <= st.high {
+                self.rise_high = Some(t - self.time);
+            }
+        }
+        if e.abs() >= st.band {
+            self.settled = None;
+        } else if self.settled.is_none() {
+            self.settled = Some(t - self.time);
+        }
+        if -q > self.beyond {
+            self.beyond = -q;
+        }
+        let dev = (e - st.e0).abs();
+        if dev > self.peak_dev {
+            self.peak_dev = dev;
+            self.peak_tau = t - self.time;
+            self.peak_e = e;
+        }
+    }
+}
+
 /// Running step metrics of one channel: feed it the tracking error of every
 /// output sample in time order ([`Self::push`]), read [`Self::finish`].
 /// Constant memory; never allocates.
@@ -360,61 +409,71 @@ impl StepAccumulator {
     /// order).
     #[inline]
     pub fn push(&mut self, t: f64, e: f64) {
-        self.last_e = Some(e);
-        let ReferenceShape::Step { time, .. } = self.shape else {
-            return;
-        };
-        if t < time {
-            return;
+        self.push_all(&[t], &[e]);
+    }
+
+    /// Adds the errors `e[j]` sampled at `t[j]` (in time order; the shorter
+    /// slice sets the count): the same arithmetic as [`Self::push`] on each in
+    /// turn, bit for bit, with the running values held in locals across the
+    /// batch.
+    #[inline]
+    pub fn push_all(&mut self, t: &[f64], e: &[f64]) {
+        let len = t.len().min(e.len());
+        let (t, e) = (&t[..len], &e[..len]);
+        if let Some((k0, mut run)) = self.begin(t, e) {
+            for (&t, &e) in t[k0..].iter().zip(&e[k0..]) {
+                run.update(t, e);
+            }
+            self.end(run);
         }
+    }
+
+    /// Starts a batch of samples (of equal lengths, in time order): records
+    /// the last error, and when the batch reaches into the step, returns the
+    /// index of its first sample there and the running values to
+    /// [`StepRun::update`] with every sample from that index on, then give
+    /// back to [`Self::end`].
+    #[inline]
+    pub(crate) fn begin(&mut self, t: &[f64], e: &[f64]) -> Option<(usize, StepRun)> {
+        self.last_e = Some(*e.last()?);
+        let ReferenceShape::Step { time, .. } = self.shape else {
+            return None;
+        };
+        // In time order, the samples of the step are a suffix.
+        let k0 = t.iter().position(|&t| t >= time)?;
         let start = *self.start.get_or_insert_with(|| {
-            let a = e.abs();
+            let e0 = e.get(k0).copied().unwrap_or(f64::NAN);
+            let a = e0.abs();
             (a > 0.0 && a.is_finite()).then(|| Start {
-                e0: e,
-                sign: e.signum(),
+                e0,
+                sign: e0.signum(),
                 low: (1.0 - RISE_LOW) * a,
                 high: (1.0 - RISE_HIGH) * a,
                 band: SETTLING_BAND * a,
             })
         });
-        let Some(st) = start else {
-            return;
-        };
-        let tau = t - time;
-        // The remaining error in the direction of the step: |e_0| at the
-        // start, 0 at the final value, negative beyond it.
-        let q = st.sign * e;
-        if self.rise_high.is_none() {
-            if self.rise_low.is_none() && q <= st.low {
-                self.rise_low = Some(tau);
-            }
-            if q <= st.high {
-                self.rise_high = Some(tau);
-            }
-        }
-        if e.abs() >= st.band {
-            self.settled = None;
-        } else if self.settled.is_none() {
-            self.settled = Some(tau);
-        }
-        if -q > self.beyond {
-            self.beyond = -q;
-        }
-        let dev = (e - st.e0).abs();
-        if dev > self.peak_dev {
-            self.peak_dev = dev;
-            self.peak_tau = tau;
-            self.peak_e = e;
-        }
+        Some((
+            k0,
+            StepRun {
+                st: start?,
+                time,
+                rise_low: self.rise_low,
+                rise_high: self.rise_high,
+                settled: self.settled,
+                beyond: self.beyond,
+                peak_dev: self.peak_dev,
+                peak_tau: self.peak_tau,
+                peak_e: self.peak_e,
+            },
+        ))
     }
 
-    /// [`Self::push`] for each `(t[j], e[j])` in turn (the shorter slice sets
-    /// the count).
+    /// Ends a batch begun by [`Self::begin`].
     #[inline]
-    pub fn push_all(&mut self, t: &[f64], e: &[f64]) {
-        for (&t, &e) in t.iter().zip(e) {
-            self.push(t, e);
-        }
+    pub(crate) fn end(&mut self, r: StepRun) {
+        (self.rise_low, self.rise_high, self.settled) = (r.rise_low, r.rise_high, r.settled);
+        (self.beyond, self.peak_dev, self.peak_tau, self.peak_e) =
+            (r.beyond, r.peak_dev, r.peak_tau, r.peak_e);
     }
 
     /// The metrics so far.

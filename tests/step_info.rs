@@ -203,6 +203,15 @@ fn case1_step_metrics_are_those_of_its_time_series() {
         .replace("step_s = 1e-5", "step_s = 1e-4");
     let s = Scenario::from_toml(&text, path).unwrap();
     streamed_equals_recorded(&s);
+    // The adaptive integrators hand a tracking-only sink its samples in
+    // batches, one per step.
+    for method in ["dopri5", "rodas4"] {
+        let adaptive = text.replace(
+            "[simulation]",
+            &format!("[simulation]\nintegrator = \"{method}\"\nrtol = 1e-8\natol = 1e-11"),
+        );
+        streamed_equals_recorded(&Scenario::from_toml(&adaptive, path).unwrap());
+    }
 }
 
 #[test]
