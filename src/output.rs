@@ -5,7 +5,7 @@ use crate::metrics::{ChannelMetrics, TrackingMetrics, Unit};
 use crate::runner::RunStats;
 use crate::scenario::{ChannelParams, Integrator, Scenario};
 use crate::simulate::ControllerResult;
-use crate::step::{StepMetrics, StepNote};
+use crate::step::StepMetrics;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -223,7 +223,6 @@ fn step_table(s: &mut String, rows: &[Row]) {
         "t_peak (s)",
         "ss error"
     );
-    let mut notes: Vec<String> = Vec::new();
     for r in rows {
         let m = r.step;
         let shown = |v: Option<f64>| v.map(|v| r.unit.to_display(v));
@@ -242,17 +241,23 @@ fn step_table(s: &mut String, rows: &[Row]) {
                 .filter(|v| !v.is_nan())
                 .map_or("-".to_string(), |v| format!("{v:.3e}")),
         );
-        if let Some(note) = m.note {
-            let line = format!("  {} {}: {note}", r.controller, r.channel);
-            let general = format!("  {}: {note}", r.channel);
-            // A reason owed to the reference is the same for every controller.
-            let text = match note {
-                StepNote::NoStep | StepNote::NoSampleAfterStep => line,
-                _ => general,
-            };
-            if !notes.contains(&text) {
-                notes.push(text);
-            }
+    }
+    // Each reason once: for the channel when every controller has it, else
+    // for each controller that has it.
+    let mut notes: Vec<String> = Vec::new();
+    for r in rows {
+        let Some(note) = r.step.note else { continue };
+        let everyone = rows
+            .iter()
+            .filter(|o| o.channel == r.channel)
+            .all(|o| o.step.note == Some(note));
+        let text = if everyone {
+            format!("  {}: {note}", r.channel)
+        } else {
+            format!("  {} {}: {note}", r.controller, r.channel)
+        };
+        if !notes.contains(&text) {
+            notes.push(text);
         }
     }
     for n in notes {
