@@ -33,9 +33,9 @@ enum Command {
         #[arg(long)]
         metrics_only: bool,
         /// Compute only the tracking-error metrics (mean, RMS and max |e|, IAE,
-        /// ITAE, the step metrics) on the fly, without evaluating the law and the plant at the
-        /// output samples: for gain sweeps that rank on tracking. Implies
-        /// --metrics-only.
+        /// ITAE, the step metrics) on the fly, without evaluating the law and
+        /// the plant at the output samples: for gain sweeps that rank on
+        /// tracking. Implies --metrics-only.
         #[arg(long)]
         tracking_only: bool,
     },

@@ -685,6 +685,7 @@ struct RawPlant {
     // second-order
     input_gain: Option<SNum>,
     dynamics: Option<RawDynamics>,
+    // either (the arm: rad only)
     unit: Option<Spanned<String>>,
     // two-link-arm
     masses_kg: Option<Spanned<Fixed<2>>>,

@@ -11,13 +11,15 @@
 //!   `step`, a `piecewise` of constants with one change, or a sum of such).
 //!   The step starts at the jump, or at `t0` for a constant reference (the
 //!   response from the initial state: case 1 of the paper). Every metric
-//!   below is computed.
+//!   below is computed, unless the output starts at the final value (no
+//!   step: cases 2 and 4, a zero reference from rest at 0), which leaves
+//!   `steady_state_error` alone.
 //! * **constant at the end only** (a quintic move that ends before `t1`, a
 //!   piecewise reference with several changes): only
 //!   `steady_state_error`; the others are `None`, with a [`StepNote`] saying
 //!   why.
-//! * **varying at the end** (a ramp, a sine: cases 2-3 of the paper use
-//!   sines): every metric is `None`, with a [`StepNote`].
+//! * **varying at the end** (a ramp, a sine: case 3's ramp plus sine):
+//!   every metric is `None`, with a [`StepNote`].
 //!
 //! The final value is the reference's, `r_f`, known before the run, so every
 //! metric is a running quantity: constant memory, no time series (the
