@@ -15,7 +15,7 @@
 //! * [`controller`]: the laws of a scenario behind one interface.
 //! * [`scenario`]: strict TOML parsing with file/line/key errors.
 //! * [`runner`]: the closed loop, continuous-time or sampled-data.
-//! * [`record`], [`metrics`]: what a run produces.
+//! * [`record`], [`metrics`], [`step`]: what a run produces.
 //! * [`analysis`]: the paper's transfer functions and the exact linearisation.
 //! * [`loops`]: the scenario's plant and controllers linearised at an operating
 //!   point; [`margins`]: gain and phase margins of a loop; [`bode`]: both, per
@@ -56,6 +56,7 @@ pub mod scenario;
 pub mod signal;
 pub mod simulate;
 pub mod spool;
+pub mod step;
 pub mod study;
 pub mod sweep;
 pub mod threads;

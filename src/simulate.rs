@@ -129,7 +129,7 @@ pub fn run_controller_with(
 ) -> Result<ControllerResult, Divergence> {
     let spec = &scenario.controllers[index];
     let names = channel_names(scenario);
-    let metrics = MetricsSink::new(spec);
+    let metrics = MetricsSink::new(scenario, index);
     let (metrics, recording, work) = match keep {
         Keep::MetricsOnly => {
             let mut sink = metrics;
@@ -159,7 +159,7 @@ pub fn run_controller_with(
 /// is not is the error ([`Cause::NonFiniteResult`]). A law without an
 /// observer has no estimation error: its `x3_rms_estimation_error` is NaN by
 /// definition and passes.
-fn finite<M: Serialize>(
+pub(crate) fn finite<M: Serialize>(
     scenario: &Scenario,
     spec: &ControllerSpec,
     metrics: &[M],
@@ -238,7 +238,7 @@ pub fn run_controller_tracking_with(
 ) -> Result<ControllerResult<TrackingMetrics>, Divergence> {
     let spec = &scenario.controllers[index];
     let names = channel_names(scenario);
-    let mut sink = TrackingSink::new(names.len());
+    let mut sink = TrackingSink::new(scenario);
     let work = run_counted(scenario, index, &mut Counted::new(&mut sink, progress))?;
     let metrics = sink.finish(&names);
     finite(scenario, spec, &metrics)?;

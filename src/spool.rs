@@ -7,7 +7,7 @@ use crate::output::{timeseries_values, TimeseriesCsv};
 use crate::record::MetricsSink;
 use crate::runner::{run_counted, ChannelSample, Divergence, Sink, MAX_CHANNELS};
 use crate::scenario::Scenario;
-use crate::simulate::{channel_names, ControllerResult, Counted, Progress};
+use crate::simulate::{channel_names, finite, ControllerResult, Counted, Progress};
 use rayon::prelude::*;
 use std::fmt;
 use std::io::{BufReader, BufWriter, Read, Write};
@@ -92,7 +92,7 @@ fn run_spooled(
         out: BufWriter::with_capacity(BUFFER, file),
         error: None,
     };
-    let mut sink = (MetricsSink::new(spec), spool);
+    let mut sink = (MetricsSink::new(scenario, index), spool);
     let work = run_counted(scenario, index, &mut Counted::new(&mut sink, progress))
         .map_err(StreamError::Diverged)?;
     let (metrics, mut spool) = sink;
@@ -102,11 +102,13 @@ fn run_spooled(
         return Err(io(e));
     }
     spool.out.flush().map_err(io)?;
+    let metrics = metrics.finish(&channel_names(scenario));
+    finite(scenario, spec, &metrics).map_err(StreamError::Diverged)?;
     Ok(ControllerResult {
         name: spec.name.clone(),
         kind: spec.kind.as_str(),
         params: spec.params.clone(),
-        metrics: metrics.finish(&channel_names(scenario)),
+        metrics,
         recording: None,
         work,
     })

@@ -236,11 +236,15 @@ fn an_overflowing_metric_is_a_failure_not_a_result() {
     )
     .unwrap();
     let file = file.to_str().unwrap();
+    let out = dir.join("out");
+    let out = out.to_str().unwrap();
     for extra in [
         &[][..],
         &["--json"],
         &["--tracking-only"],
         &["--metrics-only"],
+        // The time series streamed to disk: the same verdict, no output.
+        &["--out", out],
     ] {
         let mut args = vec!["run", file];
         args.extend_from_slice(extra);
@@ -257,6 +261,7 @@ fn an_overflowing_metric_is_a_failure_not_a_result() {
             );
         }
     }
+    assert!(!dir.join("out").exists(), "a failed run wrote its output");
     // Without the override, the scale of the scenario stops it at the start.
     let plain = dir.join("plain.toml");
     std::fs::write(
