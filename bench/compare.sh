@@ -11,7 +11,8 @@
 #      two threads:   esosmc's default pool (the two controllers in parallel) vs
 #                     two C processes in parallel, one per controller.
 #    Each timing is the best of REPEATS runs (wall clock, process start included).
-# 2. Streaming metrics: peak RSS of `--metrics-only` runs of 10 s and 1000 s.
+# 2. Streaming metrics: peak RSS of `--metrics-only` runs of 10 s and 1000 s,
+#    and of `run --out` (the time series streamed to disk) of 10 s and 100 s.
 # 3. Equal accuracy against scipy: work-precision sweeps of esosmc (in-process,
 #    examples/work_precision.rs) and scipy (bench/python/work_precision.py), the
 #    diagrams (bench/figures/) and the speed ratio at accuracies 1e-3 ... 1e-8.
@@ -129,6 +130,18 @@ RSS10=$(rss scenarios/paper/case1.toml)
 RSS1000=$(rss "$OUT/case1_1000.toml")
 RSSR=$(echo "$RSS1000 / $RSS10" | bc -l)
 printf "  peak RSS: 10 s %d KiB, 1000 s %d KiB, ratio %.3f (target <= 1.10)\n" "$RSS10" "$RSS1000" "$RSSR"
+echo "== 2b. run --out (time series streamed to disk) peak RSS, case 1, 10 s against 100 s"
+sed -E "s/^duration_s = 10\.0\b.*/duration_s = 100.0/" scenarios/paper/case1.toml > "$OUT/case1_100.toml"
+grep -q "^duration_s = 100.0$" "$OUT/case1_100.toml"
+rss_out() {
+    rm -rf "$OUT/stream_out"
+    $TIME -f "%M" "$ESOSMC" run "$1" --out "$OUT/stream_out" 2>&1 >/dev/null | tail -1
+    rm -rf "$OUT/stream_out"
+}
+SRSS10=$(rss_out scenarios/paper/case1.toml)
+SRSS100=$(rss_out "$OUT/case1_100.toml")
+SRSSR=$(echo "$SRSS100 / $SRSS10" | bc -l)
+printf "  peak RSS: 10 s %d KiB, 100 s %d KiB (10x the samples), ratio %.3f (target <= 1.10)\n" "$SRSS10" "$SRSS100" "$SRSSR"
 
 # ------------------------------------------------------------ 3. against scipy
 echo "== 3. equal accuracy against scipy (work-precision)"
@@ -168,6 +181,7 @@ verdict() { if [ "$(echo "$1" | bc -l)" = 1 ]; then echo "MET"; else echo "MISSE
 printf "  fixed-step case 1 within 1.2x of C (single thread): %.3f  %s\n" "$RATIO1" "$(verdict "$RATIO1 <= 1.2")"
 printf "  same, two threads against two C processes:          %.3f  %s\n" "$RATIO2" "$(verdict "$RATIO2 <= 1.2")"
 printf "  --metrics-only RSS 1000 s within 10%% of 10 s:      %.3f  %s\n" "$RSSR" "$(verdict "$RSSR <= 1.1")"
+printf "  run --out RSS 100 s within 10%% of 10 s:            %.3f  %s\n" "$SRSSR" "$(verdict "$SRSSR <= 1.1")"
 printf "  >= 300x scipy at every accuracy 1e-3..1e-8 (worst): %.1fx  %s\n" "$WORST" "$(verdict "$WORST >= 300")"
 if [ -n "$UPDATE_NS" ]; then
     printf "  f64 controller update under 10 ns (criterion):      %s  %s\n" "$UPDATE_NS" \

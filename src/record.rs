@@ -154,3 +154,22 @@ impl Sink for TrackingSink {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_run_reserves_a_bounded_recording() {
+        // 1e8 samples used to reserve 12 GB up front and abort.
+        let r = Recording::with_capacity(2, 100_000_000);
+        assert!(r.times.capacity() <= Recording::MAX_RESERVED);
+        assert!(r
+            .channels
+            .iter()
+            .all(|c| c.capacity() <= Recording::MAX_RESERVED));
+        assert_eq!(r.channels.len(), 2);
+        let small = Recording::with_capacity(1, 11);
+        assert!(small.times.capacity() >= 11);
+    }
+}
