@@ -133,10 +133,28 @@ impl StateSpace {
         }
     }
 
+    /// Most sweeps of the Schur iteration in [`Self::poles`] (it converges
+    /// in a few dozen on every loop here).
+    pub const SCHUR_ITERATIONS: usize = 10_000;
+
     /// The eigenvalues of `A` (the closed-loop poles), sorted by real part,
-    /// then imaginary part.
+    /// then imaginary part. When `A` is not finite, or the Schur iteration
+    /// does not converge within [`Self::SCHUR_ITERATIONS`] sweeps (entries
+    /// of extreme magnitude, 1e150 and beyond), every pole is NaN, which the
+    /// callers report as a result that is not finite instead of waiting for
+    /// ever.
     pub fn poles(&self) -> Vec<Complex64> {
-        let mut p: Vec<Complex64> = self.a.complex_eigenvalues().iter().copied().collect();
+        let n = self.a.nrows();
+        let nan = || vec![Complex64::new(f64::NAN, f64::NAN); n];
+        if !self.a.iter().all(|v| v.is_finite()) {
+            return nan();
+        }
+        let Some(schur) =
+            nalgebra::linalg::Schur::try_new(self.a.clone(), f64::EPSILON, Self::SCHUR_ITERATIONS)
+        else {
+            return nan();
+        };
+        let mut p: Vec<Complex64> = schur.complex_eigenvalues().iter().copied().collect();
         p.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
         p
     }

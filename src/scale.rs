@@ -37,9 +37,11 @@
 //! The rates make the bound of a derivative follow the loop's own speed (an
 //! observer of bandwidth 1000 rad/s peaks at `x̂3 ~ a²`), and every term is
 //! an upper bound of what it stands for, so the bound errs on the loose
-//! side; the factor leaves three orders of magnitude more. A loop that runs
-//! away still meets it early: a position beyond a thousand times the
-//! largest the scenario asks for is not a tracking result.
+//! side; the factor leaves more than ten times as much again (the largest
+//! ratio of a state to its scale over every shipped scenario is 1.7, ADRC's
+//! x̂1 on the hardware arm). A loop that runs away meets it early, and so
+//! does one that is unstable but slow: a position twenty times the largest
+//! the scenario asks for is not a tracking result.
 
 use crate::controller::{ChannelLaw, LAW_STATE_LEN};
 use crate::plant::{Dynamics, Plant, TwoLinkArm};
@@ -48,7 +50,7 @@ use crate::scenario::{ChannelParams, ControllerSpec, Scenario};
 
 /// How many times its scale a state may grow before the run is stopped as
 /// diverged.
-pub const DIVERGENCE_FACTOR: f64 = 1e3;
+pub const DIVERGENCE_FACTOR: f64 = 20.0;
 
 /// The smallest position scale (rad): the scale of a channel whose reference
 /// and initial state are zero.
@@ -107,7 +109,7 @@ impl ChannelScale {
         DIVERGENCE_FACTOR * self.of(q)
     }
 
-    /// How [`Self::bound`] is made, for messages: `1e3 × P·W (P = 1 rad, W =
+    /// How [`Self::bound`] is made, for messages: `2e1 × P·W (P = 1 rad, W =
     /// 50 /s)`.
     pub fn describe(&self, q: Quantity) -> String {
         let (p, w, t) = (self.position, self.rate, self.duration);
@@ -344,13 +346,13 @@ mod tests {
         assert_eq!(c.position, 1.0);
         // W: K/εc = 50 /s, above 3a = 45, c1 = 5 and the plant's gain 5.
         assert_eq!(c.rate, 50.0);
-        assert_eq!(c.bound(Quantity::Position), 1e3);
-        assert_eq!(c.bound(Quantity::Velocity), 5e4);
-        assert_eq!(c.bound(Quantity::Acceleration), 2.5e6);
-        assert_eq!(c.bound(Quantity::ErrorIntegral), 1e4);
+        assert_eq!(c.bound(Quantity::Position), 20.0);
+        assert_eq!(c.bound(Quantity::Velocity), 1e3);
+        assert_eq!(c.bound(Quantity::Acceleration), 5e4);
+        assert_eq!(c.bound(Quantity::ErrorIntegral), 200.0);
         assert_eq!(
             c.describe(Quantity::Velocity),
-            "1e3 × the scenario's scale P·W, P = 1e0 rad, W = 5e1 /s"
+            "2e1 × the scenario's scale P·W, P = 1e0 rad, W = 5e1 /s"
         );
     }
 

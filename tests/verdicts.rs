@@ -141,7 +141,7 @@ fn a_reversed_actuator_is_caught_early_by_the_scale_of_the_scenario() {
             "controller 'ESO-based SMC'",
             "channel x",
             "|position| = ",
-            "exceeds the bound 1e3",
+            "exceeds the bound 2e1",
             "scale",
         ] {
             assert!(
@@ -213,6 +213,43 @@ fn a_reversed_actuator_is_a_diverged_row_of_a_sweep() {
             assert!((status + 1..detail).all(|i| r[i].is_empty()), "{r:?}");
         }
     }
+}
+
+/// Case 1 with a fifth of its input gain: unstable, but slowly; the error
+/// grows to tens of radians within 6 s without ever nearing a thousand times
+/// the scenario's scale. Twenty times it is not a tracking result.
+#[test]
+fn a_slowly_unstable_loop_is_caught_well_before_the_end() {
+    let dir = scratch("slow");
+    let file = dir.join("slow.toml");
+    let text = edited(
+        "case1",
+        &[
+            ("input_gain = 1.0", "input_gain = 0.2"),
+            ("duration_s = 10.0", "duration_s = 6.0"),
+        ],
+    );
+    std::fs::write(&file, text).unwrap();
+    let file = file.to_str().unwrap();
+    let err = failed(&esosmc(&["run", file]), "run");
+    for needle in [
+        "simulation diverged at t = ",
+        "|position| = ",
+        "exceeds the bound 2e1",
+    ] {
+        assert!(err.contains(needle), "missing {needle:?} in {err}");
+    }
+    let out = esosmc(&["sweep", file, "--set", "plant.input_gain=0.2,1"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = String::from_utf8_lossy(&out.stdout).into_owned();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    assert!(rows[..2].iter().all(|r| r.contains(",diverged,")), "{csv}");
+    assert!(rows[2..].iter().all(|r| r.contains(",ok,")), "{csv}");
 }
 
 /// Case 2 with a disturbance of amplitude 1e300 and the bound set out of the
@@ -365,4 +402,25 @@ fn an_adaptive_run_that_exceeds_its_step_budget_stops_naming_it() {
     assert!(err.contains("dopri5"), "{err}");
     assert!(err.contains("steps"), "{err}");
     assert!(err.contains("rodas4"), "hint: {err}");
+}
+
+/// Gains of extreme magnitude make a loop whose poles the Schur iteration
+/// cannot find: bode fails in a moment naming what is not finite, instead of
+/// iterating for ever.
+#[test]
+fn an_analysis_of_extreme_gains_ends_with_a_failure() {
+    let dir = scratch("extreme-gains");
+    for (i, edit) in [
+        ("k = 50.0", "k = 1e150"),
+        ("input_gain = 1.0", "input_gain = 1e308"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let file = dir.join(format!("extreme-{i}.toml"));
+        std::fs::write(&file, edited("case1", &[edit])).unwrap();
+        let out = esosmc_within(&["bode", file.to_str().unwrap()], Duration::from_secs(60));
+        let err = failed(&out, edit.1);
+        assert!(err.contains("is not finite"), "{edit:?}: {err}");
+    }
 }
