@@ -95,6 +95,16 @@ impl OutputError {
         }
     }
 
+    /// A refusal found at commit, when the target was accepted before: the
+    /// target changed meanwhile ([`OutputError::Changed`]); other errors as
+    /// they are.
+    fn changed(e: OutputError) -> Self {
+        match e {
+            OutputError::Refused { target, reason } => OutputError::Changed { target, reason },
+            e => e,
+        }
+    }
+
     pub(crate) fn io<'p>(
         path: &'p Path,
         action: &'static str,
@@ -303,27 +313,49 @@ fn is_staging_name(name: &OsStr) -> bool {
 /// Creates a staging file for `base` in `folder`, exclusively, and locks it
 /// for this process's lifetime.
 fn create_staging_file(folder: &Path, base: &str) -> Result<(PathBuf, File), OutputError> {
-    let mut last = None;
-    for _ in 0..STAGING_ATTEMPTS {
-        let path = folder.join(staging_name(OsStr::new(base)));
-        match OpenOptions::new()
+    let open = |path: &Path| {
+        OpenOptions::new()
             .read(true)
             .write(true)
             .create_new(true)
-            .open(&path)
-        {
-            Ok(file) => {
-                // A lock nobody else takes: its being free tells a later
-                // clean-up that this process is gone. The caller keeps this
-                // handle until the file is renamed or removed.
-                let _ = file.try_lock();
-                return Ok((path, file));
-            }
+            .open(path)
+    };
+    let fail = |path: &Path, e| OutputError::io(path, "create a staging file")(e);
+    let (path, file) = create_staging_entry(
+        folder,
+        OsStr::new(base),
+        "create a staging file",
+        open,
+        fail,
+    )?;
+    // A lock nobody else takes: its being free tells a later clean-up that
+    // this process is gone. The caller keeps this handle until the file is
+    // renamed or removed.
+    let _ = file.try_lock();
+    Ok((path, file))
+}
+
+/// Creates an entry with `create` under a fresh staging name for `base` in
+/// `folder`: a name already taken is another try, up to [`STAGING_ATTEMPTS`];
+/// any other error is `fail(path, error)`, and finding no free name an error
+/// to `action`.
+fn create_staging_entry<T>(
+    folder: &Path,
+    base: &OsStr,
+    action: &'static str,
+    mut create: impl FnMut(&Path) -> std::io::Result<T>,
+    fail: impl Fn(&Path, std::io::Error) -> OutputError,
+) -> Result<(PathBuf, T), OutputError> {
+    let mut last = None;
+    for _ in 0..STAGING_ATTEMPTS {
+        let path = folder.join(staging_name(base));
+        match create(&path) {
+            Ok(v) => return Ok((path, v)),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
-            Err(e) => return Err(OutputError::io(&path, "create a staging file")(e)),
+            Err(e) => return Err(fail(&path, e)),
         }
     }
-    Err(OutputError::io(folder, "create a staging file")(
+    Err(OutputError::io(folder, action)(
         last.unwrap_or_else(|| std::io::Error::other("no free name")),
     ))
 }
@@ -485,12 +517,21 @@ fn listed(names: &[String]) -> String {
     s
 }
 
+/// The metadata of the entry at `path` itself (not following a link), or
+/// `None` when there is none; an entry that cannot be inspected refuses
+/// `target`.
+fn entry_metadata(target: &Path, path: &Path) -> Result<Option<std::fs::Metadata>, OutputError> {
+    match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(OutputError::refused(target, format!("cannot inspect: {e}"))),
+        Ok(m) => Ok(Some(m)),
+    }
+}
+
 /// The state of an output folder target, or why esosmc may not replace it.
 fn inspect_folder(target: &Path, path: &Path) -> Result<Seen, OutputError> {
-    let meta = match std::fs::symlink_metadata(path) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Seen::Absent),
-        Err(e) => return Err(OutputError::refused(target, format!("cannot inspect: {e}"))),
-        Ok(m) => m,
+    let Some(meta) = entry_metadata(target, path)? else {
+        return Ok(Seen::Absent);
     };
     if meta.file_type().is_symlink() {
         return Err(OutputError::refused(
@@ -678,29 +719,20 @@ impl StagedDir {
     }
 
     fn create_staging(parent: &Path, base: &OsStr) -> Result<(PathBuf, File), OutputError> {
-        let mut last = None;
-        for _ in 0..STAGING_ATTEMPTS {
-            let staging = parent.join(staging_name(base));
-            match std::fs::create_dir(&staging) {
-                Ok(()) => {
-                    let lock = File::open(&staging).map_err(OutputError::io(&staging, "open"))?;
-                    let _ = lock.try_lock();
-                    File::create_new(staging.join(STAGING_MARKER))
-                        .map_err(OutputError::io(&staging, "mark the staging folder"))?;
-                    return Ok((staging, lock));
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
-                Err(e) => {
-                    return Err(OutputError::refused(
-                        parent,
-                        format!("cannot write in this folder: {e}"),
-                    ))
-                }
-            }
-        }
-        Err(OutputError::io(parent, "create a staging folder")(
-            last.unwrap_or_else(|| std::io::Error::other("no free name")),
-        ))
+        let fail =
+            |_: &Path, e| OutputError::refused(parent, format!("cannot write in this folder: {e}"));
+        let (staging, ()) = create_staging_entry(
+            parent,
+            base,
+            "create a staging folder",
+            |path| std::fs::create_dir(path),
+            fail,
+        )?;
+        let lock = File::open(&staging).map_err(OutputError::io(&staging, "open"))?;
+        let _ = lock.try_lock();
+        File::create_new(staging.join(STAGING_MARKER))
+            .map_err(OutputError::io(&staging, "mark the staging folder"))?;
+        Ok((staging, lock))
     }
 
     /// The target folder as given.
@@ -748,10 +780,7 @@ impl StagedDir {
         Manifest::new(entries).write_atomically(&self.staging)?;
         test_delay();
         let lock = FolderLock::take(&self.parent)?;
-        let now = inspect_folder(&self.target, &self.path).map_err(|e| match e {
-            OutputError::Refused { target, reason } => OutputError::Changed { target, reason },
-            e => e,
-        })?;
+        let now = inspect_folder(&self.target, &self.path).map_err(OutputError::changed)?;
         if now != self.seen {
             return Err(OutputError::Changed {
                 target: self.target.clone(),
@@ -939,10 +968,7 @@ impl StagedFiles {
                 &f.name,
                 Some(&manifest),
             )
-            .map_err(|e| match e {
-                OutputError::Refused { target, reason } => OutputError::Changed { target, reason },
-                e => e,
-            })?;
+            .map_err(OutputError::changed)?;
             if now != f.seen {
                 return Err(OutputError::Changed {
                     target: f.target.clone(),
@@ -1000,10 +1026,8 @@ fn inspect_file(
     name: &str,
     manifest: Option<&Manifest>,
 ) -> Result<Seen, OutputError> {
-    let meta = match std::fs::symlink_metadata(path) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Seen::Absent),
-        Err(e) => return Err(OutputError::refused(target, format!("cannot inspect: {e}"))),
-        Ok(m) => m,
+    let Some(meta) = entry_metadata(target, path)? else {
+        return Ok(Seen::Absent);
     };
     if meta.file_type().is_symlink() {
         return Err(OutputError::refused(

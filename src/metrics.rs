@@ -26,7 +26,7 @@
 //! with the same arithmetic, so they equal those of the full
 //! [`ChannelAccumulator`] bit for bit.
 
-use crate::step::{ReferenceShape, StepAccumulator, StepMetrics};
+use crate::step::{common_length, ReferenceShape, StepAccumulator, StepMetrics};
 use serde::ser::SerializeStruct;
 use serde::{Serialize, Serializer};
 
@@ -144,56 +144,121 @@ pub struct TrackingMetrics {
     pub step: StepMetrics,
 }
 
-impl ChannelMetrics {
-    /// The tracking-error subset ([`TrackingMetrics`]).
-    pub fn tracking(&self) -> TrackingMetrics {
+/// The fields every channel's metrics have (all of [`TrackingMetrics`]'s,
+/// which [`ChannelMetrics`] has too), borrowed: what the serialisation, the
+/// tables and the sweep's rows read of either.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct TrackingView<'a> {
+    pub channel: &'a str,
+    pub unit: Unit,
+    /// mean, RMS and max |e| in degrees (NaN for a linear channel).
+    pub deg: [f64; 3],
+    /// mean, RMS and max |e| in the channel's unit.
+    pub errors: [f64; 3],
+    pub iae: f64,
+    pub itae: f64,
+    pub samples: u64,
+    pub step: &'a StepMetrics,
+}
+
+impl TrackingView<'_> {
+    /// The tracking-error metrics themselves.
+    fn to_metrics(self) -> TrackingMetrics {
+        let [mean_abs_error_deg, rms_error_deg, max_abs_error_deg] = self.deg;
+        let [mean_abs_error, rms_error, max_abs_error] = self.errors;
         TrackingMetrics {
-            channel: self.channel.clone(),
+            channel: self.channel.to_string(),
             unit: self.unit,
-            mean_abs_error_deg: self.mean_abs_error_deg,
-            rms_error_deg: self.rms_error_deg,
-            max_abs_error_deg: self.max_abs_error_deg,
-            mean_abs_error: self.mean_abs_error,
-            rms_error: self.rms_error,
-            max_abs_error: self.max_abs_error,
+            mean_abs_error_deg,
+            rms_error_deg,
+            max_abs_error_deg,
+            mean_abs_error,
+            rms_error,
+            max_abs_error,
             iae: self.iae,
             itae: self.itae,
             samples: self.samples,
-            step: self.step,
+            step: *self.step,
         }
     }
 }
 
-/// Serialises the `_deg` errors of an angle channel (skipped otherwise).
-fn deg_fields<S: SerializeStruct>(st: &mut S, unit: Unit, v: [f64; 3]) -> Result<(), S::Error> {
-    const KEYS: [&str; 3] = ["mean_abs_error_deg", "rms_error_deg", "max_abs_error_deg"];
-    for (key, v) in KEYS.into_iter().zip(v) {
-        if unit.is_angle() {
-            st.serialize_field(key, &v)?;
+/// A channel's metrics, either kind: its tracking-error fields.
+pub(crate) trait Tracked {
+    /// The tracking-error fields, borrowed.
+    fn view(&self) -> TrackingView<'_>;
+}
+
+macro_rules! tracked {
+    ($($t:ty),*) => {$(
+        impl Tracked for $t {
+            fn view(&self) -> TrackingView<'_> {
+                TrackingView {
+                    channel: &self.channel,
+                    unit: self.unit,
+                    deg: [
+                        self.mean_abs_error_deg,
+                        self.rms_error_deg,
+                        self.max_abs_error_deg,
+                    ],
+                    errors: [self.mean_abs_error, self.rms_error, self.max_abs_error],
+                    iae: self.iae,
+                    itae: self.itae,
+                    samples: self.samples,
+                    step: &self.step,
+                }
+            }
+        }
+    )*};
+}
+
+tracked!(ChannelMetrics, TrackingMetrics);
+
+impl ChannelMetrics {
+    /// The tracking-error subset ([`TrackingMetrics`]).
+    pub fn tracking(&self) -> TrackingMetrics {
+        self.view().to_metrics()
+    }
+}
+
+/// Serialises a channel's metrics as the struct `name` of `len` fields: the
+/// tracking-error ones of `v`, with `more` (the control and estimation ones)
+/// between the integrals and `samples`; the `_deg` errors only for an angle
+/// channel.
+fn serialize_channel<S: Serializer>(
+    s: S,
+    name: &'static str,
+    len: usize,
+    v: TrackingView<'_>,
+    more: impl FnOnce(&mut S::SerializeStruct) -> Result<(), S::Error>,
+) -> Result<S::Ok, S::Error> {
+    const DEG: [&str; 3] = ["mean_abs_error_deg", "rms_error_deg", "max_abs_error_deg"];
+    let mut st = s.serialize_struct(name, len)?;
+    st.serialize_field("channel", v.channel)?;
+    st.serialize_field("unit", &v.unit)?;
+    for (key, x) in DEG.into_iter().zip(v.deg) {
+        if v.unit.is_angle() {
+            st.serialize_field(key, &x)?;
         } else {
             st.skip_field(key)?;
         }
     }
-    Ok(())
-}
-
-/// Serialises the errors in the channel's unit and the step metrics, the keys
-/// that follow the older ones.
-fn unit_and_step_fields<S: SerializeStruct>(
-    st: &mut S,
-    v: [f64; 3],
-    m: &StepMetrics,
-) -> Result<(), S::Error> {
-    st.serialize_field("mean_abs_error", &v[0])?;
-    st.serialize_field("rms_error", &v[1])?;
-    st.serialize_field("max_abs_error", &v[2])?;
+    st.serialize_field("iae", &v.iae)?;
+    st.serialize_field("itae", &v.itae)?;
+    more(&mut st)?;
+    st.serialize_field("samples", &v.samples)?;
+    let m = v.step;
+    st.serialize_field("mean_abs_error", &v.errors[0])?;
+    st.serialize_field("rms_error", &v.errors[1])?;
+    st.serialize_field("max_abs_error", &v.errors[2])?;
     st.serialize_field("rise_time_s", &m.rise_time_s)?;
     st.serialize_field("settling_time_s", &m.settling_time_s)?;
     st.serialize_field("overshoot_percent", &m.overshoot_percent)?;
     st.serialize_field("peak", &m.peak)?;
     st.serialize_field("peak_time_s", &m.peak_time_s)?;
     st.serialize_field("steady_state_error", &m.steady_state_error)?;
-    st.serialize_field("step_metrics_note", &m.note)
+    st.serialize_field("step_metrics_note", &m.note)?;
+    st.end()
 }
 
 /// JSON keys in this order: `channel`, `unit`, the `_deg` errors (angle
@@ -204,26 +269,13 @@ fn unit_and_step_fields<S: SerializeStruct>(
 /// `steady_state_error`, `step_metrics_note`; null where undefined.
 impl Serialize for ChannelMetrics {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut st = s.serialize_struct("ChannelMetrics", 23)?;
-        st.serialize_field("channel", &self.channel)?;
-        st.serialize_field("unit", &self.unit)?;
-        let deg = [
-            self.mean_abs_error_deg,
-            self.rms_error_deg,
-            self.max_abs_error_deg,
-        ];
-        deg_fields(&mut st, self.unit, deg)?;
-        st.serialize_field("iae", &self.iae)?;
-        st.serialize_field("itae", &self.itae)?;
-        st.serialize_field("control_tv", &self.control_tv)?;
-        st.serialize_field("control_energy", &self.control_energy)?;
-        st.serialize_field("max_abs_control", &self.max_abs_control)?;
-        st.serialize_field("x3_rms_estimation_error", &self.x3_rms_estimation_error)?;
-        st.serialize_field("stability_margin", &self.stability_margin)?;
-        st.serialize_field("samples", &self.samples)?;
-        let own = [self.mean_abs_error, self.rms_error, self.max_abs_error];
-        unit_and_step_fields(&mut st, own, &self.step)?;
-        st.end()
+        serialize_channel(s, "ChannelMetrics", 23, self.view(), |st| {
+            st.serialize_field("control_tv", &self.control_tv)?;
+            st.serialize_field("control_energy", &self.control_energy)?;
+            st.serialize_field("max_abs_control", &self.max_abs_control)?;
+            st.serialize_field("x3_rms_estimation_error", &self.x3_rms_estimation_error)?;
+            st.serialize_field("stability_margin", &self.stability_margin)
+        })
     }
 }
 
@@ -231,21 +283,7 @@ impl Serialize for ChannelMetrics {
 /// ones.
 impl Serialize for TrackingMetrics {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        let mut st = s.serialize_struct("TrackingMetrics", 18)?;
-        st.serialize_field("channel", &self.channel)?;
-        st.serialize_field("unit", &self.unit)?;
-        let deg = [
-            self.mean_abs_error_deg,
-            self.rms_error_deg,
-            self.max_abs_error_deg,
-        ];
-        deg_fields(&mut st, self.unit, deg)?;
-        st.serialize_field("iae", &self.iae)?;
-        st.serialize_field("itae", &self.itae)?;
-        st.serialize_field("samples", &self.samples)?;
-        let own = [self.mean_abs_error, self.rms_error, self.max_abs_error];
-        unit_and_step_fields(&mut st, own, &self.step)?;
-        st.end()
+        serialize_channel(s, "TrackingMetrics", 18, self.view(), |_| Ok(()))
     }
 }
 
@@ -304,8 +342,7 @@ impl TrackingAccumulator {
     /// batch instead of stored and reloaded per sample.
     #[inline]
     pub fn push_all(&mut self, t: &[f64], e: &[f64]) {
-        let len = t.len().min(e.len());
-        let (t, e) = (&t[..len], &e[..len]);
+        let (t, e) = common_length(t, e);
         // The step metrics in the same loop: one pass over the samples.
         match self.step.begin(t, e) {
             Some((k0, mut run)) => {

@@ -2,11 +2,10 @@
 //! text table. Where they are written: [`crate::destination`].
 
 pub use crate::destination::{OutputError, StagedDir, StagedFiles};
-use crate::metrics::{ChannelMetrics, TrackingMetrics, Unit};
+use crate::metrics::{ChannelMetrics, Tracked, TrackingMetrics, TrackingView};
 use crate::runner::{ChannelSample, RunStats};
 use crate::scenario::{ChannelParams, Integrator, Scenario};
 use crate::simulate::ControllerResult;
-use crate::step::StepMetrics;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -209,37 +208,15 @@ fn cell(v: Option<f64>, prec: usize) -> String {
 /// What the tables show of one channel of one run.
 struct Row<'a> {
     controller: &'a str,
-    channel: &'a str,
-    unit: Unit,
-    errors: [f64; 3],
-    step: &'a StepMetrics,
+    m: TrackingView<'a>,
 }
 
-impl<'a> Row<'a> {
-    fn full(controller: &'a str, m: &'a ChannelMetrics) -> Self {
-        Row {
-            controller,
-            channel: &m.channel,
-            unit: m.unit,
-            errors: [m.mean_abs_error, m.rms_error, m.max_abs_error],
-            step: &m.step,
-        }
-    }
-
-    fn tracking(controller: &'a str, m: &'a TrackingMetrics) -> Self {
-        Row {
-            controller,
-            channel: &m.channel,
-            unit: m.unit,
-            errors: [m.mean_abs_error, m.rms_error, m.max_abs_error],
-            step: &m.step,
-        }
-    }
-
+impl Row<'_> {
     /// mean, RMS and max |e| in the display unit (degrees for an angle).
     fn errors(&self) -> [String; 3] {
-        self.errors
-            .map(|v| format!("{:.6}", self.unit.to_display(v)))
+        self.m
+            .errors
+            .map(|v| format!("{:.6}", self.m.unit.to_display(v)))
     }
 }
 
@@ -264,14 +241,14 @@ fn step_table(s: &mut String, rows: &[Row]) {
         "ss error"
     );
     for r in rows {
-        let m = r.step;
-        let shown = |v: Option<f64>| v.map(|v| r.unit.to_display(v));
+        let m = r.m.step;
+        let shown = |v: Option<f64>| v.map(|v| r.m.unit.to_display(v));
         let _ = writeln!(
             s,
             "{:<22} {:<4} {:<4} {:>10} {:>10} {:>11} {:>12} {:>10} {:>12}",
             r.controller,
-            r.channel,
-            r.unit.display(),
+            r.m.channel,
+            r.m.unit.display(),
             cell(m.rise_time_s, 4),
             cell(m.settling_time_s, 4),
             cell(m.overshoot_percent, 3),
@@ -286,15 +263,15 @@ fn step_table(s: &mut String, rows: &[Row]) {
     // for each controller that has it.
     let mut notes: Vec<String> = Vec::new();
     for r in rows {
-        let Some(note) = r.step.note else { continue };
+        let Some(note) = r.m.step.note else { continue };
         let everyone = rows
             .iter()
-            .filter(|o| o.channel == r.channel)
-            .all(|o| o.step.note == Some(note));
+            .filter(|o| o.m.channel == r.m.channel)
+            .all(|o| o.m.step.note == Some(note));
         let text = if everyone {
-            format!("  {}: {note}", r.channel)
+            format!("  {}: {note}", r.m.channel)
         } else {
-            format!("  {} {}: {note}", r.controller, r.channel)
+            format!("  {} {}: {note}", r.controller, r.m.channel)
         };
         if !notes.contains(&text) {
             notes.push(text);
@@ -305,40 +282,68 @@ fn step_table(s: &mut String, rows: &[Row]) {
     }
 }
 
-/// A plain-text table of the main metrics, then the step response. Errors in
-/// degrees for an angle channel, in the channel's unit otherwise (the `unit`
-/// column); `-` where a metric is undefined.
-pub fn table(scenario: &Scenario, results: &[ControllerResult]) -> String {
+/// A plain-text table of one row per channel of each run (controller,
+/// channel, unit, the errors in the display unit, then the `more` columns:
+/// their headings and widths, their cells from `cells`), then the step
+/// response.
+fn metrics_table<M: Tracked>(
+    scenario: &Scenario,
+    results: &[ControllerResult<M>],
+    more: &[(&str, usize)],
+    cells: impl Fn(&M) -> Vec<String>,
+) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "scenario {}: {}", scenario.name, scenario.description);
-    let _ = writeln!(
+    let _ = write!(
         s,
-        "{:<22} {:<4} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12} {:>10}",
-        "controller", "ch", "unit", "mean|e|", "rms", "max", "control_tv", "max|u|", "margin"
+        "{:<22} {:<4} {:<4} {:>14} {:>12} {:>12}",
+        "controller", "ch", "unit", "mean|e|", "rms", "max"
     );
+    for &(head, width) in more {
+        let _ = write!(s, " {head:>width$}");
+    }
+    s.push('\n');
     let mut rows = Vec::new();
     for r in results {
         for m in &r.metrics {
-            let row = Row::full(&r.name, m);
+            let row = Row {
+                controller: &r.name,
+                m: m.view(),
+            };
             let [mean, rms, max] = row.errors();
-            let _ = writeln!(
+            let _ = write!(
                 s,
-                "{:<22} {:<4} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12} {:>10}",
+                "{:<22} {:<4} {:<4} {:>14} {:>12} {:>12}",
                 r.name,
-                m.channel,
-                m.unit.display(),
+                row.m.channel,
+                row.m.unit.display(),
                 mean,
                 rms,
-                max,
-                cell(Some(m.control_tv), 3),
-                cell(Some(m.max_abs_control), 3),
-                cell(m.stability_margin, 3)
+                max
             );
+            for (&(_, width), c) in more.iter().zip(cells(m)) {
+                let _ = write!(s, " {c:>width$}");
+            }
+            s.push('\n');
             rows.push(row);
         }
     }
     step_table(&mut s, &rows);
     s
+}
+
+/// A plain-text table of the main metrics, then the step response. Errors in
+/// degrees for an angle channel, in the channel's unit otherwise (the `unit`
+/// column); `-` where a metric is undefined.
+pub fn table(scenario: &Scenario, results: &[ControllerResult]) -> String {
+    let more = [("control_tv", 12), ("max|u|", 12), ("margin", 10)];
+    metrics_table(scenario, results, &more, |m: &ChannelMetrics| {
+        vec![
+            cell(Some(m.control_tv), 3),
+            cell(Some(m.max_abs_control), 3),
+            cell(m.stability_margin, 3),
+        ]
+    })
 }
 
 /// A plain-text table of the tracking-error metrics (`esosmc run
@@ -347,33 +352,8 @@ pub fn tracking_table(
     scenario: &Scenario,
     results: &[ControllerResult<TrackingMetrics>],
 ) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "scenario {}: {}", scenario.name, scenario.description);
-    let _ = writeln!(
-        s,
-        "{:<22} {:<4} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12}",
-        "controller", "ch", "unit", "mean|e|", "rms", "max", "iae", "itae"
-    );
-    let mut rows = Vec::new();
-    for r in results {
-        for m in &r.metrics {
-            let row = Row::tracking(&r.name, m);
-            let [mean, rms, max] = row.errors();
-            let _ = writeln!(
-                s,
-                "{:<22} {:<4} {:<4} {:>14} {:>12} {:>12} {:>12} {:>12}",
-                r.name,
-                m.channel,
-                m.unit.display(),
-                mean,
-                rms,
-                max,
-                cell(Some(m.iae), 6),
-                cell(Some(m.itae), 6)
-            );
-            rows.push(row);
-        }
-    }
-    step_table(&mut s, &rows);
-    s
+    let more = [("iae", 12), ("itae", 12)];
+    metrics_table(scenario, results, &more, |m: &TrackingMetrics| {
+        vec![cell(Some(m.iae), 6), cell(Some(m.itae), 6)]
+    })
 }

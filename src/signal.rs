@@ -309,6 +309,23 @@ mod tests {
         }
     }
 
+    /// A ramp of slope 0.5 from 0 plus a unit sine of frequency `omega`.
+    fn ramp_plus_sine(omega: f64) -> Signal {
+        Signal::Sum(vec![
+            Signal::Ramp {
+                slope: 0.5,
+                start: 0.0,
+                offset: 0.0,
+            },
+            Signal::Sine {
+                amplitude: 1.0,
+                omega,
+                phase: 0.0,
+                offset: 0.0,
+            },
+        ])
+    }
+
     #[test]
     fn analytic_derivatives_match_finite_differences() {
         let ts = [0.3, 1.1, 2.0, 3.7, 6.0];
@@ -330,22 +347,7 @@ mod tests {
             },
             &ts,
         );
-        check_derivatives(
-            &Signal::Sum(vec![
-                Signal::Ramp {
-                    slope: 0.5,
-                    start: 0.0,
-                    offset: 0.0,
-                },
-                Signal::Sine {
-                    amplitude: 1.0,
-                    omega: 1.0,
-                    phase: 0.0,
-                    offset: 0.0,
-                },
-            ]),
-            &ts,
-        );
+        check_derivatives(&ramp_plus_sine(1.0), &ts);
     }
 
     #[test]
@@ -399,19 +401,7 @@ mod tests {
                 from: 0.5,
                 to: -2.0,
             },
-            Signal::Sum(vec![
-                Signal::Ramp {
-                    slope: 0.5,
-                    start: 0.0,
-                    offset: 0.0,
-                },
-                Signal::Sine {
-                    amplitude: 1.0,
-                    omega: 3.0,
-                    phase: 0.0,
-                    offset: 0.0,
-                },
-            ]),
+            ramp_plus_sine(3.0),
             Signal::Piecewise {
                 breaks: vec![2.0, 5.0],
                 pieces: vec![

@@ -127,7 +127,6 @@ pub fn run_controller_with(
     keep: Keep,
     progress: Progress<'_>,
 ) -> Result<ControllerResult, Divergence> {
-    let spec = &scenario.controllers[index];
     let names = channel_names(scenario);
     let metrics = MetricsSink::new(scenario, index);
     let (metrics, recording, work) = match keep {
@@ -143,7 +142,20 @@ pub fn run_controller_with(
             (sink.0, Some(sink.1), work)
         }
     };
-    let metrics = metrics.finish(&names);
+    finished(scenario, index, metrics.finish(&names), recording, work)
+}
+
+/// The result of controller `index` of `scenario` from its run that ended:
+/// its `metrics`, all finite ([`finite`]), its `recording` if one was kept and
+/// its `work`.
+pub(crate) fn finished<M: Serialize>(
+    scenario: &Scenario,
+    index: usize,
+    metrics: Vec<M>,
+    recording: Option<Recording>,
+    work: RunStats,
+) -> Result<ControllerResult<M>, Divergence> {
+    let spec = &scenario.controllers[index];
     finite(scenario, spec, &metrics)?;
     Ok(ControllerResult {
         name: spec.name.clone(),
@@ -236,20 +248,10 @@ pub fn run_controller_tracking_with(
     index: usize,
     progress: Progress<'_>,
 ) -> Result<ControllerResult<TrackingMetrics>, Divergence> {
-    let spec = &scenario.controllers[index];
     let names = channel_names(scenario);
     let mut sink = TrackingSink::new(scenario);
     let work = run_counted(scenario, index, &mut Counted::new(&mut sink, progress))?;
-    let metrics = sink.finish(&names);
-    finite(scenario, spec, &metrics)?;
-    Ok(ControllerResult {
-        name: spec.name.clone(),
-        kind: spec.kind.as_str(),
-        params: spec.params.clone(),
-        metrics,
-        recording: None,
-        work,
-    })
+    finished(scenario, index, sink.finish(&names), None, work)
 }
 
 /// [`run_all`] with the tracking-error metrics only ([`run_controller_tracking`]).

@@ -7,7 +7,7 @@ use crate::output::{timeseries_values, TimeseriesCsv};
 use crate::record::MetricsSink;
 use crate::runner::{run_counted, ChannelSample, Divergence, Sink, MAX_CHANNELS};
 use crate::scenario::Scenario;
-use crate::simulate::{channel_names, finite, ControllerResult, Counted, Progress};
+use crate::simulate::{channel_names, finished, ControllerResult, Counted, Progress};
 use rayon::prelude::*;
 use std::fmt;
 use std::io::{BufReader, BufWriter, Read, Write};
@@ -85,7 +85,6 @@ fn run_spooled(
     dir: &StagedDir,
     progress: Progress<'_>,
 ) -> Result<ControllerResult, StreamError> {
-    let spec = &scenario.controllers[index];
     let name = spool_name(index);
     let file = dir.create(&name)?;
     let spool = SpoolSink {
@@ -103,15 +102,7 @@ fn run_spooled(
     }
     spool.out.flush().map_err(io)?;
     let metrics = metrics.finish(&channel_names(scenario));
-    finite(scenario, spec, &metrics).map_err(StreamError::Diverged)?;
-    Ok(ControllerResult {
-        name: spec.name.clone(),
-        kind: spec.kind.as_str(),
-        params: spec.params.clone(),
-        metrics,
-        recording: None,
-        work,
-    })
+    finished(scenario, index, metrics, None, work).map_err(StreamError::Diverged)
 }
 
 /// Runs every controller of `scenario` in parallel and writes the time

@@ -420,8 +420,7 @@ impl StepAccumulator {
     /// batch.
     #[inline]
     pub fn push_all(&mut self, t: &[f64], e: &[f64]) {
-        let len = t.len().min(e.len());
-        let (t, e) = (&t[..len], &e[..len]);
+        let (t, e) = common_length(t, e);
         if let Some((k0, mut run)) = self.begin(t, e) {
             for (&t, &e) in t[k0..].iter().zip(&e[k0..]) {
                 run.update(t, e);
@@ -531,6 +530,13 @@ pub fn step_info(t: &[f64], y: &[f64], step_time: f64, final_value: f64) -> Step
         acc.push(t, y - final_value);
     }
     acc.finish()
+}
+
+/// `t` and `e` cut to the shorter one's length: the samples of a batch.
+#[inline(always)]
+pub(crate) fn common_length<'a>(t: &'a [f64], e: &'a [f64]) -> (&'a [f64], &'a [f64]) {
+    let len = t.len().min(e.len());
+    (&t[..len], &e[..len])
 }
 
 #[cfg(test)]
@@ -650,82 +656,37 @@ mod tests {
             after: 1.0,
         };
         let shape = |s: &Signal| ReferenceShape::of(s, 0.0, 10.0);
-        assert_eq!(
-            shape(&c(1.0)),
-            ReferenceShape::Step {
-                time: 0.0,
-                final_value: 1.0
-            }
-        );
-        assert_eq!(
-            shape(&step(2.0)),
-            ReferenceShape::Step {
-                time: 2.0,
-                final_value: 1.0
-            }
-        );
+        let step_at = |time: f64, final_value: f64| ReferenceShape::Step { time, final_value };
+        let settles =
+            |since: f64, final_value: f64| ReferenceShape::SettlesTo { since, final_value };
+        assert_eq!(shape(&c(1.0)), step_at(0.0, 1.0));
+        assert_eq!(shape(&step(2.0)), step_at(2.0, 1.0));
         // A step at or before the start is a constant; after the end, too.
-        assert_eq!(
-            shape(&step(0.0)),
-            ReferenceShape::Step {
-                time: 0.0,
-                final_value: 1.0
-            }
-        );
-        assert_eq!(
-            shape(&step(11.0)),
-            ReferenceShape::Step {
-                time: 0.0,
-                final_value: 0.0
-            }
-        );
+        assert_eq!(shape(&step(0.0)), step_at(0.0, 1.0));
+        assert_eq!(shape(&step(11.0)), step_at(0.0, 0.0));
         // Two steps at the same time are one; at different times, not a step.
         assert_eq!(
             shape(&Signal::Sum(vec![step(3.0), step(3.0), c(0.5)])),
-            ReferenceShape::Step {
-                time: 3.0,
-                final_value: 2.5
-            }
+            step_at(3.0, 2.5)
         );
         assert_eq!(
             shape(&Signal::Sum(vec![step(3.0), step(4.0)])),
-            ReferenceShape::SettlesTo {
-                since: 4.0,
-                final_value: 2.0
-            }
+            settles(4.0, 2.0)
         );
         // A piecewise reference whose pieces are equal has no jump.
         let pw = |a: f64, b: f64| Signal::Piecewise {
             breaks: vec![5.0],
             pieces: vec![c(a), c(b)],
         };
-        assert_eq!(
-            shape(&pw(1.0, 1.0)),
-            ReferenceShape::Step {
-                time: 0.0,
-                final_value: 1.0
-            }
-        );
-        assert_eq!(
-            shape(&pw(1.0, 2.0)),
-            ReferenceShape::Step {
-                time: 5.0,
-                final_value: 2.0
-            }
-        );
+        assert_eq!(shape(&pw(1.0, 1.0)), step_at(0.0, 1.0));
+        assert_eq!(shape(&pw(1.0, 2.0)), step_at(5.0, 2.0));
         let move4 = Signal::Quintic {
             start: 0.0,
             duration: 4.0,
             from: 0.0,
             to: 1.5,
         };
-        assert_eq!(
-            shape(&move4),
-            ReferenceShape::SettlesTo {
-                since: 4.0,
-                final_value: 1.5
-            }
-        );
+        assert_eq!(shape(&move4), settles(4.0, 1.5));
         let sine = Signal::Sine {
             amplitude: 1.0,
             omega: 1.0,
@@ -749,12 +710,6 @@ mod tests {
             pieces: vec![c(0.0), sine.clone(), last],
         };
         assert_eq!(shape(&ends(sine.clone())), ReferenceShape::Varying);
-        assert_eq!(
-            shape(&ends(c(3.0))),
-            ReferenceShape::SettlesTo {
-                since: 6.0,
-                final_value: 3.0
-            }
-        );
+        assert_eq!(shape(&ends(c(3.0))), settles(6.0, 3.0));
     }
 }

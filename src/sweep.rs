@@ -19,7 +19,7 @@
 //!   finite), `stopped` (an adaptive integrator's work bound) or
 //!   `not-finite` (a metric), with when, where and why, and no metric.
 
-use crate::metrics::{ChannelMetrics, TrackingMetrics, Unit};
+use crate::metrics::{ChannelMetrics, Tracked, TrackingMetrics, TrackingView, Unit};
 use crate::runner::Divergence;
 use crate::scenario::{clip, clip_quoted, Scenario};
 use crate::simulate::{run_controller, run_controller_tracking, Keep};
@@ -440,20 +440,20 @@ fn text(v: Option<f64>) -> String {
 }
 
 /// The [`TRACKING_COLUMNS`] of one channel.
-fn tracking_row(c: &TrackingMetrics) -> Vec<String> {
+fn tracking_row(c: TrackingView<'_>) -> Vec<String> {
     let deg = |v: f64| text(c.unit.is_angle().then_some(v));
-    let m = &c.step;
+    let m = c.step;
     vec![
-        deg(c.mean_abs_error_deg),
-        deg(c.rms_error_deg),
-        deg(c.max_abs_error_deg),
+        deg(c.deg[0]),
+        deg(c.deg[1]),
+        deg(c.deg[2]),
         text(Some(c.iae)),
         text(Some(c.itae)),
         c.samples.to_string(),
         c.unit.as_str().to_string(),
-        text(Some(c.mean_abs_error)),
-        text(Some(c.rms_error)),
-        text(Some(c.max_abs_error)),
+        text(Some(c.errors[0])),
+        text(Some(c.errors[1])),
+        text(Some(c.errors[2])),
         text(m.rise_time_s),
         text(m.settling_time_s),
         text(m.overshoot_percent),
@@ -470,12 +470,12 @@ impl Metrics {
         match self {
             Metrics::Tracking(m) => m
                 .iter()
-                .map(|c| (c.channel.clone(), tracking_row(c)))
+                .map(|c| (c.channel.clone(), tracking_row(c.view())))
                 .collect(),
             Metrics::Full(m) => m
                 .iter()
                 .map(|c| {
-                    let mut v = tracking_row(&c.tracking());
+                    let mut v = tracking_row(c.view());
                     let more = [
                         c.control_tv,
                         c.control_energy,
