@@ -26,7 +26,7 @@
 //! with the same arithmetic, so they equal those of the full
 //! [`ChannelAccumulator`] bit for bit.
 
-use crate::step::{common_length, ReferenceShape, StepAccumulator, StepMetrics};
+use crate::step::{common_length, ReferenceShape, StepAccumulator, StepMetrics, STEP_KEYS};
 use serde::ser::SerializeStruct;
 use serde::{Serialize, Serializer};
 
@@ -251,13 +251,10 @@ fn serialize_channel<S: Serializer>(
     st.serialize_field("mean_abs_error", &v.errors[0])?;
     st.serialize_field("rms_error", &v.errors[1])?;
     st.serialize_field("max_abs_error", &v.errors[2])?;
-    st.serialize_field("rise_time_s", &m.rise_time_s)?;
-    st.serialize_field("settling_time_s", &m.settling_time_s)?;
-    st.serialize_field("overshoot_percent", &m.overshoot_percent)?;
-    st.serialize_field("peak", &m.peak)?;
-    st.serialize_field("peak_time_s", &m.peak_time_s)?;
-    st.serialize_field("steady_state_error", &m.steady_state_error)?;
-    st.serialize_field("step_metrics_note", &m.note)?;
+    for (key, x) in STEP_KEYS.into_iter().zip(m.numbers()) {
+        st.serialize_field(key, &x)?;
+    }
+    st.serialize_field(STEP_KEYS[6], &m.note)?;
     st.end()
 }
 

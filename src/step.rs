@@ -287,7 +287,31 @@ pub struct StepMetrics {
     pub note: Option<StepNote>,
 }
 
+/// The keys of the step metrics in the metrics document and the sweep's
+/// CSV, in this order: the numbers of [`StepMetrics::numbers`], then the note.
+pub(crate) const STEP_KEYS: [&str; 7] = [
+    "rise_time_s",
+    "settling_time_s",
+    "overshoot_percent",
+    "peak",
+    "peak_time_s",
+    "steady_state_error",
+    "step_metrics_note",
+];
+
 impl StepMetrics {
+    /// The metrics that are numbers, in the order of [`STEP_KEYS`].
+    pub(crate) fn numbers(&self) -> [Option<f64>; 6] {
+        [
+            self.rise_time_s,
+            self.settling_time_s,
+            self.overshoot_percent,
+            self.peak,
+            self.peak_time_s,
+            self.steady_state_error,
+        ]
+    }
+
     /// Every metric `None`, for `note`.
     pub fn none(note: StepNote) -> Self {
         StepMetrics {
@@ -317,13 +341,10 @@ struct Start {
     band: f64,
 }
 
-/// The running values of a [`StepAccumulator`] over a batch of samples of
-/// the step, held in locals (so that a caller can interleave them with its
-/// own sums in one loop).
+/// The values a [`StepAccumulator`] keeps from sample to sample, from the
+/// first sample of the step on.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct StepRun {
-    st: Start,
-    time: f64,
+struct Running {
     rise_low: Option<f64>,
     rise_high: Option<f64>,
     settled: Option<f64>,
@@ -333,35 +354,45 @@ pub(crate) struct StepRun {
     peak_e: f64,
 }
 
+/// The running values of a [`StepAccumulator`] over a batch of samples of
+/// the step, held in locals (so that a caller can interleave them with its
+/// own sums in one loop).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StepRun {
+    st: Start,
+    time: f64,
+    v: Running,
+}
+
 impl StepRun {
     /// Adds the error `e` at `t` (at or after the step, in time order).
     #[inline(always)]
     pub(crate) fn update(&mut self, t: f64, e: f64) {
-        let st = &self.st;
+        let (st, time, v) = (&self.st, self.time, &mut self.v);
         // The remaining error in the direction of the step: |e_0| at the
         // start, 0 at the final value, negative beyond it.
         let q = st.sign * e;
-        if self.rise_high.is_none() {
-            if self.rise_low.is_none() && q <= st.low {
-                self.rise_low = Some(t - self.time);
+        if v.rise_high.is_none() {
+            if v.rise_low.is_none() && q <= st.low {
+                v.rise_low = Some(t - time);
             }
             if q <= st.high {
-                self.rise_high = Some(t - self.time);
+                v.rise_high = Some(t - time);
             }
         }
         if e.abs() >= st.band {
-            self.settled = None;
-        } else if self.settled.is_none() {
-            self.settled = Some(t - self.time);
+            v.settled = None;
+        } else if v.settled.is_none() {
+            v.settled = Some(t - time);
         }
-        if -q > self.beyond {
-            self.beyond = -q;
+        if -q > v.beyond {
+            v.beyond = -q;
         }
         let dev = (e - st.e0).abs();
-        if dev > self.peak_dev {
-            self.peak_dev = dev;
-            self.peak_tau = t - self.time;
-            self.peak_e = e;
+        if dev > v.peak_dev {
+            v.peak_dev = dev;
+            v.peak_tau = t - time;
+            v.peak_e = e;
         }
     }
 }
@@ -376,13 +407,7 @@ pub struct StepAccumulator {
     /// `None` before the first sample of the step; `Some(None)` for a step
     /// of zero size.
     start: Option<Option<Start>>,
-    rise_low: Option<f64>,
-    rise_high: Option<f64>,
-    settled: Option<f64>,
-    beyond: f64,
-    peak_dev: f64,
-    peak_tau: f64,
-    peak_e: f64,
+    v: Running,
 }
 
 impl StepAccumulator {
@@ -392,13 +417,15 @@ impl StepAccumulator {
             shape,
             last_e: None,
             start: None,
-            rise_low: None,
-            rise_high: None,
-            settled: None,
-            beyond: f64::NEG_INFINITY,
-            peak_dev: f64::NEG_INFINITY,
-            peak_tau: f64::NAN,
-            peak_e: f64::NAN,
+            v: Running {
+                rise_low: None,
+                rise_high: None,
+                settled: None,
+                beyond: f64::NEG_INFINITY,
+                peak_dev: f64::NEG_INFINITY,
+                peak_tau: f64::NAN,
+                peak_e: f64::NAN,
+            },
         }
     }
 
@@ -458,13 +485,7 @@ impl StepAccumulator {
             StepRun {
                 st: start?,
                 time,
-                rise_low: self.rise_low,
-                rise_high: self.rise_high,
-                settled: self.settled,
-                beyond: self.beyond,
-                peak_dev: self.peak_dev,
-                peak_tau: self.peak_tau,
-                peak_e: self.peak_e,
+                v: self.v,
             },
         ))
     }
@@ -472,9 +493,7 @@ impl StepAccumulator {
     /// Ends a batch begun by [`Self::begin`].
     #[inline]
     pub(crate) fn end(&mut self, r: StepRun) {
-        (self.rise_low, self.rise_high, self.settled) = (r.rise_low, r.rise_high, r.settled);
-        (self.beyond, self.peak_dev, self.peak_tau, self.peak_e) =
-            (r.beyond, r.peak_dev, r.peak_tau, r.peak_e);
+        self.v = r.v;
     }
 
     /// The metrics so far.
@@ -500,17 +519,17 @@ impl StepAccumulator {
             }
             Some(Some(st)) => st,
         };
-        let a = st.sign * st.e0;
+        let (a, v) = (st.sign * st.e0, &self.v);
         StepMetrics {
-            rise_time_s: self.rise_low.zip(self.rise_high).map(|(l, h)| h - l),
-            settling_time_s: self.settled,
-            overshoot_percent: Some(if self.beyond > 0.0 {
-                100.0 * self.beyond / a
+            rise_time_s: v.rise_low.zip(v.rise_high).map(|(l, h)| h - l),
+            settling_time_s: v.settled,
+            overshoot_percent: Some(if v.beyond > 0.0 {
+                100.0 * v.beyond / a
             } else {
                 0.0
             }),
-            peak: Some(final_value + self.peak_e),
-            peak_time_s: Some(self.peak_tau),
+            peak: Some(final_value + v.peak_e),
+            peak_time_s: Some(v.peak_tau),
             steady_state_error: self.last_e,
             note: None,
         }

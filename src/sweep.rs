@@ -23,6 +23,7 @@ use crate::metrics::{ChannelMetrics, Tracked, TrackingMetrics, TrackingView, Uni
 use crate::runner::Divergence;
 use crate::scenario::{clip, clip_quoted, Scenario};
 use crate::simulate::{run_controller, run_controller_tracking, Keep};
+use crate::step::STEP_KEYS;
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -406,25 +407,22 @@ pub fn run(grid: &Grid, full: bool, done: impl Fn() + Sync) -> Vec<Outcome> {
 /// channel; the errors in the channel's `unit`; the step metrics of
 /// [`crate::step`], empty where undefined, with the reason), then the ones
 /// `--full` adds.
-const TRACKING_COLUMNS: [&str; 17] = [
-    "mean_abs_error_deg",
-    "rms_error_deg",
-    "max_abs_error_deg",
-    "iae",
-    "itae",
-    "samples",
-    "unit",
-    "mean_abs_error",
-    "rms_error",
-    "max_abs_error",
-    "rise_time_s",
-    "settling_time_s",
-    "overshoot_percent",
-    "peak",
-    "peak_time_s",
-    "steady_state_error",
-    "step_metrics_note",
-];
+fn tracking_columns() -> Vec<&'static str> {
+    let mut v = vec![
+        "mean_abs_error_deg",
+        "rms_error_deg",
+        "max_abs_error_deg",
+        "iae",
+        "itae",
+        "samples",
+        "unit",
+        "mean_abs_error",
+        "rms_error",
+        "max_abs_error",
+    ];
+    v.extend(STEP_KEYS);
+    v
+}
 const FULL_COLUMNS: [&str; 5] = [
     "control_tv",
     "control_energy",
@@ -439,29 +437,20 @@ fn text(v: Option<f64>) -> String {
         .map_or(String::new(), |v| v.to_string())
 }
 
-/// The [`TRACKING_COLUMNS`] of one channel.
+/// The [`tracking_columns`] of one channel.
 fn tracking_row(c: TrackingView<'_>) -> Vec<String> {
     let deg = |v: f64| text(c.unit.is_angle().then_some(v));
-    let m = c.step;
-    vec![
-        deg(c.deg[0]),
-        deg(c.deg[1]),
-        deg(c.deg[2]),
+    let mut row: Vec<String> = c.deg.into_iter().map(deg).collect();
+    row.extend([
         text(Some(c.iae)),
         text(Some(c.itae)),
         c.samples.to_string(),
         c.unit.as_str().to_string(),
-        text(Some(c.errors[0])),
-        text(Some(c.errors[1])),
-        text(Some(c.errors[2])),
-        text(m.rise_time_s),
-        text(m.settling_time_s),
-        text(m.overshoot_percent),
-        text(m.peak),
-        text(m.peak_time_s),
-        text(m.steady_state_error),
-        m.note.map_or(String::new(), |n| n.to_string()),
-    ]
+    ]);
+    row.extend(c.errors.map(|v| text(Some(v))));
+    row.extend(c.step.numbers().map(text));
+    row.push(c.step.note.map_or(String::new(), |n| n.to_string()));
+    row
 }
 
 impl Metrics {
@@ -515,7 +504,7 @@ pub fn write_csv<W: std::io::Write>(
     full: bool,
 ) -> Result<(), String> {
     let mut out = csv::Writer::from_writer(w);
-    let mut metrics = TRACKING_COLUMNS.to_vec();
+    let mut metrics = tracking_columns();
     if full {
         metrics.extend(FULL_COLUMNS);
     }
