@@ -15,9 +15,10 @@
 
 use esosmc::scenario::Scenario;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+mod common;
+
+use common::{esosmc, pidsmc, refused, scratch, second_order};
 
 struct Expected {
     line: usize,
@@ -56,37 +57,6 @@ fn expected(path: &Path) -> Expected {
     let key = field("expect-key");
     let text = field("expect");
     Expected { line, key, text }
-}
-
-fn esosmc(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .env("RUST_BACKTRACE", "1")
-        .output()
-        .expect("the binary runs")
-}
-
-/// Checks the shape of a refusal: exit 2, nothing on stdout, one line on stderr
-/// starting with `esosmc: error: `, no panic. Returns the message.
-fn refused(out: &Output, what: &str) -> String {
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{what}: exit code; stderr: {stderr}"
-    );
-    assert!(out.stdout.is_empty(), "{what}: stdout not empty");
-    assert!(
-        stderr.ends_with('\n') && stderr.matches('\n').count() == 1,
-        "{what}: stderr must be exactly one line, got {stderr:?}"
-    );
-    for word in ["panicked", "backtrace", "RUST_BACKTRACE"] {
-        assert!(!stderr.contains(word), "{what}: {word} in {stderr:?}");
-    }
-    let msg = stderr
-        .strip_prefix("esosmc: error: ")
-        .unwrap_or_else(|| panic!("{what}: no `esosmc: error: ` prefix in {stderr:?}"));
-    msg.trim_end().to_string()
 }
 
 #[test]
@@ -150,43 +120,13 @@ fn missing_file_is_an_input_error() {
 /// A short scenario; `bound` is its divergence bound (a small one makes the run
 /// fail after the scenario was accepted).
 fn short_scenario(dir: &Path, bound: f64) -> PathBuf {
-    let text = format!(
-        r#"name = "short"
-[simulation]
-duration_s = 0.01
-step_s = 1e-4
-output_step_s = 1e-3
-divergence_bound = {bound:e}
-[plant]
-kind = "second-order"
-input_gain = 1.0
-[[reference]]
-kind = "constant"
-value = 1.0
-[[controller]]
-name = "PIDSMC"
-kind = "eso-pidsmc"
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 15.0
-eps_o = 1.0
-k = 50.0
-eps_c = 1.0
-c1 = 5.0
-c2 = 2.5
-"#
+    let simulation = format!(
+        "duration_s = 0.01\nstep_s = 1e-4\noutput_step_s = 1e-3\ndivergence_bound = {bound:e}"
     );
+    let text = second_order("short", &simulation, &pidsmc("PIDSMC"));
     let path = dir.join(format!("short-{bound:e}.toml"));
     std::fs::write(&path, text).expect("write scenario");
     path
-}
-
-/// A fresh, empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("bad_corpus-{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    dir
 }
 
 fn names_in(dir: &Path) -> Vec<String> {

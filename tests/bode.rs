@@ -8,14 +8,11 @@ use esosmc::plant::{Dynamics, Plant};
 use esosmc::scenario::Scenario;
 use num_complex::Complex64;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+mod common;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use common::{root, BIN};
 
 fn scenario(path: &str) -> Scenario {
     Scenario::from_file(&root().join(path)).unwrap()

@@ -8,6 +8,8 @@ use esosmc::scenario::{Integrator, Scenario};
 use esosmc::simulate::{run_all, run_controller, ControllerResult, Keep};
 use std::path::Path;
 
+mod common;
+
 fn paper(file: &str) -> Scenario {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios/paper")
@@ -228,31 +230,8 @@ fn dopri5_metrics_are_the_same_streamed_recorded_and_on_one_thread() {
 
 /// A second-order scenario with extra `[simulation]` lines.
 fn with_simulation(lines: &str) -> Result<Scenario, String> {
-    let text = format!(
-        r#"name = "keys"
-[simulation]
-duration_s = 1.0
-step_s = 1e-3
-output_step_s = 1e-3
-{lines}
-[plant]
-kind = "second-order"
-input_gain = 1.0
-[[reference]]
-kind = "constant"
-value = 1.0
-[[controller]]
-name = "c"
-kind = "eso-smc"
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 15.0
-eps_o = 1.0
-k = 50.0
-eps_c = 1.0
-c1 = 5.0
-"#
-    );
+    let simulation = format!("duration_s = 1.0\nstep_s = 1e-3\noutput_step_s = 1e-3\n{lines}");
+    let text = common::second_order("keys", &simulation, &common::smc("c"));
     Scenario::from_toml(&text, "keys.toml").map_err(|e| e.to_string())
 }
 

@@ -3,10 +3,12 @@
 //! series; and parsing never silently rounds a number.
 
 use esosmc::scenario::Scenario;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+mod common;
+
+use common::{scratch, BIN};
 
 /// Three short scenarios covering both plants, both modes, both laws,
 /// disturbances and seeded measurement noise.
@@ -171,13 +173,6 @@ c2 = 2.5
 "#,
     ),
 ];
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("determinism-{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    dir
-}
 
 /// What one run produced: stdout (the JSON document), and the files written.
 #[derive(Debug, PartialEq)]

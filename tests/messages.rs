@@ -2,66 +2,26 @@
 //! bare carriage return, an enormous key, two controllers whose CSV columns
 //! would collide, and a geometric sweep range whose middle overflowed.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+mod common;
 
-fn esosmc(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-/// A fresh folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("messages-{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    dir
-}
-
-/// Exit code 2, nothing on stdout, one line on stderr: the message.
-fn refused(out: &Output) -> String {
-    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "exit code; stderr: {stderr:.300}"
-    );
-    assert!(out.stdout.is_empty(), "stdout not empty");
-    assert_eq!(stderr.matches('\n').count(), 1, "one line: {stderr:.300}");
-    stderr
-        .strip_prefix("esosmc: error: ")
-        .unwrap_or_else(|| panic!("no prefix: {stderr:.300}"))
-        .trim_end()
-        .to_string()
-}
+use common::{esosmc, refused, scratch, second_order};
 
 fn run(file: &Path) -> Output {
     esosmc(&["run".as_ref(), file.as_os_str()])
 }
 
-const CONTROLLER: &str = r#"
-[[controller]]
-name = "SMC"
-kind = "eso-smc"
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 15.0
-eps_o = 1.0
-k = 50.0
-eps_c = 1.0
-c1 = 5.0
-"#;
+/// The controller of the scenarios here: ESO-based SMC, `name = "SMC"`.
+fn controller() -> String {
+    common::smc("SMC")
+}
 
-fn scenario(head: &str, controllers: &str) -> String {
-    format!(
-        "{head}\n[simulation]\nduration_s = 0.01\nstep_s = 1e-4\noutput_step_s = 1e-3\n\
-         [plant]\nkind = \"second-order\"\ninput_gain = 1.0\n\
-         [[reference]]\nkind = \"constant\"\nvalue = 1.0\n{controllers}"
-    )
+/// A scenario `x` on the second-order plant, 10 ms long, with `controllers`.
+fn scenario(controllers: &str) -> String {
+    let simulation = "duration_s = 0.01\nstep_s = 1e-4\noutput_step_s = 1e-3";
+    second_order("x", simulation, controllers)
 }
 
 #[test]
@@ -69,19 +29,19 @@ fn a_bare_carriage_return_is_named_with_its_line_and_column() {
     let dir = scratch("cr");
     let file = dir.join("f.toml");
     std::fs::write(&file, "# c\rname = \"x\"\n").unwrap();
-    let msg = refused(&run(&file));
+    let msg = refused(&run(&file), "bare CR");
     let name = file.display().to_string();
     assert!(msg.starts_with(&format!("{name}:1: column 4: ")), "{msg}");
     assert!(msg.contains("carriage return"), "{msg}");
     assert!(msg.contains("not a line ending"), "{msg}");
 
     // Further down, inside a table: the line, column and key.
-    let text = scenario("name = \"x\"", CONTROLLER).replace(
+    let text = scenario(&controller()).replace(
         "duration_s = 0.01\n",
         "duration_s = 0.01 # ten ms\r step_s_2 = 1\n",
     );
     std::fs::write(&file, text).unwrap();
-    let msg = refused(&run(&file));
+    let msg = refused(&run(&file), "CR in a table");
     assert!(
         msg.starts_with(&format!(
             "{name}:3: key `simulation.duration_s`: column 27: "
@@ -89,7 +49,7 @@ fn a_bare_carriage_return_is_named_with_its_line_and_column() {
         "{msg}"
     );
     // CRLF line endings are line endings.
-    let crlf = scenario("name = \"x\"", CONTROLLER).replace('\n', "\r\n");
+    let crlf = scenario(&controller()).replace('\n', "\r\n");
     std::fs::write(&file, crlf).unwrap();
     let out = run(&file);
     assert!(
@@ -107,20 +67,18 @@ fn an_enormous_key_is_echoed_cut_short() {
     let file = dir.join("f.toml");
     for text in [
         format!("{key} = 1\n"),
-        scenario("name = \"x\"", CONTROLLER).replace("[plant]\n", &format!("{key} = 1\n[plant]\n")),
-        scenario("name = \"x\"", CONTROLLER)
-            .replace("duration_s = 0.01", &format!("duration_s = \"{key}\"")),
-        scenario("name = \"x\"", &format!("{CONTROLLER}{CONTROLLER}"))
-            .replace("name = \"SMC\"", &format!("name = \"{key}\"")),
+        scenario(&controller()).replace("[plant]\n", &format!("{key} = 1\n[plant]\n")),
+        scenario(&controller()).replace("duration_s = 0.01", &format!("duration_s = \"{key}\"")),
+        scenario(&controller().repeat(2)).replace("name = \"SMC\"", &format!("name = \"{key}\"")),
     ] {
         std::fs::write(&file, &text).unwrap();
-        let msg = refused(&run(&file));
+        let msg = refused(&run(&file), "long key");
         assert!(msg.len() < 600, "{} bytes: {msg:.300}", msg.len());
         assert!(msg.contains("kkkk…"), "{msg}");
     }
     // The same through --set (an argument is at most 128 KiB on Linux).
     let key = "k".repeat(100_000);
-    let case1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper/case1.toml");
+    let case1 = common::root().join("scenarios/paper/case1.toml");
     for set in [
         format!("{key}=1"),
         format!("simulation.{key}=1"),
@@ -132,7 +90,7 @@ fn an_enormous_key_is_echoed_cut_short() {
             "--set".as_ref(),
             set.as_ref(),
         ]);
-        let msg = refused(&out);
+        let msg = refused(&out, "long key in --set");
         assert!(msg.len() < 600, "{} bytes: {msg:.300}", msg.len());
         assert!(msg.contains("kkkk…"), "{msg}");
     }
@@ -142,24 +100,24 @@ fn an_enormous_key_is_echoed_cut_short() {
 fn controllers_whose_columns_would_collide_are_refused() {
     let dir = scratch("slug");
     let file = dir.join("f.toml");
-    let second = CONTROLLER.replace("name = \"SMC\"", "name = \"eso-smc\"");
-    let first = CONTROLLER.replace("name = \"SMC\"", "name = \"ESO SMC\"");
-    std::fs::write(&file, scenario("name = \"x\"", &format!("{first}{second}"))).unwrap();
-    let msg = refused(&run(&file));
+    let second = controller().replace("name = \"SMC\"", "name = \"eso-smc\"");
+    let first = controller().replace("name = \"SMC\"", "name = \"ESO SMC\"");
+    std::fs::write(&file, scenario(&format!("{first}{second}"))).unwrap();
+    let msg = refused(&run(&file), "colliding names");
     assert!(msg.contains("key `controller[1].name`"), "{msg}");
     for part in ["`ESO SMC`", "`eso-smc`", "column", "controller[0]"] {
         assert!(msg.contains(part), "{part} not in {msg}");
     }
     // A name with no letter or digit names no column.
-    let bad = CONTROLLER.replace("name = \"SMC\"", "name = \"--\"");
-    std::fs::write(&file, scenario("name = \"x\"", &bad)).unwrap();
-    let msg = refused(&run(&file));
+    let bad = controller().replace("name = \"SMC\"", "name = \"--\"");
+    std::fs::write(&file, scenario(&bad)).unwrap();
+    let msg = refused(&run(&file), "a name without letters");
     assert!(msg.contains("key `controller[0].name`"), "{msg}");
 }
 
 #[test]
 fn a_geometric_range_over_many_decades_has_its_middle_at_one() {
-    let case1 = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper/case1.toml");
+    let case1 = common::root().join("scenarios/paper/case1.toml");
     let out = esosmc(&[
         "sweep".as_ref(),
         case1.as_os_str(),

@@ -7,7 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+mod common;
+
+use common::BIN;
+
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// A fresh folder for one test.
@@ -24,11 +27,9 @@ fn scenario(name: &str) -> String {
 
 /// A short case 2 (0.5 s): quick enough to run many times.
 fn short_scenario(dir: &Path, duration: &str) -> PathBuf {
-    let text = std::fs::read_to_string(scenario("case2")).unwrap();
-    let text = text.replace("duration_s = 10.0", &format!("duration_s = {duration}"));
-    assert!(
-        text.contains(&format!("duration_s = {duration}")),
-        "case2 has no duration_s = 10.0"
+    let text = common::edited(
+        "case2",
+        &[("duration_s = 10.0", &format!("duration_s = {duration}"))],
     );
     let path = dir.join(format!("short-{duration}.toml"));
     std::fs::write(&path, text).unwrap();

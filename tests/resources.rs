@@ -7,108 +7,21 @@ use esosmc::scenario::{Scenario, MAX_INPUT_BYTES};
 use esosmc::signal::Signal;
 use esosmc::simulate::{run_all, Keep};
 use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
+use std::time::Duration;
 
-const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+mod common;
 
-/// A fresh, empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("resources-{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    dir
-}
-
-/// Runs the binary with `env`; a run still going after `limit` is killed and
-/// fails the test.
-fn esosmc_within(args: &[&str], env: &[(&str, &str)], limit: Duration) -> Output {
-    let mut cmd = Command::new(BIN);
-    cmd.args(args)
-        .env("RUST_BACKTRACE", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    for (k, v) in env {
-        cmd.env(k, v);
-    }
-    let mut child = cmd.spawn().expect("the binary runs");
-    // The pipes are drained while the child runs (a long message must not
-    // block it).
-    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
-        std::thread::spawn(move || {
-            let mut buf = Vec::new();
-            if let Some(mut p) = pipe {
-                let _ = p.read_to_end(&mut buf);
-            }
-            buf
-        })
-    };
-    let stdout = drain(child.stdout.take().map(|p| Box::new(p) as _));
-    let stderr = drain(child.stderr.take().map(|p| Box::new(p) as _));
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            break status;
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("esosmc {args:?} still running after {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    Output {
-        status,
-        stdout: stdout.join().expect("stdout"),
-        stderr: stderr.join().expect("stderr"),
-    }
-}
+use common::{esosmc_within, refused, scratch, second_order, smc, BIN};
 
 /// A one-controller scenario on the second-order plant with `disturbance`
 /// (TOML lines of a `[[disturbance]]` table) over `duration` s.
 fn scenario_text(duration: f64, disturbance: &str) -> String {
-    format!(
-        r#"name = "resources"
-[simulation]
-duration_s = {duration:?}
-step_s = 1e-5
-output_step_s = 1e-3
-[plant]
-kind = "second-order"
-input_gain = 1.0
-[[reference]]
-kind = "constant"
-value = 1.0
-[[disturbance]]
-{disturbance}
-[[controller]]
-name = "SMC"
-kind = "eso-smc"
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 15.0
-eps_o = 1.0
-k = 50.0
-eps_c = 1.0
-c1 = 5.0
-"#
+    second_order(
+        "resources",
+        &format!("duration_s = {duration:?}\nstep_s = 1e-5\noutput_step_s = 1e-3"),
+        &format!("[[disturbance]]\n{disturbance}\n{}", smc("SMC")),
     )
-}
-
-/// Checks a refusal of input: exit 2, nothing on stdout, one line on stderr,
-/// no panic. Returns the line.
-fn refused(out: &Output, what: &str) -> String {
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{what}: exit code; stderr: {err}"
-    );
-    assert!(out.stdout.is_empty(), "{what}: stdout not empty");
-    assert_eq!(err.lines().count(), 1, "{what}: one line: {err}");
-    assert!(!err.contains("panicked"), "{what}: {err}");
-    err
 }
 
 #[test]

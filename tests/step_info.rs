@@ -9,6 +9,10 @@ use esosmc::step::{step_info, ReferenceShape, StepAccumulator, StepNote};
 use serde_json::Value;
 use std::f64::consts::PI;
 
+mod common;
+
+use common::edited;
+
 fn floats(v: &Value) -> Vec<f64> {
     v.as_array()
         .unwrap()
@@ -198,9 +202,7 @@ fn streamed_equals_recorded(s: &Scenario) {
 #[test]
 fn case1_step_metrics_are_those_of_its_time_series() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper/case1.toml");
-    let text = std::fs::read_to_string(path)
-        .unwrap()
-        .replace("step_s = 1e-5", "step_s = 1e-4");
+    let text = edited("case1", &[("step_s = 1e-5", "step_s = 1e-4")]);
     let s = Scenario::from_toml(&text, path).unwrap();
     streamed_equals_recorded(&s);
     // The adaptive integrators hand a tracking-only sink its samples in
@@ -297,9 +299,7 @@ fn references_that_are_not_steps_report_why() {
 #[test]
 fn a_linear_axis_reports_in_metres_without_degrees() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper/case1.toml");
-    let text = std::fs::read_to_string(path)
-        .unwrap()
-        .replace("step_s = 1e-5", "step_s = 1e-4");
+    let text = edited("case1", &[("step_s = 1e-5", "step_s = 1e-4")]);
     let rad = Scenario::from_toml(&text, path).unwrap();
     let m = Scenario::from_toml(
         &text.replace("input_gain = 1.0", "input_gain = 1.0\nunit = \"m\""),
@@ -350,13 +350,12 @@ fn a_linear_axis_reports_in_metres_without_degrees() {
         + "\n[effects]\nencoder_counts_per_rev = 4096\n";
     let err = Scenario::from_toml(&enc, "enc").unwrap_err();
     assert_eq!(err.key.as_deref(), Some("effects.encoder_counts_per_rev"));
-    let arm_path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/paper/manipulator.toml"
-    );
-    let arm = std::fs::read_to_string(arm_path).unwrap().replace(
-        "kind = \"two-link-arm\"",
-        "kind = \"two-link-arm\"\nunit = \"m\"",
+    let arm = edited(
+        "manipulator",
+        &[(
+            "kind = \"two-link-arm\"",
+            "kind = \"two-link-arm\"\nunit = \"m\"",
+        )],
     );
     let err = Scenario::from_toml(&arm, "arm").unwrap_err();
     assert_eq!(err.key.as_deref(), Some("plant.unit"));

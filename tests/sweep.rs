@@ -9,11 +9,9 @@ use esosmc::sweep::Grid;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+mod common;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use common::{root, scratch, BIN};
 
 fn case1() -> PathBuf {
     root().join("scenarios/paper/case1.toml")
@@ -25,14 +23,6 @@ fn esosmc(args: &[&str], threads: &str) -> Output {
         .env("RAYON_NUM_THREADS", threads)
         .output()
         .expect("the binary runs")
-}
-
-/// A fresh, empty folder under the target directory.
-fn scratch(name: &str) -> PathBuf {
-    let d = root().join("target").join("test-sweep").join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// `text` with its `n`-th (0-based) line starting with `prefix` replaced by `line`.

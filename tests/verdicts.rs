@@ -8,78 +8,15 @@
 //! take tiny steps forever.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Output;
+use std::time::Duration;
 
-const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+mod common;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// A fresh, empty folder for one test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("verdicts-{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    dir
-}
-
-/// `scenarios/paper/NAME.toml` with each `(from, to)` replaced (each must occur).
-fn edited(name: &str, edits: &[(&str, &str)]) -> String {
-    let path = root().join("scenarios/paper").join(format!("{name}.toml"));
-    let mut text = std::fs::read_to_string(path).expect("shipped scenario");
-    for (from, to) in edits {
-        assert!(text.contains(from), "{name}.toml has no {from:?}");
-        text = text.replace(from, to);
-    }
-    text
-}
-
-/// Runs the binary; a run still going after `limit` is killed and fails the
-/// test (a hang is the failure some of these tests guard against).
-fn esosmc_within(args: &[&str], limit: Duration) -> Output {
-    let mut child = Command::new(BIN)
-        .args(args)
-        .env("RUST_BACKTRACE", "1")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary runs");
-    // The pipes are drained while the child runs (a long message must not
-    // block it).
-    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
-        std::thread::spawn(move || {
-            let mut buf = Vec::new();
-            if let Some(mut p) = pipe {
-                let _ = p.read_to_end(&mut buf);
-            }
-            buf
-        })
-    };
-    let stdout = drain(child.stdout.take().map(|p| Box::new(p) as _));
-    let stderr = drain(child.stderr.take().map(|p| Box::new(p) as _));
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            break status;
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("esosmc {args:?} still running after {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    Output {
-        status,
-        stdout: stdout.join().expect("stdout"),
-        stderr: stderr.join().expect("stderr"),
-    }
-}
+use common::{edited, esosmc_within, root, scratch};
 
 fn esosmc(args: &[&str]) -> Output {
-    esosmc_within(args, Duration::from_secs(120))
+    esosmc_within(args, &[], Duration::from_secs(120))
 }
 
 /// Checks a failed run: exit 1, nothing on stdout, one line on stderr, no
@@ -321,7 +258,11 @@ fn every_integrator_stops_on_a_gain_it_cannot_integrate() {
             ),
         )
         .unwrap();
-        let out = esosmc_within(&["run", file.to_str().unwrap()], Duration::from_secs(60));
+        let out = esosmc_within(
+            &["run", file.to_str().unwrap()],
+            &[],
+            Duration::from_secs(60),
+        );
         let err = failed(&out, method);
         assert!(
             err.contains("controller 'ESO-based SMC'"),
@@ -360,7 +301,11 @@ fn an_adaptive_run_that_exceeds_its_step_budget_stops_naming_it() {
         ),
     )
     .unwrap();
-    let out = esosmc_within(&["run", file.to_str().unwrap()], Duration::from_secs(120));
+    let out = esosmc_within(
+        &["run", file.to_str().unwrap()],
+        &[],
+        Duration::from_secs(120),
+    );
     let err = failed(&out, "stiff");
     assert!(err.contains("dopri5"), "{err}");
     assert!(err.contains("steps"), "{err}");

@@ -1,0 +1,146 @@
+//! Helpers shared by the integration tests (`mod common;`): scratch folders,
+//! running the binary, checking a refusal, the shipped and the small
+//! scenarios they edit. Each test crate uses some of them.
+
+#![allow(dead_code)]
+
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// The `esosmc` binary under test.
+pub const BIN: &str = env!("CARGO_BIN_EXE_esosmc");
+
+/// The repository's root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A fresh, empty folder for one test: `CRATE-NAME` (`CRATE` the test file's
+/// name) under cargo's folder for test files.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir =
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{}-{name}", env!("CARGO_CRATE_NAME")));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    dir
+}
+
+/// Runs the binary with `RUST_BACKTRACE=1` (a panic would show it).
+pub fn esosmc(args: &[&OsStr]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .env("RUST_BACKTRACE", "1")
+        .output()
+        .expect("the binary runs")
+}
+
+/// Runs the binary with `RUST_BACKTRACE=1` and `env`, collecting stdout and
+/// stderr; a run still going after `limit` is killed and fails the test.
+pub fn esosmc_within(args: &[&str], env: &[(&str, &str)], limit: Duration) -> Output {
+    let mut cmd = Command::new(BIN);
+    cmd.args(args)
+        .env("RUST_BACKTRACE", "1")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let mut child = cmd.spawn().expect("the binary runs");
+    // The pipes are drained while the child runs (a long message must not
+    // block it).
+    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut buf = Vec::new();
+            if let Some(mut p) = pipe {
+                let _ = p.read_to_end(&mut buf);
+            }
+            buf
+        })
+    };
+    let stdout = drain(child.stdout.take().map(|p| Box::new(p) as _));
+    let stderr = drain(child.stderr.take().map(|p| Box::new(p) as _));
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            break status;
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("esosmc {args:?} still running after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    Output {
+        status,
+        stdout: stdout.join().expect("stdout"),
+        stderr: stderr.join().expect("stderr"),
+    }
+}
+
+/// Checks a refusal of input: exit code 2, nothing on stdout, exactly one
+/// line on stderr, `esosmc: error: MESSAGE`, with no panic and no backtrace.
+/// Returns MESSAGE. `what` names the case in a failure (which quotes at most
+/// 300 characters of stderr: a message may echo an enormous input).
+pub fn refused(out: &Output, what: &str) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{what}: exit code; stderr: {stderr:.300}"
+    );
+    assert!(out.stdout.is_empty(), "{what}: stdout not empty");
+    assert!(
+        stderr.ends_with('\n') && stderr.matches('\n').count() == 1,
+        "{what}: stderr must be exactly one line, got {stderr:.300}"
+    );
+    for word in ["panicked", "backtrace", "RUST_BACKTRACE"] {
+        assert!(!stderr.contains(word), "{what}: {word} in {stderr:.300}");
+    }
+    let msg = stderr
+        .strip_prefix("esosmc: error: ")
+        .unwrap_or_else(|| panic!("{what}: no `esosmc: error: ` prefix in {stderr:.300}"));
+    msg.trim_end().to_string()
+}
+
+/// `scenarios/paper/NAME.toml` with each `(from, to)` replaced (each must
+/// occur).
+pub fn edited(name: &str, edits: &[(&str, &str)]) -> String {
+    let path = root().join("scenarios/paper").join(format!("{name}.toml"));
+    let mut text = std::fs::read_to_string(path).expect("shipped scenario");
+    for (from, to) in edits {
+        assert!(text.contains(from), "{name}.toml has no {from:?}");
+        text = text.replace(from, to);
+    }
+    text
+}
+
+/// A scenario `name` on the second-order plant (`input_gain = 1`) tracking
+/// the constant 1: its `[simulation]` lines, then `tables` (TOML).
+pub fn second_order(name: &str, simulation: &str, tables: &str) -> String {
+    format!(
+        "name = \"{name}\"\n[simulation]\n{simulation}\n[plant]\nkind = \"second-order\"\n\
+         input_gain = 1.0\n[[reference]]\nkind = \"constant\"\nvalue = 1.0\n{tables}"
+    )
+}
+
+/// An ESO-based SMC controller `name` for [`second_order`]: b0 = 1,
+/// ω_o = 15, εo = 1, K = 50, εc = 1, c1 = 5.
+pub fn smc(name: &str) -> String {
+    controller(name, "eso-smc", "")
+}
+
+/// An ESO-based PID-SMC controller `name` for [`second_order`]: the gains of
+/// [`smc`], and c2 = 2.5.
+pub fn pidsmc(name: &str) -> String {
+    controller(name, "eso-pidsmc", "c2 = 2.5\n")
+}
+
+fn controller(name: &str, kind: &str, more: &str) -> String {
+    format!(
+        "[[controller]]\nname = \"{name}\"\nkind = \"{kind}\"\n[[controller.channel]]\n\
+         b0 = 1.0\nobserver_bandwidth = 15.0\neps_o = 1.0\nk = 50.0\neps_c = 1.0\nc1 = 5.0\n{more}"
+    )
+}
