@@ -364,7 +364,11 @@ fn an_analysis_of_extreme_gains_ends_with_a_failure() {
     {
         let file = dir.join(format!("extreme-{i}.toml"));
         std::fs::write(&file, edited("case1", &[edit])).unwrap();
-        let out = esosmc_within(&["bode", file.to_str().unwrap()], Duration::from_secs(60));
+        let out = esosmc_within(
+            &["bode", file.to_str().unwrap()],
+            &[],
+            Duration::from_secs(60),
+        );
         let err = failed(&out, edit.1);
         assert!(err.contains("is not finite"), "{edit:?}: {err}");
     }
