@@ -188,6 +188,11 @@ pub struct ManifestEntry {
     pub path: String,
     /// The file as esosmc left it.
     pub fingerprint: Fingerprint,
+    /// Written as an output file of its own ([`StagedFiles`], a sweep's CSV
+    /// or figure) rather than as part of an output folder: a command that
+    /// replaces the folder as a whole does not take it with it.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub single: bool,
 }
 
 /// The files esosmc wrote in one folder ([`MANIFEST`]). A name may appear
@@ -429,6 +434,15 @@ fn split_target(target: &Path) -> Result<(PathBuf, OsString), OutputError> {
     let Some(Component::Normal(base)) = target.components().next_back() else {
         return Err(plain());
     };
+    if base == MANIFEST || is_staging_name(base) {
+        return Err(OutputError::refused(
+            target,
+            format!(
+                "names a file esosmc keeps for itself ({MANIFEST}, or a staging name \
+                 `.NAME.esosmc-<16 hex digits>`): choose another name"
+            ),
+        ));
+    }
     let parent = match target.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -557,23 +571,36 @@ fn inspect_folder(target: &Path, path: &Path) -> Result<Seen, OutputError> {
     }
     let manifest = Manifest::read(path).map_err(|e| OutputError::refused(target, e))?;
     let Some(manifest) = manifest else {
+        let mut present: Vec<String> = files.iter().map(|(rel, _)| rel.clone()).collect();
+        present.extend(others);
+        present.sort();
         return Err(OutputError::refused(
             target,
             format!(
-                "the folder is not empty and esosmc did not write it (it has no {MANIFEST}); \
-                 esosmc never replaces a folder holding files it did not write: \
-                 choose a new or empty folder (an output of esosmc 0.1, which wrote no \
-                 manifest, is yours to delete)"
+                "the folder is not empty ({}) and esosmc did not write it (it has no \
+                 {MANIFEST}); esosmc never replaces a folder holding files it did not \
+                 write: choose a new or empty folder (an output of an esosmc that wrote \
+                 no manifest is yours to delete)",
+                listed(&present)
             ),
         ));
     };
     let mut foreign: Vec<String> = others;
     let mut changed = Vec::new();
+    let mut single = Vec::new();
+    let mut nested = Vec::new();
     for (rel, fp) in &files {
         if rel == MANIFEST {
             continue;
         }
+        if let Some(inner) = rel.strip_suffix(&format!("/{MANIFEST}")) {
+            nested.push(format!("{inner}/"));
+            continue;
+        }
         if manifest.accepts(rel, *fp) {
+            if manifest.files.iter().any(|e| &e.path == rel && e.single) {
+                single.push(rel.clone());
+            }
             continue;
         }
         if manifest.files.iter().any(|e| &e.path == rel) {
@@ -581,6 +608,34 @@ fn inspect_folder(target: &Path, path: &Path) -> Result<Seen, OutputError> {
         } else {
             foreign.push(rel.clone());
         }
+    }
+    // The files of a nested esosmc output are that output's, not foreign.
+    foreign.retain(|f| !nested.iter().any(|n| f.starts_with(n.as_str())));
+    if !nested.is_empty() || !single.is_empty() {
+        let mut why = Vec::new();
+        if !nested.is_empty() {
+            why.push(format!("holds other esosmc outputs: {}", listed(&nested)));
+        }
+        if !single.is_empty() {
+            why.push(format!(
+                "holds files another esosmc command wrote there on their own: {}",
+                listed(&single)
+            ));
+        }
+        if !foreign.is_empty() {
+            why.push(format!(
+                "holds files esosmc did not write: {}",
+                listed(&foreign)
+            ));
+        }
+        return Err(OutputError::refused(
+            target,
+            format!(
+                "the folder {}; esosmc replaces a folder only when it is one output of \
+                 one command: move those, or choose another folder",
+                why.join(" and ")
+            ),
+        ));
     }
     if !foreign.is_empty() || !changed.is_empty() {
         let mut why = Vec::new();
@@ -775,7 +830,11 @@ impl StagedDir {
         }
         let entries = files
             .into_iter()
-            .map(|(path, fingerprint)| ManifestEntry { path, fingerprint })
+            .map(|(path, fingerprint)| ManifestEntry {
+                path,
+                fingerprint,
+                single: false,
+            })
             .collect();
         Manifest::new(entries).write_atomically(&self.staging)?;
         test_delay();
@@ -794,13 +853,27 @@ impl StagedDir {
         } else {
             Swap::Exchange
         };
+        if let Swap::Exchange = swap {
+            // The new folder keeps the mode of the one it replaces (its
+            // owner stays this process's).
+            if let Ok(meta) = std::fs::metadata(&self.path) {
+                let _ = std::fs::set_permissions(&self.staging, meta.permissions());
+            }
+        }
         test_delay();
         let old = self.swap_in(&swap)?;
         self.committed = true;
         drop(lock);
         test_delay();
         if let Some(old) = old {
-            let _ = std::fs::remove_dir_all(old);
+            if let Err(e) = std::fs::remove_dir_all(&old) {
+                eprintln!(
+                    "esosmc: warning: {} is written; its previous contents, now in {}, \
+                     could not be removed ({e}): remove that folder yourself",
+                    self.target.display(),
+                    old.display()
+                );
+            }
         }
         Ok(())
     }
@@ -871,6 +944,12 @@ impl StagedFiles {
     pub fn new(targets: &[PathBuf]) -> Result<Self, OutputError> {
         let mut split: Vec<(PathBuf, PathBuf, OsString)> = Vec::new();
         for t in targets {
+            if t.as_os_str().to_string_lossy().ends_with('/') {
+                return Err(OutputError::refused(
+                    t,
+                    "names a folder (it ends with `/`); this output is a file: give a file name",
+                ));
+            }
             let (p, base) = split_target(t)?;
             if let Some((other, _, _)) = split.iter().find(|(_, q, b)| *b == base && *q == p) {
                 return Err(OutputError::refused(
@@ -918,7 +997,9 @@ impl StagedFiles {
             files.push((target, name, seen));
         }
         for (target, name, seen) in files {
-            let (staging, file) = create_staging_file(&parent, &name)?;
+            let (staging, file) = create_staging_file(&parent, &name).map_err(|e| {
+                OutputError::refused(&target, format!("cannot write in its folder: {e}"))
+            })?;
             staged.files.push(StagedFile {
                 target,
                 name,
@@ -980,6 +1061,7 @@ impl StagedFiles {
             let meta =
                 std::fs::metadata(&f.staging).map_err(OutputError::io(&f.staging, "read"))?;
             fresh.push(ManifestEntry {
+                single: true,
                 path: f.name.clone(),
                 fingerprint: Fingerprint::of(&meta),
             });
@@ -1042,8 +1124,18 @@ fn inspect_file(
         ));
     }
     let fp = Fingerprint::of(&meta);
-    if manifest.is_some_and(|m| m.accepts(name, fp)) {
-        return Ok(Seen::File(fp));
+    if let Some(m) = manifest.filter(|m| m.accepts(name, fp)) {
+        if m.files
+            .iter()
+            .any(|e| e.path == name && e.fingerprint == fp && e.single)
+        {
+            return Ok(Seen::File(fp));
+        }
+        return Err(OutputError::refused(
+            target,
+            "is part of an esosmc output folder written by another command; \
+             esosmc does not replace one file of it: choose another name",
+        ));
     }
     let why = if manifest.is_some_and(|m| m.files.iter().any(|e| e.path == name)) {
         "was changed since esosmc wrote it"

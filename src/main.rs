@@ -272,6 +272,13 @@ fn commit_metrics(staged: Option<StagedDir>, doc_json: &str) -> Result<(), Failu
     staged.commit().map_err(output_error)
 }
 
+/// `FILE`'s stem with the extension `ext`, beside it: `a/exp.v1.csv` →
+/// `a/exp.v1.png`.
+fn beside_stem(file: &std::path::Path, ext: &str) -> PathBuf {
+    let stem = file.file_stem().unwrap_or_default().to_string_lossy();
+    file.with_file_name(format!("{stem}.{ext}"))
+}
+
 fn cmd_sweep(
     file: PathBuf,
     set: Vec<String>,
@@ -295,8 +302,8 @@ fn cmd_sweep(
                 "{}: refused: --plot writes the figure beside the CSV as {} and {}, \
                  so the CSV cannot be named .{}: give --out a .csv name",
                 p.display(),
-                p.with_extension("png").display(),
-                p.with_extension("svg").display(),
+                beside_stem(p, "png").display(),
+                beside_stem(p, "svg").display(),
                 ext.unwrap_or_default().to_string_lossy()
             )));
         }
@@ -304,8 +311,7 @@ fn cmd_sweep(
     let targets: Option<Vec<PathBuf>> = out.as_deref().map(|p| {
         let mut t = vec![p.to_path_buf()];
         if plot {
-            let stem = p.with_extension("");
-            t.extend(["png", "svg"].map(|ext| stem.with_extension(ext)));
+            t.extend(["png", "svg"].map(|ext| beside_stem(p, ext)));
         }
         t
     });

@@ -523,3 +523,167 @@ fn three_concurrent_sweeps_to_one_file_never_tear_it() {
     let read = || std::fs::read(dir.join("res.csv")).unwrap_or_default();
     concurrent(&dir, &commands, read, 50);
 }
+
+#[test]
+fn outputs_of_different_commands_do_not_replace_each_other() {
+    let dir = scratch("mixed");
+    let short = short_scenario(&dir, "0.3");
+    let short = short.to_str().unwrap();
+    let sweep = |out: &str, plot: bool| {
+        let mut a = vec![
+            "sweep",
+            short,
+            "--set",
+            "controller[*].channel[0].k=20,30",
+            "--out",
+            out,
+        ];
+        if plot {
+            a.push("--plot");
+        }
+        esosmc(&dir, &a)
+    };
+    // Sweep files in a folder: a later `run --out` of that folder keeps them.
+    assert!(sweep("exp/k.csv", true).status.success());
+    let before = tree(&dir);
+    let o = esosmc(&dir, &["run", short, "--out", "exp"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o)
+            .contains("another esosmc command wrote there on their own: `k.csv`, `k.png`, `k.svg`"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(tree(&dir), before);
+    // A run's output folder: a sweep does not replace one of its files.
+    assert!(esosmc(&dir, &["run", short, "--out", "r1"])
+        .status
+        .success());
+    let before = tree(&dir);
+    let o = sweep("r1/timeseries.csv", false);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("part of an esosmc output folder"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(tree(&dir), before);
+    // An output inside another: the outer one is not replaced, and the
+    // message names the inner output, not its files.
+    assert!(esosmc(&dir, &["run", short, "--out", "outer/inner"])
+        .status
+        .success());
+    std::fs::remove_file(dir.join("outer/.esosmc-manifest")).ok();
+    assert!(
+        esosmc(&dir, &["run", short, "--metrics-only", "--out", "solo"])
+            .status
+            .success()
+    );
+    std::fs::rename(dir.join("outer/inner"), dir.join("solo/inner")).unwrap();
+    let o = esosmc(&dir, &["run", short, "--out", "solo"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("holds other esosmc outputs: `inner/`"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn names_esosmc_keeps_for_itself_are_refused() {
+    let dir = scratch("own-names");
+    let short = short_scenario(&dir, "0.2");
+    let short = short.to_str().unwrap();
+    for out in [
+        ".esosmc-manifest",
+        ".x.esosmc-0123456789abcdef.csv",
+        "d/.esosmc-manifest",
+    ] {
+        let o = esosmc(
+            &dir,
+            &[
+                "sweep",
+                short,
+                "--set",
+                "controller[*].channel[0].k=20",
+                "--out",
+                out,
+            ],
+        );
+        assert_eq!(o.status.code(), Some(2), "{out}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("keeps for itself"),
+            "{out}: {}",
+            stderr(&o)
+        );
+        let o = esosmc(&dir, &["run", short, "--out", out]);
+        assert_eq!(o.status.code(), Some(2), "{out}: {}", stderr(&o));
+    }
+    // A file output named like a folder.
+    let o = esosmc(
+        &dir,
+        &[
+            "sweep",
+            short,
+            "--set",
+            "controller[*].channel[0].k=20",
+            "--out",
+            "d2/",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("names a folder"), "{}", stderr(&o));
+    assert!(!dir.join("d2").exists());
+}
+
+#[test]
+fn figures_are_named_by_the_csv_s_whole_stem() {
+    let dir = scratch("stem");
+    let short = short_scenario(&dir, "0.2");
+    let set = "controller[*].channel[0].k=20,30";
+    for v in ["exp.v1.csv", "exp.v2.csv"] {
+        let o = esosmc(
+            &dir,
+            &[
+                "sweep",
+                short.to_str().unwrap(),
+                "--set",
+                set,
+                "--out",
+                v,
+                "--plot",
+            ],
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    for f in ["exp.v1.png", "exp.v1.svg", "exp.v2.png", "exp.v2.svg"] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    assert!(!dir.join("exp.png").exists());
+}
+
+#[test]
+fn a_replaced_folder_keeps_its_mode() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = scratch("mode");
+    let short = short_scenario(&dir, "0.2");
+    std::fs::create_dir(dir.join("out")).unwrap();
+    std::fs::set_permissions(dir.join("out"), std::fs::Permissions::from_mode(0o750)).unwrap();
+    let o = esosmc(
+        &dir,
+        &[
+            "run",
+            short.to_str().unwrap(),
+            "--metrics-only",
+            "--out",
+            "out",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mode = std::fs::metadata(dir.join("out"))
+        .unwrap()
+        .permissions()
+        .mode()
+        & 0o7777;
+    assert_eq!(mode, 0o750);
+}
