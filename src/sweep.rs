@@ -5,7 +5,9 @@
 //!   `controller[1].channel[0].k`, `simulation.integrator`; `[*]` stands for
 //!   every element of an array (`controller[*].channel[*].k`). Every table and
 //!   array on the way must exist in the file; the last key may be new (a
-//!   scenario key the file leaves at its default).
+//!   scenario key the file leaves at its default). Two axes may not set a
+//!   common key (the same key, or a table or array and a key inside it, `[*]`
+//!   standing for each element): the later would overwrite the earlier.
 //! * VALUES is a list `v1,v2,…` (each a TOML value; a bare word is a string:
 //!   `rk4,dopri5`), a linear range `start:stop:count` (both ends included) or a
 //!   geometric one `start:stop:count:log`.
@@ -243,6 +245,95 @@ fn set(v: &mut toml::Value, path: &[Segment], value: &toml::Value, at: &str) -> 
     }
 }
 
+/// The concrete keys `path` names in `v`: each `[*]` stands for every index
+/// of the array there. Where the file has no such table or array the rest of
+/// the path is kept as written (setting it fails later, with its own message).
+fn concrete(
+    v: Option<&toml::Value>,
+    path: &[Segment],
+    at: Vec<Segment>,
+    out: &mut Vec<Vec<Segment>>,
+) {
+    let Some((first, rest)) = path.split_first() else {
+        out.push(at);
+        return;
+    };
+    let step = |s: Segment| {
+        let mut at = at.clone();
+        at.push(s);
+        at
+    };
+    match first {
+        Segment::Key(k) => {
+            let child = v.and_then(|v| v.as_table()).and_then(|t| t.get(k.as_str()));
+            concrete(child, rest, step(first.clone()), out);
+        }
+        Segment::Index(i) => {
+            let child = v.and_then(|v| v.as_array()).and_then(|a| a.get(*i));
+            concrete(child, rest, step(first.clone()), out);
+        }
+        Segment::Every => match v.and_then(|v| v.as_array()) {
+            Some(a) if !a.is_empty() => {
+                for (i, child) in a.iter().enumerate() {
+                    concrete(Some(child), rest, step(Segment::Index(i)), out);
+                }
+            }
+            _ => concrete(None, rest, step(Segment::Every), out),
+        },
+    }
+}
+
+/// A key path as errors name it (`controller[0].channel[0].k`).
+fn path_text(path: &[Segment]) -> String {
+    let mut s = String::new();
+    for seg in path {
+        match seg {
+            Segment::Key(k) if s.is_empty() => s.push_str(k),
+            Segment::Key(k) => {
+                s.push('.');
+                s.push_str(k);
+            }
+            Segment::Index(i) => s.push_str(&format!("[{i}]")),
+            Segment::Every => s.push_str("[*]"),
+        }
+    }
+    s
+}
+
+/// Refuses two axes that set a common key of `base` (the same key, or a
+/// table or array and a key inside it): the later would overwrite the earlier
+/// at every point and the rows would be labelled with values that never ran.
+fn overlap(base: &toml::Value, axes: &[Axis], specs: &[String]) -> Result<(), String> {
+    let keys: Vec<Vec<Vec<Segment>>> = axes
+        .iter()
+        .map(|a| {
+            let mut out = Vec::new();
+            concrete(Some(base), &a.path, Vec::new(), &mut out);
+            out
+        })
+        .collect();
+    for (j, later) in keys.iter().enumerate() {
+        for (i, earlier) in keys[..j].iter().enumerate() {
+            for a in earlier {
+                for b in later {
+                    let n = a.len().min(b.len());
+                    if a[..n] == b[..n] {
+                        // The deeper key: the one both set.
+                        let key = if a.len() > b.len() { a } else { b };
+                        return Err(format!(
+                            "--set `{}` sets `{}`, which --set `{}` sets too",
+                            clip(&specs[j]),
+                            clip(&path_text(key)),
+                            clip(&specs[i])
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// `new` in the number type of the value it replaces: `3` for a float key is
 /// `3.0`, and a whole `2048.0` from a range for an integer key is `2048`.
 fn like(new: &toml::Value, old: &toml::Value) -> toml::Value {
@@ -294,6 +385,7 @@ impl Grid {
             .iter()
             .map(|s| Axis::parse(s))
             .collect::<Result<Vec<_>, _>>()?;
+        overlap(&base, &axes, specs)?;
         let points = axes.iter().try_fold(1usize, |n, a| {
             n.checked_mul(a.values.len()).filter(|&n| n <= MAX_POINTS)
         });

@@ -415,7 +415,7 @@ fn plot_draws_the_figure_beside_the_csv_or_refuses_up_front() {
             "--plot draws one or two axes with several values; this sweep has 3",
         ),
         (
-            vec!["--set", "simulation.integrator=rk4,dopri5", "--plot"],
+            vec!["--set", "plant.input_gain=1,2", "--plot"],
             "this sweep has 3",
         ),
     ] {
@@ -470,4 +470,78 @@ fn plot_draws_the_figure_beside_the_csv_or_refuses_up_front() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr)
         .contains("--plot needs an axis with two or more values"));
+}
+
+#[test]
+fn two_axes_that_set_a_common_key_are_refused_before_any_work() {
+    let dir = scratch("overlap");
+    let out_file = dir.join("sweep.csv");
+    let file = case1();
+    for (sets, expect) in [
+        (
+            [
+                "controller[0].channel[0].k=20,30",
+                "controller[*].channel[0].k=40",
+            ],
+            "--set `controller[*].channel[0].k=40` sets `controller[0].channel[0].k`, \
+             which --set `controller[0].channel[0].k=20,30` sets too",
+        ),
+        (
+            [
+                "simulation.integrator=rk4,dopri5",
+                "simulation.integrator=dopri5",
+            ],
+            "--set `simulation.integrator=dopri5` sets `simulation.integrator`, \
+             which --set `simulation.integrator=rk4,dopri5` sets too",
+        ),
+        (
+            ["simulation={rtol=1e-6}", "simulation.rtol=1e-8,1e-9"],
+            "--set `simulation.rtol=1e-8,1e-9` sets `simulation.rtol`, \
+             which --set `simulation={rtol=1e-6}` sets too",
+        ),
+        (
+            ["controller[*].channel[*].k=1,2", "controller[1].channel=[]"],
+            "--set `controller[1].channel=[]` sets `controller[1].channel[0].k`, \
+             which --set `controller[*].channel[*].k=1,2` sets too",
+        ),
+    ] {
+        let out = esosmc(
+            &[
+                "sweep",
+                file.to_str().unwrap(),
+                "--set",
+                sets[0],
+                "--set",
+                sets[1],
+                "--out",
+                out_file.to_str().unwrap(),
+            ],
+            "2",
+        );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{sets:?}: {err}");
+        assert_eq!(
+            err.trim_end(),
+            format!("esosmc: error: {expect}"),
+            "{sets:?}"
+        );
+        assert!(out.stdout.is_empty());
+        assert!(!out_file.exists());
+    }
+    // Different keys under one wildcard are no overlap.
+    let out = esosmc(
+        &[
+            "sweep",
+            file.to_str().unwrap(),
+            "--set",
+            "controller[*].channel[0].k=40",
+            "--set",
+            "controller[*].channel[0].c1=4",
+            "--set",
+            "simulation.integrator=dopri5",
+        ],
+        "2",
+    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
 }
