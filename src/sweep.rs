@@ -641,8 +641,8 @@ pub fn write_csv<W: std::io::Write>(
 }
 
 /// Per controller: the point with the smallest mean |e| (averaged over the
-/// channels) among the runs that did not diverge, and how many diverged. One
-/// line each.
+/// channels) among the runs with a result, and how many runs have none, by
+/// status ([`crate::runner::Cause::status`]). One line each.
 pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
     let mut names: Vec<&str> = Vec::new();
     for o in outcomes {
@@ -653,7 +653,7 @@ pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
     let mut text = String::new();
     for name in names {
         let mine: Vec<&Outcome> = outcomes.iter().filter(|o| o.controller == name).collect();
-        let diverged = mine.iter().filter(|o| o.result.is_err()).count();
+        let failed = failures(&mine);
         let mean = |o: &Outcome| o.result.as_ref().ok().map(Metrics::mean_abs_error);
         // The first of equal bests, in grid order.
         let best = mine
@@ -673,14 +673,40 @@ pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
                     .map(|(a, v)| format!("{} = {}", a.key, value_text(&v)))
                     .collect();
                 text += &format!(
-                    "{name}: best mean |e| {m:.6} {unit} at point {p} ({}); {diverged} of {runs} runs diverged\n",
-                    at.join(", ")
+                    "{name}: best mean |e| {m:.6} {unit} at point {p} ({}); {}\n",
+                    at.join(", "),
+                    if failed.is_empty() {
+                        format!("all {runs} runs ok")
+                    } else {
+                        format!("of {runs} runs, {failed}")
+                    }
                 );
             }
-            None => text += &format!("{name}: all {runs} runs diverged\n"),
+            None => text += &format!("{name}: no result in {runs} runs: {failed}\n"),
         }
     }
     text
+}
+
+/// How many of `runs` have no result, by status: `2 diverged, 1 stopped by
+/// an integrator's work bound, 1 not finite` (only the statuses that occur;
+/// empty when every run has a result).
+fn failures(runs: &[&Outcome]) -> String {
+    [
+        ("diverged", "diverged"),
+        ("stopped", "stopped by an integrator's work bound"),
+        ("not-finite", "not finite"),
+    ]
+    .iter()
+    .filter_map(|&(status, words)| {
+        let n = runs
+            .iter()
+            .filter(|o| matches!(&o.result, Err(d) if d.cause.status() == status))
+            .count();
+        (n > 0).then(|| format!("{n} {words}"))
+    })
+    .collect::<Vec<_>>()
+    .join(", ")
 }
 
 /// The axes a sweep's figure draws: x, the first axis with two or more
@@ -952,5 +978,58 @@ mod tests {
             })
             .collect();
         assert_eq!(pts, [(1, 10), (1, 20), (1, 30), (2, 10), (2, 20), (2, 30)]);
+    }
+
+    #[test]
+    fn the_summary_counts_each_status_apart() {
+        use crate::runner::{Cause, Divergence};
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper/case1.toml");
+        let specs = [
+            "simulation.integrator=dopri5".to_string(),
+            "plant.input_gain=1,1,1,1".to_string(),
+        ];
+        let grid = Grid::new(&file, &specs).unwrap();
+        let mut outcomes = run(&grid, false, || {});
+        let fail = |cause: Cause| {
+            Err(Divergence {
+                cause,
+                time: 1.0,
+                controller: String::new(),
+                channel: String::new(),
+                state: "position".to_string(),
+                value: 1e9,
+                bound: 1e3,
+                basis: "test".into(),
+            })
+        };
+        // Outcomes alternate between the two controllers, point by point.
+        outcomes[2].result = fail(Cause::Bound);
+        outcomes[4].result = fail(Cause::StepBudget);
+        outcomes[6].result = fail(Cause::NonFiniteResult);
+        outcomes[1].result = fail(Cause::NonFinite);
+        outcomes[3].result = fail(Cause::Bound);
+        outcomes[5].result = fail(Cause::StepTooSmall);
+        outcomes[7].result = fail(Cause::NonFiniteResult);
+        let text = summary(&grid, &outcomes);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 2, "{text}");
+        assert!(
+            lines[0].starts_with("ESO-based SMC: best mean |e| ")
+                && lines[0].contains(" at point 0 (")
+                && lines[0].ends_with(
+                    "; of 4 runs, 1 diverged, 1 stopped by an integrator's work bound, 1 not finite"
+                ),
+            "{text}"
+        );
+        assert_eq!(
+            lines[1],
+            "ESO-based PIDSMC: no result in 4 runs: 2 diverged, \
+             1 stopped by an integrator's work bound, 1 not finite"
+        );
+        let text = summary(&grid, &run(&grid, false, || {}));
+        assert!(
+            text.lines().all(|l| l.ends_with("; all 4 runs ok")),
+            "{text}"
+        );
     }
 }
