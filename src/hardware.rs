@@ -13,6 +13,7 @@ use crate::scenario::{ChannelParams, Scenario};
 use crate::simulate::{run_all, ControllerResult, Keep};
 use crate::study::{study, StudyDocument};
 use rayon::prelude::*;
+use std::io::IsTerminal;
 use std::path::Path;
 
 /// The embedded hardware scenarios and the study scenario, with their paths.
@@ -67,9 +68,12 @@ pub fn hardware(out: &Path) -> Result<HardwareReport, ReproduceError> {
         .map(|(p, t)| parse(p, t))
         .collect::<Result<Vec<_>, _>>()?;
     let study_scenario = parse(STUDY_SCENARIO.0, STUDY_SCENARIO.1)?;
-    eprintln!(
-        "esosmc: hardware suite: 2 scenarios × 4 controllers, and the discretisation study …"
-    );
+    // What is running, on a terminal only: redirected, stderr carries errors.
+    if std::io::stderr().is_terminal() {
+        eprintln!(
+            "esosmc: hardware suite: 2 scenarios × 4 controllers, and the discretisation study …"
+        );
+    }
     let (runs, study_doc) = rayon::join(
         || {
             scenarios

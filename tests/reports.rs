@@ -28,6 +28,12 @@ fn reproduce(name: &str, args: &[&str]) -> (PathBuf, String) {
         "reproduce {args:?}: {}",
         String::from_utf8_lossy(&status.stderr)
     );
+    // Redirected, stderr carries errors only (no progress, no banner).
+    assert!(
+        status.stderr.is_empty(),
+        "reproduce {args:?} wrote to a redirected stderr: {}",
+        String::from_utf8_lossy(&status.stderr)
+    );
     (out, String::from_utf8_lossy(&status.stdout).into_owned())
 }
 
@@ -425,7 +431,7 @@ fn the_paper_report_reads_as_prose_and_shows_every_figure() {
 }
 
 #[test]
-fn the_hardware_report_reads_as_prose_and_shows_every_figure() {
+fn the_hardware_report_reads_as_prose_and_shows_every_figure_with_a_quiet_stderr() {
     let (dir, _) = reproduce("hardware", &["--suite", "hardware"]);
     let problems = lint(&dir);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
