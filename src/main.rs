@@ -92,8 +92,9 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Write DIR/bode.json, DIR/bode.csv, DIR/margins.csv and one Bode
-        /// figure per controller and channel, DIR/bode_<controller>_<channel>
-        /// .png and .svg (the folder is replaced as a whole).
+        /// figure per controller and channel,
+        /// DIR/bode_<controller>_<channel>.png and .svg (the folder is
+        /// replaced as a whole).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
@@ -628,7 +629,11 @@ fn cmd_man(out: Option<PathBuf>) -> Result<(), Failure> {
     let render = |man: &clap_mangen::Man| -> Result<Vec<u8>, Failure> {
         let mut page = Vec::new();
         man.render(&mut page).map_err(run_error)?;
-        Ok(title_first(&String::from_utf8_lossy(&page)).into_bytes())
+        let mut page = title_first(&String::from_utf8_lossy(&page));
+        // Before VERSION, where man pages have it; else at the end.
+        let at = page.find("\n.SH VERSION\n").map_or(page.len(), |i| i + 1);
+        page.insert_str(at, EXIT_STATUS);
+        Ok(page.into_bytes())
     };
     let top = clap_mangen::Man::new(cmd.clone());
     let Some(out) = out else {
@@ -650,6 +655,19 @@ fn cmd_man(out: Option<PathBuf>) -> Result<(), Failure> {
         out.display()
     ))
 }
+
+/// The EXIT STATUS section of every manual page (roff).
+const EXIT_STATUS: &str = r#".SH "EXIT STATUS"
+.TP
+\fB0\fR
+Success.
+.TP
+\fB1\fR
+The run failed (a diverging simulation: the message names the time, controller, channel and state).
+.TP
+\fB2\fR
+Bad input (the message names the file, line and key), or output refused.
+"#;
 
 /// A page with its `.TH` title line first: the renderer puts its definition of
 /// the apostrophe string (`.ie`/`.el`) above the title; below it the string

@@ -92,8 +92,22 @@ fn man_prints_a_roff_page() {
         "{}",
         &page[..80.min(page.len())]
     );
-    for section in [".SH NAME", ".SH SYNOPSIS", ".SH OPTIONS", ".SH SUBCOMMANDS"] {
+    for section in [
+        ".SH NAME",
+        ".SH SYNOPSIS",
+        ".SH OPTIONS",
+        ".SH SUBCOMMANDS",
+        ".SH \"EXIT STATUS\"",
+    ] {
         assert!(page.contains(section), "no {section}");
+    }
+    let status = &page[page.find(".SH \"EXIT STATUS\"").unwrap()..];
+    for code in [
+        "\\fB0\\fR\nSuccess",
+        "\\fB1\\fR\nThe run failed",
+        "\\fB2\\fR\nBad input",
+    ] {
+        assert!(status.contains(code), "no {code:?} in {status}");
     }
     for name in subcommands() {
         assert!(page.contains(&format!("esosmc\\-{name}")), "no `{name}`");
@@ -127,4 +141,20 @@ fn man_out_writes_one_page_per_command() {
         &run[..60.min(run.len())]
     );
     assert!(run.contains("\\-\\-metrics\\-only"));
+}
+
+#[test]
+fn help_texts_name_files_and_values_as_they_are() {
+    let bode = stdout(&esosmc(&["bode", "--help"]));
+    assert!(
+        bode.contains("DIR/bode_<controller>_<channel>.png and .svg"),
+        "{bode}"
+    );
+    let sweep = stdout(&esosmc(&["sweep", "--help"]));
+    let plot = sweep
+        .lines()
+        .find(|l| l.trim_start().starts_with("--plot"))
+        .expect("--plot in sweep --help");
+    // A flag: no value.
+    assert!(!plot.contains('<'), "{plot}");
 }
