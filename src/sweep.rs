@@ -5,7 +5,9 @@
 //!   `controller[1].channel[0].k`, `simulation.integrator`; `[*]` stands for
 //!   every element of an array (`controller[*].channel[*].k`). Every table and
 //!   array on the way must exist in the file; the last key may be new (a
-//!   scenario key the file leaves at its default).
+//!   scenario key the file leaves at its default). Two axes may not set a
+//!   common key (the same key, or a table or array and a key inside it, `[*]`
+//!   standing for each element): the later would overwrite the earlier.
 //! * VALUES is a list `v1,v2,…` (each a TOML value; a bare word is a string:
 //!   `rk4,dopri5`), a linear range `start:stop:count` (both ends included) or a
 //!   geometric one `start:stop:count:log`.
@@ -243,6 +245,95 @@ fn set(v: &mut toml::Value, path: &[Segment], value: &toml::Value, at: &str) -> 
     }
 }
 
+/// The concrete keys `path` names in `v`: each `[*]` stands for every index
+/// of the array there. Where the file has no such table or array the rest of
+/// the path is kept as written (setting it fails later, with its own message).
+fn concrete(
+    v: Option<&toml::Value>,
+    path: &[Segment],
+    at: Vec<Segment>,
+    out: &mut Vec<Vec<Segment>>,
+) {
+    let Some((first, rest)) = path.split_first() else {
+        out.push(at);
+        return;
+    };
+    let step = |s: Segment| {
+        let mut at = at.clone();
+        at.push(s);
+        at
+    };
+    match first {
+        Segment::Key(k) => {
+            let child = v.and_then(|v| v.as_table()).and_then(|t| t.get(k.as_str()));
+            concrete(child, rest, step(first.clone()), out);
+        }
+        Segment::Index(i) => {
+            let child = v.and_then(|v| v.as_array()).and_then(|a| a.get(*i));
+            concrete(child, rest, step(first.clone()), out);
+        }
+        Segment::Every => match v.and_then(|v| v.as_array()) {
+            Some(a) if !a.is_empty() => {
+                for (i, child) in a.iter().enumerate() {
+                    concrete(Some(child), rest, step(Segment::Index(i)), out);
+                }
+            }
+            _ => concrete(None, rest, step(Segment::Every), out),
+        },
+    }
+}
+
+/// A key path as errors name it (`controller[0].channel[0].k`).
+fn path_text(path: &[Segment]) -> String {
+    let mut s = String::new();
+    for seg in path {
+        match seg {
+            Segment::Key(k) if s.is_empty() => s.push_str(k),
+            Segment::Key(k) => {
+                s.push('.');
+                s.push_str(k);
+            }
+            Segment::Index(i) => s.push_str(&format!("[{i}]")),
+            Segment::Every => s.push_str("[*]"),
+        }
+    }
+    s
+}
+
+/// Refuses two axes that set a common key of `base` (the same key, or a
+/// table or array and a key inside it): the later would overwrite the earlier
+/// at every point and the rows would be labelled with values that never ran.
+fn overlap(base: &toml::Value, axes: &[Axis], specs: &[String]) -> Result<(), String> {
+    let keys: Vec<Vec<Vec<Segment>>> = axes
+        .iter()
+        .map(|a| {
+            let mut out = Vec::new();
+            concrete(Some(base), &a.path, Vec::new(), &mut out);
+            out
+        })
+        .collect();
+    for (j, later) in keys.iter().enumerate() {
+        for (i, earlier) in keys[..j].iter().enumerate() {
+            for a in earlier {
+                for b in later {
+                    let n = a.len().min(b.len());
+                    if a[..n] == b[..n] {
+                        // The deeper key: the one both set.
+                        let key = if a.len() > b.len() { a } else { b };
+                        return Err(format!(
+                            "--set `{}` sets `{}`, which --set `{}` sets too",
+                            clip(&specs[j]),
+                            clip(&path_text(key)),
+                            clip(&specs[i])
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// `new` in the number type of the value it replaces: `3` for a float key is
 /// `3.0`, and a whole `2048.0` from a range for an integer key is `2048`.
 fn like(new: &toml::Value, old: &toml::Value) -> toml::Value {
@@ -294,6 +385,7 @@ impl Grid {
             .iter()
             .map(|s| Axis::parse(s))
             .collect::<Result<Vec<_>, _>>()?;
+        overlap(&base, &axes, specs)?;
         let points = axes.iter().try_fold(1usize, |n, a| {
             n.checked_mul(a.values.len()).filter(|&n| n <= MAX_POINTS)
         });
@@ -549,8 +641,8 @@ pub fn write_csv<W: std::io::Write>(
 }
 
 /// Per controller: the point with the smallest mean |e| (averaged over the
-/// channels) among the runs that did not diverge, and how many diverged. One
-/// line each.
+/// channels) among the runs with a result, and how many runs have none, by
+/// status ([`crate::runner::Cause::status`]). One line each.
 pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
     let mut names: Vec<&str> = Vec::new();
     for o in outcomes {
@@ -561,7 +653,7 @@ pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
     let mut text = String::new();
     for name in names {
         let mine: Vec<&Outcome> = outcomes.iter().filter(|o| o.controller == name).collect();
-        let diverged = mine.iter().filter(|o| o.result.is_err()).count();
+        let failed = failures(&mine);
         let mean = |o: &Outcome| o.result.as_ref().ok().map(Metrics::mean_abs_error);
         // The first of equal bests, in grid order.
         let best = mine
@@ -581,14 +673,40 @@ pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
                     .map(|(a, v)| format!("{} = {}", a.key, value_text(&v)))
                     .collect();
                 text += &format!(
-                    "{name}: best mean |e| {m:.6} {unit} at point {p} ({}); {diverged} of {runs} runs diverged\n",
-                    at.join(", ")
+                    "{name}: best mean |e| {m:.6} {unit} at point {p} ({}); {}\n",
+                    at.join(", "),
+                    if failed.is_empty() {
+                        format!("all {runs} runs ok")
+                    } else {
+                        format!("of {runs} runs, {failed}")
+                    }
                 );
             }
-            None => text += &format!("{name}: all {runs} runs diverged\n"),
+            None => text += &format!("{name}: no result in {runs} runs: {failed}\n"),
         }
     }
     text
+}
+
+/// How many of `runs` have no result, by status: `2 diverged, 1 stopped by
+/// an integrator's work bound, 1 not finite` (only the statuses that occur;
+/// empty when every run has a result).
+fn failures(runs: &[&Outcome]) -> String {
+    [
+        ("diverged", "diverged"),
+        ("stopped", "stopped by an integrator's work bound"),
+        ("not-finite", "not finite"),
+    ]
+    .iter()
+    .filter_map(|&(status, words)| {
+        let n = runs
+            .iter()
+            .filter(|o| matches!(&o.result, Err(d) if d.cause.status() == status))
+            .count();
+        (n > 0).then(|| format!("{n} {words}"))
+    })
+    .collect::<Vec<_>>()
+    .join(", ")
 }
 
 /// The axes a sweep's figure draws: x, the first axis with two or more
@@ -860,5 +978,58 @@ mod tests {
             })
             .collect();
         assert_eq!(pts, [(1, 10), (1, 20), (1, 30), (2, 10), (2, 20), (2, 30)]);
+    }
+
+    #[test]
+    fn the_summary_counts_each_status_apart() {
+        use crate::runner::{Cause, Divergence};
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper/case1.toml");
+        let specs = [
+            "simulation.integrator=dopri5".to_string(),
+            "plant.input_gain=1,1,1,1".to_string(),
+        ];
+        let grid = Grid::new(&file, &specs).unwrap();
+        let mut outcomes = run(&grid, false, || {});
+        let fail = |cause: Cause| {
+            Err(Divergence {
+                cause,
+                time: 1.0,
+                controller: String::new(),
+                channel: String::new(),
+                state: "position".to_string(),
+                value: 1e9,
+                bound: 1e3,
+                basis: "test".into(),
+            })
+        };
+        // Outcomes alternate between the two controllers, point by point.
+        outcomes[2].result = fail(Cause::Bound);
+        outcomes[4].result = fail(Cause::StepBudget);
+        outcomes[6].result = fail(Cause::NonFiniteResult);
+        outcomes[1].result = fail(Cause::NonFinite);
+        outcomes[3].result = fail(Cause::Bound);
+        outcomes[5].result = fail(Cause::StepTooSmall);
+        outcomes[7].result = fail(Cause::NonFiniteResult);
+        let text = summary(&grid, &outcomes);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 2, "{text}");
+        assert!(
+            lines[0].starts_with("ESO-based SMC: best mean |e| ")
+                && lines[0].contains(" at point 0 (")
+                && lines[0].ends_with(
+                    "; of 4 runs, 1 diverged, 1 stopped by an integrator's work bound, 1 not finite"
+                ),
+            "{text}"
+        );
+        assert_eq!(
+            lines[1],
+            "ESO-based PIDSMC: no result in 4 runs: 2 diverged, \
+             1 stopped by an integrator's work bound, 1 not finite"
+        );
+        let text = summary(&grid, &run(&grid, false, || {}));
+        assert!(
+            text.lines().all(|l| l.ends_with("; all 4 runs ok")),
+            "{text}"
+        );
     }
 }
