@@ -431,8 +431,9 @@ fn parse_error(
     } else if message.contains("number too large to fit")
         || message.contains("number too small to fit")
     {
-        message = "integer out of range (beyond the 64-bit integers of TOML; a number \
-                   must lie within ±2^53 to be exact); write it as a float, e.g. 1e20"
+        message = "integer out of range (beyond the 64-bit integers of TOML): a real \
+                   number can be written as a float, e.g. 1e20; a whole-number key (a seed, \
+                   a count of samples) must lie within 0 … 9223372036854775807"
             .to_string();
     }
     // serde's data-model words, in TOML's.

@@ -160,17 +160,26 @@ fn parse_values(text: &str) -> Result<Vec<toml::Value>, String> {
                 stop
             } else {
                 let f = i as f64 / (count - 1) as f64;
-                if log {
+                let v = if log {
                     // start^(1-f) · stop^f: no overflow of stop/start over
                     // many decades (1e-170 to 1e170 has its middle at 1).
                     start.powf(1.0 - f) * stop.powf(f)
                 } else {
                     start + (stop - start) * f
-                }
+                };
+                fifteen_digits(v)
             };
             toml::Value::Float(v)
         })
         .collect())
+}
+
+/// `v` rounded to 15 significant digits: an interior point of a range as
+/// its label reads (`5:80:5:log` is 5, 10, 20, 40, 80, not
+/// 20.000000000000004; `0:1:11` has 0.3). The change is below 5e-15
+/// relative, under the rounding of the range's own arithmetic.
+fn fifteen_digits(v: f64) -> f64 {
+    format!("{v:.14e}").parse().unwrap_or(v)
 }
 
 /// A TOML literal (`5`, `2.5`, `true`, `"x"`), or a bare word as a string.
@@ -865,6 +874,17 @@ mod tests {
         approx::assert_relative_eq!(g[1], 10.0, max_relative = 1e-14);
         approx::assert_relative_eq!(g[2], 100.0, max_relative = 1e-14);
         assert_eq!(parse_values("7:9:1").unwrap(), [toml::Value::Float(7.0)]);
+        // Interior points read as their labels.
+        let floats = |spec: &str| -> Vec<f64> {
+            parse_values(spec)
+                .unwrap()
+                .iter()
+                .map(|v| v.as_float().unwrap())
+                .collect()
+        };
+        assert_eq!(floats("5:80:5:log"), [5.0, 10.0, 20.0, 40.0, 80.0]);
+        assert_eq!(floats("0:1:11")[3], 0.3);
+        assert_eq!(floats("0:1:11")[7], 0.7);
         // Over many decades the ratio stop/start overflows; the range does not.
         let wide: Vec<f64> = parse_values("1e-170:1e170:3:log")
             .unwrap()
