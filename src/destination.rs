@@ -790,11 +790,6 @@ impl StagedDir {
         Ok((staging, lock))
     }
 
-    /// The target folder as given.
-    pub fn target(&self) -> &Path {
-        &self.target
-    }
-
     /// Path of a file inside the staging folder.
     pub fn path(&self, name: &str) -> PathBuf {
         self.staging.join(name)

@@ -83,6 +83,26 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// `esosmc sweep SCENARIO --set controller[*].channel[0].k=VALUES --out OUT`
+/// in `dir`, with `--plot` when asked.
+fn sweep_k(dir: &Path, scenario: &str, values: &str, out: &str, plot: bool) -> Output {
+    let set = format!("controller[*].channel[0].k={values}");
+    let mut args = vec!["sweep", scenario, "--set", &set, "--out", out];
+    if plot {
+        args.push("--plot");
+    }
+    esosmc(dir, &args)
+}
+
+/// The staging entries (`.NAME.esosmc-…`, not the manifest) in `dir`.
+fn staging_left(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".esosmc-") && n != ".esosmc-manifest")
+        .collect()
+}
+
 /// Each writing command, with `OUT` standing for its output.
 fn writers(case2: &str) -> Vec<Vec<String>> {
     let s = |v: &[&str]| v.iter().map(|x| x.replace("CASE2", case2)).collect();
@@ -197,12 +217,10 @@ fn an_own_output_is_replaced_and_a_changed_one_is_refused() {
     std::fs::create_dir(dir.join("empty")).unwrap();
     let o = esosmc(&dir, &["run", short, "--out", "empty"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    // No staging left beside the outputs.
-    let names: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    assert!(names.iter().all(|n| !n.contains(".esosmc-")), "{names:?}");
+    // No staging left beside the outputs, and no manifest: only folders
+    // were written here.
+    assert!(staging_left(&dir).is_empty(), "{:?}", staging_left(&dir));
+    assert!(!dir.join(".esosmc-manifest").exists());
 }
 
 #[test]
@@ -210,20 +228,7 @@ fn sweep_files_are_esosmc_s_own_or_refused_before_any_work() {
     let dir = scratch("sweep-files");
     let short = short_scenario(&dir, "0.5");
     let short = short.to_str().unwrap();
-    let sweep = |out: &str, plot: bool| {
-        let mut a = vec![
-            "sweep",
-            short,
-            "--set",
-            "controller[*].channel[0].k=20,30",
-            "--out",
-            out,
-        ];
-        if plot {
-            a.push("--plot");
-        }
-        esosmc(&dir, &a)
-    };
+    let sweep = |out: &str, plot: bool| sweep_k(&dir, short, "20,30", out, plot);
     // A missing parent folder is created; a rerun replaces esosmc's own file.
     let o = sweep("new/parent/s.csv", true);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -281,17 +286,7 @@ fn a_long_output_name_fits_its_staging_name() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(dir.join(&name).join("metrics.json").is_file());
     let csv = format!("{}.csv", "s".repeat(240));
-    let o = esosmc(
-        &dir,
-        &[
-            "sweep",
-            short.to_str().unwrap(),
-            "--set",
-            "controller[*].channel[0].k=20",
-            "--out",
-            &csv,
-        ],
-    );
+    let o = sweep_k(&dir, short.to_str().unwrap(), "20", &csv, false);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(dir.join(&csv).is_file());
 }
@@ -390,11 +385,7 @@ fn kill_9_anywhere_leaves_the_old_or_the_new_folder_whole() {
     assert!(esosmc(&dir, &["run", new_s, "--out", "res"])
         .status
         .success());
-    let left: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.contains(".esosmc-"))
-        .collect();
+    let left = staging_left(&dir);
     assert!(left.is_empty(), "stale staging left: {left:?}");
 }
 
@@ -403,10 +394,7 @@ fn kill_9_anywhere_leaves_the_old_or_the_new_sweep_file_whole() {
     let dir = scratch("kill-file");
     let short = short_scenario(&dir, "0.5");
     let short = short.to_str().unwrap();
-    let sweep = |values: &str, out: &str| {
-        let set = format!("controller[*].channel[0].k={values}");
-        esosmc(&dir, &["sweep", short, "--set", &set, "--out", out])
-    };
+    let sweep = |values: &str, out: &str| sweep_k(&dir, short, values, out, false);
     assert!(sweep("20,30", "old.csv").status.success());
     assert!(sweep("40,50,60", "new.csv").status.success());
     let old = std::fs::read(dir.join("old.csv")).unwrap();
@@ -425,11 +413,7 @@ fn kill_9_anywhere_leaves_the_old_or_the_new_sweep_file_whole() {
         }
     });
     assert!(sweep("20,30", "res.csv").status.success());
-    let left: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.contains(".esosmc-") && n != ".esosmc-manifest")
-        .collect();
+    let left = staging_left(&dir);
     assert!(left.is_empty(), "stale staging left: {left:?}");
 }
 
@@ -529,20 +513,7 @@ fn outputs_of_different_commands_do_not_replace_each_other() {
     let dir = scratch("mixed");
     let short = short_scenario(&dir, "0.3");
     let short = short.to_str().unwrap();
-    let sweep = |out: &str, plot: bool| {
-        let mut a = vec![
-            "sweep",
-            short,
-            "--set",
-            "controller[*].channel[0].k=20,30",
-            "--out",
-            out,
-        ];
-        if plot {
-            a.push("--plot");
-        }
-        esosmc(&dir, &a)
-    };
+    let sweep = |out: &str, plot: bool| sweep_k(&dir, short, "20,30", out, plot);
     // Sweep files in a folder: a later `run --out` of that folder keeps them.
     assert!(sweep("exp/k.csv", true).status.success());
     let before = tree(&dir);
@@ -599,17 +570,7 @@ fn names_esosmc_keeps_for_itself_are_refused() {
         ".x.esosmc-0123456789abcdef.csv",
         "d/.esosmc-manifest",
     ] {
-        let o = esosmc(
-            &dir,
-            &[
-                "sweep",
-                short,
-                "--set",
-                "controller[*].channel[0].k=20",
-                "--out",
-                out,
-            ],
-        );
+        let o = sweep_k(&dir, short, "20", out, false);
         assert_eq!(o.status.code(), Some(2), "{out}: {}", stderr(&o));
         assert!(
             stderr(&o).contains("keeps for itself"),
@@ -620,17 +581,7 @@ fn names_esosmc_keeps_for_itself_are_refused() {
         assert_eq!(o.status.code(), Some(2), "{out}: {}", stderr(&o));
     }
     // A file output named like a folder.
-    let o = esosmc(
-        &dir,
-        &[
-            "sweep",
-            short,
-            "--set",
-            "controller[*].channel[0].k=20",
-            "--out",
-            "d2/",
-        ],
-    );
+    let o = sweep_k(&dir, short, "20", "d2/", false);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("names a folder"), "{}", stderr(&o));
     assert!(!dir.join("d2").exists());
@@ -640,20 +591,8 @@ fn names_esosmc_keeps_for_itself_are_refused() {
 fn figures_are_named_by_the_csv_s_whole_stem() {
     let dir = scratch("stem");
     let short = short_scenario(&dir, "0.2");
-    let set = "controller[*].channel[0].k=20,30";
     for v in ["exp.v1.csv", "exp.v2.csv"] {
-        let o = esosmc(
-            &dir,
-            &[
-                "sweep",
-                short.to_str().unwrap(),
-                "--set",
-                set,
-                "--out",
-                v,
-                "--plot",
-            ],
-        );
+        let o = sweep_k(&dir, short.to_str().unwrap(), "20,30", v, true);
         assert!(o.status.success(), "{}", stderr(&o));
     }
     for f in ["exp.v1.png", "exp.v1.svg", "exp.v2.png", "exp.v2.svg"] {
