@@ -171,7 +171,7 @@ pub(crate) fn finished<M: Serialize>(
 /// is not is the error ([`Cause::NonFiniteResult`]). A law without an
 /// observer has no estimation error: its `x3_rms_estimation_error` is NaN by
 /// definition and passes.
-pub(crate) fn finite<M: Serialize>(
+fn finite<M: Serialize>(
     scenario: &Scenario,
     spec: &ControllerSpec,
     metrics: &[M],
