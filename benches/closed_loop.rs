@@ -7,10 +7,10 @@
 //! Run: `cargo bench --bench closed_loop`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use esosmc::adaptive::Tolerances;
-use esosmc::record::MetricsSink;
-use esosmc::runner::run;
 use esosmc::scenario::{Integrator, Scenario};
+use esosmc::sim::record::MetricsSink;
+use esosmc::sim::runner::run;
+use esosmc::solve::dopri5::Tolerances;
 use std::path::Path;
 
 fn paper(file: &str) -> Scenario {

@@ -24,11 +24,11 @@
 //! Run: `cargo run --release --example work_precision [-- --min-time 0.3]
 //! [--case case1|case4|arm]`.
 
-use esosmc::adaptive::Tolerances;
-use esosmc::record::{MetricsSink, TrackingSink};
-use esosmc::runner::{run_counted, RunStats};
 use esosmc::scenario::{Integrator, Scenario};
-use esosmc::simulate::channel_names;
+use esosmc::sim::record::{MetricsSink, TrackingSink};
+use esosmc::sim::runner::{run_counted, RunStats};
+use esosmc::sim::simulate::channel_names;
+use esosmc::solve::dopri5::Tolerances;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;

@@ -1,64 +1,42 @@
 //! esosmc: simulation, analysis and reporting for ESO-based sliding-mode control.
 //!
 //! The control laws themselves live in the `no_std` crate [`esosmc_core`]; this
-//! crate is the host side. Data flows one way:
+//! crate is the host side. Each folder holds one concept, and data flows one way
+//! (ARCHITECTURE.md draws the map):
 //!
 //! ```text
-//! scenario (TOML) → runner (plant + controllers + RK4) → samples
-//!                 → record (time series) / metrics → output (CSV, JSON, tables)
+//! scenario (TOML) → model (plant, controllers, signals) + solve (integrators)
+//!                 → sim (the closed loop, every controller of a scenario)
+//!                 → analysis (metrics, step response) and lti (linear models)
+//!                 → studies (sweep, sampling study, Bode) → render (CSV, JSON,
+//!                   tables, figures) → files (outputs that never replace a
+//!                   user's own) → suites (the paper's and the hardware report)
 //! ```
 //!
-//! * [`signal`]: references and disturbances with analytic derivatives.
-//! * [`plant`]: the paper's second-order channel and the two-link arm.
-//! * [`integrate`]: fixed-step RK4; [`adaptive`]: Dormand–Prince 5(4);
-//!   [`dop853`]: Dormand–Prince 8(5,3); [`rosenbrock`]: RODAS4 for stiff loops.
-//! * [`controller`]: the laws of a scenario behind one interface.
 //! * [`scenario`]: strict TOML parsing with file/line/key errors.
-//! * [`runner`]: the closed loop, continuous-time or sampled-data.
-//! * [`record`], [`metrics`], [`step`]: what a run produces.
-//! * [`analysis`]: the paper's transfer functions and the exact linearisation.
-//! * [`loops`]: the scenario's plant and controllers linearised at an operating
-//!   point; [`margins`]: gain and phase margins of a loop; [`bode`]: both, per
-//!   controller and channel.
-//! * [`output`]: CSV, JSON and text tables; [`destination`]: output folders
-//!   and files that never replace a user's own ([`spool`]: time series
-//!   streamed to disk).
-//! * [`simulate`]: runs every controller of a scenario.
-//! * [`sweep`]: one scenario over a grid of values of its keys.
-//! * [`scale`]: the scale of a scenario, and the divergence bound derived from it.
-//! * [`finite`]: the non-finite numbers of a result, by path.
-//! * [`threads`]: the thread pool, from `RAYON_NUM_THREADS`.
+//! * [`model`]: plants, controllers, reference and disturbance signals,
+//!   hardware effects.
+//! * [`solve`]: the integrators (RK4, Dormand–Prince 5(4) and 8(5,3), RODAS4).
+//! * [`sim`]: the closed loop, continuous-time or sampled-data; every controller
+//!   of a scenario; the divergence bound; the thread pool.
+//! * [`analysis`]: what a run yields (tracking metrics, step metrics).
+//! * [`lti`]: the paper's transfer functions and exact linearisation, the
+//!   scenario's loop linearised at an operating point, stability margins.
+//! * [`studies`]: sweeps over keys, the sampling study, Bode documents.
+//! * [`render`]: CSV, JSON, text tables, figures.
+//! * [`files`]: output folders and files, staged and committed atomically.
+//! * [`suites`]: `esosmc reproduce`: the paper's suite and the hardware suite.
 #![deny(missing_docs)]
 
-pub mod adaptive;
 pub mod analysis;
-pub mod bode;
-pub mod controller;
-pub mod destination;
-pub mod dop853;
-pub mod effects;
-pub mod finite;
-pub mod hardware;
-pub mod integrate;
-pub mod loops;
-pub mod margins;
-pub mod metrics;
-pub mod output;
-pub mod plant;
-pub mod plot;
-pub mod record;
-pub mod report;
-pub mod reproduce;
-pub mod rosenbrock;
-pub mod runner;
-pub mod scale;
+pub mod files;
+pub mod lti;
+pub mod model;
+pub mod render;
 pub mod scenario;
-pub mod signal;
-pub mod simulate;
-pub mod spool;
-pub mod step;
-pub mod study;
-pub mod sweep;
-pub mod threads;
+pub mod sim;
+pub mod solve;
+pub mod studies;
+pub mod suites;
 
 pub use esosmc_core as core;

@@ -1,11 +1,11 @@
 //! The `esosmc` command line.
 
 use clap::{Parser, Subcommand};
-use esosmc::output::{
+use esosmc::render::output::{
     metrics_document, table, tracking_table, OutputError, StagedDir, StagedFiles,
 };
 use esosmc::scenario::Scenario;
-use esosmc::simulate::{run_all_tracking_with, run_all_with, total_samples, Keep};
+use esosmc::sim::simulate::{run_all_tracking_with, run_all_with, total_samples, Keep};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -240,12 +240,11 @@ fn cmd_run(
     let results = match &staged {
         // The time series streams to the staging folder as it is simulated.
         Some(dir) if !metrics_only => {
-            esosmc::spool::run_all_to_csv(&scenario, dir, "timeseries.csv", &progress).map_err(
-                |e| match e {
-                    esosmc::spool::StreamError::Output(e) => output_error(e),
+            esosmc::files::spool::run_all_to_csv(&scenario, dir, "timeseries.csv", &progress)
+                .map_err(|e| match e {
+                    esosmc::files::spool::StreamError::Output(e) => output_error(e),
                     e => run_error(e),
-                },
-            )
+                })
         }
         _ => run_all_with(&scenario, Keep::MetricsOnly, &progress).map_err(run_error),
     };
@@ -287,11 +286,11 @@ fn cmd_sweep(
     full: bool,
     plot: bool,
 ) -> Result<(), Failure> {
-    use esosmc::sweep::{self, Grid};
+    use esosmc::studies::sweep::{self, Grid};
     let grid = Grid::new(&file, &set).map_err(input_error)?;
     if plot {
         sweep::plot_axes(&grid).map_err(input_error)?;
-        esosmc::plot::register_fonts().map_err(run_error)?;
+        esosmc::render::plot::register_fonts().map_err(run_error)?;
     }
     // The CSV (and the figure's files) are staged beside their targets and
     // renamed into place at the end: every refusal comes before any work, a
@@ -396,10 +395,10 @@ fn cmd_bode(
             }
             list
         }
-        None => esosmc::bode::default_omega(),
+        None => esosmc::studies::bode::default_omega(),
     };
     let staged = stage(out.as_deref())?;
-    let doc = esosmc::bode::analyse(&scenario, &omega, at.as_deref()).map_err(|e| {
+    let doc = esosmc::studies::bode::analyse(&scenario, &omega, at.as_deref()).map_err(|e| {
         let source = if at.is_some() {
             "--at".to_string()
         } else {
@@ -414,12 +413,15 @@ fn cmd_bode(
             .write("bode.json", format!("{text}\n").as_bytes())
             .map_err(output_error)?;
         staged
-            .write("bode.csv", esosmc::bode::to_csv(&doc).as_bytes())
+            .write("bode.csv", esosmc::studies::bode::to_csv(&doc).as_bytes())
             .map_err(output_error)?;
         staged
-            .write("margins.csv", esosmc::bode::margins_csv(&doc).as_bytes())
+            .write(
+                "margins.csv",
+                esosmc::studies::bode::margins_csv(&doc).as_bytes(),
+            )
             .map_err(output_error)?;
-        for f in esosmc::bode::figures(&doc) {
+        for f in esosmc::studies::bode::figures(&doc) {
             f.write_png(&staged.path(&format!("{}.png", f.name)))
                 .map_err(run_error)?;
             staged
@@ -434,16 +436,16 @@ fn cmd_bode(
     if json {
         emit(&format!("{text}\n"))?;
     } else {
-        emit(&esosmc::bode::to_text(&doc))?;
+        emit(&esosmc::studies::bode::to_text(&doc))?;
     }
     Ok(())
 }
 
 /// The first number of the analysis that is not finite, as an error naming
 /// the controller, the value and, for a response, its frequency.
-fn non_finite_analysis(doc: &esosmc::bode::BodeDocument) -> Result<(), String> {
-    use esosmc::finite::first_non_finite;
-    let bad = |what: String, n: esosmc::finite::NonFinite| {
+fn non_finite_analysis(doc: &esosmc::studies::bode::BodeDocument) -> Result<(), String> {
+    use esosmc::sim::finite::first_non_finite;
+    let bad = |what: String, n: esosmc::sim::finite::NonFinite| {
         // A response's values are indexed by frequency: `…[j]` at the end.
         let at = n
             .path
@@ -476,7 +478,7 @@ fn cmd_study(file: PathBuf, json: bool, out: Option<PathBuf>) -> Result<(), Fail
         spinner.set_style(style);
     }
     spinner.enable_steady_tick(std::time::Duration::from_millis(120));
-    let doc = esosmc::study::study(&scenario);
+    let doc = esosmc::studies::study::study(&scenario);
     spinner.finish_and_clear();
     let doc = doc.map_err(run_error)?;
     let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
@@ -491,7 +493,7 @@ fn cmd_study(file: PathBuf, json: bool, out: Option<PathBuf>) -> Result<(), Fail
     }
     let mut lines = String::from("max |y_Ts - y_continuous| (rad) by sample period Ts:\n");
     lines += &format!("{:<22} {:<14}", "controller", "discretisation");
-    for ts in esosmc::study::CONVERGENCE_PERIODS {
+    for ts in esosmc::studies::study::CONVERGENCE_PERIODS {
         lines += &format!(" {:>10}", format!("{ts:e}"));
     }
     lines += "\n";
@@ -517,8 +519,8 @@ fn cmd_study(file: PathBuf, json: bool, out: Option<PathBuf>) -> Result<(), Fail
 }
 
 fn cmd_hardware(out: PathBuf, json: bool) -> Result<(), Failure> {
-    use esosmc::reproduce::ReproduceError;
-    let rep = esosmc::hardware::hardware(&out).map_err(|e| match e {
+    use esosmc::suites::paper::ReproduceError;
+    let rep = esosmc::suites::hardware::hardware(&out).map_err(|e| match e {
         ReproduceError::Output(m) => input_error(m),
         ReproduceError::Failed(m) => run_error(m),
     })?;
@@ -526,7 +528,7 @@ fn cmd_hardware(out: PathBuf, json: bool) -> Result<(), Failure> {
         let docs: Vec<_> = rep
             .runs
             .iter()
-            .map(|r| esosmc::output::metrics_document(&r.scenario, &r.results))
+            .map(|r| esosmc::render::output::metrics_document(&r.scenario, &r.results))
             .collect();
         let doc = serde_json::json!({ "scenarios": docs, "study": rep.study });
         let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
@@ -541,7 +543,7 @@ fn cmd_hardware(out: PathBuf, json: bool) -> Result<(), Failure> {
 }
 
 fn cmd_reproduce(suite: Suite, out: Option<PathBuf>, json: bool) -> Result<(), Failure> {
-    use esosmc::reproduce::{self, Options, ReproduceError};
+    use esosmc::suites::paper::{self, Options, ReproduceError};
     if suite == Suite::Hardware {
         return cmd_hardware(
             out.unwrap_or_else(|| PathBuf::from("results/hardware")),
@@ -549,23 +551,23 @@ fn cmd_reproduce(suite: Suite, out: Option<PathBuf>, json: bool) -> Result<(), F
         );
     }
     let out = out.unwrap_or_else(|| PathBuf::from("results/paper"));
-    let scenarios = reproduce::paper_scenarios().map_err(run_error)?;
+    let scenarios = paper::paper_scenarios().map_err(run_error)?;
     let opts = Options {
         out: out.clone(),
         ..Options::default()
     };
-    let rep = reproduce::reproduce(scenarios, &opts).map_err(|e| match e {
+    let rep = paper::reproduce(scenarios, &opts).map_err(|e| match e {
         ReproduceError::Output(m) => input_error(m),
         ReproduceError::Failed(m) => run_error(m),
     })?;
     if json {
-        let doc = reproduce::json_document(&rep.runs);
+        let doc = paper::json_document(&rep.runs);
         let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
         emit(&format!("{text}\n"))
     } else {
         emit(&format!(
             "{}wrote {} files to {}\n",
-            reproduce::summary(&rep),
+            paper::summary(&rep),
             rep.files.len(),
             out.display()
         ))
@@ -575,9 +577,9 @@ fn cmd_reproduce(suite: Suite, out: Option<PathBuf>, json: bool) -> Result<(), F
 fn main() -> ExitCode {
     let cli = Cli::parse();
     // Before any parallel work: no value of RAYON_NUM_THREADS may panic.
-    if let Err(e) = esosmc::threads::init() {
+    if let Err(e) = esosmc::sim::threads::init() {
         eprintln!("esosmc: error: {e}");
-        let input = !matches!(e, esosmc::threads::ThreadsError::CannotStart(_));
+        let input = !matches!(e, esosmc::sim::threads::ThreadsError::CannotStart(_));
         return ExitCode::from(if input { 2 } else { 1 });
     }
     let result = match cli.command {

@@ -11,9 +11,9 @@
 //!   once, before the loop: the count does not grow with the duration;
 //! * the same holds for sampled-data mode.
 
-use esosmc::record::{MetricsSink, TrackingSink};
-use esosmc::runner::run;
 use esosmc::scenario::Scenario;
+use esosmc::sim::record::{MetricsSink, TrackingSink};
+use esosmc::sim::runner::run;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;

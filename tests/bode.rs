@@ -3,9 +3,9 @@
 //! python-control (fixture from `fixtures/gen_margins_python_control.py`) and
 //! against what the margins mean.
 
-use esosmc::bode::{analyse, default_omega, BodeDocument, ControllerBode, LoopAnalysis};
-use esosmc::plant::{Dynamics, Plant};
+use esosmc::model::plant::{Dynamics, Plant};
 use esosmc::scenario::Scenario;
+use esosmc::studies::bode::{analyse, default_omega, BodeDocument, ControllerBode, LoopAnalysis};
 use num_complex::Complex64;
 use std::collections::BTreeMap;
 use std::process::Command;

@@ -3,9 +3,9 @@
 //! times and lands on the jumps of the signals; and its streamed metrics equal
 //! the recorded run's, bit for bit, on one thread or many.
 
-use esosmc::adaptive::Tolerances;
 use esosmc::scenario::{Integrator, Scenario};
-use esosmc::simulate::{run_all, run_controller, ControllerResult, Keep};
+use esosmc::sim::simulate::{run_all, run_controller, ControllerResult, Keep};
+use esosmc::solve::dopri5::Tolerances;
 use std::path::Path;
 
 mod common;
@@ -336,7 +336,7 @@ fn tracking_only_metrics_equal_the_full_runs_bit_for_bit() {
     for (label, s) in cases {
         for i in 0..s.controllers.len() {
             let full = run_controller(&s, i, Keep::MetricsOnly).unwrap();
-            let tracking = esosmc::simulate::run_controller_tracking(&s, i).unwrap();
+            let tracking = esosmc::sim::simulate::run_controller_tracking(&s, i).unwrap();
             assert_eq!(full.metrics.len(), tracking.metrics.len());
             for (f, t) in full.metrics.iter().zip(&tracking.metrics) {
                 let pairs = [
@@ -367,12 +367,12 @@ fn tracking_only_metrics_equal_the_full_runs_bit_for_bit() {
 /// A tracking-only sink that keeps the trait's default `tracking_errors`
 /// (one `sample` call per sample): the batched path of `TrackingSink` must
 /// give the same metrics bit for bit.
-struct OneByOne(Vec<esosmc::metrics::TrackingAccumulator>);
+struct OneByOne(Vec<esosmc::analysis::metrics::TrackingAccumulator>);
 
-impl esosmc::runner::Sink for OneByOne {
+impl esosmc::sim::runner::Sink for OneByOne {
     const TRACKING_ONLY: bool = true;
 
-    fn sample(&mut self, t: f64, channels: &[esosmc::runner::ChannelSample]) {
+    fn sample(&mut self, t: f64, channels: &[esosmc::sim::runner::ChannelSample]) {
         assert_eq!(channels.len(), self.0.len());
         for (acc, s) in self.0.iter_mut().zip(channels) {
             assert!(
@@ -399,11 +399,14 @@ fn batched_tracking_samples_equal_one_by_one() {
         ),
     ] {
         let channels = s.plant.channels();
-        let names = esosmc::simulate::channel_names(&s);
-        let mut batched = esosmc::record::TrackingSink::new(&s);
-        let mut single = OneByOne(vec![esosmc::metrics::TrackingAccumulator::new(); channels]);
-        esosmc::runner::run_counted(&s, 1, &mut batched).unwrap();
-        esosmc::runner::run_counted(&s, 1, &mut single).unwrap();
+        let names = esosmc::sim::simulate::channel_names(&s);
+        let mut batched = esosmc::sim::record::TrackingSink::new(&s);
+        let mut single = OneByOne(vec![
+            esosmc::analysis::metrics::TrackingAccumulator::new();
+            channels
+        ]);
+        esosmc::sim::runner::run_counted(&s, 1, &mut batched).unwrap();
+        esosmc::sim::runner::run_counted(&s, 1, &mut single).unwrap();
         let a = batched.finish(&names);
         let b: Vec<_> = single
             .0
@@ -449,11 +452,12 @@ fn the_document_reports_the_integrator_and_its_work() {
         assert_eq!(w.evaluations, 1 + 6 * (w.steps + w.rejected), "{w:?}");
         assert_eq!(w.samples, 10_001);
     }
-    let doc = serde_json::to_value(esosmc::output::metrics_document(&dp, &adaptive)).unwrap();
+    let doc =
+        serde_json::to_value(esosmc::render::output::metrics_document(&dp, &adaptive)).unwrap();
     assert_eq!(doc["integrator"]["method"], "dopri5");
     assert_eq!(doc["integrator"]["rtol"], 1e-7);
     assert_eq!(doc["results"][1]["work"]["steps"], adaptive[1].work.steps);
-    let doc = serde_json::to_value(esosmc::output::metrics_document(&s, &rk4)).unwrap();
+    let doc = serde_json::to_value(esosmc::render::output::metrics_document(&s, &rk4)).unwrap();
     assert_eq!(doc["integrator"]["method"], "rk4");
     assert!(doc["integrator"]["rtol"].is_null());
 }

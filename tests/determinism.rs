@@ -239,8 +239,8 @@ fn same_bytes_across_runs_thread_counts_and_metrics_only() {
 
 #[test]
 fn library_runs_are_repeatable() {
-    use esosmc::output::{metrics_document, write_timeseries};
-    use esosmc::simulate::{run_all, Keep};
+    use esosmc::render::output::{metrics_document, write_timeseries};
+    use esosmc::sim::simulate::{run_all, Keep};
     let s = Scenario::from_toml(SCENARIOS[1].1, "sampled-noise.toml").expect("valid");
     let render = |keep| {
         let results = run_all(&s, keep).expect("runs");

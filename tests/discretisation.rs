@@ -2,9 +2,9 @@
 //! law as the sample period goes to zero (sampled-data closed loop with
 //! zero-order hold against the continuous-time closed loop).
 
-use esosmc::controller::Discretisation;
+use esosmc::model::controller::Discretisation;
 use esosmc::scenario::Scenario;
-use esosmc::study::sampled_deviation;
+use esosmc::studies::study::sampled_deviation;
 
 fn study_scenario() -> Scenario {
     let text = include_str!("../scenarios/study/case2_four_controllers.toml");

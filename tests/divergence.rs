@@ -1,7 +1,7 @@
 //! A loop that is unstable by analysis diverges in simulation, and the run says
 //! when, where and why, exits 1, and leaves no output that looks complete.
 
-use esosmc::analysis::{exact_linearisation, LinearPlant, LoopParams};
+use esosmc::lti::paper::{exact_linearisation, LinearPlant, LoopParams};
 use std::path::Path;
 use std::process::Command;
 

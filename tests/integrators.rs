@@ -4,9 +4,9 @@
 //! is reported as an error, never a panic or an endless loop. Dormand–Prince
 //! 5(4), DOP853 and RODAS4 alike, through the trait the simulator uses.
 
-use esosmc::adaptive::{Adaptive, Dopri5, StepError, Tolerances};
-use esosmc::dop853::Dop853;
-use esosmc::rosenbrock::Rodas4;
+use esosmc::solve::dop853::Dop853;
+use esosmc::solve::dopri5::{Adaptive, Dopri5, StepError, Tolerances};
+use esosmc::solve::rodas4::Rodas4;
 
 /// xorshift64: a fixed, dependency-free stream of test inputs.
 struct Rng(u64);

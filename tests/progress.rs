@@ -2,11 +2,13 @@
 //! reports every output sample once, whatever the integrator, the mode or the
 //! sink, and reporting changes no result.
 
-use esosmc::adaptive::Tolerances;
-use esosmc::record::{MetricsSink, TrackingSink};
-use esosmc::runner::run_counted;
 use esosmc::scenario::{Integrator, Scenario};
-use esosmc::simulate::{channel_names, run_all_tracking_with, run_all_with, total_samples, Keep};
+use esosmc::sim::record::{MetricsSink, TrackingSink};
+use esosmc::sim::runner::run_counted;
+use esosmc::sim::simulate::{
+    channel_names, run_all_tracking_with, run_all_with, total_samples, Keep,
+};
+use esosmc::solve::dopri5::Tolerances;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 

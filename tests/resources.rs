@@ -3,9 +3,9 @@
 //! pieces runs in seconds, and no value of the environment makes the binary
 //! panic.
 
+use esosmc::model::signal::Signal;
 use esosmc::scenario::{Scenario, MAX_INPUT_BYTES};
-use esosmc::signal::Signal;
-use esosmc::simulate::{run_all, Keep};
+use esosmc::sim::simulate::{run_all, Keep};
 use std::io::Write;
 use std::process::Command;
 use std::time::Duration;

@@ -1,11 +1,11 @@
-//! Step metrics (`src/step.rs`): python-control's `step_info` on the same
+//! Step metrics (`src/analysis/step.rs`): python-control's `step_info` on the same
 //! samples (the fixture of `fixtures/gen_step_info.py`), closed forms through
 //! the whole simulator, and the same values whichever way a run is made.
 
-use esosmc::output::metrics_document;
+use esosmc::analysis::step::{step_info, ReferenceShape, StepAccumulator, StepNote};
+use esosmc::render::output::metrics_document;
 use esosmc::scenario::Scenario;
-use esosmc::simulate::{run_all, run_all_tracking, Keep};
-use esosmc::step::{step_info, ReferenceShape, StepAccumulator, StepNote};
+use esosmc::sim::simulate::{run_all, run_all_tracking, Keep};
 use serde_json::Value;
 use std::f64::consts::PI;
 
@@ -292,7 +292,7 @@ fn references_that_are_not_steps_report_why() {
         .as_str()
         .unwrap()
         .contains("not constant at the end"));
-    let table = esosmc::output::table(&case3, &r);
+    let table = esosmc::render::output::table(&case3, &r);
     assert!(!table.to_lowercase().contains("nan"), "{table}");
 }
 
@@ -336,7 +336,7 @@ fn a_linear_axis_reports_in_metres_without_degrees() {
     }
     let deg = ca["mean_abs_error_deg"].as_f64().unwrap();
     assert_eq!(deg, ca["mean_abs_error"].as_f64().unwrap().to_degrees());
-    let table = esosmc::output::table(&m, &b);
+    let table = esosmc::render::output::table(&m, &b);
     assert!(table.contains(" m "), "{table}");
     assert!(!table.contains("deg"), "{table}");
     // Tracking-only: the same keys.

@@ -4,8 +4,8 @@
 //! not depend on the thread count.
 
 use esosmc::scenario::Scenario;
-use esosmc::simulate::run_all_tracking;
-use esosmc::sweep::Grid;
+use esosmc::sim::simulate::run_all_tracking;
+use esosmc::studies::sweep::Grid;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 

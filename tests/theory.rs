@@ -2,9 +2,9 @@
 //! conservation laws, and values from independent libraries (fixtures made
 //! offline by the scripts in `fixtures/`).
 
-use esosmc::analysis::{exact_linearisation, sine_response, LinearPlant, LoopParams, PaperModel};
-use esosmc::integrate::rk4_step;
-use esosmc::plant::TwoLinkArm;
+use esosmc::lti::paper::{exact_linearisation, sine_response, LinearPlant, LoopParams, PaperModel};
+use esosmc::model::plant::TwoLinkArm;
+use esosmc::solve::rk4::rk4_step;
 use esosmc_core::{EsoGains, EsoState};
 use num_complex::Complex64;
 

@@ -16,7 +16,7 @@
  *             k4 = f(t+dt, x+dt*k3), x += h6*(k1 + 2*k2 + 2*k3 + k4)
  *             (sum evaluated left to right).
  * Output:     sample every round(0.001/dt) steps, sample 0 = initial state;
- *             metrics streamed in radians as in src/metrics.rs: e = x1 - r,
+ *             metrics streamed in radians as in src/analysis/metrics.rs: e = x1 - r,
  *             mean = deg(sum|e| / n), rms = deg(sqrt(sum e^2 / n)), max = deg(max|e|),
  *             deg(v) = v * (180/pi) (Rust f64::to_degrees).
  * Prints one JSON line per controller (SMC first, then PIDSMC) on stdout and

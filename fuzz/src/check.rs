@@ -2,7 +2,7 @@
 //! committed corpus by the main crate's `tests/fuzz_corpus.rs`.
 
 use esosmc::scenario::Scenario;
-use esosmc::simulate::{run_all, Keep};
+use esosmc::sim::simulate::{run_all, Keep};
 
 /// The most integration steps, summed over the controllers, that one input may
 /// run (a few milliseconds); longer scenarios are only parsed.

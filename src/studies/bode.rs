@@ -1,0 +1,1015 @@
+//! The frequency analysis of a scenario's controllers (`esosmc bode`).
+//!
+//! Every controller of the scenario (ESO-based SMC and PIDSMC, PID, linear
+//! ADRC), on every channel, in two loops side by side:
+//!
+//! * **plant**: the scenario's own plant linearised exactly at an operating
+//!   point ([`crate::lti::loops`]: its true input gain `b` and the Jacobian of `f`
+//!   for the second-order channel, `M(q*)⁻¹` and `∂G/∂q` for the arm), with
+//!   every channel closed;
+//! * **nominal**: the channel the controllers are designed for,
+//!   `x'' = b0 u + d` with `f = 0` (`b0 = 1` for PID), the model of the
+//!   paper's transfer functions (eqs 53, 60, 61, A31), which are given beside
+//!   it for the sliding-mode laws.
+//!
+//! For each loop: the closed-loop poles and whether all lie in the open left
+//! half plane, the disturbance-to-error response `e/d`, and the loop broken at
+//! the channel's plant input, `L(s)` (for the arm with the other joint's loop
+//! closed), with its gain and phase margins ([`crate::lti::margins`]). The
+//! sliding-mode laws are linearised inside both boundary layers, PID inside
+//! its output limit.
+
+use crate::lti::loops::{
+    ArmJacobian, ControllerModel, LinearisationError, Loop, OperatingPoint, PlantModel,
+};
+use crate::lti::margins::{classify_poles, loop_margins, Margins};
+use crate::lti::paper::{crossover, logspace, Bode, LoopParams, PaperModel, StateSpace};
+use crate::model::controller::ControllerKind;
+use crate::model::plant::Plant;
+use crate::render::plot::{
+    controller_color, lighten, Figure, LineKind, Panel, Series, SIGNAL_COLOR,
+};
+use crate::scenario::{ChannelParams, Mode, Scenario};
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+/// The default frequency grid: 200 points from 0.01 to 1000 rad/s.
+pub fn default_omega() -> Vec<f64> {
+    logspace(1e-2, 1e3, 200)
+}
+
+/// How the loop is broken for the margins (in the document and the text).
+pub const LOOP_BREAK: &str = "loop broken at the plant input of the channel: \
+L(s) = -C(s) P(s), the controller C (observer included, fed its own output) from y to u, \
+reference 0; on the two-link arm the other joint's loop stays closed. \
+A gain margin is the factor by which the true input gain b may be multiplied.";
+
+/// A state-space model as plain nested lists.
+#[derive(Clone, Debug, Serialize)]
+pub struct StateSpaceDoc {
+    /// State names.
+    pub states: Vec<String>,
+    /// `A`, row-major.
+    pub a: Vec<Vec<f64>>,
+    /// `B` (one input).
+    pub b: Vec<f64>,
+    /// `C` (one output).
+    pub c: Vec<f64>,
+}
+
+fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    m.row_iter().map(|r| r.iter().copied().collect()).collect()
+}
+
+impl StateSpaceDoc {
+    fn new(ss: &StateSpace, states: Vec<String>) -> Self {
+        StateSpaceDoc {
+            states,
+            a: rows(&ss.a),
+            b: ss.b.iter().copied().collect(),
+            c: ss.c.iter().copied().collect(),
+        }
+    }
+}
+
+/// A sampled frequency response: magnitude in dB and phase in degrees.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Response {
+    /// `20 log10 |H(jω)|` (dB).
+    pub mag_db: Vec<f64>,
+    /// `arg H(jω)` in degrees, unwrapped along the grid.
+    pub phase_deg: Vec<f64>,
+}
+
+impl Response {
+    /// A response whose phase starts in (-180°, 180°] (closed-loop responses).
+    fn closed(h: &[Complex64]) -> Self {
+        let b = Bode::from_response(h);
+        Response {
+            mag_db: b.mag.iter().map(|m| 20.0 * m.log10()).collect(),
+            phase_deg: b.phase_deg,
+        }
+    }
+
+    /// A loop gain: the phase at the first frequency is taken in (-360°, 0°]
+    /// (a loop lags), then unwrapped.
+    fn loop_gain(h: &[Complex64]) -> Self {
+        let mut r = Response::closed(h);
+        if let Some(&first) = r.phase_deg.first() {
+            if first > 0.0 {
+                r.phase_deg.iter_mut().for_each(|p| *p -= 360.0);
+            }
+        }
+        r
+    }
+}
+
+/// One loop (plant or nominal) of one controller and channel.
+#[derive(Clone, Debug, Serialize)]
+pub struct LoopAnalysis {
+    /// `plant` or `nominal`.
+    pub model: &'static str,
+    /// What the loop is, in words.
+    pub label: String,
+    /// Closed-loop poles `[re, im]` (eigenvalues of `A`), by real part.
+    pub poles: Vec<[f64; 2]>,
+    /// The largest real part of a closed-loop pole.
+    pub max_real_part: f64,
+    /// True when every pole has `Re p < -1e-9 · max(1, |p|max)`.
+    pub stable: bool,
+    /// Poles of `L(s)` in the right half plane
+    /// ([`crate::lti::margins::classify_poles`]): with some, the Nyquist criterion
+    /// needs that many counter-clockwise encirclements of -1, and the margins
+    /// alone do not decide stability.
+    pub open_loop_unstable_poles: usize,
+    /// Poles of `L(s)` at the origin (integrators).
+    pub open_loop_poles_at_origin: usize,
+    /// Gain and phase margins of `L(s)`.
+    pub margins: Margins,
+    /// The closed loop, input the channel's disturbance `d`, output its error
+    /// `e = y` (reference 0).
+    pub closed_loop: StateSpaceDoc,
+    /// The loop broken at the plant input: input the plant input `v`, output
+    /// `-u` (so that `e/d`'s loop closes with `v = -w`).
+    pub loop_gain: StateSpaceDoc,
+    #[serde(skip)]
+    closed: StateSpace,
+    #[serde(skip)]
+    open: StateSpace,
+}
+
+impl LoopAnalysis {
+    fn new(
+        model: &'static str,
+        label: String,
+        l: &Loop,
+        ch: usize,
+        channel_names: &[String],
+    ) -> Self {
+        let closed = l.disturbance_to_error(ch);
+        let open = l.broken_at_input(ch);
+        let poles = closed.poles();
+        let tol = 1e-9 * poles.iter().map(|p| p.norm()).fold(1.0, f64::max);
+        let max_real_part = poles.iter().map(|p| p.re).fold(f64::NEG_INFINITY, f64::max);
+        let (rhp, origin) = classify_poles(&open.poles(), open.a.norm());
+        let names = l.state_names(channel_names);
+        LoopAnalysis {
+            model,
+            label,
+            stable: max_real_part < -tol,
+            max_real_part,
+            poles: poles.iter().map(|z| [z.re, z.im]).collect(),
+            open_loop_unstable_poles: rhp,
+            open_loop_poles_at_origin: origin,
+            margins: loop_margins(&open),
+            closed_loop: StateSpaceDoc::new(&closed, names.clone()),
+            loop_gain: StateSpaceDoc::new(&open, names),
+            closed,
+            open,
+        }
+    }
+
+    /// `L(jω)`.
+    pub fn loop_gain_at(&self, omega: f64) -> Complex64 {
+        self.open.response(omega)
+    }
+
+    /// `e/d (jω)`.
+    pub fn e_over_d_at(&self, omega: f64) -> Complex64 {
+        self.closed.response(omega)
+    }
+}
+
+/// The analysis of one controller on one channel.
+#[derive(Clone, Debug, Serialize)]
+pub struct ControllerBode {
+    /// Controller name.
+    pub name: String,
+    /// Kind (`eso-smc`, `eso-pidsmc`, `pid`, `adrc`).
+    pub kind: &'static str,
+    /// Channel name.
+    pub channel: String,
+    /// The parameters of this channel, as given.
+    pub params: ChannelParams,
+    /// How the law was linearised.
+    pub linear_region: &'static str,
+    /// The input gain of the nominal model (`b0`; 1 for PID).
+    pub nominal_b0: f64,
+    /// `[plant, nominal]`.
+    pub loops: Vec<LoopAnalysis>,
+    /// Responses on the document's grid, by name: `plant.loop_gain`,
+    /// `plant.e_over_d`, `nominal.loop_gain`, `nominal.e_over_d` and, for the
+    /// sliding-mode laws, the paper's `nominal.paper_e_over_x3` (eq 60/61),
+    /// `nominal.paper_s_over_x3` (eq 53), `nominal.paper_x3hat_over_x3` (A31).
+    pub responses: BTreeMap<String, Response>,
+    #[serde(skip)]
+    paper: Option<LoopParams>,
+}
+
+impl ControllerBode {
+    /// The loop `model` (`plant` or `nominal`).
+    pub fn get(&self, model: &str) -> Option<&LoopAnalysis> {
+        self.loops.iter().find(|l| l.model == model)
+    }
+}
+
+/// The operating point of the linearisation.
+#[derive(Clone, Debug, Serialize)]
+pub struct OperatingPointDoc {
+    /// Where the positions come from: `the initial state` or `given by --at`.
+    pub source: &'static str,
+    /// Positions `q*`.
+    pub position: Vec<f64>,
+    /// Velocities (zero: an equilibrium).
+    pub velocity: Vec<f64>,
+    /// The input `u*` that holds the equilibrium.
+    pub holding_input: Vec<f64>,
+}
+
+/// The plant's linearisation.
+#[derive(Clone, Debug, Serialize)]
+#[serde(untagged)]
+pub enum PlantJacobian {
+    /// `x2' = b u + f1 x1 + f2 x2 + d`.
+    SecondOrder {
+        /// True input gain `b`.
+        input_gain: f64,
+        /// `∂f/∂x1`.
+        df_dx1: f64,
+        /// `∂f/∂x2`.
+        df_dx2: f64,
+    },
+    /// `q̈ = M⁻¹ (τ + d) + Kq q + Kv q̇`.
+    TwoLinkArm {
+        /// `M(q*)⁻¹`.
+        m_inv: [[f64; 2]; 2],
+        /// `∂G/∂q` at `q*`.
+        gravity_stiffness: [[f64; 2]; 2],
+        /// `Kq = -M⁻¹ ∂G/∂q`.
+        dqdd_dq: [[f64; 2]; 2],
+        /// `Kv = -M⁻¹ B`.
+        dqdd_ddq: [[f64; 2]; 2],
+    },
+}
+
+/// The plant as linearised.
+#[derive(Clone, Debug, Serialize)]
+pub struct PlantDoc {
+    /// `second-order` or `two-link-arm`.
+    pub kind: &'static str,
+    /// The linearisation in words.
+    pub label: String,
+    /// The Jacobian.
+    pub jacobian: PlantJacobian,
+    /// `x' = A x + Bu u + Bd d`, `y = C x`.
+    pub states: Vec<String>,
+    /// `A`.
+    pub a: Vec<Vec<f64>>,
+    /// `Bu`.
+    pub b_u: Vec<Vec<f64>>,
+    /// `Bd`.
+    pub b_d: Vec<Vec<f64>>,
+    /// `C`.
+    pub c: Vec<Vec<f64>>,
+}
+
+/// The whole analysis document (`esosmc bode --json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct BodeDocument {
+    /// Scenario name.
+    pub scenario: String,
+    /// Angular frequencies (rad/s) of the responses.
+    pub omega: Vec<f64>,
+    /// Where the plant is linearised.
+    pub operating_point: OperatingPointDoc,
+    /// The plant's linearisation.
+    pub plant: PlantDoc,
+    /// How the loop is broken for the margins.
+    pub loop_break: &'static str,
+    /// What the linear analysis leaves out for this scenario.
+    pub notes: Vec<String>,
+    /// One entry per controller and channel.
+    pub controllers: Vec<ControllerBode>,
+    /// Per channel: where the first two sliding-mode controllers' curves meet
+    /// (rad/s), by response (`paper_e_over_x3`, `exact_e_over_d` on the
+    /// nominal model), searched over 1e-3 to 1e3 rad/s. The paper calls the
+    /// band below it LF and above it MF/HF.
+    pub crossover: Vec<BTreeMap<&'static str, Option<f64>>>,
+}
+
+/// `v` with up to six significant digits, trailing zeros removed.
+fn num(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let digits = (5 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{v:.digits$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+fn matrix2(m: &[[f64; 2]; 2]) -> String {
+    format!(
+        "[[{}, {}], [{}, {}]]",
+        num(m[0][0]),
+        num(m[0][1]),
+        num(m[1][0]),
+        num(m[1][1])
+    )
+}
+
+fn linear_region(kind: ControllerKind) -> &'static str {
+    match kind {
+        ControllerKind::EsoSmc | ControllerKind::EsoPidSmc => {
+            "inside both boundary layers, sat(y - x̂1, εo) = (y - x̂1)/εo and sat(ŝ, εc) = ŝ/εc"
+        }
+        ControllerKind::Pid => "inside the output limit, where the anti-windup term is zero",
+        ControllerKind::Adrc => "the whole law (it has no saturation)",
+    }
+}
+
+fn plant_doc(plant: &Plant, op: &OperatingPoint, model: &PlantModel) -> PlantDoc {
+    let at = op
+        .position
+        .iter()
+        .map(|q| num(*q))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let (kind, label, jacobian) = match plant {
+        Plant::SecondOrder(p) => {
+            let (f1, f2) = p.dynamics.jacobian(op.position[0], 0.0);
+            (
+                "second-order",
+                format!(
+                    "true plant linearised at x1 = {at}, x2 = 0: b = {}, ∂f/∂x1 = {}, ∂f/∂x2 = {}",
+                    num(p.input_gain),
+                    num(f1),
+                    num(f2)
+                ),
+                PlantJacobian::SecondOrder {
+                    input_gain: p.input_gain,
+                    df_dx1: f1,
+                    df_dx2: f2,
+                },
+            )
+        }
+        Plant::TwoLinkArm(arm) => {
+            let j = ArmJacobian::at(arm, [op.position[0], op.position[1]]);
+            (
+                "two-link-arm",
+                format!(
+                    "true arm linearised at q = ({at}), q' = 0, τ = G(q): M⁻¹ = {}, ∂G/∂q = {}",
+                    matrix2(&j.m_inv),
+                    matrix2(&j.gravity_stiffness)
+                ),
+                PlantJacobian::TwoLinkArm {
+                    m_inv: j.m_inv,
+                    gravity_stiffness: j.gravity_stiffness,
+                    dqdd_dq: j.kq,
+                    dqdd_ddq: j.kv,
+                },
+            )
+        }
+    };
+    PlantDoc {
+        kind,
+        label,
+        jacobian,
+        states: model.states.clone(),
+        a: rows(&model.a),
+        b_u: rows(&model.b_u),
+        b_d: rows(&model.b_d),
+        c: rows(&model.c),
+    }
+}
+
+fn notes(scenario: &Scenario, op: &OperatingPoint, from_initial: bool) -> Vec<String> {
+    let mut out = Vec::new();
+    if from_initial && scenario.initial_velocity.iter().any(|v| *v != 0.0) {
+        out.push(
+            "the initial velocity is not zero; the operating point takes velocity 0 \
+             (an equilibrium) at the initial positions"
+                .into(),
+        );
+    }
+    if let Mode::Sampled { period, .. } = scenario.mode {
+        out.push(format!(
+            "the scenario samples the controllers every {} s; this analysis is of the \
+             continuous-time laws (sampling, zero-order hold and its Ts/2 lag not included)",
+            num(period)
+        ));
+    }
+    let e = &scenario.effects;
+    if e.delay_samples > 0 {
+        out.push(format!(
+            "the input delay of {} sample(s) is not included (a delay T removes ω·T rad \
+             of phase at ω)",
+            e.delay_samples
+        ));
+    }
+    if e.rate_limit.is_some() {
+        out.push("the actuator rate limit is not included (linear region)".into());
+    }
+    if e.noise_std > 0.0 || e.quantisation_step > 0.0 {
+        out.push("measurement noise and quantisation do not enter the linearisation".into());
+    }
+    if let Some(limit) = &e.input_limit {
+        for (ch, (u, l)) in op.holding_input.iter().zip(limit).enumerate() {
+            if u.abs() >= *l {
+                out.push(format!(
+                    "channel {}: the holding input {} exceeds the actuator limit {}: \
+                     no equilibrium inside the limit, the linearisation does not apply",
+                    scenario.plant.channel_name(ch),
+                    num(*u),
+                    num(*l)
+                ));
+            }
+        }
+    }
+    for spec in &scenario.controllers {
+        for (ch, p) in spec.params.iter().enumerate() {
+            if let ChannelParams::Pid(pid) = p {
+                if let Some(l) = pid.output_limit {
+                    let u = op.holding_input[ch];
+                    if u.abs() >= l {
+                        out.push(format!(
+                            "{}, channel {}: the holding input {} exceeds the output limit {}: \
+                             the PID is saturated there and its linearisation does not apply",
+                            spec.name,
+                            scenario.plant.channel_name(ch),
+                            num(u),
+                            num(l)
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Analyses every controller and channel of `scenario` on the grid `omega`,
+/// linearised at positions `at` (the scenario's initial positions when
+/// `None`), velocities zero.
+pub fn analyse(
+    scenario: &Scenario,
+    omega: &[f64],
+    at: Option<&[f64]>,
+) -> Result<BodeDocument, LinearisationError> {
+    let position = at.unwrap_or(&scenario.initial_position);
+    let op = OperatingPoint::at(&scenario.plant, position)?;
+    let model = PlantModel::linearise(&scenario.plant, &op);
+    let plant = plant_doc(&scenario.plant, &op, &model);
+    let channels = scenario.plant.channels();
+    let names: Vec<String> = (0..channels)
+        .map(|c| scenario.plant.channel_name(c))
+        .collect();
+    let arm = matches!(scenario.plant, Plant::TwoLinkArm(_));
+    let mut controllers = Vec::new();
+    for spec in &scenario.controllers {
+        let models: Vec<ControllerModel> = spec.channels.iter().map(ControllerModel::of).collect();
+        let true_loop = Loop {
+            plant: model.clone(),
+            controllers: models.clone(),
+        };
+        for ch in 0..channels {
+            let b0 = spec.channels[ch].b0();
+            let nominal = Loop {
+                plant: PlantModel::nominal(b0),
+                controllers: vec![models[ch].clone()],
+            };
+            let plant_label = if arm {
+                let other = names[1 - ch].as_str();
+                format!(
+                    "{}; broken at joint {}'s input, {other} closed",
+                    plant.label, names[ch]
+                )
+            } else {
+                plant.label.clone()
+            };
+            let pid_note = if spec.kind == ControllerKind::Pid {
+                " (PID has no b0: b = 1)"
+            } else {
+                ""
+            };
+            let nominal_label = format!(
+                "nominal model x'' = b0 u + d, b0 = {}, f = 0{pid_note}: the paper's model",
+                num(b0)
+            );
+            let loops = vec![
+                LoopAnalysis::new("plant", plant_label, &true_loop, ch, &names),
+                LoopAnalysis::new("nominal", nominal_label, &nominal, 0, &names[ch..=ch]),
+            ];
+            let paper = spec.params[ch].sliding_mode().map(LoopParams::from_channel);
+            let sample = |f: &dyn Fn(f64) -> Complex64| -> Vec<Complex64> {
+                omega.iter().map(|&w| f(w)).collect()
+            };
+            let mut responses = BTreeMap::new();
+            for l in &loops {
+                responses.insert(
+                    format!("{}.loop_gain", l.model),
+                    Response::loop_gain(&sample(&|w| l.loop_gain_at(w))),
+                );
+                responses.insert(
+                    format!("{}.e_over_d", l.model),
+                    Response::closed(&sample(&|w| l.e_over_d_at(w))),
+                );
+            }
+            if let Some(p) = paper {
+                let m = PaperModel::new(p);
+                for (key, h) in [
+                    ("nominal.paper_e_over_x3", sample(&|w| m.e_over_x3(w))),
+                    ("nominal.paper_s_over_x3", sample(&|w| m.s_over_x3(w))),
+                    (
+                        "nominal.paper_x3hat_over_x3",
+                        sample(&|w| m.x3hat_over_x3(w)),
+                    ),
+                ] {
+                    responses.insert(key.to_string(), Response::closed(&h));
+                }
+            }
+            controllers.push(ControllerBode {
+                name: spec.name.clone(),
+                kind: spec.kind.as_str(),
+                channel: names[ch].clone(),
+                params: spec.params[ch].clone(),
+                linear_region: linear_region(spec.kind),
+                nominal_b0: b0,
+                loops,
+                responses,
+                paper,
+            });
+        }
+    }
+    let crossover = names
+        .iter()
+        .map(|name| {
+            let mut m = BTreeMap::new();
+            let pair: Vec<LoopParams> = controllers
+                .iter()
+                .filter(|c| &c.channel == name)
+                .filter_map(|c| c.paper)
+                .take(2)
+                .collect();
+            if let [a, b] = pair[..] {
+                let (pa, pb) = (PaperModel::new(a), PaperModel::new(b));
+                m.insert(
+                    "paper_e_over_x3",
+                    crossover(
+                        |w| pa.e_over_x3(w).norm(),
+                        |w| pb.e_over_x3(w).norm(),
+                        1e-3,
+                        1e3,
+                    ),
+                );
+                let nominal = |p: &LoopParams| {
+                    crate::lti::paper::exact_linearisation(
+                        p,
+                        &crate::lti::paper::LinearPlant::nominal(p.b0),
+                    )
+                };
+                let (sa, sb) = (nominal(&a), nominal(&b));
+                m.insert(
+                    "exact_e_over_d",
+                    crossover(
+                        |w| sa.response(w).norm(),
+                        |w| sb.response(w).norm(),
+                        1e-3,
+                        1e3,
+                    ),
+                );
+            }
+            m
+        })
+        .collect();
+    let from_initial = at.is_none();
+    Ok(BodeDocument {
+        scenario: scenario.name.clone(),
+        omega: omega.to_vec(),
+        notes: notes(scenario, &op, from_initial),
+        operating_point: OperatingPointDoc {
+            source: if from_initial {
+                "the initial state"
+            } else {
+                "given by --at"
+            },
+            position: op.position.clone(),
+            velocity: vec![0.0; channels],
+            holding_input: op.holding_input.clone(),
+        },
+        plant,
+        loop_break: LOOP_BREAK,
+        controllers,
+        crossover,
+    })
+}
+
+fn fmt_gm(db: Option<f64>, w: Option<f64>) -> String {
+    match (db, w) {
+        (Some(db), Some(w)) => format!("GM {db:.2} dB at {} rad/s", num(w)),
+        _ => "GM infinite (no phase crossover)".into(),
+    }
+}
+
+fn fmt_pm(deg: Option<f64>, w: Option<f64>) -> String {
+    match (deg, w) {
+        (Some(deg), Some(w)) => format!("PM {deg:.2}° at {} rad/s", num(w)),
+        _ => "PM infinite (no gain crossover)".into(),
+    }
+}
+
+fn fmt_pole(p: &[f64; 2]) -> String {
+    if p[1].abs() < 1e-9 * p[0].abs().max(1.0) {
+        format!("{:.4}", p[0])
+    } else {
+        format!("{:.4}{:+.4}j", p[0], p[1])
+    }
+}
+
+/// The analysis as text: per controller and channel, each loop (true plant,
+/// nominal) with its poles, stability, margins and crossover frequencies.
+pub fn to_text(doc: &BodeDocument) -> String {
+    let mut s = String::new();
+    let op = &doc.operating_point;
+    let _ = writeln!(
+        s,
+        "{}: {}; operating point: {}, holding input u* = ({}).",
+        doc.scenario,
+        doc.plant.label,
+        op.source,
+        op.holding_input
+            .iter()
+            .map(|u| num(*u))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(s, "Margins: {}", doc.loop_break);
+    for n in &doc.notes {
+        let _ = writeln!(s, "Note: {n}.");
+    }
+    for c in &doc.controllers {
+        let _ = writeln!(
+            s,
+            "\n{} ({}), channel {} (linear region: {})",
+            c.name, c.kind, c.channel, c.linear_region
+        );
+        for l in &c.loops {
+            let m = &l.margins;
+            let _ = writeln!(s, "  [{}] {}", l.model, l.label);
+            let _ = writeln!(
+                s,
+                "    stable: {} (max Re(pole) = {:.4}); poles of L: {} in the RHP, {} at 0",
+                if l.stable { "yes" } else { "NO" },
+                l.max_real_part,
+                l.open_loop_unstable_poles,
+                l.open_loop_poles_at_origin
+            );
+            let _ = writeln!(
+                s,
+                "    poles: {}",
+                l.poles.iter().map(fmt_pole).collect::<Vec<_>>().join(", ")
+            );
+            let _ = writeln!(
+                s,
+                "    {}, {}",
+                fmt_gm(m.gain_margin_db, m.phase_crossover_rad_s),
+                fmt_pm(m.phase_margin_deg, m.gain_crossover_rad_s)
+            );
+            let lo = m
+                .lower_gain_margin_db
+                .map_or("-inf".to_string(), |v| format!("{v:.2}"));
+            let hi = m
+                .upper_gain_margin_db
+                .map_or("+inf".to_string(), |v| format!("{v:+.2}"));
+            let _ = writeln!(
+                s,
+                "    no closed-loop pole crosses the imaginary axis while the loop gain changes within {lo} … {hi} dB"
+            );
+        }
+    }
+    for (name, m) in doc
+        .controllers
+        .iter()
+        .map(|c| c.channel.clone())
+        .fold(Vec::<String>::new(), |mut v, n| {
+            if !v.contains(&n) {
+                v.push(n);
+            }
+            v
+        })
+        .iter()
+        .zip(&doc.crossover)
+    {
+        for (k, v) in m {
+            let v = v.map_or("none in 1e-3..1e3 rad/s".to_string(), |w| {
+                format!("{w:.4} rad/s")
+            });
+            let _ = writeln!(
+                s,
+                "channel {name}: nominal {k} curves of SMC and PIDSMC meet at {v}"
+            );
+        }
+    }
+    s
+}
+
+/// The responses as CSV: `omega`, then per controller, channel and response
+/// `<controller>.<channel>.<response>.mag_db` and `.phase_deg`, the response
+/// named `plant.…` (true plant) or `nominal.…` (nominal model).
+pub fn to_csv(doc: &BodeDocument) -> String {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec!["omega".to_string()];
+    for c in &doc.controllers {
+        for name in c.responses.keys() {
+            let prefix = format!(
+                "{}.{}.{name}",
+                crate::render::output::slug(&c.name),
+                c.channel
+            );
+            header.push(format!("{prefix}.mag_db"));
+            header.push(format!("{prefix}.phase_deg"));
+        }
+    }
+    let _ = w.write_record(&header);
+    for (i, wv) in doc.omega.iter().enumerate() {
+        let mut row = vec![wv.to_string()];
+        for c in &doc.controllers {
+            for b in c.responses.values() {
+                row.push(b.mag_db[i].to_string());
+                row.push(b.phase_deg[i].to_string());
+            }
+        }
+        let _ = w.write_record(&row);
+    }
+    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
+}
+
+/// One row per controller, channel and loop: stability and margins (empty
+/// cells for an infinite margin).
+pub fn margins_csv(doc: &BodeDocument) -> String {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let _ = w.write_record([
+        "controller",
+        "kind",
+        "channel",
+        "model",
+        "stable",
+        "max_real_part",
+        "open_loop_unstable_poles",
+        "open_loop_poles_at_origin",
+        "gain_margin_db",
+        "phase_crossover_rad_s",
+        "phase_margin_deg",
+        "gain_crossover_rad_s",
+        "lower_gain_margin_db",
+        "upper_gain_margin_db",
+    ]);
+    let opt = |v: Option<f64>| v.map_or(String::new(), |v| v.to_string());
+    for c in &doc.controllers {
+        for l in &c.loops {
+            let m = &l.margins;
+            let _ = w.write_record([
+                c.name.clone(),
+                c.kind.to_string(),
+                c.channel.clone(),
+                l.model.to_string(),
+                l.stable.to_string(),
+                l.max_real_part.to_string(),
+                l.open_loop_unstable_poles.to_string(),
+                l.open_loop_poles_at_origin.to_string(),
+                opt(m.gain_margin_db),
+                opt(m.phase_crossover_rad_s),
+                opt(m.phase_margin_deg),
+                opt(m.gain_crossover_rad_s),
+                opt(m.lower_gain_margin_db),
+                opt(m.upper_gain_margin_db),
+            ]);
+        }
+    }
+    String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
+}
+
+const W_LABEL: &str = "angular frequency ω (rad/s)";
+
+fn db(z: Complex64) -> f64 {
+    20.0 * z.norm().log10()
+}
+
+/// The file stem of a controller's figure: `bode_<controller>_<channel>`.
+pub fn figure_name(c: &ControllerBode) -> String {
+    format!(
+        "bode_{}_{}",
+        crate::render::output::slug(&c.name),
+        c.channel
+    )
+}
+
+/// One figure per controller and channel: magnitude (dB) and phase (degrees)
+/// of the loop gain `L` with its margins marked (left), and of `e/d` (right),
+/// true plant (solid) beside the nominal model (dashed), and the paper's
+/// `e/x3` for the sliding-mode laws. Drawn on their own grid of 400 points
+/// covering 0.01 to 1000 rad/s and a decade beyond every crossover.
+pub fn figures(doc: &BodeDocument) -> Vec<Figure> {
+    doc.controllers.iter().map(figure).collect()
+}
+
+fn figure(c: &ControllerBode) -> Figure {
+    let crossings: Vec<f64> = c
+        .loops
+        .iter()
+        .flat_map(|l| {
+            let m = &l.margins;
+            m.phase_crossovers
+                .iter()
+                .map(|p| p.omega_rad_s)
+                .chain(m.gain_crossovers.iter().map(|g| g.omega_rad_s))
+                .collect::<Vec<_>>()
+        })
+        .filter(|w| *w > 0.0)
+        .collect();
+    let lo = crossings
+        .iter()
+        .map(|w| w / 10.0)
+        .fold(1e-2, f64::min)
+        .max(1e-5);
+    let hi = crossings
+        .iter()
+        .map(|w| w * 10.0)
+        .fold(1e3, f64::max)
+        .min(1e7);
+    let omega = logspace(lo, hi, 400);
+    let base = controller_color(c.kind);
+    let nominal_color = lighten(base, 0.45);
+    let finite = |pts: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+        pts.into_iter().filter(|p| p.1.is_finite()).collect()
+    };
+    let mut l_mag = Vec::new();
+    let mut l_phase = Vec::new();
+    let mut e_mag = Vec::new();
+    let mut e_phase = Vec::new();
+    let reference = |y: f64| vec![(lo, y), (hi, y)];
+    l_mag.push(Series::dashed("0 dB and -180°", SIGNAL_COLOR, reference(0.0)).width(1));
+    let mut phase_refs: Vec<f64> = Vec::new();
+    let mut markers = Vec::new();
+    for l in &c.loops {
+        let (label, color, kind) = if l.model == "plant" {
+            ("true plant", base, LineKind::Solid)
+        } else {
+            ("nominal model", nominal_color, LineKind::Dashed)
+        };
+        let h: Vec<Complex64> = omega.iter().map(|&w| l.loop_gain_at(w)).collect();
+        let r = Response::loop_gain(&h);
+        let line = |pts| Series {
+            kind,
+            ..Series::line(label, color, pts)
+        };
+        l_mag.push(line(finite(omega.iter().copied().zip(r.mag_db).collect())));
+        let phase: Vec<(f64, f64)> = omega.iter().copied().zip(r.phase_deg.clone()).collect();
+        let near = |w: f64| -> f64 {
+            // The branch of the drawn curve nearest ω.
+            let i = omega
+                .iter()
+                .position(|&x| x >= w)
+                .unwrap_or(omega.len() - 1);
+            r.phase_deg[i]
+        };
+        l_phase.push(line(finite(phase)));
+        let m = &l.margins;
+        if let (Some(gm), Some(w)) = (m.gain_margin_db, m.phase_crossover_rad_s) {
+            if w > 0.0 {
+                markers.push((
+                    true,
+                    Series::line(String::new(), color, vec![(w, -gm), (w, 0.0)]).width(2),
+                    Series::markers(
+                        format!("{label}: GM {gm:.2} dB at {} rad/s", num(w)),
+                        color,
+                        vec![(w, -gm)],
+                    ),
+                ));
+            }
+        }
+        if let (Some(pm), Some(w)) = (m.phase_margin_deg, m.gain_crossover_rad_s) {
+            let ph = near(w);
+            let minus180 = -180.0 + 360.0 * ((ph + 180.0) / 360.0).round();
+            phase_refs.push(minus180);
+            markers.push((
+                false,
+                Series::line(
+                    String::new(),
+                    color,
+                    vec![(w, minus180), (w, minus180 + pm)],
+                )
+                .width(2),
+                Series::markers(
+                    format!("{label}: PM {pm:.2}° at {} rad/s", num(w)),
+                    color,
+                    vec![(w, minus180 + pm)],
+                ),
+            ));
+        }
+        let h: Vec<Complex64> = omega.iter().map(|&w| l.e_over_d_at(w)).collect();
+        let r = Response::closed(&h);
+        e_mag.push(line(finite(omega.iter().copied().zip(r.mag_db).collect())));
+        e_phase.push(line(finite(
+            omega.iter().copied().zip(r.phase_deg).collect(),
+        )));
+    }
+    phase_refs.sort_by(f64::total_cmp);
+    phase_refs.dedup();
+    if phase_refs.is_empty() {
+        phase_refs.push(-180.0);
+    }
+    for y in phase_refs {
+        l_phase.insert(
+            0,
+            Series::dashed("0 dB and -180°", SIGNAL_COLOR, reference(y)).width(1),
+        );
+    }
+    for (is_mag, mut seg, marker) in markers {
+        seg.label = None;
+        let target = if is_mag { &mut l_mag } else { &mut l_phase };
+        target.push(seg);
+        target.push(marker);
+    }
+    if let Some(p) = c.paper {
+        let m = PaperModel::new(p);
+        let eq = if p.c2.is_some() { "eq 60" } else { "eq 61" };
+        let h: Vec<Complex64> = omega.iter().map(|&w| m.e_over_x3(w)).collect();
+        let b = Bode::from_response(&h);
+        let label = format!("paper's e/x₃ ({eq}, nominal)");
+        e_mag.push(
+            Series::dashed(
+                label.clone(),
+                SIGNAL_COLOR,
+                finite(omega.iter().map(|&w| (w, db(m.e_over_x3(w)))).collect()),
+            )
+            .width(2),
+        );
+        e_phase.push(
+            Series::dashed(
+                label,
+                SIGNAL_COLOR,
+                finite(omega.iter().copied().zip(b.phase_deg).collect()),
+            )
+            .width(2),
+        );
+    }
+    let panel = |title: String, y: &str, series| Panel::lines(title, W_LABEL, y, series).log_x();
+    // An unstable loop has no steady-state response to a sinusoid.
+    let unstable = match c.loops.iter().find(|l| !l.stable) {
+        Some(l) if l.model == "plant" => " (true-plant loop UNSTABLE)",
+        Some(_) => " (nominal loop UNSTABLE)",
+        None => "",
+    };
+    Figure::grid(
+        figure_name(c),
+        format!(
+            "{} ({}), channel {}: loop gain and disturbance response",
+            c.name, c.kind, c.channel
+        ),
+        vec![
+            panel(
+                "Loop gain L = −C·P (broken at the plant input): magnitude".into(),
+                "magnitude (dB)",
+                l_mag,
+            ),
+            panel(
+                format!("Disturbance to error e/d: magnitude{unstable}"),
+                "magnitude (dB)",
+                e_mag,
+            ),
+            panel("Loop gain L: phase".into(), "phase (deg)", l_phase),
+            panel(
+                "Disturbance to error e/d: phase".into(),
+                "phase (deg)",
+                e_phase,
+            ),
+        ],
+        2,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_are_short() {
+        assert_eq!(num(5.0), "5");
+        assert_eq!(num(2.701511529340699), "2.70151");
+        assert_eq!(num(-0.0), "0");
+        assert_eq!(num(3375.0), "3375");
+        assert_eq!(num(1e-7), "0.0000001");
+    }
+}

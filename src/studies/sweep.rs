@@ -1,0 +1,1055 @@
+//! Parameter sweeps: one scenario file run over a grid of values of its keys
+//! (`esosmc sweep FILE --set KEY=VALUES …`).
+//!
+//! * A key is a path in the file, written as errors name it:
+//!   `controller[1].channel[0].k`, `simulation.integrator`; `[*]` stands for
+//!   every element of an array (`controller[*].channel[*].k`). Every table and
+//!   array on the way must exist in the file; the last key may be new (a
+//!   scenario key the file leaves at its default). Two axes may not set a
+//!   common key (the same key, or a table or array and a key inside it, `[*]`
+//!   standing for each element): the later would overwrite the earlier.
+//! * VALUES is a list `v1,v2,…` (each a TOML value; a bare word is a string:
+//!   `rk4,dopri5`), a linear range `start:stop:count` (both ends included) or a
+//!   geometric one `start:stop:count:log`.
+//! * The grid is the Cartesian product of the axes, the first axis varying
+//!   slowest. Every point is built and validated as a scenario before anything
+//!   runs, so a bad value is refused up front with the point and the key; then
+//!   every (point, controller) pair runs in parallel and the rows come out in
+//!   grid order, the same bytes whatever the thread count.
+//! * A run that diverges is a result of the sweep, not a failure of it: its
+//!   rows say `diverged` (a state beyond its bound: [`crate::sim::scale`], or not
+//!   finite), `stopped` (an adaptive integrator's work bound) or
+//!   `not-finite` (a metric), with when, where and why, and no metric.
+
+use crate::analysis::metrics::{ChannelMetrics, Tracked, TrackingMetrics, TrackingView, Unit};
+use crate::analysis::step::STEP_KEYS;
+use crate::scenario::{clip, clip_quoted, Scenario};
+use crate::sim::runner::Divergence;
+use crate::sim::simulate::{run_controller, run_controller_tracking, Keep};
+use rayon::prelude::*;
+use std::path::Path;
+
+/// The largest grid a sweep accepts (every point's scenario is built before
+/// the runs: a larger sweep is better split).
+pub const MAX_POINTS: usize = 100_000;
+
+/// One step of a key path.
+#[derive(Clone, Debug, PartialEq)]
+enum Segment {
+    /// A table key.
+    Key(String),
+    /// One element of an array.
+    Index(usize),
+    /// Every element of an array (`[*]`).
+    Every,
+}
+
+/// One axis of the grid: a key and the values it takes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// The key as written (`controller[1].channel[0].k`).
+    pub key: String,
+    path: Vec<Segment>,
+    /// The values, in order.
+    pub values: Vec<toml::Value>,
+    /// Whether the values are a geometric range (`start:stop:count:log`).
+    pub geometric: bool,
+}
+
+impl Axis {
+    /// Parses `KEY=VALUES` (see the module documentation).
+    pub fn parse(spec: &str) -> Result<Axis, String> {
+        let fail = |why: &str| format!("--set `{}`: {why}", clip(spec));
+        let (key, values) = spec
+            .split_once('=')
+            .ok_or_else(|| fail("expected KEY=VALUES"))?;
+        let key = key.trim();
+        let path = parse_path(key).map_err(|w| fail(&w))?;
+        let values = values.trim();
+        let geometric = values.ends_with(":log");
+        let values = parse_values(values).map_err(|w| fail(&w))?;
+        Ok(Axis {
+            key: key.to_string(),
+            path,
+            values,
+            geometric,
+        })
+    }
+}
+
+/// `name(.name | [index] | [*])*`.
+fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
+    let mut path = Vec::new();
+    for part in key.split('.') {
+        let (name, mut rest) = match part.find('[') {
+            Some(i) => (&part[..i], &part[i..]),
+            None => (part, ""),
+        };
+        let valid = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
+        if name.is_empty() || !name.chars().all(valid) {
+            return Err(format!(
+                "`{}` is not a key (letters, digits, `_` and `-`, then optional [index] or [*])",
+                clip(part)
+            ));
+        }
+        path.push(Segment::Key(name.to_string()));
+        while !rest.is_empty() {
+            let close = rest
+                .find(']')
+                .filter(|_| rest.starts_with('['))
+                .ok_or_else(|| format!("`{}`: expected [index] or [*]", clip(part)))?;
+            let inner = &rest[1..close];
+            path.push(if inner == "*" {
+                Segment::Every
+            } else {
+                Segment::Index(inner.parse().map_err(|_| {
+                    format!(
+                        "`{}`: `{}` is not an index (0, 1, … or *)",
+                        clip(part),
+                        clip(inner)
+                    )
+                })?)
+            });
+            rest = &rest[close + 1..];
+        }
+    }
+    Ok(path)
+}
+
+/// A list, `start:stop:count` or `start:stop:count:log`.
+fn parse_values(text: &str) -> Result<Vec<toml::Value>, String> {
+    if text.is_empty() {
+        return Err("no values".to_string());
+    }
+    let parts: Vec<&str> = text.split(':').map(str::trim).collect();
+    if parts.len() == 1 {
+        return text
+            .split(',')
+            .map(|v| parse_literal(v.trim()))
+            .collect::<Result<Vec<_>, _>>();
+    }
+    let log = match parts.len() {
+        3 => false,
+        4 if parts[3] == "log" => true,
+        _ => return Err("expected v1,v2,…, start:stop:count or start:stop:count:log".to_string()),
+    };
+    let number = |s: &str| -> Result<f64, String> {
+        s.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("`{}` is not a finite number", clip(s)))
+    };
+    let (start, stop) = (number(parts[0])?, number(parts[1])?);
+    let count: usize = parts[2]
+        .parse()
+        .ok()
+        .filter(|&n| n >= 1)
+        .ok_or_else(|| format!("count `{}` must be a whole number ≥ 1", clip(parts[2])))?;
+    if count > MAX_POINTS {
+        return Err(format!("count {count} exceeds {MAX_POINTS}"));
+    }
+    if log && !(start > 0.0 && stop > 0.0) {
+        return Err("a geometric range needs start and stop greater than zero".to_string());
+    }
+    Ok((0..count)
+        .map(|i| {
+            // Both ends exactly; a single value is `start`.
+            let v = if i == 0 {
+                start
+            } else if i + 1 == count {
+                stop
+            } else {
+                let f = i as f64 / (count - 1) as f64;
+                let v = if log {
+                    // start^(1-f) · stop^f: no overflow of stop/start over
+                    // many decades (1e-170 to 1e170 has its middle at 1).
+                    start.powf(1.0 - f) * stop.powf(f)
+                } else {
+                    start + (stop - start) * f
+                };
+                fifteen_digits(v)
+            };
+            toml::Value::Float(v)
+        })
+        .collect())
+}
+
+/// `v` rounded to 15 significant digits: an interior point of a range as
+/// its label reads (`5:80:5:log` is 5, 10, 20, 40, 80, not
+/// 20.000000000000004; `0:1:11` has 0.3). The change is below 5e-15
+/// relative, under the rounding of the range's own arithmetic.
+fn fifteen_digits(v: f64) -> f64 {
+    format!("{v:.14e}").parse().unwrap_or(v)
+}
+
+/// A TOML literal (`5`, `2.5`, `true`, `"x"`), or a bare word as a string.
+fn parse_literal(text: &str) -> Result<toml::Value, String> {
+    if text.is_empty() {
+        return Err("an empty value in the list".to_string());
+    }
+    match toml::from_str::<toml::Table>(&format!("v = {text}")) {
+        Ok(mut t) => Ok(t
+            .remove("v")
+            .unwrap_or(toml::Value::String(text.to_string()))),
+        Err(_) if !text.contains(['"', '\'', '[', '{', '=']) => {
+            Ok(toml::Value::String(text.to_string()))
+        }
+        Err(_) => Err(format!("`{}` is not a TOML value", clip(text))),
+    }
+}
+
+/// Sets `value` at `path` in `v` (every element for `[*]`); `at` names the
+/// path walked so far, for errors.
+fn set(v: &mut toml::Value, path: &[Segment], value: &toml::Value, at: &str) -> Result<(), String> {
+    let Some((first, rest)) = path.split_first() else {
+        if v.is_array() && !value.is_array() {
+            return Err(format!(
+                "`{at}` is an array: set its elements, `{at}[0]`, …, or all of them, `{at}[*]`"
+            ));
+        }
+        *v = like(value, v);
+        return Ok(());
+    };
+    match first {
+        Segment::Key(k) => {
+            let toml::Value::Table(t) = v else {
+                return Err(format!("`{at}` is not a table"));
+            };
+            let here = if at.is_empty() {
+                k.clone()
+            } else {
+                format!("{at}.{k}")
+            };
+            match t.get_mut(k.as_str()) {
+                Some(child) => set(child, rest, value, &here),
+                None if rest.is_empty() => {
+                    t.insert(k.clone(), value.clone());
+                    Ok(())
+                }
+                None => Err(format!("`{here}` is not in the file")),
+            }
+        }
+        Segment::Index(i) => {
+            let toml::Value::Array(a) = v else {
+                return Err(format!("`{at}` is not an array"));
+            };
+            let n = a.len();
+            let child = a
+                .get_mut(*i)
+                .ok_or_else(|| format!("`{at}` has {n} element(s), no [{i}]"))?;
+            set(child, rest, value, &format!("{at}[{i}]"))
+        }
+        Segment::Every => {
+            let toml::Value::Array(a) = v else {
+                return Err(format!("`{at}` is not an array"));
+            };
+            if a.is_empty() {
+                return Err(format!("`{at}[*]` matches nothing: the array is empty"));
+            }
+            for (i, child) in a.iter_mut().enumerate() {
+                set(child, rest, value, &format!("{at}[{i}]"))?;
+            }
+            Ok(())
+        }
+    }
+}
+
+/// The concrete keys `path` names in `v`: each `[*]` stands for every index
+/// of the array there. Where the file has no such table or array the rest of
+/// the path is kept as written (setting it fails later, with its own message).
+fn concrete(
+    v: Option<&toml::Value>,
+    path: &[Segment],
+    at: Vec<Segment>,
+    out: &mut Vec<Vec<Segment>>,
+) {
+    let Some((first, rest)) = path.split_first() else {
+        out.push(at);
+        return;
+    };
+    let step = |s: Segment| {
+        let mut at = at.clone();
+        at.push(s);
+        at
+    };
+    match first {
+        Segment::Key(k) => {
+            let child = v.and_then(|v| v.as_table()).and_then(|t| t.get(k.as_str()));
+            concrete(child, rest, step(first.clone()), out);
+        }
+        Segment::Index(i) => {
+            let child = v.and_then(|v| v.as_array()).and_then(|a| a.get(*i));
+            concrete(child, rest, step(first.clone()), out);
+        }
+        Segment::Every => match v.and_then(|v| v.as_array()) {
+            Some(a) if !a.is_empty() => {
+                for (i, child) in a.iter().enumerate() {
+                    concrete(Some(child), rest, step(Segment::Index(i)), out);
+                }
+            }
+            _ => concrete(None, rest, step(Segment::Every), out),
+        },
+    }
+}
+
+/// A key path as errors name it (`controller[0].channel[0].k`).
+fn path_text(path: &[Segment]) -> String {
+    let mut s = String::new();
+    for seg in path {
+        match seg {
+            Segment::Key(k) if s.is_empty() => s.push_str(k),
+            Segment::Key(k) => {
+                s.push('.');
+                s.push_str(k);
+            }
+            Segment::Index(i) => s.push_str(&format!("[{i}]")),
+            Segment::Every => s.push_str("[*]"),
+        }
+    }
+    s
+}
+
+/// Refuses two axes that set a common key of `base` (the same key, or a
+/// table or array and a key inside it): the later would overwrite the earlier
+/// at every point and the rows would be labelled with values that never ran.
+fn overlap(base: &toml::Value, axes: &[Axis], specs: &[String]) -> Result<(), String> {
+    let keys: Vec<Vec<Vec<Segment>>> = axes
+        .iter()
+        .map(|a| {
+            let mut out = Vec::new();
+            concrete(Some(base), &a.path, Vec::new(), &mut out);
+            out
+        })
+        .collect();
+    for (j, later) in keys.iter().enumerate() {
+        for (i, earlier) in keys[..j].iter().enumerate() {
+            for a in earlier {
+                for b in later {
+                    let n = a.len().min(b.len());
+                    if a[..n] == b[..n] {
+                        // The deeper key: the one both set.
+                        let key = if a.len() > b.len() { a } else { b };
+                        return Err(format!(
+                            "--set `{}` sets `{}`, which --set `{}` sets too",
+                            clip(&specs[j]),
+                            clip(&path_text(key)),
+                            clip(&specs[i])
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `new` in the number type of the value it replaces: `3` for a float key is
+/// `3.0`, and a whole `2048.0` from a range for an integer key is `2048`.
+fn like(new: &toml::Value, old: &toml::Value) -> toml::Value {
+    match (old, new) {
+        (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(*i as f64),
+        (toml::Value::Integer(_), toml::Value::Float(f))
+            if f.fract() == 0.0 && f.abs() <= 2f64.powi(53) =>
+        {
+            toml::Value::Integer(*f as i64)
+        }
+        _ => new.clone(),
+    }
+}
+
+/// A value as it appears in the CSV and in messages.
+pub fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        toml::Value::Float(f) => format!("{f}"),
+        other => other.to_string(),
+    }
+}
+
+/// A validated grid: the axes and the scenario of every point.
+#[derive(Debug)]
+pub struct Grid {
+    /// The axes, first varying slowest.
+    pub axes: Vec<Axis>,
+    /// The scenario of each point, in grid order.
+    pub scenarios: Vec<Scenario>,
+}
+
+impl Grid {
+    /// Reads `file`, parses the `--set` specs and builds and validates the
+    /// scenario of every point. Errors are one line naming the file, the spec
+    /// or the point and key.
+    pub fn new(file: &Path, specs: &[String]) -> Result<Grid, String> {
+        // The file itself first, with its own line and key on error.
+        let text = crate::scenario::read_input(file).map_err(|e| e.to_string())?;
+        let name = file.display().to_string();
+        Scenario::from_toml(&text, &name).map_err(|e| e.to_string())?;
+        let base: toml::Value = toml::from_str::<toml::Table>(&text)
+            .map(toml::Value::Table)
+            .map_err(|e| format!("{name}: {e}"))?;
+        if specs.is_empty() {
+            return Err("give at least one --set KEY=VALUES".to_string());
+        }
+        let axes = specs
+            .iter()
+            .map(|s| Axis::parse(s))
+            .collect::<Result<Vec<_>, _>>()?;
+        overlap(&base, &axes, specs)?;
+        let points = axes.iter().try_fold(1usize, |n, a| {
+            n.checked_mul(a.values.len()).filter(|&n| n <= MAX_POINTS)
+        });
+        let points = points.ok_or_else(|| {
+            format!("the grid has more than {MAX_POINTS} points; sweep fewer values")
+        })?;
+        let mut scenarios = Vec::with_capacity(points);
+        for i in 0..points {
+            let values = Self::values_of(&axes, i);
+            let label = || {
+                let set: Vec<String> = axes
+                    .iter()
+                    .zip(&values)
+                    .map(|(a, v)| format!("{} = {}", clip(&a.key), clip(&value_text(v))))
+                    .collect();
+                format!("{name} (sweep point {i}: {})", set.join(", "))
+            };
+            let mut doc = base.clone();
+            for (a, v) in axes.iter().zip(&values) {
+                set(&mut doc, &a.path, v, "").map_err(|e| {
+                    format!("{name}: --set `{}`: {}", clip(&a.key), clip_quoted(&e))
+                })?;
+            }
+            let text = toml::to_string(&doc).map_err(|e| format!("{}: {e}", label()))?;
+            let s = Scenario::from_toml(&text, &label()).map_err(|mut e| {
+                // Lines refer to the generated text, not to the file.
+                e.line = None;
+                e.to_string()
+            })?;
+            scenarios.push(s);
+        }
+        Ok(Grid { axes, scenarios })
+    }
+
+    /// The value of each axis at point `i` (first axis slowest).
+    fn values_of(axes: &[Axis], mut i: usize) -> Vec<toml::Value> {
+        let mut out = vec![toml::Value::Boolean(false); axes.len()];
+        for (k, a) in axes.iter().enumerate().rev() {
+            out[k] = a.values[i % a.values.len()].clone();
+            i /= a.values.len();
+        }
+        out
+    }
+
+    /// The value of each axis at point `i`.
+    pub fn point(&self, i: usize) -> Vec<toml::Value> {
+        Self::values_of(&self.axes, i)
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.scenarios.len()
+    }
+
+    /// Whether the grid has no point (never, once built).
+    pub fn is_empty(&self) -> bool {
+        self.scenarios.is_empty()
+    }
+}
+
+/// The metrics of one run, per channel.
+#[derive(Clone, Debug)]
+pub enum Metrics {
+    /// Tracking-error metrics only (the default).
+    Tracking(Vec<TrackingMetrics>),
+    /// Every metric (`--full`).
+    Full(Vec<ChannelMetrics>),
+}
+
+/// One controller at one point.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// Grid point.
+    pub point: usize,
+    /// Controller name.
+    pub controller: String,
+    /// Its metrics, or where it diverged.
+    pub result: Result<Metrics, Divergence>,
+}
+
+/// Runs every controller at every point, in parallel; `done` is called after
+/// each run (for a progress bar). The outcomes are in grid order, then the
+/// scenario's controller order.
+pub fn run(grid: &Grid, full: bool, done: impl Fn() + Sync) -> Vec<Outcome> {
+    let pairs: Vec<(usize, usize)> = grid
+        .scenarios
+        .iter()
+        .enumerate()
+        .flat_map(|(p, s)| (0..s.controllers.len()).map(move |c| (p, c)))
+        .collect();
+    pairs
+        .into_par_iter()
+        .map(|(p, c)| {
+            let s = &grid.scenarios[p];
+            let result = if full {
+                run_controller(s, c, Keep::MetricsOnly).map(|r| Metrics::Full(r.metrics))
+            } else {
+                run_controller_tracking(s, c).map(|r| Metrics::Tracking(r.metrics))
+            };
+            done();
+            Outcome {
+                point: p,
+                controller: s.controllers[c].name.clone(),
+                result,
+            }
+        })
+        .collect()
+}
+
+/// The tracking-error metric columns (the `_deg` ones empty for a linear
+/// channel; the errors in the channel's `unit`; the step metrics of
+/// [`crate::analysis::step`], empty where undefined, with the reason), then the ones
+/// `--full` adds.
+fn tracking_columns() -> Vec<&'static str> {
+    let mut v = vec![
+        "mean_abs_error_deg",
+        "rms_error_deg",
+        "max_abs_error_deg",
+        "iae",
+        "itae",
+        "samples",
+        "unit",
+        "mean_abs_error",
+        "rms_error",
+        "max_abs_error",
+    ];
+    v.extend(STEP_KEYS);
+    v
+}
+const FULL_COLUMNS: [&str; 5] = [
+    "control_tv",
+    "control_energy",
+    "max_abs_control",
+    "x3_rms_estimation_error",
+    "stability_margin",
+];
+
+/// A number as CSV text: Rust's shortest round trip; empty when undefined.
+fn text(v: Option<f64>) -> String {
+    v.filter(|v| !v.is_nan())
+        .map_or(String::new(), |v| v.to_string())
+}
+
+/// The [`tracking_columns`] of one channel.
+fn tracking_row(c: TrackingView<'_>) -> Vec<String> {
+    let deg = |v: f64| text(c.unit.is_angle().then_some(v));
+    let mut row: Vec<String> = c.deg.into_iter().map(deg).collect();
+    row.extend([
+        text(Some(c.iae)),
+        text(Some(c.itae)),
+        c.samples.to_string(),
+        c.unit.as_str().to_string(),
+    ]);
+    row.extend(c.errors.map(|v| text(Some(v))));
+    row.extend(c.step.numbers().map(text));
+    row.push(c.step.note.map_or(String::new(), |n| n.to_string()));
+    row
+}
+
+impl Metrics {
+    /// Per channel: its name and the values of its columns, as text.
+    fn rows(&self) -> Vec<(String, Vec<String>)> {
+        match self {
+            Metrics::Tracking(m) => m
+                .iter()
+                .map(|c| (c.channel.clone(), tracking_row(c.view())))
+                .collect(),
+            Metrics::Full(m) => m
+                .iter()
+                .map(|c| {
+                    let mut v = tracking_row(c.view());
+                    let more = [
+                        c.control_tv,
+                        c.control_energy,
+                        c.max_abs_control,
+                        c.x3_rms_estimation_error,
+                    ];
+                    v.extend(more.into_iter().map(|x| text(Some(x))));
+                    v.push(text(c.stability_margin));
+                    (c.channel.clone(), v)
+                })
+                .collect(),
+        }
+    }
+
+    /// Mean |e| in the display unit (degrees for an angle channel, else the
+    /// channel's unit), the mean over the channels; and that unit.
+    fn mean_abs_error(&self) -> (f64, &'static str) {
+        let v: Vec<(f64, Unit)> = match self {
+            Metrics::Tracking(m) => m.iter().map(|c| (c.mean_abs_error, c.unit)).collect(),
+            Metrics::Full(m) => m.iter().map(|c| (c.mean_abs_error, c.unit)).collect(),
+        };
+        let unit = v.first().map_or(Unit::Rad, |c| c.1);
+        let sum: f64 = v.iter().map(|(e, u)| u.to_display(*e)).sum();
+        (sum / v.len() as f64, unit.display())
+    }
+}
+
+/// Writes one row per point, controller and channel:
+/// `point, <axis keys…>, controller, channel, status, <metrics…>, detail`.
+/// A run without a result has the status of its [`crate::sim::runner::Cause`]
+/// (`diverged`, `stopped`, `not-finite`), empty metrics and the message in
+/// `detail`.
+pub fn write_csv<W: std::io::Write>(
+    w: W,
+    grid: &Grid,
+    outcomes: &[Outcome],
+    full: bool,
+) -> Result<(), String> {
+    let mut out = csv::Writer::from_writer(w);
+    let mut metrics = tracking_columns();
+    if full {
+        metrics.extend(FULL_COLUMNS);
+    }
+    let mut header: Vec<&str> = vec!["point"];
+    header.extend(grid.axes.iter().map(|a| a.key.as_str()));
+    header.extend(["controller", "channel", "status"]);
+    header.extend(&metrics);
+    header.push("detail");
+    out.write_record(&header).map_err(|e| e.to_string())?;
+    for o in outcomes {
+        let s = &grid.scenarios[o.point];
+        let mut lead: Vec<String> = vec![o.point.to_string()];
+        lead.extend(grid.point(o.point).iter().map(value_text));
+        lead.push(o.controller.clone());
+        let rows: Vec<(String, &str, Vec<String>, String)> = match &o.result {
+            Ok(m) => m
+                .rows()
+                .into_iter()
+                .map(|(channel, v)| (channel, "ok", v, String::new()))
+                .collect(),
+            Err(d) => (0..s.plant.channels())
+                .map(|ch| {
+                    (
+                        s.plant.channel_name(ch),
+                        d.cause.status(),
+                        vec![String::new(); metrics.len()],
+                        d.to_string(),
+                    )
+                })
+                .collect(),
+        };
+        for (channel, status, values, detail) in rows {
+            let mut rec = lead.clone();
+            rec.push(channel);
+            rec.push(status.to_string());
+            rec.extend(values);
+            rec.push(detail);
+            out.write_record(&rec).map_err(|e| e.to_string())?;
+        }
+    }
+    out.flush().map_err(|e| e.to_string())
+}
+
+/// Per controller: the point with the smallest mean |e| (averaged over the
+/// channels) among the runs with a result, and how many runs have none, by
+/// status ([`crate::sim::runner::Cause::status`]). One line each.
+pub fn summary(grid: &Grid, outcomes: &[Outcome]) -> String {
+    let mut names: Vec<&str> = Vec::new();
+    for o in outcomes {
+        if !names.contains(&o.controller.as_str()) {
+            names.push(&o.controller);
+        }
+    }
+    let mut text = String::new();
+    for name in names {
+        let mine: Vec<&Outcome> = outcomes.iter().filter(|o| o.controller == name).collect();
+        let failed = failures(&mine);
+        let mean = |o: &Outcome| o.result.as_ref().ok().map(Metrics::mean_abs_error);
+        // The first of equal bests, in grid order.
+        let best = mine
+            .iter()
+            .filter_map(|o| mean(o).map(|(m, unit)| (m, o.point, unit)))
+            .fold(None, |b: Option<(f64, usize, &str)>, x| match b {
+                Some(b) if b.0 <= x.0 => Some(b),
+                _ => Some(x),
+            });
+        let runs = mine.len();
+        match best {
+            Some((m, p, unit)) => {
+                let at: Vec<String> = grid
+                    .axes
+                    .iter()
+                    .zip(grid.point(p))
+                    .map(|(a, v)| format!("{} = {}", a.key, value_text(&v)))
+                    .collect();
+                text += &format!(
+                    "{name}: best mean |e| {m:.6} {unit} at point {p} ({}); {}\n",
+                    at.join(", "),
+                    if failed.is_empty() {
+                        format!("all {runs} runs ok")
+                    } else {
+                        format!("of {runs} runs, {failed}")
+                    }
+                );
+            }
+            None => text += &format!("{name}: no result in {runs} runs: {failed}\n"),
+        }
+    }
+    text
+}
+
+/// How many of `runs` have no result, by status: `2 diverged, 1 stopped by
+/// an integrator's work bound, 1 not finite` (only the statuses that occur;
+/// empty when every run has a result).
+fn failures(runs: &[&Outcome]) -> String {
+    [
+        ("diverged", "diverged"),
+        ("stopped", "stopped by an integrator's work bound"),
+        ("not-finite", "not finite"),
+    ]
+    .iter()
+    .filter_map(|&(status, words)| {
+        let n = runs
+            .iter()
+            .filter(|o| matches!(&o.result, Err(d) if d.cause.status() == status))
+            .count();
+        (n > 0).then(|| format!("{n} {words}"))
+    })
+    .collect::<Vec<_>>()
+    .join(", ")
+}
+
+/// The axes a sweep's figure draws: x, the first axis with two or more
+/// values (numeric), and the series, the second such axis if any. Refused
+/// for a sweep with no varying axis or more than two.
+pub fn plot_axes(grid: &Grid) -> Result<(usize, Option<usize>), String> {
+    let varying: Vec<usize> = (0..grid.axes.len())
+        .filter(|&a| grid.axes[a].values.len() > 1)
+        .collect();
+    let (x, series) = match varying[..] {
+        [] => return Err("--plot needs an axis with two or more values".to_string()),
+        [x] => (x, None),
+        [x, s] => (x, Some(s)),
+        _ => {
+            return Err(format!(
+                "--plot draws one or two axes with several values; this sweep has {}",
+                varying.len()
+            ))
+        }
+    };
+    let axis = &grid.axes[x];
+    if let Some(v) = axis.values.iter().find(|v| number(v).is_none()) {
+        return Err(format!(
+            "--plot: the first varying axis, `{}`, must be numeric (found `{}`)",
+            axis.key,
+            value_text(v)
+        ));
+    }
+    Ok((x, series))
+}
+
+fn number(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(f) => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// Colours of the series of a sweep's figure (one per value of the series axis).
+const PALETTE: [plotters::style::RGBColor; 8] = [
+    plotters::style::RGBColor(31, 119, 180),
+    plotters::style::RGBColor(217, 95, 2),
+    plotters::style::RGBColor(27, 158, 119),
+    plotters::style::RGBColor(117, 112, 179),
+    plotters::style::RGBColor(231, 41, 138),
+    plotters::style::RGBColor(102, 166, 30),
+    plotters::style::RGBColor(166, 118, 29),
+    plotters::style::RGBColor(80, 80, 80),
+];
+
+/// The sweep's figure: one panel per controller, mean |e| (the mean over the
+/// channels, as in [`summary`]) against the x axis of [`plot_axes`], one line
+/// per value of the series axis; runs that diverged are left out (the CSV says
+/// where).
+pub fn figure(
+    grid: &Grid,
+    outcomes: &[Outcome],
+    name: &str,
+    title: &str,
+) -> Result<crate::render::plot::Figure, String> {
+    use crate::render::plot::{Figure, LineKind, Panel, Series};
+    let (x, series) = plot_axes(grid)?;
+    let mut controllers: Vec<&str> = Vec::new();
+    for o in outcomes {
+        if !controllers.contains(&o.controller.as_str()) {
+            controllers.push(&o.controller);
+        }
+    }
+    let groups: Vec<Option<&toml::Value>> = match series {
+        Some(s) => grid.axes[s].values.iter().map(Some).collect(),
+        None => vec![None],
+    };
+    let mut panels = Vec::new();
+    // The unit of mean |e|, from the runs that did not diverge.
+    let mut unit = "deg";
+    for c in &controllers {
+        let mut lines = Vec::new();
+        for (g, group) in groups.iter().enumerate() {
+            let points: Vec<(f64, f64)> = outcomes
+                .iter()
+                .filter(|o| o.controller == *c)
+                .filter_map(|o| {
+                    let values = grid.point(o.point);
+                    if let (Some(s), Some(v)) = (series, group) {
+                        if &values[s] != *v {
+                            return None;
+                        }
+                    }
+                    let (m, u) = o.result.as_ref().ok()?.mean_abs_error();
+                    unit = u;
+                    Some((number(&values[x])?, m))
+                })
+                .collect();
+            let color = PALETTE[g % PALETTE.len()];
+            let label = match (series, group) {
+                (Some(s), Some(v)) => format!("{} = {}", grid.axes[s].key, value_text(v)),
+                _ => "mean |e|".to_string(),
+            };
+            lines.push(Series::line(label, color, points.clone()));
+            lines.push(Series {
+                label: None,
+                kind: LineKind::Markers,
+                width: 7,
+                ..Series::line("", color, points)
+            });
+        }
+        let mut panel = Panel::lines(
+            c.to_string(),
+            grid.axes[x].key.clone(),
+            format!("mean |e| ({unit})"),
+            lines,
+        );
+        if grid.axes[x].geometric {
+            panel = panel.log_x();
+        }
+        panels.push(panel);
+    }
+    let columns = panels.len().min(2);
+    Ok(Figure::grid(name, title, panels, columns))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_parse_with_indices_and_wildcards() {
+        assert_eq!(
+            parse_path("controller[1].channel[*].k").unwrap(),
+            vec![
+                Segment::Key("controller".into()),
+                Segment::Index(1),
+                Segment::Key("channel".into()),
+                Segment::Every,
+                Segment::Key("k".into()),
+            ]
+        );
+        for bad in ["", "a..b", "a[", "a[x]", "a]", "a b", "a[1]x"] {
+            assert!(parse_path(bad).is_err(), "{bad:?} should be refused");
+        }
+    }
+
+    #[test]
+    fn ranges_include_both_ends_and_lists_keep_types() {
+        let v = parse_values("1:2:5").unwrap();
+        let f: Vec<f64> = v.iter().map(|v| v.as_float().unwrap()).collect();
+        assert_eq!(f, [1.0, 1.25, 1.5, 1.75, 2.0]);
+        let g: Vec<f64> = parse_values("1:1000:4:log")
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect();
+        assert_eq!(g[0], 1.0);
+        assert_eq!(g[3], 1000.0);
+        approx::assert_relative_eq!(g[1], 10.0, max_relative = 1e-14);
+        approx::assert_relative_eq!(g[2], 100.0, max_relative = 1e-14);
+        assert_eq!(parse_values("7:9:1").unwrap(), [toml::Value::Float(7.0)]);
+        // Interior points read as their labels.
+        let floats = |spec: &str| -> Vec<f64> {
+            parse_values(spec)
+                .unwrap()
+                .iter()
+                .map(|v| v.as_float().unwrap())
+                .collect()
+        };
+        assert_eq!(floats("5:80:5:log"), [5.0, 10.0, 20.0, 40.0, 80.0]);
+        assert_eq!(floats("0:1:11")[3], 0.3);
+        assert_eq!(floats("0:1:11")[7], 0.7);
+        // Over many decades the ratio stop/start overflows; the range does not.
+        let wide: Vec<f64> = parse_values("1e-170:1e170:3:log")
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect();
+        assert_eq!(wide[0], 1e-170);
+        assert_eq!(wide[2], 1e170);
+        assert!((wide[1] - 1.0).abs() <= f64::EPSILON, "{}", wide[1]);
+        let wide: Vec<f64> = parse_values("1e-300:1e300:7:log")
+            .unwrap()
+            .iter()
+            .map(|v| v.as_float().unwrap())
+            .collect();
+        for (k, v) in wide.iter().enumerate() {
+            let want = 10f64.powi(100 * k as i32 - 300);
+            approx::assert_relative_eq!(*v, want, max_relative = 1e-13);
+        }
+        assert_eq!(
+            parse_values("3, 2.5, rk4, \"a b\", true").unwrap(),
+            [
+                toml::Value::Integer(3),
+                toml::Value::Float(2.5),
+                toml::Value::String("rk4".into()),
+                toml::Value::String("a b".into()),
+                toml::Value::Boolean(true),
+            ]
+        );
+        for bad in [
+            "",
+            "1:2",
+            "1:2:0",
+            "1:2:x",
+            "0:1:3:log",
+            "1:2:3:lin",
+            "1,,2",
+            "nan:1:2",
+        ] {
+            assert!(parse_values(bad).is_err(), "{bad:?} should be refused");
+        }
+    }
+
+    #[test]
+    fn set_reaches_every_element_and_refuses_missing_tables() {
+        let mut v: toml::Value = toml::from_str::<toml::Table>(
+            "[[c]]\n[[c.ch]]\nk = 1\n[[c.ch]]\nk = 2\n[[c]]\n[[c.ch]]\nk = 3\n",
+        )
+        .map(toml::Value::Table)
+        .unwrap();
+        let path = parse_path("c[*].ch[*].k").unwrap();
+        set(&mut v, &path, &toml::Value::Integer(9), "").unwrap();
+        let ks: Vec<i64> = v["c"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|c| c["ch"].as_array().unwrap().iter())
+            .map(|ch| ch["k"].as_integer().unwrap())
+            .collect();
+        assert_eq!(ks, [9, 9, 9]);
+        // A new last key is added; a missing table on the way is an error.
+        let mut set_one = |path: &str| {
+            set(
+                &mut v,
+                &parse_path(path).unwrap(),
+                &toml::Value::Integer(1),
+                "",
+            )
+        };
+        set_one("c[1].new").unwrap();
+        let e_d = set_one("d.k");
+        let e_c5 = set_one("c[5].k");
+        let e_ch = set_one("c[0].ch");
+        assert_eq!(v["c"][1]["new"].as_integer(), Some(1));
+        assert_eq!(e_d.unwrap_err(), "`d` is not in the file");
+        assert_eq!(e_c5.unwrap_err(), "`c` has 2 element(s), no [5]");
+        assert_eq!(
+            e_ch.unwrap_err(),
+            "`c[0].ch` is an array: set its elements, `c[0].ch[0]`, …, or all of them, `c[0].ch[*]`"
+        );
+    }
+
+    #[test]
+    fn no_spec_panics() {
+        // Every string of up to five characters over the spec's alphabet: each
+        // is parsed or refused with a message, none panics.
+        let alphabet: Vec<char> = "a[]*.=:,1-\"log é".chars().collect();
+        let mut specs = vec![String::new()];
+        for _ in 0..5 {
+            specs = specs
+                .iter()
+                .flat_map(|s| alphabet.iter().map(move |c| format!("{s}{c}")))
+                .collect();
+            for spec in &specs {
+                if let Err(e) = Axis::parse(spec) {
+                    assert!(e.starts_with("--set `"), "{spec:?}: {e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn points_run_first_axis_slowest() {
+        let axes = vec![
+            Axis::parse("a=1,2").unwrap(),
+            Axis::parse("b=10,20,30").unwrap(),
+        ];
+        let pts: Vec<(i64, i64)> = (0..6)
+            .map(|i| {
+                let v = Grid::values_of(&axes, i);
+                (v[0].as_integer().unwrap(), v[1].as_integer().unwrap())
+            })
+            .collect();
+        assert_eq!(pts, [(1, 10), (1, 20), (1, 30), (2, 10), (2, 20), (2, 30)]);
+    }
+
+    #[test]
+    fn the_summary_counts_each_status_apart() {
+        use crate::sim::runner::{Cause, Divergence};
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper/case1.toml");
+        let specs = [
+            "simulation.integrator=dopri5".to_string(),
+            "plant.input_gain=1,1,1,1".to_string(),
+        ];
+        let grid = Grid::new(&file, &specs).unwrap();
+        let mut outcomes = run(&grid, false, || {});
+        let fail = |cause: Cause| {
+            Err(Divergence {
+                cause,
+                time: 1.0,
+                controller: String::new(),
+                channel: String::new(),
+                state: "position".to_string(),
+                value: 1e9,
+                bound: 1e3,
+                basis: "test".into(),
+            })
+        };
+        // Outcomes alternate between the two controllers, point by point.
+        outcomes[2].result = fail(Cause::Bound);
+        outcomes[4].result = fail(Cause::StepBudget);
+        outcomes[6].result = fail(Cause::NonFiniteResult);
+        outcomes[1].result = fail(Cause::NonFinite);
+        outcomes[3].result = fail(Cause::Bound);
+        outcomes[5].result = fail(Cause::StepTooSmall);
+        outcomes[7].result = fail(Cause::NonFiniteResult);
+        let text = summary(&grid, &outcomes);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 2, "{text}");
+        assert!(
+            lines[0].starts_with("ESO-based SMC: best mean |e| ")
+                && lines[0].contains(" at point 0 (")
+                && lines[0].ends_with(
+                    "; of 4 runs, 1 diverged, 1 stopped by an integrator's work bound, 1 not finite"
+                ),
+            "{text}"
+        );
+        assert_eq!(
+            lines[1],
+            "ESO-based PIDSMC: no result in 4 runs: 2 diverged, \
+             1 stopped by an integrator's work bound, 1 not finite"
+        );
+        let text = summary(&grid, &run(&grid, false, || {}));
+        assert!(
+            text.lines().all(|l| l.ends_with("; all 4 runs ok")),
+            "{text}"
+        );
+    }
+}
