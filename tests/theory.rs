@@ -2,9 +2,10 @@
 //! conservation laws, and values from independent libraries (fixtures made
 //! offline by the scripts in `fixtures/`).
 
-use esosmc::lti::paper::{exact_linearisation, sine_response, LinearPlant, LoopParams, PaperModel};
+use esosmc::lti::paper::{exact_linearisation, LinearPlant, LoopParams, PaperModel};
 use esosmc::model::plant::TwoLinkArm;
 use esosmc::solve::rk4::rk4_step;
+use esosmc::studies::sine_probe::sine_response;
 use esosmc_core::{EsoGains, EsoState};
 use num_complex::Complex64;
 

@@ -75,30 +75,13 @@ impl Unit {
     }
 }
 
-/// The metrics of one channel of one run.
+/// The metrics of one channel of one run: its tracking-error metrics and the
+/// control and estimation ones. The tracking-error fields read through
+/// [`Deref`](std::ops::Deref) (`m.mean_abs_error`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ChannelMetrics {
-    /// Channel name (`x`, `q1`, `q2`).
-    pub channel: String,
-    /// The channel's unit.
-    pub unit: Unit,
-    /// Mean of |e| over the output samples, degrees (docs/model.md §7); NaN for a
-    /// linear channel.
-    pub mean_abs_error_deg: f64,
-    /// RMS of e, degrees; NaN for a linear channel.
-    pub rms_error_deg: f64,
-    /// Max of |e|, degrees; NaN for a linear channel.
-    pub max_abs_error_deg: f64,
-    /// Mean of |e|, in the channel's unit.
-    pub mean_abs_error: f64,
-    /// RMS of e, in the channel's unit.
-    pub rms_error: f64,
-    /// Max of |e|, in the channel's unit.
-    pub max_abs_error: f64,
-    /// ∫|e| dt, unit·s.
-    pub iae: f64,
-    /// ∫ t |e| dt, unit·s².
-    pub itae: f64,
+    /// The tracking-error metrics (what `--tracking-only` computes alone).
+    pub tracking: TrackingMetrics,
     /// Σ|Δu| over the output samples.
     pub control_tv: f64,
     /// ∫u² dt.
@@ -109,13 +92,17 @@ pub struct ChannelMetrics {
     pub x3_rms_estimation_error: f64,
     /// K - (l1/εo) max|x̃2| (eq 44); null for laws without that condition.
     pub stability_margin: Option<f64>,
-    /// Number of output samples.
-    pub samples: u64,
-    /// The step metrics ([`crate::analysis::step`]).
-    pub step: StepMetrics,
 }
 
-/// The tracking-error metrics of one channel of one run: the subset of
+impl std::ops::Deref for ChannelMetrics {
+    type Target = TrackingMetrics;
+
+    fn deref(&self) -> &TrackingMetrics {
+        &self.tracking
+    }
+}
+
+/// The tracking-error metrics of one channel of one run: the part of
 /// [`ChannelMetrics`] that needs only the error samples.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrackingMetrics {
@@ -146,80 +133,38 @@ pub struct TrackingMetrics {
     pub step: StepMetrics,
 }
 
-/// The fields every channel's metrics have (all of [`TrackingMetrics`]'s,
-/// which [`ChannelMetrics`] has too), borrowed: what the serialisation, the
-/// tables and the sweep's rows read of either.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct TrackingView<'a> {
-    pub channel: &'a str,
-    pub unit: Unit,
-    /// mean, RMS and max |e| in degrees (NaN for a linear channel).
-    pub deg: [f64; 3],
-    /// mean, RMS and max |e| in the channel's unit.
-    pub errors: [f64; 3],
-    pub iae: f64,
-    pub itae: f64,
-    pub samples: u64,
-    pub step: &'a StepMetrics,
-}
+impl TrackingMetrics {
+    /// Mean, RMS and max |e| in degrees (NaN for a linear channel).
+    pub fn errors_deg(&self) -> [f64; 3] {
+        [
+            self.mean_abs_error_deg,
+            self.rms_error_deg,
+            self.max_abs_error_deg,
+        ]
+    }
 
-impl TrackingView<'_> {
-    /// The tracking-error metrics themselves.
-    fn to_metrics(self) -> TrackingMetrics {
-        let [mean_abs_error_deg, rms_error_deg, max_abs_error_deg] = self.deg;
-        let [mean_abs_error, rms_error, max_abs_error] = self.errors;
-        TrackingMetrics {
-            channel: self.channel.to_string(),
-            unit: self.unit,
-            mean_abs_error_deg,
-            rms_error_deg,
-            max_abs_error_deg,
-            mean_abs_error,
-            rms_error,
-            max_abs_error,
-            iae: self.iae,
-            itae: self.itae,
-            samples: self.samples,
-            step: *self.step,
-        }
+    /// Mean, RMS and max |e| in the channel's unit.
+    pub fn errors(&self) -> [f64; 3] {
+        [self.mean_abs_error, self.rms_error, self.max_abs_error]
     }
 }
 
-/// A channel's metrics, either kind: its tracking-error fields.
+/// A channel's metrics, either kind: its tracking-error part, which the
+/// serialisation, the tables and the sweep's rows read of either.
 pub(crate) trait Tracked {
-    /// The tracking-error fields, borrowed.
-    fn view(&self) -> TrackingView<'_>;
+    /// The tracking-error metrics.
+    fn tracked(&self) -> &TrackingMetrics;
 }
 
-macro_rules! tracked {
-    ($($t:ty),*) => {$(
-        impl Tracked for $t {
-            fn view(&self) -> TrackingView<'_> {
-                TrackingView {
-                    channel: &self.channel,
-                    unit: self.unit,
-                    deg: [
-                        self.mean_abs_error_deg,
-                        self.rms_error_deg,
-                        self.max_abs_error_deg,
-                    ],
-                    errors: [self.mean_abs_error, self.rms_error, self.max_abs_error],
-                    iae: self.iae,
-                    itae: self.itae,
-                    samples: self.samples,
-                    step: &self.step,
-                }
-            }
-        }
-    )*};
+impl Tracked for TrackingMetrics {
+    fn tracked(&self) -> &TrackingMetrics {
+        self
+    }
 }
 
-tracked!(ChannelMetrics, TrackingMetrics);
-
-impl ChannelMetrics {
-    /// The tracking-error subset ([`TrackingMetrics`]).
-    pub fn tracking(&self) -> TrackingMetrics {
-        self.view().to_metrics()
+impl Tracked for ChannelMetrics {
+    fn tracked(&self) -> &TrackingMetrics {
+        &self.tracking
     }
 }
 
@@ -231,14 +176,14 @@ fn serialize_channel<S: Serializer>(
     s: S,
     name: &'static str,
     len: usize,
-    v: TrackingView<'_>,
+    v: &TrackingMetrics,
     more: impl FnOnce(&mut S::SerializeStruct) -> Result<(), S::Error>,
 ) -> Result<S::Ok, S::Error> {
     const DEG: [&str; 3] = ["mean_abs_error_deg", "rms_error_deg", "max_abs_error_deg"];
     let mut st = s.serialize_struct(name, len)?;
-    st.serialize_field("channel", v.channel)?;
+    st.serialize_field("channel", &v.channel)?;
     st.serialize_field("unit", &v.unit)?;
-    for (key, x) in DEG.into_iter().zip(v.deg) {
+    for (key, x) in DEG.into_iter().zip(v.errors_deg()) {
         if v.unit.is_angle() {
             st.serialize_field(key, &x)?;
         } else {
@@ -250,9 +195,9 @@ fn serialize_channel<S: Serializer>(
     more(&mut st)?;
     st.serialize_field("samples", &v.samples)?;
     let m = v.step;
-    st.serialize_field("mean_abs_error", &v.errors[0])?;
-    st.serialize_field("rms_error", &v.errors[1])?;
-    st.serialize_field("max_abs_error", &v.errors[2])?;
+    st.serialize_field("mean_abs_error", &v.mean_abs_error)?;
+    st.serialize_field("rms_error", &v.rms_error)?;
+    st.serialize_field("max_abs_error", &v.max_abs_error)?;
     for (key, x) in STEP_KEYS.into_iter().zip(m.numbers()) {
         st.serialize_field(key, &x)?;
     }
@@ -268,7 +213,7 @@ fn serialize_channel<S: Serializer>(
 /// `steady_state_error`, `step_metrics_note`; null where undefined.
 impl Serialize for ChannelMetrics {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        serialize_channel(s, "ChannelMetrics", 23, self.view(), |st| {
+        serialize_channel(s, "ChannelMetrics", 23, &self.tracking, |st| {
             st.serialize_field("control_tv", &self.control_tv)?;
             st.serialize_field("control_energy", &self.control_energy)?;
             st.serialize_field("max_abs_control", &self.max_abs_control)?;
@@ -282,7 +227,7 @@ impl Serialize for ChannelMetrics {
 /// ones.
 impl Serialize for TrackingMetrics {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        serialize_channel(s, "TrackingMetrics", 18, self.view(), |_| Ok(()))
+        serialize_channel(s, "TrackingMetrics", 18, self, |_| Ok(()))
     }
 }
 
@@ -517,18 +462,8 @@ impl ChannelAccumulator {
     /// The metrics so far.
     pub fn finish(&self, channel: &str) -> ChannelMetrics {
         let n = self.tracking.n.max(1) as f64;
-        let e = self.tracking.finish(channel);
         ChannelMetrics {
-            channel: e.channel,
-            unit: e.unit,
-            mean_abs_error_deg: e.mean_abs_error_deg,
-            rms_error_deg: e.rms_error_deg,
-            max_abs_error_deg: e.max_abs_error_deg,
-            mean_abs_error: e.mean_abs_error,
-            rms_error: e.rms_error,
-            max_abs_error: e.max_abs_error,
-            iae: e.iae,
-            itae: e.itae,
+            tracking: self.tracking.finish(channel),
             control_tv: self.tv,
             control_energy: self.energy,
             max_abs_control: self.max_abs_u,
@@ -536,8 +471,6 @@ impl ChannelAccumulator {
             stability_margin: self
                 .margin_terms
                 .map(|(k, gain)| k - gain * self.max_abs_x2_err),
-            samples: e.samples,
-            step: e.step,
         }
     }
 }

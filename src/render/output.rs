@@ -1,7 +1,7 @@
 //! What a run writes: the metrics document (JSON), the time series (CSV) and the
 //! text table. Where they are written: [`crate::files::destination`].
 
-use crate::analysis::metrics::{ChannelMetrics, Tracked, TrackingMetrics, TrackingView};
+use crate::analysis::metrics::{ChannelMetrics, Tracked, TrackingMetrics};
 pub use crate::files::destination::{OutputError, StagedDir, StagedFiles};
 use crate::scenario::{ChannelParams, Integrator, Scenario};
 use crate::sim::runner::{ChannelSample, RunStats};
@@ -208,14 +208,14 @@ fn cell(v: Option<f64>, prec: usize) -> String {
 /// What the tables show of one channel of one run.
 struct Row<'a> {
     controller: &'a str,
-    m: TrackingView<'a>,
+    m: &'a TrackingMetrics,
 }
 
 impl Row<'_> {
     /// mean, RMS and max |e| in the display unit (degrees for an angle).
     fn errors(&self) -> [String; 3] {
         self.m
-            .errors
+            .errors()
             .map(|v| format!("{:.6}", self.m.unit.to_display(v)))
     }
 }
@@ -308,7 +308,7 @@ fn metrics_table<M: Tracked>(
         for m in &r.metrics {
             let row = Row {
                 controller: &r.name,
-                m: m.view(),
+                m: m.tracked(),
             };
             let [mean, rms, max] = row.errors();
             let _ = write!(

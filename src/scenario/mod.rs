@@ -51,6 +51,8 @@ use std::ops::Range;
 use std::path::Path;
 use toml::Spanned;
 
+pub mod build;
+
 /// The longest simulated duration accepted (s): a day of simulated time.
 pub const MAX_DURATION_S: f64 = 86_400.0;
 /// The most integration steps accepted in one run.

@@ -21,7 +21,7 @@
 //!   finite), `stopped` (an adaptive integrator's work bound) or
 //!   `not-finite` (a metric), with when, where and why, and no metric.
 
-use crate::analysis::metrics::{ChannelMetrics, Tracked, TrackingMetrics, TrackingView, Unit};
+use crate::analysis::metrics::{ChannelMetrics, Tracked, TrackingMetrics, Unit};
 use crate::analysis::step::STEP_KEYS;
 use crate::scenario::{clip, clip_quoted, Scenario};
 use crate::sim::runner::Divergence;
@@ -539,16 +539,16 @@ fn text(v: Option<f64>) -> String {
 }
 
 /// The [`tracking_columns`] of one channel.
-fn tracking_row(c: TrackingView<'_>) -> Vec<String> {
+fn tracking_row(c: &TrackingMetrics) -> Vec<String> {
     let deg = |v: f64| text(c.unit.is_angle().then_some(v));
-    let mut row: Vec<String> = c.deg.into_iter().map(deg).collect();
+    let mut row: Vec<String> = c.errors_deg().into_iter().map(deg).collect();
     row.extend([
         text(Some(c.iae)),
         text(Some(c.itae)),
         c.samples.to_string(),
         c.unit.as_str().to_string(),
     ]);
-    row.extend(c.errors.map(|v| text(Some(v))));
+    row.extend(c.errors().map(|v| text(Some(v))));
     row.extend(c.step.numbers().map(text));
     row.push(c.step.note.map_or(String::new(), |n| n.to_string()));
     row
@@ -560,12 +560,12 @@ impl Metrics {
         match self {
             Metrics::Tracking(m) => m
                 .iter()
-                .map(|c| (c.channel.clone(), tracking_row(c.view())))
+                .map(|c| (c.channel.clone(), tracking_row(c.tracked())))
                 .collect(),
             Metrics::Full(m) => m
                 .iter()
                 .map(|c| {
-                    let mut v = tracking_row(c.view());
+                    let mut v = tracking_row(c.tracked());
                     let more = [
                         c.control_tv,
                         c.control_energy,

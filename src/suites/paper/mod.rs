@@ -3,7 +3,7 @@
 //! The scenario files of `scenarios/paper/` are compiled into the binary, so
 //! the command works from any folder and runs exactly those files. It runs the
 //! five scenarios in parallel, probes the nominal linear loop with small
-//! sinusoids ([`crate::lti::paper::sine_response`]), draws every figure of
+//! sinusoids ([`crate::studies::sine_probe::sine_response`]), draws every figure of
 //! docs/scenarios.md §2 and §3 (PNG and SVG) plus the analysis figures, and writes
 //! `report.md`, a self-contained `report.html` and `metrics.json` into one
 //! output folder, all or nothing ([`StagedDir`]).
@@ -15,11 +15,12 @@ mod evidence;
 mod figures;
 mod text;
 
-use crate::lti::paper::{sine_response, LinearPlant, LoopParams, SineFit};
+use crate::lti::paper::{LinearPlant, LoopParams};
 use crate::render::output::{metrics_document, StagedDir};
 use crate::render::plot::Figure;
 use crate::scenario::{Scenario, ScenarioError};
 use crate::sim::simulate::{run_all, ControllerResult, Keep};
+use crate::studies::sine_probe::{sine_response, SineFit};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use std::path::PathBuf;

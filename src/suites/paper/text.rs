@@ -855,7 +855,7 @@ fn frequency(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams, probes: &
     d.para(format!(
         "Theory against simulation: the nominal loop (f = 0, b = b0) with the full nonlinear \
          controller, driven by d = {} sin(ω t) and fitted at ω over whole periods after the \
-         transient (`esosmc::lti::paper::sine_response`):",
+         transient (`esosmc::studies::sine_probe::sine_response`):",
         fmt_num(SINE_AMPLITUDE)
     ));
     d.table(
