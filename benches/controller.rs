@@ -8,7 +8,7 @@
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use esosmc::core::{
-    EsoGains, EsoState, Float, Reference, SlidingModeConfig, SlidingModeState, Surface,
+    ControlLaw, EsoGains, EsoState, Float, Reference, SlidingModeConfig, SlidingModeState, Surface,
 };
 use std::time::Instant;
 

@@ -61,6 +61,8 @@
 //! factor by which the true input gain `b` may be multiplied.
 
 use crate::lti::paper::StateSpace;
+use crate::model::controller::adrc::AdrcZoh;
+use crate::model::controller::sliding_mode::SlidingModeZoh;
 use crate::model::controller::ChannelLaw;
 use crate::model::plant::{Plant, TwoLinkArm};
 use nalgebra::{DMatrix, DVector};
@@ -360,7 +362,8 @@ impl ControllerModel {
     /// variants are modelled by their continuous-time law.
     pub fn of(law: &ChannelLaw) -> Self {
         match law {
-            ChannelLaw::SlidingMode(c) | ChannelLaw::SlidingModeZoh(c, _) => {
+            ChannelLaw::SlidingMode(c)
+            | ChannelLaw::SlidingModeZoh(SlidingModeZoh { config: c, .. }) => {
                 let o = c.observer();
                 let (l1, l2, l3, eps_o) = (o.l1(), o.l2(), o.l3(), o.eps_o());
                 let (c1, c2) = (c.surface().c1(), c.surface().c2());
@@ -395,7 +398,7 @@ impl ControllerModel {
                 let u = (&eps * c.kp()) + &x(0) + &(&rate * c.kd());
                 build(vec!["integral", "filter"], &[&eps * c.ki(), rate], &u)
             }
-            ChannelLaw::Adrc(c) | ChannelLaw::AdrcZoh(c, _) => {
+            ChannelLaw::Adrc(c) | ChannelLaw::AdrcZoh(AdrcZoh { config: c, .. }) => {
                 let n = 3;
                 let x = |i| Affine::state(n, i);
                 let o = c.observer();

@@ -33,29 +33,18 @@ const FAMILY: &str = "sans-serif";
 /// Most points drawn per series; longer series are decimated.
 pub const MAX_DRAWN_POINTS: usize = 2000;
 
-/// Colour of the ESO-based SMC in every figure.
-pub const SMC_COLOR: RGBColor = RGBColor(31, 119, 180);
-/// Colour of the ESO-based PIDSMC in every figure.
-pub const PIDSMC_COLOR: RGBColor = RGBColor(217, 95, 2);
-/// Colour of the PID baseline.
-pub const PID_COLOR: RGBColor = RGBColor(117, 112, 179);
-/// Colour of the linear ADRC baseline.
-pub const ADRC_COLOR: RGBColor = RGBColor(231, 41, 138);
 /// Colour of references and other signals shared by both controllers.
 pub const SIGNAL_COLOR: RGBColor = RGBColor(40, 40, 40);
 /// A second neutral colour (disturbances).
 pub const ACCENT_COLOR: RGBColor = RGBColor(44, 140, 60);
 
 /// The colour of a controller, keyed by its kind (`eso-smc`, `eso-pidsmc`,
-/// `pid`, `adrc`).
+/// …): the kind's own ([`crate::model::controller::ControllerKind::color`]).
 pub fn controller_color(kind: &str) -> RGBColor {
-    match kind {
-        "eso-smc" => SMC_COLOR,
-        "eso-pidsmc" => PIDSMC_COLOR,
-        "pid" => PID_COLOR,
-        "adrc" => ADRC_COLOR,
-        _ => RGBColor(120, 120, 120),
-    }
+    let kind = crate::model::controller::ControllerKind::parse(kind);
+    kind.map_or(RGBColor(120, 120, 120), |k| {
+        RGBColor(k.color()[0], k.color()[1], k.color()[2])
+    })
 }
 
 /// `c` mixed with white: `f = 0` keeps it, `f = 1` gives white.

@@ -915,6 +915,9 @@ impl Cx<'_> {
             ConfigError::NotFinite(p) => (p, "must be a finite number".to_string()),
             ConfigError::NotPositive(p) => (p, "must be greater than zero".to_string()),
             ConfigError::Negative(p) => (p, "must not be negative".to_string()),
+            ConfigError::InvertedRange { lower, upper } => {
+                (upper, format!("must be greater than {lower}"))
+            }
             ConfigError::TooSmall(p) => {
                 (p, "too close to zero: its reciprocal overflows".to_string())
             }

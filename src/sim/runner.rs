@@ -16,13 +16,12 @@
 //! (computed, not accumulated), and the output step is a whole number of steps.
 //! The step loop uses only stack arrays.
 
-use crate::model::controller::{ChannelLaw, LAW_STATE_LEN};
+use crate::model::controller::{ChannelLaw, RecordedTerms, LAW_STATE_LEN};
 use crate::model::effects::{DelayLine, Gaussian};
 use crate::model::signal::Signal;
 use crate::scenario::{ControllerSpec, Mode, Scenario};
-use crate::sim::scale::{law_quantities, Bounds, Quantity};
+use crate::sim::scale::{Bounds, Quantity};
 use crate::solve::rk4::rk4_step;
-use esosmc_core::{EsoState, Terms};
 use std::fmt;
 
 mod continuous;
@@ -43,8 +42,8 @@ pub struct ChannelSample {
     pub velocity: f64,
     /// Tracking error `e = y - r`.
     pub e: f64,
-    /// The terms of the law (u, ū, ŝ, σ, x̂) at this sample.
-    pub terms: Terms<f64>,
+    /// The terms of the law (u, ŝ, σ, z, x̂) at this sample, as recorded.
+    pub terms: RecordedTerms,
     /// Applied input `u`.
     pub u: f64,
     /// The true extended state `x3 = ẍ - b0 u` (docs/model.md §2).
@@ -58,19 +57,7 @@ impl ChannelSample {
         y: f64::NAN,
         velocity: f64::NAN,
         e: f64::NAN,
-        terms: Terms {
-            u: f64::NAN,
-            u_bar: f64::NAN,
-            s_hat: f64::NAN,
-            sigma: f64::NAN,
-            e_hat: f64::NAN,
-            z: f64::NAN,
-            xhat: EsoState {
-                x1: f64::NAN,
-                x2: f64::NAN,
-                x3: f64::NAN,
-            },
-        },
+        terms: RecordedTerms::NAN,
         u: f64::NAN,
         x3: f64::NAN,
     };
@@ -243,7 +230,7 @@ struct Loop<'a> {
 
 /// What one evaluation of the loop produced, per channel.
 struct Evaluation {
-    terms: [Terms<f64>; MAX_CHANNELS],
+    terms: [RecordedTerms; MAX_CHANNELS],
     u: [f64; MAX_CHANNELS],
     acc: [f64; MAX_CHANNELS],
 }
@@ -285,7 +272,7 @@ impl<'a> Loop<'a> {
                 .get(ch)
                 .copied()
                 .flatten()
-                .map(|l| law_quantities(&l)[k]);
+                .map(|l| l.quantities()[k]);
             (ch, q.unwrap_or(Quantity::Position))
         }
     }
@@ -451,7 +438,7 @@ pub fn run_counted<S: Sink>(
             // The input the controller last applied (after limits), per channel.
             let mut applied = [0.0; MAX_CHANNELS];
             let mut held = Evaluation {
-                terms: [Terms::default(); MAX_CHANNELS],
+                terms: [RecordedTerms::default(); MAX_CHANNELS],
                 u: [0.0; MAX_CHANNELS],
                 acc: [0.0; MAX_CHANNELS],
             };
@@ -467,12 +454,13 @@ pub fn run_counted<S: Sink>(
                             0.0
                         };
                         let y = fx.measure(x[ch], n_k);
-                        let terms = lp.law(ch).output(&x[range.clone()], y, &r);
-                        let u = fx.limit(ch, terms.u, applied[ch], period);
-                        match lp.law(ch).advance(&mut x[range], &terms, y, u, period) {
+                        let last = applied[ch];
+                        let limit = |u| fx.limit(ch, u, last, period);
+                        let (ev, stepped) = lp.law(ch).step(&mut x[range], y, &r, limit, period);
+                        match stepped {
                             Ok(()) => {
-                                applied[ch] = u;
-                                held.terms[ch] = terms;
+                                applied[ch] = ev.u;
+                                held.terms[ch] = ev.terms;
                             }
                             // A refused step leaves the controller state as it
                             // was and the last input is held; the divergence

@@ -43,9 +43,9 @@
 //! does one that is unstable but slow: a position twenty times the largest
 //! the scenario asks for is not a tracking result.
 
-use crate::model::controller::{ChannelLaw, LAW_STATE_LEN};
+use crate::model::controller::{largest, ChannelLaw};
 use crate::model::plant::{Dynamics, Plant, TwoLinkArm};
-use crate::scenario::{ChannelParams, ControllerSpec, Scenario};
+use crate::scenario::{ControllerSpec, Scenario};
 use crate::sim::runner::MAX_CHANNELS;
 
 /// How many times its scale a state may grow before the run is stopped as
@@ -56,20 +56,7 @@ pub const DIVERGENCE_FACTOR: f64 = 20.0;
 /// and initial state are zero.
 pub const MIN_POSITION_SCALE: f64 = 1.0;
 
-/// What a state measures, for its scale.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Quantity {
-    /// A position (rad): `P`.
-    Position,
-    /// A velocity (rad/s): `P·W`.
-    Velocity,
-    /// An acceleration (rad/s²): `P·W²`.
-    Acceleration,
-    /// A time integral of the position error (rad·s): `P·T`.
-    ErrorIntegral,
-    /// A quantity in the units of the plant's input: `U`.
-    Input,
-}
+pub use crate::model::Quantity;
 
 /// The scale of one channel of a loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -124,21 +111,6 @@ impl ChannelScale {
     }
 }
 
-/// What each entry of `law`'s state slice measures.
-pub fn law_quantities(law: &ChannelLaw) -> [Quantity; LAW_STATE_LEN] {
-    use Quantity::*;
-    match law {
-        ChannelLaw::SlidingMode(_) | ChannelLaw::SlidingModeZoh(..) => {
-            [Position, Velocity, Acceleration, ErrorIntegral]
-        }
-        // (Unused entries stay zero.)
-        ChannelLaw::Adrc(_) | ChannelLaw::AdrcZoh(..) => {
-            [Position, Velocity, Acceleration, Position]
-        }
-        ChannelLaw::Pid(_) => [Input, Position, Position, Position],
-    }
-}
-
 /// Bounds on the arm's inertia matrix over every configuration: `(λ_lo,
 /// λ_hi)` with every eigenvalue of `M(q)` in `[λ_lo, λ_hi]`. With `M11 = A +
 /// 2Bc`, `M12 = D + Bc`, `M22 = D` (`c = cos q2`): `tr M ≤ A + D + 2|B|`,
@@ -162,11 +134,6 @@ fn inertia_bounds(arm: &TwoLinkArm) -> (f64, f64) {
         f64::MIN_POSITIVE
     };
     (lo, trace)
-}
-
-/// The largest of `values` (`f64::max` passes over a NaN).
-fn largest(values: &[f64]) -> f64 {
-    values.iter().copied().fold(0.0, f64::max)
 }
 
 /// What the plant contributes: `(its fastest rate, the acceleration it is
@@ -202,58 +169,6 @@ fn plant_terms(plant: &Plant) -> (f64, f64, f64, f64, f64) {
     }
 }
 
-/// The observer's fastest rate, `max(l1/εo, √(l2/εo), ∛(l3/εo))`.
-fn observer_rate(g: &esosmc_core::EsoGains<f64>) -> f64 {
-    let e = g.eps_o();
-    (g.l1() / e)
-        .abs()
-        .max((g.l2() / e).abs().sqrt())
-        .max((g.l3() / e).abs().cbrt())
-}
-
-/// A channel law's fastest rate and the acceleration it can drive the plant
-/// with, `g` being the plant's largest acceleration per unit input.
-fn law_terms(law: &ChannelLaw, params: Option<&ChannelParams>, g: f64) -> (f64, f64) {
-    match law {
-        ChannelLaw::SlidingMode(c) | ChannelLaw::SlidingModeZoh(c, _) => {
-            let s = c.surface();
-            (
-                largest(&[
-                    s.c1().abs(),
-                    s.c2().abs().sqrt(),
-                    (c.k() / c.eps_c()).abs(),
-                    observer_rate(c.observer()),
-                ]),
-                c.k().abs(),
-            )
-        }
-        ChannelLaw::Adrc(c) | ChannelLaw::AdrcZoh(c, _) => (
-            largest(&[
-                observer_rate(c.observer()),
-                c.kd().abs(),
-                c.kp().abs().sqrt(),
-            ]),
-            0.0,
-        ),
-        ChannelLaw::Pid(c) => {
-            let (kt, limit) = match params {
-                Some(ChannelParams::Pid(p)) => (p.anti_windup_gain, p.output_limit),
-                _ => (0.0, None),
-            };
-            (
-                largest(&[
-                    g * c.kd(),
-                    (g * c.kp()).sqrt(),
-                    (g * c.ki()).cbrt(),
-                    1.0 / c.tf(),
-                    kt,
-                ]),
-                limit.map_or(0.0, |l| g * l),
-            )
-        }
-    }
-}
-
 /// The scale of each channel of `controller` on `scenario` (entries past
 /// the plant's channels unused). Allocates nothing.
 pub fn channel_scales(
@@ -263,8 +178,8 @@ pub fn channel_scales(
     let t = scenario.duration;
     let (mut w, mut drive, g_max, g_min, d_gain) = plant_terms(&scenario.plant);
     w = w.max(1.0 / t);
-    for (ch, law) in controller.channels.iter().enumerate() {
-        let (r, a) = law_terms(law, controller.params.get(ch), g_max);
+    for law in &controller.channels {
+        let (r, a) = law.scale_terms(g_max);
         w = w.max(r);
         drive = drive.max(a);
     }
@@ -282,10 +197,10 @@ pub fn channel_scales(
         let p = [q0, v0 / w, r0, r1 / w, r2 / w2, drive / w2]
             .into_iter()
             .fold(MIN_POSITION_SCALE, f64::max);
-        let limit = match controller.params.get(ch) {
-            Some(ChannelParams::Pid(p)) => p.output_limit.unwrap_or(0.0),
-            _ => 0.0,
-        };
+        let limit = controller
+            .channels
+            .get(ch)
+            .map_or(0.0, ChannelLaw::output_limit);
         ChannelScale {
             position: p,
             rate: w,

@@ -329,16 +329,6 @@ fn matrix2(m: &[[f64; 2]; 2]) -> String {
     )
 }
 
-fn linear_region(kind: ControllerKind) -> &'static str {
-    match kind {
-        ControllerKind::EsoSmc | ControllerKind::EsoPidSmc => {
-            "inside both boundary layers, sat(y - x̂1, εo) = (y - x̂1)/εo and sat(ŝ, εc) = ŝ/εc"
-        }
-        ControllerKind::Pid => "inside the output limit, where the anti-windup term is zero",
-        ControllerKind::Adrc => "the whole law (it has no saturation)",
-    }
-}
-
 fn plant_doc(plant: &Plant, op: &OperatingPoint, model: &PlantModel) -> PlantDoc {
     let at = op
         .position
@@ -544,7 +534,7 @@ pub fn analyse(
                 kind: spec.kind.as_str(),
                 channel: names[ch].clone(),
                 params: spec.params[ch].clone(),
-                linear_region: linear_region(spec.kind),
+                linear_region: spec.kind.linear_region(),
                 nominal_b0: b0,
                 loops,
                 responses,

@@ -15,7 +15,8 @@
 //! (its linear region with `εo = 1`).
 
 use crate::eso::{EsoGains, EsoState};
-use crate::smc::{Reference, Terms};
+use crate::law::{check_zoh_step, finite, ControlLaw, LawTerms, Reference};
+use crate::zoh::ZohObserver;
 use crate::{input_gain, positive, ConfigError, Fault, Float};
 
 /// Linear ADRC gains, validated.
@@ -27,6 +28,34 @@ pub struct AdrcConfig<T> {
     b0: T,
     /// `1/b0`, computed once.
     inv_b0: T,
+}
+
+/// What one evaluation of the ADRC law computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AdrcTerms<T> {
+    /// Control input `u = (u0 - x̂3) / b0`.
+    pub u: T,
+    /// The PD law with feedforward, `u0 = kp (r - x̂1) + kd (ṙ - x̂2) + r̈`:
+    /// the acceleration the law asks for.
+    pub u0: T,
+    /// The (unsaturated) observer innovation `y - x̂1`.
+    pub innovation: T,
+    /// Observer estimates `x̂1, x̂2, x̂3` used.
+    pub xhat: EsoState<T>,
+}
+
+impl<T: Float> LawTerms<T> for AdrcTerms<T> {
+    #[inline]
+    fn u(&self) -> T {
+        self.u
+    }
+
+    /// `u` and the innovation (the terms the step uses; a non-finite `u0`
+    /// makes `u` non-finite).
+    #[inline]
+    fn is_finite(&self) -> bool {
+        self.u.is_finite() && self.innovation.is_finite()
+    }
 }
 
 impl<T: Float> AdrcConfig<T> {
@@ -66,68 +95,56 @@ impl<T: Float> AdrcConfig<T> {
         self.b0
     }
 
-    /// The output. In the returned [`Terms`]: `u_bar = u0`, `sigma = y - x̂1`
-    /// (the unsaturated innovation), `e_hat = x̂1 - r`; `s_hat` is NaN (no
-    /// sliding variable) and `z` zero.
+    /// Like [`ControlLaw::advance`], with the linear observer stepped by its
+    /// exact zero-order-hold discretisation `zoh` (built for this
+    /// configuration's observer and `b0`, [`ZohObserver::step_linear`]:
+    /// `x̂[k+1] = Φ x̂[k] + γ_y y[k] + γ_u u[k]`) instead of forward Euler,
+    /// from the measurement `y` the terms were computed from.
+    ///
+    /// # Faults
+    ///
+    /// In this order: a non-finite `y` ([`Fault::NonFiniteMeasurement`]), a
+    /// non-finite term ([`Fault::Overflow`]), a non-finite `u_applied`
+    /// ([`Fault::NonFiniteInput`]), a new state that would not be finite
+    /// ([`Fault::Overflow`]). The state is unchanged on `Err`.
+    pub fn advance_zoh(
+        &self,
+        zoh: &ZohObserver<T>,
+        state: &mut EsoState<T>,
+        terms: &AdrcTerms<T>,
+        y: T,
+        u_applied: T,
+    ) -> Result<(), Fault> {
+        check_zoh_step(terms, y, u_applied)?;
+        *state = finite(zoh.step_linear(state, y, u_applied))?;
+        Ok(())
+    }
+}
+
+/// The linear ADRC of the module documentation, discretised by forward Euler
+/// in [`ControlLaw::update`].
+impl<T: Float> ControlLaw<T> for AdrcConfig<T> {
+    type State = EsoState<T>;
+    type Terms = AdrcTerms<T>;
+
+    /// `u0 = kp (r - x̂1) + kd (ṙ - x̂2) + r̈`, `u = (u0 - x̂3) / b0`.
     #[inline]
-    pub fn output(&self, x: &EsoState<T>, y: T, r: &Reference<T>) -> Terms<T> {
+    fn output(&self, x: &EsoState<T>, y: T, r: &Reference<T>) -> AdrcTerms<T> {
         let u0 = self.kp * (r.r - x.x1) + self.kd * (r.dr - x.x2) + r.ddr;
-        Terms {
+        AdrcTerms {
             u: (u0 - x.x3) * self.inv_b0,
-            u_bar: u0,
-            s_hat: T::nan(),
-            sigma: y - x.x1,
-            e_hat: x.x1 - r.r,
-            z: T::zero(),
+            u0,
+            innovation: y - x.x1,
             xhat: *x,
         }
     }
 
-    /// Continuous-time face: the observer derivative for the applied input.
+    /// The linear observer: `(x̂2 + β1 (y - x̂1), x̂3 + β2 (y - x̂1) + b0 u,
+    /// β3 (y - x̂1))`.
     #[inline]
-    pub fn derivative(&self, x: &EsoState<T>, terms: &Terms<T>, u_applied: T) -> EsoState<T> {
-        self.observer.derivative(x, terms.sigma, self.b0, u_applied)
-    }
-
-    /// Discrete face: output, then one forward-Euler step of the observer.
-    /// Faults as [`crate::SlidingModeConfig::update`].
-    pub fn update(
-        &self,
-        x: &mut EsoState<T>,
-        y: T,
-        r: &Reference<T>,
-        dt: T,
-    ) -> Result<Terms<T>, Fault> {
-        crate::check_sample(y, r)?;
-        let t = self.output(x, y, r);
-        self.advance(x, &t, t.u, dt)?;
-        Ok(t)
-    }
-
-    /// One forward-Euler step with the applied input.
-    pub fn advance(
-        &self,
-        x: &mut EsoState<T>,
-        terms: &Terms<T>,
-        u_applied: T,
-        dt: T,
-    ) -> Result<(), Fault> {
-        crate::check_step(dt, u_applied)?;
-        if !(terms.u.is_finite() && terms.sigma.is_finite()) {
-            return Err(Fault::Overflow);
-        }
-        let d = self.derivative(x, terms, u_applied);
-        let next = EsoState {
-            x1: x.x1 + dt * d.x1,
-            x2: x.x2 + dt * d.x2,
-            x3: x.x3 + dt * d.x3,
-        };
-        if next.is_finite() {
-            *x = next;
-            Ok(())
-        } else {
-            Err(Fault::Overflow)
-        }
+    fn derivative(&self, x: &EsoState<T>, terms: &AdrcTerms<T>, u_applied: T) -> EsoState<T> {
+        self.observer
+            .derivative(x, terms.innovation, self.b0, u_applied)
     }
 }
 
@@ -150,8 +167,38 @@ mod tests {
         };
         let t = c.output(&x, 0.5, &r);
         let u0 = 16.0 * 0.5 + 8.0 * 0.1 - 0.3;
-        assert!((t.u_bar - u0).abs() < 1e-14);
+        assert!((t.u0 - u0).abs() < 1e-14);
         assert!((t.u - (u0 - 3.0) / 2.0).abs() < 1e-14);
-        assert_eq!(t.sigma, 0.0);
+        assert_eq!(t.innovation, 0.0);
+        assert_eq!(t.xhat, x);
+    }
+
+    #[test]
+    fn advance_zoh_is_the_exact_linear_step_and_holds_on_fault() {
+        let c = AdrcConfig::from_bandwidths(20.0_f64, 4.0, 2.0).unwrap();
+        let zoh = ZohObserver::new(*c.observer(), c.b0(), 1e-2).unwrap();
+        let x = EsoState {
+            x1: 0.5,
+            x2: 0.1,
+            x3: 3.0,
+        };
+        let r = Reference::constant(1.0);
+        // Outside the saturated observer's layer (|y - x̂1| = 2.5 > εo = 1):
+        // the linear step all the same.
+        let y = 3.0;
+        let t = c.output(&x, y, &r);
+        let mut s = x;
+        c.advance_zoh(&zoh, &mut s, &t, y, 0.25).unwrap();
+        assert_eq!(s, zoh.step_linear(&x, y, 0.25));
+        let mut s = x;
+        assert_eq!(
+            c.advance_zoh(&zoh, &mut s, &t, f64::NAN, 0.25),
+            Err(Fault::NonFiniteMeasurement)
+        );
+        assert_eq!(
+            c.advance_zoh(&zoh, &mut s, &t, y, f64::INFINITY),
+            Err(Fault::NonFiniteInput)
+        );
+        assert_eq!(s, x);
     }
 }

@@ -22,6 +22,7 @@
 //!
 //! and characteristic polynomial `λ³ + (l1/εo) λ² + (l2/εo) λ + l3/εo` (eq 19).
 
+use crate::law::StateVector;
 use crate::{positive, positive_invertible, sat_scaled, ConfigError, Float};
 
 /// Observer gains `l1, l2, l3` and boundary layer `εo`, validated.
@@ -68,6 +69,22 @@ impl<T: Float> EsoState<T> {
     /// True when all three estimates are finite.
     pub fn is_finite(&self) -> bool {
         self.x1.is_finite() && self.x2.is_finite() && self.x3.is_finite()
+    }
+}
+
+impl<T: Float> StateVector<T> for EsoState<T> {
+    #[inline]
+    fn zip_map(&self, other: &Self, f: impl Fn(T, T) -> T) -> Self {
+        EsoState {
+            x1: f(self.x1, other.x1),
+            x2: f(self.x2, other.x2),
+            x3: f(self.x3, other.x3),
+        }
+    }
+
+    #[inline]
+    fn is_finite(&self) -> bool {
+        EsoState::is_finite(self)
     }
 }
 
@@ -165,15 +182,14 @@ impl<T: Float> EsoGains<T> {
     /// One forward-Euler step of the observer, `x̂ ← x̂ + dt · x̂'`, with σ
     /// computed from the state before the step. Returns σ.
     ///
-    /// This is the observer alone; the controllers in [`crate::smc`] use the same
-    /// recurrence and add their own fault checks.
+    /// This is the observer alone, unchecked (the state may become non-finite);
+    /// the laws take the same step through [`crate::law::euler_step`], with
+    /// their fault checks.
     #[inline]
     pub fn step(&self, state: &mut EsoState<T>, y: T, b0: T, u: T, dt: T) -> T {
         let sigma = self.innovation(state, y);
         let d = self.derivative(state, sigma, b0, u);
-        state.x1 = state.x1 + dt * d.x1;
-        state.x2 = state.x2 + dt * d.x2;
-        state.x3 = state.x3 + dt * d.x3;
+        *state = state.zip_map(&d, |x, dx| x + dt * dx);
         sigma
     }
 

@@ -8,6 +8,8 @@
 //!
 //! # Organisation
 //!
+//! * [`law`]: the interface every law shares ([`ControlLaw`]), the reference,
+//!   and the forward-Euler step of the discrete face.
 //! * [`sat`]: the saturation with a boundary layer (eqs 9 and 28).
 //! * [`eso`]: the saturation-based extended-state observer (eqs 6-8, 21).
 //! * [`surface`]: the PD and PID sliding surfaces (eqs 22-25).
@@ -18,15 +20,64 @@
 //!
 //! Configuration (gains, validated once by a fallible constructor) is kept apart
 //! from state (the integrator values of one channel), so one configuration can
-//! drive many channels. Each controller has two faces:
+//! drive many channels. Every law implements [`ControlLaw`] ([`law`]), with its
+//! two faces:
 //!
-//! * a continuous-time face, [`smc::SlidingModeConfig::output`] and
-//!   [`smc::SlidingModeConfig::derivative`], for a simulator that integrates the
+//! * a continuous-time face, [`ControlLaw::output`] and
+//!   [`ControlLaw::derivative`], for a simulator that integrates the
 //!   controller states together with the plant;
-//! * a discrete-time face, [`smc::SlidingModeConfig::update`], for deployment.
+//! * a discrete-time face, [`ControlLaw::update`] and [`ControlLaw::advance`]
+//!   (forward Euler), for deployment; the observer-based laws also step their
+//!   observer exactly for a zero-order hold
+//!   ([`SlidingModeConfig::advance_zoh`], [`AdrcConfig::advance_zoh`]).
 //!
-//! Every evaluation returns the terms it used ([`smc::Terms`]: u, ū, ŝ, σ, x̂),
-//! not only the control input.
+//! Every evaluation returns the terms it computed, its own per law
+//! ([`SlidingModeTerms`]: u, ū, ŝ, σ, ê, z, x̂; [`PidTerms`]: u, v, ε, P, I, D;
+//! [`AdrcTerms`]: u, u0, y - x̂1, x̂), not only the control input.
+//!
+//! # Deployment
+//!
+//! A PIDSMC channel in `f32`, as on a Cortex-M4F, sampled at 1 kHz: build the
+//! configuration once, keep one state per channel, call
+//! [`ControlLaw::update`] every sample, and hold the last input on a
+//! [`Fault`]:
+//!
+//! ```
+//! use esosmc_core::{
+//!     ControlLaw, EsoGains, Fault, Reference, SlidingModeConfig, SlidingModeState, Surface,
+//! };
+//!
+//! # fn main() -> Result<(), Box<dyn core::error::Error>> {
+//! // Table 1 of the paper: a = 15 rad/s, εo = 1, c1 = 5, c2 = 2.5, K = 50, εc = 1, b0 = 1.
+//! let law = SlidingModeConfig::new(
+//!     EsoGains::from_bandwidth(15.0_f32, 1.0)?,
+//!     Surface::pid(5.0, 2.5)?,
+//!     50.0,
+//!     1.0,
+//!     1.0,
+//! )?;
+//! let mut state = SlidingModeState::zero();
+//! let (dt, mut u, mut held) = (1e-3_f32, 0.0_f32, 0);
+//! // A double integrator `x'' = u` stands in for the plant; the sensor drops
+//! // out at sample 500.
+//! let (mut x, mut v) = (0.0_f32, 0.0_f32);
+//! for k in 0..10_000 {
+//!     let y = if k == 500 { f32::NAN } else { x };
+//!     match law.update(&mut state, y, &Reference::constant(1.0), dt) {
+//!         Ok(terms) => u = terms.u,
+//!         // The state is left as it was: hold the last input.
+//!         Err(Fault::NonFiniteMeasurement) => held += 1,
+//!         // Anything else: stop, to a safe state.
+//!         Err(fault) => return Err(fault.into()),
+//!     }
+//!     v += dt * u;
+//!     x += dt * v;
+//! }
+//! assert_eq!(held, 1);
+//! assert!((x - 1.0).abs() < 1e-2, "tracks the set-point: x = {x}");
+//! # Ok(())
+//! # }
+//! ```
 //!
 //! # Failure
 //!
@@ -34,7 +85,8 @@
 //! and positive ([`ConfigError`]). The discrete update refuses non-finite
 //! measurements and references, and any step whose result would not be finite,
 //! with a [`Fault`]; the state is then left exactly as it was, so the caller can
-//! hold the last output (see [`smc::SlidingModeConfig::update`]).
+//! hold the last output (see [`ControlLaw::update`]). Both error types
+//! implement [`core::error::Error`].
 #![no_std]
 #![deny(missing_docs)]
 // The deployed code may not panic; tests may unwrap.
@@ -53,16 +105,18 @@
 
 pub mod adrc;
 pub mod eso;
+pub mod law;
 pub mod pid;
 pub mod smc;
 pub mod surface;
 pub mod zoh;
 
-pub use adrc::AdrcConfig;
+pub use adrc::{AdrcConfig, AdrcTerms};
 pub use eso::{EsoGains, EsoState};
+pub use law::{euler_step, ControlLaw, LawTerms, Reference, StateVector};
 pub use num_traits::Float;
-pub use pid::{PidConfig, PidState};
-pub use smc::{Reference, SlidingModeConfig, SlidingModeState, Terms};
+pub use pid::{PidConfig, PidState, PidTerms};
+pub use smc::{SlidingModeConfig, SlidingModeState, SlidingModeTerms};
 pub use surface::Surface;
 pub use zoh::ZohObserver;
 
@@ -127,6 +181,14 @@ pub enum ConfigError {
     NotPositive(&'static str),
     /// The named parameter must be zero or positive.
     Negative(&'static str),
+    /// The lower bound of a range is not below its upper bound (or one of
+    /// them is NaN).
+    InvertedRange {
+        /// The lower bound's name.
+        lower: &'static str,
+        /// The upper bound's name.
+        upper: &'static str,
+    },
     /// The named parameter is so close to zero that its reciprocal, which the
     /// law multiplies by in place of dividing, is not finite.
     TooSmall(&'static str),
@@ -142,6 +204,9 @@ impl core::fmt::Display for ConfigError {
             ConfigError::NotFinite(p) => write!(f, "{p} must be a finite number"),
             ConfigError::NotPositive(p) => write!(f, "{p} must be greater than zero"),
             ConfigError::Negative(p) => write!(f, "{p} must not be negative"),
+            ConfigError::InvertedRange { lower, upper } => {
+                write!(f, "{lower} must be less than {upper}")
+            }
             ConfigError::TooSmall(p) => {
                 write!(f, "{p} is too close to zero (its reciprocal overflows)")
             }
@@ -152,6 +217,8 @@ impl core::fmt::Display for ConfigError {
         }
     }
 }
+
+impl core::error::Error for ConfigError {}
 
 /// A refused discrete update. The controller state is unchanged.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -180,29 +247,7 @@ impl core::fmt::Display for Fault {
     }
 }
 
-/// The checks every discrete `update` makes before it computes: a finite
-/// measurement, then a finite reference.
-pub(crate) fn check_sample<T: Float>(y: T, r: &Reference<T>) -> Result<(), Fault> {
-    if !y.is_finite() {
-        Err(Fault::NonFiniteMeasurement)
-    } else if !(r.r.is_finite() && r.dr.is_finite() && r.ddr.is_finite()) {
-        Err(Fault::NonFiniteReference)
-    } else {
-        Ok(())
-    }
-}
-
-/// The checks every `advance` makes first: a finite, positive period, then a
-/// finite applied input.
-pub(crate) fn check_step<T: Float>(dt: T, u_applied: T) -> Result<(), Fault> {
-    if !(dt.is_finite() && dt > T::zero()) {
-        Err(Fault::InvalidPeriod)
-    } else if !u_applied.is_finite() {
-        Err(Fault::NonFiniteInput)
-    } else {
-        Ok(())
-    }
-}
+impl core::error::Error for Fault {}
 
 /// Checks that `v` is finite and strictly positive.
 pub(crate) fn positive<T: Float>(v: T, name: &'static str) -> Result<T, ConfigError> {

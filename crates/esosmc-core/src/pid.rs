@@ -16,8 +16,8 @@
 //! limits it further): when the output saturates, the integrator is pulled
 //! back at rate `kt` so it does not wind up. `kt = 0` disables anti-windup.
 
-use crate::smc::{Reference, Terms};
-use crate::{non_negative, positive, ConfigError, Fault, Float};
+use crate::law::{ControlLaw, LawTerms, Reference, StateVector};
+use crate::{non_negative, positive, ConfigError, Float};
 
 /// PID gains, validated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,10 +50,56 @@ impl<T: Float> PidState<T> {
     }
 }
 
+impl<T: Float> StateVector<T> for PidState<T> {
+    #[inline]
+    fn zip_map(&self, other: &Self, f: impl Fn(T, T) -> T) -> Self {
+        PidState {
+            integral: f(self.integral, other.integral),
+            filter: f(self.filter, other.filter),
+        }
+    }
+
+    #[inline]
+    fn is_finite(&self) -> bool {
+        self.integral.is_finite() && self.filter.is_finite()
+    }
+}
+
+/// What one evaluation of the PID law computed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PidTerms<T> {
+    /// The limited output `u = clamp(v, u_min, u_max)`.
+    pub u: T,
+    /// The unlimited output `v = P + I + D`.
+    pub unlimited: T,
+    /// The tracking error `ε = r - y` (the PID sign convention).
+    pub error: T,
+    /// The proportional part `P = kp ε`.
+    pub proportional: T,
+    /// The integral part `I` (the state it was computed from).
+    pub integral: T,
+    /// The derivative part `D = kd d̂`, `d̂ = (ε - f) / Tf`.
+    pub derivative: T,
+}
+
+impl<T: Float> LawTerms<T> for PidTerms<T> {
+    #[inline]
+    fn u(&self) -> T {
+        self.u
+    }
+
+    /// `u`, `v` and `ε` (the terms the step uses; `P`, `I`, `D` sum to `v`).
+    #[inline]
+    fn is_finite(&self) -> bool {
+        self.u.is_finite() && self.unlimited.is_finite() && self.error.is_finite()
+    }
+}
+
 impl<T: Float> PidConfig<T> {
     /// Gains `kp, ki, kd ≥ 0`, derivative filter time constant `tf > 0`,
     /// anti-windup tracking gain `kt ≥ 0` and output limits `u_min < u_max`
-    /// (use ±∞ for none).
+    /// (use ±∞ for none; refused with [`ConfigError::InvertedRange`]
+    /// otherwise).
     pub fn new(kp: T, ki: T, kd: T, tf: T, kt: T, u_min: T, u_max: T) -> Result<Self, ConfigError> {
         let kp = non_negative(kp, "kp")?;
         let ki = non_negative(ki, "ki")?;
@@ -61,7 +107,10 @@ impl<T: Float> PidConfig<T> {
         let tf = positive(tf, "tf")?;
         let kt = non_negative(kt, "kt")?;
         if u_min.is_nan() || u_max.is_nan() || u_min >= u_max {
-            return Err(ConfigError::NotPositive("u_max - u_min"));
+            return Err(ConfigError::InvertedRange {
+                lower: "u_min",
+                upper: "u_max",
+            });
         }
         Ok(PidConfig {
             kp,
@@ -90,17 +139,34 @@ impl<T: Float> PidConfig<T> {
     pub fn tf(&self) -> T {
         self.tf
     }
+    /// Anti-windup (back-calculation) tracking gain `kt`.
+    pub fn kt(&self) -> T {
+        self.kt
+    }
+    /// Lower output limit (`-∞` for none).
+    pub fn u_min(&self) -> T {
+        self.u_min
+    }
+    /// Upper output limit (`+∞` for none).
+    pub fn u_max(&self) -> T {
+        self.u_max
+    }
+}
 
-    /// The output for state `s`, measurement `y` and reference `r`. In the
-    /// returned [`Terms`]: `u` the limited output, `u_bar` the unlimited `v`,
-    /// `e_hat = y - r` (the project's error sign), `z` the integral `I`,
-    /// `sigma` the filtered derivative `d̂`; `s_hat` and `xhat` are NaN (no
-    /// sliding variable, no observer).
+/// The PID law of the module documentation, discretised by forward Euler in
+/// [`ControlLaw::update`].
+impl<T: Float> ControlLaw<T> for PidConfig<T> {
+    type State = PidState<T>;
+    type Terms = PidTerms<T>;
+
+    /// `ε = r - y`, `d̂ = (ε - f) / Tf`, `v = kp ε + I + kd d̂`,
+    /// `u = clamp(v, u_min, u_max)`.
     #[inline]
-    pub fn output(&self, s: &PidState<T>, y: T, r: &Reference<T>) -> Terms<T> {
-        let err = r.r - y;
-        let d = (err - s.filter) / self.tf;
-        let v = self.kp * err + s.integral + self.kd * d;
+    fn output(&self, s: &PidState<T>, y: T, r: &Reference<T>) -> PidTerms<T> {
+        let error = r.r - y;
+        let proportional = self.kp * error;
+        let derivative = self.kd * ((error - s.filter) / self.tf);
+        let v = proportional + s.integral + derivative;
         let u = if v > self.u_max {
             self.u_max
         } else if v < self.u_min {
@@ -108,69 +174,23 @@ impl<T: Float> PidConfig<T> {
         } else {
             v
         };
-        Terms {
+        PidTerms {
             u,
-            u_bar: v,
-            s_hat: T::nan(),
-            sigma: d,
-            e_hat: -err,
-            z: s.integral,
-            xhat: crate::EsoState {
-                x1: T::nan(),
-                x2: T::nan(),
-                x3: T::nan(),
-            },
+            unlimited: v,
+            error,
+            proportional,
+            integral: s.integral,
+            derivative,
         }
     }
 
-    /// Continuous-time face: `(I', f')` for the applied input `u_applied`.
+    /// `I' = ki ε + kt (u_applied - v)`, `f' = (ε - f) / Tf`.
     #[inline]
-    pub fn derivative(&self, s: &PidState<T>, terms: &Terms<T>, u_applied: T) -> PidState<T> {
-        let err = -terms.e_hat;
+    fn derivative(&self, s: &PidState<T>, terms: &PidTerms<T>, u_applied: T) -> PidState<T> {
+        let err = terms.error;
         PidState {
-            integral: self.ki * err + self.kt * (u_applied - terms.u_bar),
+            integral: self.ki * err + self.kt * (u_applied - terms.unlimited),
             filter: (err - s.filter) / self.tf,
-        }
-    }
-
-    /// Discrete face: output, then one forward-Euler step of period `dt` with
-    /// the computed input applied. Faults as
-    /// [`crate::SlidingModeConfig::update`]: the state is unchanged on `Err`.
-    pub fn update(
-        &self,
-        s: &mut PidState<T>,
-        y: T,
-        r: &Reference<T>,
-        dt: T,
-    ) -> Result<Terms<T>, Fault> {
-        crate::check_sample(y, r)?;
-        let t = self.output(s, y, r);
-        self.advance(s, &t, t.u, dt)?;
-        Ok(t)
-    }
-
-    /// One forward-Euler step with the applied input (see [`Self::update`]).
-    pub fn advance(
-        &self,
-        s: &mut PidState<T>,
-        terms: &Terms<T>,
-        u_applied: T,
-        dt: T,
-    ) -> Result<(), Fault> {
-        crate::check_step(dt, u_applied)?;
-        if !(terms.u.is_finite() && terms.u_bar.is_finite() && terms.e_hat.is_finite()) {
-            return Err(Fault::Overflow);
-        }
-        let d = self.derivative(s, terms, u_applied);
-        let next = PidState {
-            integral: s.integral + dt * d.integral,
-            filter: s.filter + dt * d.filter,
-        };
-        if next.integral.is_finite() && next.filter.is_finite() {
-            *s = next;
-            Ok(())
-        } else {
-            Err(Fault::Overflow)
         }
     }
 }
@@ -185,7 +205,7 @@ mod tests {
         let t = c.output(&PidState::zero(), 0.2, &Reference::constant(0.5));
         assert!((t.u - 0.6).abs() < 1e-15);
         let t = c.output(&PidState::zero(), 0.0, &Reference::constant(5.0));
-        assert_eq!((t.u, t.u_bar), (1.0, 10.0));
+        assert_eq!((t.u, t.unlimited), (1.0, 10.0));
     }
 
     #[test]
@@ -215,7 +235,15 @@ mod tests {
     fn refuses_bad_gains() {
         assert!(PidConfig::new(1.0, 1.0, 1.0, 0.0, 0.0, -1.0, 1.0).is_err());
         assert!(PidConfig::new(-1.0, 1.0, 1.0, 0.1, 0.0, -1.0, 1.0).is_err());
-        assert!(PidConfig::new(1.0, 1.0, 1.0, 0.1, 0.0, 1.0, 1.0).is_err());
+        let inverted = Err(ConfigError::InvertedRange {
+            lower: "u_min",
+            upper: "u_max",
+        });
+        assert_eq!(PidConfig::new(1.0, 1.0, 1.0, 0.1, 0.0, 1.0, 1.0), inverted);
+        assert_eq!(
+            PidConfig::new(1.0, 1.0, 1.0, 0.1, 0.0, f64::NAN, 1.0),
+            inverted
+        );
         assert!(PidConfig::new(1.0, 1.0, 1.0, 0.1, 0.0, f64::NEG_INFINITY, f64::INFINITY).is_ok());
     }
 }

@@ -26,30 +26,10 @@
 //! Stability (eq 44): `ŝ ŝ' ≤ 0` requires `K > (l1/εo) |x̃2|`.
 
 use crate::eso::{EsoGains, EsoState};
+use crate::law::{check_zoh_step, finite, ControlLaw, LawTerms, Reference, StateVector};
 use crate::surface::Surface;
+use crate::zoh::ZohObserver;
 use crate::{input_gain, positive, positive_invertible, sat_scaled, ConfigError, Fault, Float};
-
-/// The reference at one instant: `r`, `ṙ`, `r̈`.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Reference<T> {
-    /// Desired position `r`.
-    pub r: T,
-    /// Desired velocity `ṙ`.
-    pub dr: T,
-    /// Desired acceleration `r̈`.
-    pub ddr: T,
-}
-
-impl<T: Float> Reference<T> {
-    /// A constant set-point (`ṙ = r̈ = 0`).
-    pub fn constant(r: T) -> Self {
-        Reference {
-            r,
-            dr: T::zero(),
-            ddr: T::zero(),
-        }
-    }
-}
 
 /// Gains of one ESO-based sliding-mode controller, validated. One configuration
 /// can drive any number of channels, each with its own [`SlidingModeState`].
@@ -90,9 +70,24 @@ impl<T: Float> SlidingModeState<T> {
     }
 }
 
-/// What one evaluation of the law used and produced.
+impl<T: Float> StateVector<T> for SlidingModeState<T> {
+    #[inline]
+    fn zip_map(&self, other: &Self, f: impl Fn(T, T) -> T) -> Self {
+        SlidingModeState {
+            xhat: self.xhat.zip_map(&other.xhat, &f),
+            z: f(self.z, other.z),
+        }
+    }
+
+    #[inline]
+    fn is_finite(&self) -> bool {
+        SlidingModeState::is_finite(self)
+    }
+}
+
+/// What one evaluation of a sliding-mode law used and produced.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Terms<T> {
+pub struct SlidingModeTerms<T> {
     /// Control input `u = (ū - x̂3) / b0` (eq 37).
     pub u: T,
     /// Virtual input `ū` (eq 36): the acceleration the law asks for.
@@ -109,7 +104,15 @@ pub struct Terms<T> {
     pub xhat: EsoState<T>,
 }
 
-impl<T: Float> Terms<T> {
+impl<T: Float> LawTerms<T> for SlidingModeTerms<T> {
+    #[inline]
+    fn u(&self) -> T {
+        self.u
+    }
+
+    /// The computed terms `u, ū, ŝ, σ, ê` (not `z` and `x̂`, which are the
+    /// state the terms were computed from).
+    #[inline]
     fn is_finite(&self) -> bool {
         self.u.is_finite()
             && self.u_bar.is_finite()
@@ -164,12 +167,23 @@ impl<T: Float> SlidingModeConfig<T> {
     pub fn b0(&self) -> T {
         self.b0
     }
+}
 
-    /// The law's output for state `state`, measurement `y` and reference
-    /// `reference` (eqs 25, 35-37; see the module documentation). Pure: the state
-    /// is not changed. Used by the continuous-time face and by [`Self::update`].
+/// The ESO-based SMC and PIDSMC laws (eqs 25, 27, 35-37; see the module
+/// documentation), discretised by forward Euler in [`ControlLaw::update`].
+impl<T: Float> ControlLaw<T> for SlidingModeConfig<T> {
+    type State = SlidingModeState<T>;
+    type Terms = SlidingModeTerms<T>;
+
+    /// `σ`, `ŝ` (eq 25), `ū` (eq 36) and `u` (eq 37) for the state, the
+    /// measurement and the reference.
     #[inline]
-    pub fn output(&self, state: &SlidingModeState<T>, y: T, reference: &Reference<T>) -> Terms<T> {
+    fn output(
+        &self,
+        state: &SlidingModeState<T>,
+        y: T,
+        reference: &Reference<T>,
+    ) -> SlidingModeTerms<T> {
         let g = &self.observer;
         let x = &state.xhat;
         let c1 = self.surface.c1();
@@ -189,7 +203,7 @@ impl<T: Float> SlidingModeConfig<T> {
             - c1 * (x.x2 - reference.dr)
             - c2 * e_hat;
         let u = (u_bar - x.x3) * self.inv_b0;
-        Terms {
+        SlidingModeTerms {
             u,
             u_bar,
             s_hat,
@@ -200,18 +214,16 @@ impl<T: Float> SlidingModeConfig<T> {
         }
     }
 
-    /// Continuous-time face: the time derivative of the state, given the terms of
-    /// [`Self::output`] at the same instant and the input `u_applied` actually
-    /// applied to the plant (equal to `terms.u` unless an actuator limits it):
+    /// The observer (eqs 6-8) and the integral of the estimated error:
     ///
     /// ```text
     /// x̂' = (x̂2 + l1 σ, x̂3 + l2 σ + b0 u_applied, l3 σ),   z' = ê (PID only)
     /// ```
     #[inline]
-    pub fn derivative(
+    fn derivative(
         &self,
         state: &SlidingModeState<T>,
-        terms: &Terms<T>,
+        terms: &SlidingModeTerms<T>,
         u_applied: T,
     ) -> SlidingModeState<T> {
         SlidingModeState {
@@ -225,114 +237,39 @@ impl<T: Float> SlidingModeConfig<T> {
             },
         }
     }
-
-    /// Discrete-time face, for deployment at sample period `dt`: computes the
-    /// output from the current state and measurement, then advances the state by
-    /// one forward-Euler step with the computed input applied:
-    ///
-    /// ```text
-    /// terms_k  = output(state_k, y_k, r_k)
-    /// state_k+1 = state_k + dt · derivative(state_k, terms_k, u_k)
-    /// ```
-    ///
-    /// The discretisation is explicit (forward) Euler of the observer and the
-    /// integral state; the output at sample k depends on `y_k` and on states
-    /// computed from samples before k only, so there is no algebraic loop.
-    ///
-    /// # Faults
-    ///
-    /// A non-finite `y` or reference, a non-finite or non-positive `dt`, or a
-    /// result that would not be finite is refused with a [`Fault`] and the state
-    /// is left unchanged: the caller keeps applying its last output (hold) or
-    /// goes to a safe state. On `Ok`, every field of the returned terms and of
-    /// the new state is finite.
-    #[inline]
-    pub fn update(
-        &self,
-        state: &mut SlidingModeState<T>,
-        y: T,
-        reference: &Reference<T>,
-        dt: T,
-    ) -> Result<Terms<T>, Fault> {
-        crate::check_sample(y, reference)?;
-        let terms = self.output(state, y, reference);
-        self.advance(state, &terms, terms.u, dt)?;
-        Ok(terms)
-    }
-
-    /// The second half of [`Self::update`], for callers whose actuator limits the
-    /// input: advance the state by one forward-Euler step of period `dt` with
-    /// the input `u_applied` that was really applied. Refused (state unchanged)
-    /// if `terms` or `u_applied` is not finite, `dt` is not finite and positive,
-    /// or the new state would not be finite.
-    #[inline]
-    pub fn advance(
-        &self,
-        state: &mut SlidingModeState<T>,
-        terms: &Terms<T>,
-        u_applied: T,
-        dt: T,
-    ) -> Result<(), Fault> {
-        if !(dt.is_finite() && dt > T::zero()) {
-            return Err(Fault::InvalidPeriod);
-        }
-        if !terms.is_finite() {
-            return Err(Fault::Overflow);
-        }
-        if !u_applied.is_finite() {
-            return Err(Fault::NonFiniteInput);
-        }
-        let d = self.derivative(state, terms, u_applied);
-        let next = SlidingModeState {
-            xhat: EsoState {
-                x1: state.xhat.x1 + dt * d.xhat.x1,
-                x2: state.xhat.x2 + dt * d.xhat.x2,
-                x3: state.xhat.x3 + dt * d.xhat.x3,
-            },
-            z: state.z + dt * d.z,
-        };
-        if next.is_finite() {
-            *state = next;
-            Ok(())
-        } else {
-            Err(Fault::Overflow)
-        }
-    }
 }
 
 impl<T: Float> SlidingModeConfig<T> {
-    /// Like [`Self::advance`], with the observer stepped by its exact
+    /// Like [`ControlLaw::advance`], with the observer stepped by its exact
     /// zero-order-hold discretisation `zoh` (built for this configuration's
-    /// observer and `b0`) instead of forward Euler; the integral state still
-    /// takes the Euler step `z += Ts ê`. Same faults, state unchanged on `Err`.
+    /// observer and `b0`, [`ZohObserver::step`]) instead of forward Euler,
+    /// from the measurement `y` the terms were computed from; the integral
+    /// state still takes the Euler step `z += Ts ê`.
+    ///
+    /// # Faults
+    ///
+    /// In this order: a non-finite `y` ([`Fault::NonFiniteMeasurement`]), a
+    /// non-finite term ([`Fault::Overflow`]), a non-finite `u_applied`
+    /// ([`Fault::NonFiniteInput`]), a new state that would not be finite
+    /// ([`Fault::Overflow`]). The state is unchanged on `Err`.
     pub fn advance_zoh(
         &self,
-        zoh: &crate::zoh::ZohObserver<T>,
+        zoh: &ZohObserver<T>,
         state: &mut SlidingModeState<T>,
-        terms: &Terms<T>,
+        terms: &SlidingModeTerms<T>,
         y: T,
         u_applied: T,
     ) -> Result<(), Fault> {
-        if !terms.is_finite() || !y.is_finite() {
-            return Err(Fault::Overflow);
-        }
-        if !u_applied.is_finite() {
-            return Err(Fault::NonFiniteInput);
-        }
-        let next = SlidingModeState {
+        check_zoh_step(terms, y, u_applied)?;
+        *state = finite(SlidingModeState {
             xhat: zoh.step(&state.xhat, y, u_applied),
             z: if self.surface.has_integral() {
                 state.z + zoh.period() * terms.e_hat
             } else {
                 state.z
             },
-        };
-        if next.is_finite() {
-            *state = next;
-            Ok(())
-        } else {
-            Err(Fault::Overflow)
-        }
+        })?;
+        Ok(())
     }
 }
 

@@ -6,8 +6,9 @@
 //! for both `f32` and `f64`.
 
 use esosmc_core::{
-    sat, AdrcConfig, ConfigError, EsoGains, EsoState, Fault, Float, PidConfig, PidState, Reference,
-    SlidingModeConfig, SlidingModeState, Surface, Terms, ZohObserver,
+    sat, AdrcConfig, ConfigError, ControlLaw, EsoGains, EsoState, Fault, Float, PidConfig,
+    PidState, Reference, SlidingModeConfig, SlidingModeState, SlidingModeTerms, Surface,
+    ZohObserver,
 };
 use proptest::prelude::*;
 use proptest::test_runner::FileFailurePersistence;
@@ -119,7 +120,7 @@ fn eso_bits<T: Gen>(s: &EsoState<T>) -> [u64; 3] {
     [s.x1, s.x2, s.x3].map(Gen::bits)
 }
 
-fn terms_finite<T: Float>(t: &Terms<T>) -> bool {
+fn terms_finite<T: Float>(t: &SlidingModeTerms<T>) -> bool {
     [t.u, t.u_bar, t.s_hat, t.sigma, t.e_hat, t.z]
         .iter()
         .all(|v| v.is_finite())
@@ -273,20 +274,22 @@ fn reference<T: Gen>(s: impl Strategy<Value = T> + Clone) -> impl Strategy<Value
     (s.clone(), s.clone(), s).prop_map(|(r, dr, ddr)| Reference { r, dr, ddr })
 }
 
-fn terms<T: Gen>() -> impl Strategy<Value = Terms<T>> {
+fn terms<T: Gen>() -> impl Strategy<Value = SlidingModeTerms<T>> {
     (
         (T::any(), T::any(), T::any(), T::any()),
         (T::any(), T::any(), T::any(), T::any(), T::any()),
     )
-        .prop_map(|((u, u_bar, s_hat, sigma), (e_hat, z, x1, x2, x3))| Terms {
-            u,
-            u_bar,
-            s_hat,
-            sigma,
-            e_hat,
-            z,
-            xhat: EsoState { x1, x2, x3 },
-        })
+        .prop_map(
+            |((u, u_bar, s_hat, sigma), (e_hat, z, x1, x2, x3))| SlidingModeTerms {
+                u,
+                u_bar,
+                s_hat,
+                sigma,
+                e_hat,
+                z,
+                xhat: EsoState { x1, x2, x3 },
+            },
+        )
 }
 
 // ----- the properties, generic over the float type -----
@@ -423,7 +426,7 @@ fn update_non_finite<T: Gen>(
 fn advance_any<T: Gen>(
     c: SlidingModeConfig<T>,
     mut s: SlidingModeState<T>,
-    t: Terms<T>,
+    t: SlidingModeTerms<T>,
     u: T,
     dt: T,
 ) -> Result<(), TestCaseError> {

@@ -26,7 +26,7 @@
 //! seconds with a message, not in hours.
 
 use super::{Cause, ChannelSample, Divergence, Loop, RunStats, Sink, MAX_STATE};
-use crate::model::controller::{ChannelLaw, LAW_STATE_LEN};
+use crate::model::controller::{ChannelLaw, Evaluated, KindLaw, RecordedTerms, LAW_STATE_LEN};
 use crate::model::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
 use crate::model::signal::Signal;
 use crate::scenario::{Integrator, Scenario};
@@ -34,7 +34,7 @@ use crate::solve::dop853::Dop853;
 use crate::solve::dopri5::{Adaptive, Dopri5, StepError};
 use crate::solve::rk4::{rk4_step, Rhs};
 use crate::solve::rodas4::Rodas4;
-use esosmc_core::{EsoState, Reference, SlidingModeConfig, SlidingModeState, Terms};
+use esosmc_core::{Reference, SlidingModeConfig};
 
 /// A signal with its constant case resolved once.
 #[derive(Clone, Copy)]
@@ -124,22 +124,32 @@ impl Channels<2> for TwoLinkArm {
     }
 }
 
-/// The continuous-time face of a channel's law on its state slice.
+/// The continuous-time face of a channel's law on its state slice
+/// ([`KindLaw::evaluate`]).
 trait Law: Copy {
-    fn output(&self, s: &[f64], y: f64, r: &Reference<f64>) -> Terms<f64>;
-    fn derivative(&self, s: &[f64], terms: &Terms<f64>, u: f64, ds: &mut [f64]);
+    fn evaluate(
+        &self,
+        s: &[f64],
+        y: f64,
+        r: &Reference<f64>,
+        limit: impl FnOnce(f64) -> f64,
+        ds: &mut [f64],
+    ) -> Evaluated;
     fn b0(&self) -> f64;
 }
 
 /// Any law, dispatched per call.
 impl Law for ChannelLaw {
     #[inline(always)]
-    fn output(&self, s: &[f64], y: f64, r: &Reference<f64>) -> Terms<f64> {
-        ChannelLaw::output(self, s, y, r)
-    }
-    #[inline(always)]
-    fn derivative(&self, s: &[f64], terms: &Terms<f64>, u: f64, ds: &mut [f64]) {
-        ChannelLaw::derivative(self, s, terms, u, ds)
+    fn evaluate(
+        &self,
+        s: &[f64],
+        y: f64,
+        r: &Reference<f64>,
+        limit: impl FnOnce(f64) -> f64,
+        ds: &mut [f64],
+    ) -> Evaluated {
+        ChannelLaw::evaluate(self, s, y, r, limit, ds)
     }
     fn b0(&self) -> f64 {
         ChannelLaw::b0(self)
@@ -150,31 +160,18 @@ impl Law for ChannelLaw {
 /// same calls as [`ChannelLaw::SlidingMode`] makes, inlined into the loop.
 impl Law for SlidingModeConfig<f64> {
     #[inline(always)]
-    fn output(&self, s: &[f64], y: f64, r: &Reference<f64>) -> Terms<f64> {
-        SlidingModeConfig::output(self, &sliding_state(s), y, r)
-    }
-    #[inline(always)]
-    fn derivative(&self, s: &[f64], terms: &Terms<f64>, u: f64, ds: &mut [f64]) {
-        let d = SlidingModeConfig::derivative(self, &sliding_state(s), terms, u);
-        ds[0] = d.xhat.x1;
-        ds[1] = d.xhat.x2;
-        ds[2] = d.xhat.x3;
-        ds[3] = d.z;
+    fn evaluate(
+        &self,
+        s: &[f64],
+        y: f64,
+        r: &Reference<f64>,
+        limit: impl FnOnce(f64) -> f64,
+        ds: &mut [f64],
+    ) -> Evaluated {
+        KindLaw::evaluate(self, s, y, r, limit, ds)
     }
     fn b0(&self) -> f64 {
         SlidingModeConfig::b0(self)
-    }
-}
-
-#[inline(always)]
-fn sliding_state(s: &[f64]) -> SlidingModeState<f64> {
-    SlidingModeState {
-        xhat: EsoState {
-            x1: s[0],
-            x2: s[1],
-            x3: s[2],
-        },
-        z: s[3],
     }
 }
 
@@ -212,7 +209,7 @@ type TrackingBatch<const C: usize> = ([f64; TRACKING_BATCH], [[f64; TRACKING_BAT
 
 /// What one evaluation of the loop produced, per channel.
 struct Evaluation<const C: usize> {
-    terms: [Terms<f64>; C],
+    terms: [RecordedTerms; C],
     u: [f64; C],
     acc: [f64; C],
 }
@@ -248,35 +245,32 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
         }
     }
 
-    /// The terms from the combined state at `t`, then its derivative into `dx`.
+    /// The terms from the combined state at `t`, and its derivative into `dx`.
     #[inline(always)]
     fn evaluate(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]) -> Evaluation<C> {
-        let mut terms = [Terms::default(); C];
+        let mut terms = [RecordedTerms::default(); C];
         let mut u = [0.0; C];
         let mut d = [0.0; C];
         for ch in 0..C {
             let [r, dr, ddr] = self.references[ch].eval(t);
             let s = 2 * C + LAW_STATE_LEN * ch;
-            terms[ch] =
-                self.laws[ch].output(&x[s..s + LAW_STATE_LEN], x[ch], &Reference { r, dr, ddr });
-            u[ch] = match &self.input_limit {
-                Some(l) => terms[ch].u.clamp(-l[ch], l[ch]),
-                None => terms[ch].u,
+            let limit = |u: f64| match &self.input_limit {
+                Some(l) => u.clamp(-l[ch], l[ch]),
+                None => u,
             };
+            let ev = self.laws[ch].evaluate(
+                &x[s..s + LAW_STATE_LEN],
+                x[ch],
+                &Reference { r, dr, ddr },
+                limit,
+                &mut dx[s..s + LAW_STATE_LEN],
+            );
+            (terms[ch], u[ch]) = (ev.terms, ev.u);
             d[ch] = self.disturbances[ch].value(t);
         }
         let acc = self.plant.acc(&x[..2 * C], &u, &d);
-        for ch in 0..C {
-            dx[ch] = x[C + ch];
-            dx[C + ch] = acc[ch];
-            let s = 2 * C + LAW_STATE_LEN * ch;
-            self.laws[ch].derivative(
-                &x[s..s + LAW_STATE_LEN],
-                &terms[ch],
-                u[ch],
-                &mut dx[s..s + LAW_STATE_LEN],
-            );
-        }
+        dx[..C].copy_from_slice(&x[C..2 * C]);
+        dx[C..2 * C].copy_from_slice(&acc);
         Evaluation { terms, u, acc }
     }
 

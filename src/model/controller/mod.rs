@@ -1,0 +1,446 @@
+//! The controllers a scenario can run: the registry of controller kinds, and
+//! one channel's law behind one interface over flat state slices, so that the
+//! runner integrates any of them together with the plant.
+//!
+//! Each kind lives in its own file, holding what belongs to it: its
+//! [`KindInfo`] (name, colour, linear region) and, for its law, the
+//! [`KindLaw`] implementation (state names and quantities, `b0`, observer,
+//! margin terms, scale terms, its terms mapped to the recorded columns
+//! [`RecordedTerms`], its discretisations). The [`registry!`] invocation at the
+//! end of this file lists them: it produces [`ControllerKind`] with its names,
+//! and [`ChannelLaw`] with the dispatch to each law.
+//!
+//! Adding a kind: its law in `esosmc-core` (a [`ControlLaw`]), one file here
+//! (its `KindInfo` constant and its `KindLaw` implementation), one line in each
+//! list of the registry.
+
+pub mod adrc;
+pub mod pid;
+pub mod sliding_mode;
+
+pub use crate::model::Quantity;
+use esosmc_core::{ConfigError, ControlLaw, EsoGains, EsoState, Fault, LawTerms, Reference};
+
+/// Length of every controller's state slice.
+pub const LAW_STATE_LEN: usize = 4;
+
+/// A colour, `[red, green, blue]`.
+pub type Rgb = [u8; 3];
+
+/// What a controller kind is, beyond its law: the registry's entry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct KindInfo {
+    /// The scenario-file spelling (`eso-smc`).
+    pub name: &'static str,
+    /// The colour it is drawn in, in every figure.
+    pub color: Rgb,
+    /// Where its linearisation is exact, for the Bode report.
+    pub linear_region: &'static str,
+}
+
+/// The terms of one evaluation of a law that the host records (time series,
+/// figures, metrics), one field per column; NaN where the law computes no such
+/// term (no sliding variable, no observer).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RecordedTerms {
+    /// The control input the law asks for (before any actuator limit).
+    pub u: f64,
+    /// The estimated sliding variable `ŝ` (eq 25).
+    pub s_hat: f64,
+    /// The observer innovation (`σ = sat(y - x̂1, εo)` for the ESO-based
+    /// laws, `y - x̂1` for ADRC).
+    pub sigma: f64,
+    /// The integral of the estimated error `z` (zero for the PD surface).
+    pub z: f64,
+    /// The observer estimates `x̂1, x̂2, x̂3`.
+    pub xhat: EsoState<f64>,
+}
+
+impl RecordedTerms {
+    /// Every term NaN.
+    pub const NAN: RecordedTerms = RecordedTerms {
+        u: f64::NAN,
+        s_hat: f64::NAN,
+        sigma: f64::NAN,
+        z: f64::NAN,
+        xhat: EsoState {
+            x1: f64::NAN,
+            x2: f64::NAN,
+            x3: f64::NAN,
+        },
+    };
+}
+
+/// How the discrete `update` steps an observer in sampled-data mode.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Discretisation {
+    /// Explicit Euler of every state (the core's `update`).
+    ForwardEuler,
+    /// Exact zero-order hold of the observer's linear part
+    /// ([`esosmc_core::zoh`]); other states by Euler. PID has no observer and
+    /// keeps Euler.
+    ZeroOrderHold,
+}
+
+impl Discretisation {
+    /// The scenario-file spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Discretisation::ForwardEuler => "forward-euler",
+            Discretisation::ZeroOrderHold => "zoh",
+        }
+    }
+}
+
+/// One evaluation of a channel's law: the input applied and the recorded
+/// terms.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Evaluated {
+    /// The input applied (the law's, through the caller's limit).
+    pub u: f64,
+    /// The terms, as recorded.
+    pub terms: RecordedTerms,
+}
+
+/// The host's face of one law (a variant of [`ChannelLaw`]): its core law,
+/// how its state sits in a slice of [`LAW_STATE_LEN`], and what the runner,
+/// the scale and the records need to know of it.
+pub trait KindLaw: Copy {
+    /// The core law.
+    type Core: ControlLaw<f64>;
+
+    /// Names of the state slice entries, for messages (`-` for unused).
+    const STATE_NAMES: [&'static str; LAW_STATE_LEN];
+    /// What each entry of the state slice measures (unused entries stay
+    /// zero).
+    const QUANTITIES: [Quantity; LAW_STATE_LEN];
+    /// True when the law estimates the extended state (an observer).
+    const HAS_OBSERVER: bool;
+
+    /// The core law.
+    fn core(&self) -> &Self::Core;
+
+    /// The core state held in slice `s`.
+    fn read(s: &[f64]) -> <Self::Core as ControlLaw<f64>>::State;
+
+    /// Writes `state` into slice `out`.
+    fn write(state: &<Self::Core as ControlLaw<f64>>::State, out: &mut [f64]);
+
+    /// The terms the host records, from the law's own.
+    fn record(terms: &<Self::Core as ControlLaw<f64>>::Terms) -> RecordedTerms;
+
+    /// Nominal input gain `b0`: the true extended state of the channel is
+    /// `x3 = q̈ - b0 u`. A law without one uses 1 for its `x3` column.
+    fn b0(&self) -> f64;
+
+    /// `(K, l1/εo)` for the stability margin of eq 44 (sliding-mode laws
+    /// only).
+    fn margin_terms(&self) -> Option<(f64, f64)> {
+        None
+    }
+
+    /// The law's fastest rate and the acceleration it can drive the plant
+    /// with, `g` being the plant's largest acceleration per unit input (for
+    /// the divergence scale, [`crate::sim::scale`]).
+    fn scale_terms(&self, g: f64) -> (f64, f64);
+
+    /// The largest magnitude of the law's own output limit, 0 for none (for
+    /// the input scale).
+    fn output_limit(&self) -> f64 {
+        0.0
+    }
+
+    /// This law for sampled-data mode at period `ts` with discretisation
+    /// `d` (itself unless it has another one).
+    fn discretised(self, d: Discretisation, ts: f64) -> Result<ChannelLaw, ConfigError>;
+
+    /// One discrete step of period `dt`, given the measurement `y` the terms
+    /// were computed from and the applied input (the core's forward Euler
+    /// unless the law is discretised otherwise).
+    #[inline]
+    fn advance(
+        &self,
+        state: &mut <Self::Core as ControlLaw<f64>>::State,
+        terms: &<Self::Core as ControlLaw<f64>>::Terms,
+        y: f64,
+        u_applied: f64,
+        dt: f64,
+    ) -> Result<(), Fault> {
+        let _ = y;
+        self.core().advance(state, terms, u_applied, dt)
+    }
+
+    /// Continuous-time face on slices: the terms at state `s` for the
+    /// measurement `y` and reference `r`, the input `limit` makes of the
+    /// law's, and the state derivative for that input into `ds`.
+    #[inline(always)]
+    fn evaluate(
+        &self,
+        s: &[f64],
+        y: f64,
+        r: &Reference<f64>,
+        limit: impl FnOnce(f64) -> f64,
+        ds: &mut [f64],
+    ) -> Evaluated {
+        let state = Self::read(s);
+        let terms = self.core().output(&state, y, r);
+        let u = limit(terms.u());
+        Self::write(&self.core().derivative(&state, &terms, u), ds);
+        Evaluated {
+            u,
+            terms: Self::record(&terms),
+        }
+    }
+
+    /// Discrete-time face on slices: the terms at state `s`, the input `limit`
+    /// makes of the law's, and one [`Self::advance`] of period `dt` with it,
+    /// in place. On a fault the state is unchanged.
+    #[inline]
+    fn step(
+        &self,
+        s: &mut [f64],
+        y: f64,
+        r: &Reference<f64>,
+        limit: impl FnOnce(f64) -> f64,
+        dt: f64,
+    ) -> (Evaluated, Result<(), Fault>) {
+        let mut state = Self::read(s);
+        let terms = self.core().output(&state, y, r);
+        let u = limit(terms.u());
+        let stepped = self.advance(&mut state, &terms, y, u, dt);
+        if stepped.is_ok() {
+            Self::write(&state, s);
+        }
+        let evaluated = Evaluated {
+            u,
+            terms: Self::record(&terms),
+        };
+        (evaluated, stepped)
+    }
+}
+
+/// The observer estimates held in the first three entries of `s`.
+#[inline(always)]
+pub(crate) fn read_eso(s: &[f64]) -> EsoState<f64> {
+    EsoState {
+        x1: s[0],
+        x2: s[1],
+        x3: s[2],
+    }
+}
+
+/// Writes observer estimates into the first three entries of `out`.
+#[inline(always)]
+pub(crate) fn write_eso(v: &EsoState<f64>, out: &mut [f64]) {
+    out[0] = v.x1;
+    out[1] = v.x2;
+    out[2] = v.x3;
+}
+
+/// An observer's fastest rate, `max(l1/εo, √(l2/εo), ∛(l3/εo))`.
+pub(crate) fn observer_rate(g: &EsoGains<f64>) -> f64 {
+    let e = g.eps_o();
+    (g.l1() / e)
+        .abs()
+        .max((g.l2() / e).abs().sqrt())
+        .max((g.l3() / e).abs().cbrt())
+}
+
+/// The largest of `values` (`f64::max` passes over a NaN).
+pub(crate) fn largest(values: &[f64]) -> f64 {
+    values.iter().copied().fold(0.0, f64::max)
+}
+
+/// Declares the controller kinds and the channel laws: `kinds` lists each
+/// kind's variant with its [`KindInfo`]; `laws` each law's variant with its
+/// [`KindLaw`] type. Produces [`ControllerKind`] (with `ALL`, names, colour)
+/// and [`ChannelLaw`] (with the dispatch of every [`KindLaw`] method).
+macro_rules! registry {
+    (
+        kinds { $($(#[$kdoc:meta])* $kind:ident = $info:path,)+ }
+        laws { $($(#[$ldoc:meta])* $law:ident($ty:ty),)+ }
+    ) => {
+        /// Controller kinds, as written in scenario files.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum ControllerKind {
+            $($(#[$kdoc])* $kind,)+
+        }
+
+        impl ControllerKind {
+            /// Every kind, in the order reports list them.
+            pub const ALL: &'static [ControllerKind] = &[$(ControllerKind::$kind,)+];
+
+            /// The registry's entry of this kind.
+            pub fn info(&self) -> &'static KindInfo {
+                match self {
+                    $(ControllerKind::$kind => &$info,)+
+                }
+            }
+        }
+
+        /// The control law of one channel.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub enum ChannelLaw {
+            $($(#[$ldoc])* $law($ty),)+
+        }
+
+        $(impl From<$ty> for ChannelLaw {
+            fn from(law: $ty) -> Self {
+                ChannelLaw::$law(law)
+            }
+        })+
+
+        impl ChannelLaw {
+            /// This law for sampled-data mode at period `ts` with
+            /// discretisation `d`.
+            pub fn discretised(self, d: Discretisation, ts: f64) -> Result<ChannelLaw, ConfigError> {
+                match self {
+                    $(ChannelLaw::$law(l) => l.discretised(d, ts),)+
+                }
+            }
+
+            /// Names of the state slice entries, for messages.
+            pub fn state_names(&self) -> [&'static str; LAW_STATE_LEN] {
+                match self {
+                    $(ChannelLaw::$law(_) => <$ty as KindLaw>::STATE_NAMES,)+
+                }
+            }
+
+            /// What each entry of the state slice measures.
+            pub fn quantities(&self) -> [Quantity; LAW_STATE_LEN] {
+                match self {
+                    $(ChannelLaw::$law(_) => <$ty as KindLaw>::QUANTITIES,)+
+                }
+            }
+
+            /// True when the law estimates the extended state.
+            pub fn has_observer(&self) -> bool {
+                match self {
+                    $(ChannelLaw::$law(_) => <$ty as KindLaw>::HAS_OBSERVER,)+
+                }
+            }
+
+            /// As [`KindLaw::b0`].
+            pub fn b0(&self) -> f64 {
+                match self {
+                    $(ChannelLaw::$law(l) => l.b0(),)+
+                }
+            }
+
+            /// As [`KindLaw::margin_terms`].
+            pub fn margin_terms(&self) -> Option<(f64, f64)> {
+                match self {
+                    $(ChannelLaw::$law(l) => l.margin_terms(),)+
+                }
+            }
+
+            /// As [`KindLaw::scale_terms`].
+            pub fn scale_terms(&self, g: f64) -> (f64, f64) {
+                match self {
+                    $(ChannelLaw::$law(l) => l.scale_terms(g),)+
+                }
+            }
+
+            /// As [`KindLaw::output_limit`].
+            pub fn output_limit(&self) -> f64 {
+                match self {
+                    $(ChannelLaw::$law(l) => l.output_limit(),)+
+                }
+            }
+
+            /// As [`KindLaw::evaluate`] (continuous-time face).
+            #[inline]
+            pub fn evaluate(
+                &self,
+                s: &[f64],
+                y: f64,
+                r: &Reference<f64>,
+                limit: impl FnOnce(f64) -> f64,
+                ds: &mut [f64],
+            ) -> Evaluated {
+                match self {
+                    $(ChannelLaw::$law(l) => l.evaluate(s, y, r, limit, ds),)+
+                }
+            }
+
+            /// As [`KindLaw::step`] (discrete-time face).
+            #[inline]
+            pub fn step(
+                &self,
+                s: &mut [f64],
+                y: f64,
+                r: &Reference<f64>,
+                limit: impl FnOnce(f64) -> f64,
+                dt: f64,
+            ) -> (Evaluated, Result<(), Fault>) {
+                match self {
+                    $(ChannelLaw::$law(l) => l.step(s, y, r, limit, dt),)+
+                }
+            }
+        }
+    };
+}
+
+impl ControllerKind {
+    /// The scenario-file spelling.
+    pub fn as_str(&self) -> &'static str {
+        self.info().name
+    }
+
+    /// The kind spelled `s`, if any.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.iter().copied().find(|k| k.as_str() == s)
+    }
+
+    /// The colour the kind is drawn in.
+    pub fn color(&self) -> Rgb {
+        self.info().color
+    }
+
+    /// Where its linearisation is exact.
+    pub fn linear_region(&self) -> &'static str {
+        self.info().linear_region
+    }
+}
+
+registry! {
+    kinds {
+        /// ESO-based SMC: PD sliding surface (the paper's baseline).
+        EsoSmc = sliding_mode::ESO_SMC,
+        /// ESO-based PIDSMC: PID sliding surface (the paper's proposal).
+        EsoPidSmc = sliding_mode::ESO_PIDSMC,
+        /// PID with filtered derivative and back-calculation anti-windup.
+        Pid = pid::PID,
+        /// Second-order linear ADRC.
+        Adrc = adrc::ADRC,
+    }
+    laws {
+        /// An ESO-based sliding-mode law (SMC or PIDSMC, by its surface).
+        SlidingMode(esosmc_core::SlidingModeConfig<f64>),
+        /// The same, with the observer discretised by zero-order hold.
+        SlidingModeZoh(sliding_mode::SlidingModeZoh),
+        /// PID.
+        Pid(esosmc_core::PidConfig<f64>),
+        /// Linear ADRC.
+        Adrc(esosmc_core::AdrcConfig<f64>),
+        /// Linear ADRC with its observer discretised by zero-order hold.
+        AdrcZoh(adrc::AdrcZoh),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_kind_has_its_own_name_and_colour() {
+        for (i, a) in ControllerKind::ALL.iter().enumerate() {
+            assert_eq!(ControllerKind::parse(a.as_str()), Some(*a));
+            for b in &ControllerKind::ALL[i + 1..] {
+                assert_ne!(a.as_str(), b.as_str());
+                assert_ne!(a.color(), b.color(), "{a:?} and {b:?}");
+            }
+        }
+        assert_eq!(ControllerKind::parse("lqr"), None);
+    }
+}
