@@ -61,9 +61,7 @@
 //! factor by which the true input gain `b` may be multiplied.
 
 use crate::lti::paper::StateSpace;
-use crate::model::controller::adrc::AdrcZoh;
-use crate::model::controller::sliding_mode::SlidingModeZoh;
-use crate::model::controller::ChannelLaw;
+use crate::model::controller::{ChannelLaw, Zoh};
 use crate::model::plant::{Plant, TwoLinkArm};
 use nalgebra::{DMatrix, DVector};
 use std::fmt;
@@ -362,8 +360,7 @@ impl ControllerModel {
     /// variants are modelled by their continuous-time law.
     pub fn of(law: &ChannelLaw) -> Self {
         match law {
-            ChannelLaw::SlidingMode(c)
-            | ChannelLaw::SlidingModeZoh(SlidingModeZoh { config: c, .. }) => {
+            ChannelLaw::SlidingMode(c) | ChannelLaw::SlidingModeZoh(Zoh { config: c, .. }) => {
                 let o = c.observer();
                 let (l1, l2, l3, eps_o) = (o.l1(), o.l2(), o.l3(), o.eps_o());
                 let (c1, c2) = (c.surface().c1(), c.surface().c2());
@@ -398,7 +395,7 @@ impl ControllerModel {
                 let u = (&eps * c.kp()) + &x(0) + &(&rate * c.kd());
                 build(vec!["integral", "filter"], &[&eps * c.ki(), rate], &u)
             }
-            ChannelLaw::Adrc(c) | ChannelLaw::AdrcZoh(AdrcZoh { config: c, .. }) => {
+            ChannelLaw::Adrc(c) | ChannelLaw::AdrcZoh(Zoh { config: c, .. }) => {
                 let n = 3;
                 let x = |i| Affine::state(n, i);
                 let o = c.observer();

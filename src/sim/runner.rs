@@ -16,7 +16,7 @@
 //! (computed, not accumulated), and the output step is a whole number of steps.
 //! The step loop uses only stack arrays.
 
-use crate::model::controller::{ChannelLaw, RecordedTerms, LAW_STATE_LEN};
+use crate::model::controller::{ChannelLaw, RecordedTerms, SliceLaw, LAW_STATE_LEN};
 use crate::model::effects::{DelayLine, Gaussian};
 use crate::model::signal::Signal;
 use crate::scenario::{ControllerSpec, Mode, Scenario};

@@ -19,7 +19,9 @@ pub mod pid;
 pub mod sliding_mode;
 
 pub use crate::model::Quantity;
-use esosmc_core::{ConfigError, ControlLaw, EsoGains, EsoState, Fault, LawTerms, Reference};
+use esosmc_core::{
+    ConfigError, ControlLaw, EsoGains, EsoState, Fault, LawTerms, Reference, ZohObserver,
+};
 
 /// Length of every controller's state slice.
 pub const LAW_STATE_LEN: usize = 4;
@@ -169,10 +171,40 @@ pub trait KindLaw: Copy {
         let _ = y;
         self.core().advance(state, terms, u_applied, dt)
     }
+}
 
-    /// Continuous-time face on slices: the terms at state `s` for the
-    /// measurement `y` and reference `r`, the input `limit` makes of the
-    /// law's, and the state derivative for that input into `ds`.
+/// A law's two faces on its state slice: any [`KindLaw`], or a
+/// [`ChannelLaw`] dispatching to its variant's.
+pub trait SliceLaw: Copy {
+    /// Continuous-time face: the terms at state `s` for the measurement `y`
+    /// and reference `r`, the input `limit` makes of the law's, and the state
+    /// derivative for that input into `ds`.
+    fn evaluate(
+        &self,
+        s: &[f64],
+        y: f64,
+        r: &Reference<f64>,
+        limit: impl FnOnce(f64) -> f64,
+        ds: &mut [f64],
+    ) -> Evaluated;
+
+    /// Discrete-time face: the terms at state `s`, the input `limit` makes of
+    /// the law's, and one [`KindLaw::advance`] of period `dt` with it, in
+    /// place. On a fault the state is unchanged.
+    fn step(
+        &self,
+        s: &mut [f64],
+        y: f64,
+        r: &Reference<f64>,
+        limit: impl FnOnce(f64) -> f64,
+        dt: f64,
+    ) -> (Evaluated, Result<(), Fault>);
+
+    /// As [`KindLaw::b0`].
+    fn b0(&self) -> f64;
+}
+
+impl<K: KindLaw> SliceLaw for K {
     #[inline(always)]
     fn evaluate(
         &self,
@@ -182,19 +214,16 @@ pub trait KindLaw: Copy {
         limit: impl FnOnce(f64) -> f64,
         ds: &mut [f64],
     ) -> Evaluated {
-        let state = Self::read(s);
+        let state = K::read(s);
         let terms = self.core().output(&state, y, r);
         let u = limit(terms.u());
-        Self::write(&self.core().derivative(&state, &terms, u), ds);
+        K::write(&self.core().derivative(&state, &terms, u), ds);
         Evaluated {
             u,
-            terms: Self::record(&terms),
+            terms: K::record(&terms),
         }
     }
 
-    /// Discrete-time face on slices: the terms at state `s`, the input `limit`
-    /// makes of the law's, and one [`Self::advance`] of period `dt` with it,
-    /// in place. On a fault the state is unchanged.
     #[inline]
     fn step(
         &self,
@@ -204,18 +233,123 @@ pub trait KindLaw: Copy {
         limit: impl FnOnce(f64) -> f64,
         dt: f64,
     ) -> (Evaluated, Result<(), Fault>) {
-        let mut state = Self::read(s);
+        let mut state = K::read(s);
         let terms = self.core().output(&state, y, r);
         let u = limit(terms.u());
         let stepped = self.advance(&mut state, &terms, y, u, dt);
         if stepped.is_ok() {
-            Self::write(&state, s);
+            K::write(&state, s);
         }
         let evaluated = Evaluated {
             u,
-            terms: Self::record(&terms),
+            terms: K::record(&terms),
         };
         (evaluated, stepped)
+    }
+
+    #[inline(always)]
+    fn b0(&self) -> f64 {
+        KindLaw::b0(self)
+    }
+}
+
+/// An observer-based law whose observer can be stepped exactly for a
+/// zero-order hold ([`Zoh`]).
+pub trait ZohKind: KindLaw<Core = Self> + ControlLaw<f64> {
+    /// Its observer discretised for the sample period `ts`.
+    fn zoh_observer(&self, ts: f64) -> Result<ZohObserver<f64>, ConfigError>;
+
+    /// The step with the observer stepped by `zoh` (the core's
+    /// `advance_zoh`).
+    fn advance_zoh(
+        &self,
+        zoh: &ZohObserver<f64>,
+        state: &mut <Self as ControlLaw<f64>>::State,
+        terms: &<Self as ControlLaw<f64>>::Terms,
+        y: f64,
+        u_applied: f64,
+    ) -> Result<(), Fault>;
+}
+
+/// A law with its observer discretised by zero-order hold for sampled-data
+/// mode ([`ZohKind`]); in every other respect the law itself.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Zoh<C> {
+    /// The law.
+    pub config: C,
+    /// Its observer, discretised for the sample period.
+    pub observer: ZohObserver<f64>,
+}
+
+/// `law` stepped by forward Euler, or with its observer by zero-order hold
+/// ([`KindLaw::discretised`] of an observer-based law).
+pub(crate) fn euler_or_zoh<C: ZohKind>(
+    law: C,
+    d: Discretisation,
+    ts: f64,
+) -> Result<ChannelLaw, ConfigError>
+where
+    ChannelLaw: From<C> + From<Zoh<C>>,
+{
+    Ok(match d {
+        Discretisation::ForwardEuler => law.into(),
+        Discretisation::ZeroOrderHold => Zoh {
+            config: law,
+            observer: law.zoh_observer(ts)?,
+        }
+        .into(),
+    })
+}
+
+impl<C: ZohKind> KindLaw for Zoh<C>
+where
+    ChannelLaw: From<Zoh<C>>,
+{
+    type Core = C;
+    const STATE_NAMES: [&'static str; LAW_STATE_LEN] = C::STATE_NAMES;
+    const QUANTITIES: [Quantity; LAW_STATE_LEN] = C::QUANTITIES;
+    const HAS_OBSERVER: bool = C::HAS_OBSERVER;
+
+    fn core(&self) -> &C {
+        &self.config
+    }
+    fn read(s: &[f64]) -> <C as ControlLaw<f64>>::State {
+        C::read(s)
+    }
+    fn write(state: &<C as ControlLaw<f64>>::State, out: &mut [f64]) {
+        C::write(state, out)
+    }
+    fn record(terms: &<C as ControlLaw<f64>>::Terms) -> RecordedTerms {
+        C::record(terms)
+    }
+    fn b0(&self) -> f64 {
+        KindLaw::b0(&self.config)
+    }
+    fn margin_terms(&self) -> Option<(f64, f64)> {
+        self.config.margin_terms()
+    }
+    fn scale_terms(&self, g: f64) -> (f64, f64) {
+        self.config.scale_terms(g)
+    }
+    fn output_limit(&self) -> f64 {
+        self.config.output_limit()
+    }
+
+    /// Itself: already discretised.
+    fn discretised(self, _d: Discretisation, _ts: f64) -> Result<ChannelLaw, ConfigError> {
+        Ok(self.into())
+    }
+
+    fn advance(
+        &self,
+        state: &mut <C as ControlLaw<f64>>::State,
+        terms: &<C as ControlLaw<f64>>::Terms,
+        y: f64,
+        u_applied: f64,
+        _dt: f64,
+    ) -> Result<(), Fault> {
+        self.config
+            .advance_zoh(&self.observer, state, terms, y, u_applied)
     }
 }
 
@@ -323,7 +457,7 @@ macro_rules! registry {
             /// As [`KindLaw::b0`].
             pub fn b0(&self) -> f64 {
                 match self {
-                    $(ChannelLaw::$law(l) => l.b0(),)+
+                    $(ChannelLaw::$law(l) => KindLaw::b0(l),)+
                 }
             }
 
@@ -348,9 +482,11 @@ macro_rules! registry {
                 }
             }
 
-            /// As [`KindLaw::evaluate`] (continuous-time face).
+        }
+
+        impl SliceLaw for ChannelLaw {
             #[inline]
-            pub fn evaluate(
+            fn evaluate(
                 &self,
                 s: &[f64],
                 y: f64,
@@ -363,9 +499,8 @@ macro_rules! registry {
                 }
             }
 
-            /// As [`KindLaw::step`] (discrete-time face).
             #[inline]
-            pub fn step(
+            fn step(
                 &self,
                 s: &mut [f64],
                 y: f64,
@@ -376,6 +511,10 @@ macro_rules! registry {
                 match self {
                     $(ChannelLaw::$law(l) => l.step(s, y, r, limit, dt),)+
                 }
+            }
+
+            fn b0(&self) -> f64 {
+                ChannelLaw::b0(self)
             }
         }
     };
@@ -418,13 +557,13 @@ registry! {
         /// An ESO-based sliding-mode law (SMC or PIDSMC, by its surface).
         SlidingMode(esosmc_core::SlidingModeConfig<f64>),
         /// The same, with the observer discretised by zero-order hold.
-        SlidingModeZoh(sliding_mode::SlidingModeZoh),
+        SlidingModeZoh(Zoh<esosmc_core::SlidingModeConfig<f64>>),
         /// PID.
         Pid(esosmc_core::PidConfig<f64>),
         /// Linear ADRC.
         Adrc(esosmc_core::AdrcConfig<f64>),
         /// Linear ADRC with its observer discretised by zero-order hold.
-        AdrcZoh(adrc::AdrcZoh),
+        AdrcZoh(Zoh<esosmc_core::AdrcConfig<f64>>),
     }
 }
 

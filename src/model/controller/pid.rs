@@ -5,7 +5,7 @@
 use super::{
     largest, ChannelLaw, Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms, LAW_STATE_LEN,
 };
-use esosmc_core::{ConfigError, EsoState, PidConfig, PidState, PidTerms};
+use esosmc_core::{ConfigError, PidConfig, PidState, PidTerms};
 
 /// The `pid` kind.
 pub const PID: KindInfo = KindInfo {
@@ -49,14 +49,7 @@ impl KindLaw for PidConfig<f64> {
     fn record(terms: &PidTerms<f64>) -> RecordedTerms {
         RecordedTerms {
             u: terms.u,
-            s_hat: f64::NAN,
-            sigma: f64::NAN,
-            z: f64::NAN,
-            xhat: EsoState {
-                x1: f64::NAN,
-                x2: f64::NAN,
-                x3: f64::NAN,
-            },
+            ..RecordedTerms::NAN
         }
     }
 

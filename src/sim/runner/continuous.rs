@@ -26,7 +26,7 @@
 //! seconds with a message, not in hours.
 
 use super::{Cause, ChannelSample, Divergence, Loop, RunStats, Sink, MAX_STATE};
-use crate::model::controller::{ChannelLaw, Evaluated, KindLaw, RecordedTerms, LAW_STATE_LEN};
+use crate::model::controller::{ChannelLaw, RecordedTerms, SliceLaw as Law, LAW_STATE_LEN};
 use crate::model::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
 use crate::model::signal::Signal;
 use crate::scenario::{Integrator, Scenario};
@@ -121,57 +121,6 @@ impl Channels<2> for TwoLinkArm {
     #[inline(always)]
     fn acc(&self, x: &[f64], u: &[f64; 2], d: &[f64; 2]) -> [f64; 2] {
         self.acceleration([x[0], x[1]], [x[2], x[3]], [u[0] + d[0], u[1] + d[1]])
-    }
-}
-
-/// The continuous-time face of a channel's law on its state slice
-/// ([`KindLaw::evaluate`]).
-trait Law: Copy {
-    fn evaluate(
-        &self,
-        s: &[f64],
-        y: f64,
-        r: &Reference<f64>,
-        limit: impl FnOnce(f64) -> f64,
-        ds: &mut [f64],
-    ) -> Evaluated;
-    fn b0(&self) -> f64;
-}
-
-/// Any law, dispatched per call.
-impl Law for ChannelLaw {
-    #[inline(always)]
-    fn evaluate(
-        &self,
-        s: &[f64],
-        y: f64,
-        r: &Reference<f64>,
-        limit: impl FnOnce(f64) -> f64,
-        ds: &mut [f64],
-    ) -> Evaluated {
-        ChannelLaw::evaluate(self, s, y, r, limit, ds)
-    }
-    fn b0(&self) -> f64 {
-        ChannelLaw::b0(self)
-    }
-}
-
-/// The paper's laws (ESO-based SMC and PIDSMC), resolved once per run: the
-/// same calls as [`ChannelLaw::SlidingMode`] makes, inlined into the loop.
-impl Law for SlidingModeConfig<f64> {
-    #[inline(always)]
-    fn evaluate(
-        &self,
-        s: &[f64],
-        y: f64,
-        r: &Reference<f64>,
-        limit: impl FnOnce(f64) -> f64,
-        ds: &mut [f64],
-    ) -> Evaluated {
-        KindLaw::evaluate(self, s, y, r, limit, ds)
-    }
-    fn b0(&self) -> f64 {
-        SlidingModeConfig::b0(self)
     }
 }
 
