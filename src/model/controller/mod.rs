@@ -6,7 +6,7 @@
 //! [`KindInfo`] (name, colour, linear region) and, for its law, the
 //! [`KindLaw`] implementation (state names and quantities, `b0`, observer,
 //! margin terms, scale terms, its terms mapped to the recorded columns
-//! [`RecordedTerms`], its discretisations). The [`registry!`] invocation at the
+//! [`RecordedTerms`], its discretisations). The `registry!` invocation at the
 //! end of this file lists them: it produces [`ControllerKind`] with its names,
 //! and [`ChannelLaw`] with the dispatch to each law.
 //!
@@ -570,6 +570,71 @@ registry! {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use esosmc_core::{
+        AdrcConfig, PidConfig, SlidingModeConfig, SlidingModeState, StateVector, Surface,
+    };
+
+    fn pidsmc() -> SlidingModeConfig<f64> {
+        let observer = EsoGains::from_bandwidth(15.0, 1.0).unwrap();
+        SlidingModeConfig::new(observer, Surface::pid(5.0, 2.5).unwrap(), 50.0, 1.0, 1.0).unwrap()
+    }
+
+    #[test]
+    fn the_slice_faces_are_the_core_faces_with_the_limited_input() {
+        let c = pidsmc();
+        let law = ChannelLaw::from(c);
+        let s = [0.1, -0.2, 0.7, 0.05];
+        let state = SlidingModeState {
+            xhat: read_eso(&s),
+            z: s[3],
+        };
+        let (y, r) = (0.6, Reference::constant(0.3));
+        let limit = |u: f64| u.clamp(-2.0, 2.0);
+        let terms = c.output(&state, y, &r);
+        assert!(terms.u.abs() > 2.0, "the limit acts: u = {}", terms.u);
+        let mut ds = [0.0; LAW_STATE_LEN];
+        let ev = law.evaluate(&s, y, &r, limit, &mut ds);
+        assert_eq!(ev.u, limit(terms.u));
+        assert_eq!(
+            (ev.terms.u, ev.terms.s_hat, ev.terms.z),
+            (terms.u, terms.s_hat, 0.05)
+        );
+        let d = c.derivative(&state, &terms, ev.u);
+        assert_eq!(ds, [d.xhat.x1, d.xhat.x2, d.xhat.x3, d.z]);
+        let mut stepped = s;
+        let (ev, ok) = law.step(&mut stepped, y, &r, limit, 1e-3);
+        assert_eq!((ok, ev.u), (Ok(()), limit(terms.u)));
+        let next = state.zip_map(&d, |x, dx| x + 1e-3 * dx);
+        assert_eq!(stepped, [next.xhat.x1, next.xhat.x2, next.xhat.x3, next.z]);
+    }
+
+    #[test]
+    fn a_refused_step_leaves_the_slice_as_it_was() {
+        let adrc = AdrcConfig::from_bandwidths(20.0, 4.0, 2.0).unwrap();
+        // Forward Euler sees the NaN through its innovation; the exact step
+        // checks the measurement it steps with.
+        let zoh = ChannelLaw::from(adrc).discretised(Discretisation::ZeroOrderHold, 1e-2);
+        for (law, fault) in [
+            (ChannelLaw::from(adrc), Fault::Overflow),
+            (zoh.unwrap(), Fault::NonFiniteMeasurement),
+        ] {
+            let mut s = [0.5, 0.1, 3.0, 0.0];
+            let (_, ok) = law.step(&mut s, f64::NAN, &Reference::constant(1.0), |u| u, 1e-2);
+            assert_eq!(ok, Err(fault), "{law:?}");
+            assert_eq!(s, [0.5, 0.1, 3.0, 0.0]);
+        }
+    }
+
+    #[test]
+    fn pid_records_its_input_and_nan_for_what_it_does_not_compute() {
+        let law = ChannelLaw::from(PidConfig::new(2.0, 1.0, 0.5, 0.01, 0.0, -1.0, 1.0).unwrap());
+        let mut ds = [0.0; LAW_STATE_LEN];
+        let ev = law.evaluate(&[0.0; 4], 0.2, &Reference::constant(0.5), |u| u, &mut ds);
+        assert!(ev.terms.u.is_finite() && ev.terms.u == ev.u);
+        assert!(ev.terms.s_hat.is_nan() && ev.terms.sigma.is_nan() && ev.terms.z.is_nan());
+        assert!(!ev.terms.xhat.is_finite() && !law.has_observer());
+        assert_eq!((law.b0(), law.output_limit()), (1.0, 1.0));
+    }
 
     #[test]
     fn every_kind_has_its_own_name_and_colour() {
