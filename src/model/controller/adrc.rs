@@ -1,0 +1,93 @@
+//! The `adrc` kind: second-order linear ADRC ([`AdrcConfig`]), stepped by
+//! forward Euler or, for its observer, by the exact zero-order hold
+//! ([`Zoh`](super::Zoh)). It has no sliding variable (`s_hat` is NaN) and no error
+//! integral (`z` is zero).
+
+use super::{
+    euler_or_zoh, largest, observer_rate, read_eso, write_eso, ChannelLaw, Discretisation,
+    KindInfo, KindLaw, Quantity, RecordedTerms, ZohKind, LAW_STATE_LEN,
+};
+use esosmc_core::{AdrcConfig, AdrcTerms, ConfigError, EsoState, Fault, ZohObserver};
+
+/// The `adrc` kind.
+pub const ADRC: KindInfo = KindInfo {
+    name: "adrc",
+    color: [231, 41, 138],
+    linear_region: "the whole law (it has no saturation)",
+};
+
+impl KindLaw for AdrcConfig<f64> {
+    type Core = AdrcConfig<f64>;
+    /// The state slice: `[x̂1, x̂2, x̂3, -]`.
+    const STATE_NAMES: [&'static str; LAW_STATE_LEN] = ["xhat1", "xhat2", "xhat3", "-"];
+    /// (The unused entry stays zero.)
+    const QUANTITIES: [Quantity; LAW_STATE_LEN] = [
+        Quantity::Position,
+        Quantity::Velocity,
+        Quantity::Acceleration,
+        Quantity::Position,
+    ];
+    const HAS_OBSERVER: bool = true;
+
+    #[inline(always)]
+    fn core(&self) -> &Self::Core {
+        self
+    }
+    #[inline(always)]
+    fn read(s: &[f64]) -> EsoState<f64> {
+        read_eso(s)
+    }
+    #[inline(always)]
+    fn write(state: &EsoState<f64>, out: &mut [f64]) {
+        write_eso(state, out)
+    }
+
+    /// `u`, the innovation `y - x̂1` as σ, `x̂`; `z` zero, `ŝ` NaN.
+    #[inline(always)]
+    fn record(t: &AdrcTerms<f64>) -> RecordedTerms {
+        RecordedTerms {
+            u: t.u,
+            s_hat: f64::NAN,
+            sigma: t.innovation,
+            z: 0.0,
+            xhat: t.xhat,
+        }
+    }
+    fn b0(&self) -> f64 {
+        AdrcConfig::b0(self)
+    }
+
+    /// The fastest rate `max(the observer's, kd, √kp)`; no switching drive.
+    fn scale_terms(&self, _g: f64) -> (f64, f64) {
+        (
+            largest(&[
+                observer_rate(self.observer()),
+                self.kd().abs(),
+                self.kp().abs().sqrt(),
+            ]),
+            0.0,
+        )
+    }
+
+    /// Forward Euler, or the observer by zero-order hold ([`Zoh`](super::Zoh)).
+    fn discretised(self, d: Discretisation, ts: f64) -> Result<ChannelLaw, ConfigError> {
+        euler_or_zoh(self, d, ts)
+    }
+}
+
+impl ZohKind for AdrcConfig<f64> {
+    fn zoh_observer(&self, ts: f64) -> Result<ZohObserver<f64>, ConfigError> {
+        ZohObserver::new(*self.observer(), self.b0(), ts)
+    }
+
+    fn advance_zoh(
+        &self,
+        zoh: &ZohObserver<f64>,
+        state: &mut EsoState<f64>,
+        terms: &AdrcTerms<f64>,
+        y: f64,
+        u_applied: f64,
+    ) -> Result<(), Fault> {
+        AdrcConfig::advance_zoh(self, zoh, state, terms, y, u_applied)
+    }
+}
