@@ -7,10 +7,11 @@
 //! Run: `cargo bench --bench closed_loop`.
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
-use esosmc::scenario::{Integrator, Scenario};
+use esosmc::scenario::Scenario;
 use esosmc::sim::record::MetricsSink;
 use esosmc::sim::runner::run;
-use esosmc::solve::dopri5::Tolerances;
+use esosmc::solve::Method;
+use esosmc::solve::Tolerances;
 use std::path::Path;
 
 fn paper(file: &str) -> Scenario {
@@ -42,7 +43,7 @@ fn rk4_step(c: &mut Criterion, file: &str, name: &str) {
 fn whole_runs(c: &mut Criterion) {
     let rk4 = paper("case1.toml");
     let mut dopri5 = rk4.clone();
-    dopri5.integrator = Integrator::Dopri5(Tolerances {
+    dopri5.integrator = Method::Dopri5(Tolerances {
         rtol: 1e-8,
         atol: 1e-11,
     });

@@ -24,11 +24,12 @@
 //! Run: `cargo run --release --example work_precision [-- --min-time 0.3]
 //! [--case case1|case4|arm]`.
 
-use esosmc::scenario::{Integrator, Scenario};
+use esosmc::scenario::Scenario;
 use esosmc::sim::record::{MetricsSink, TrackingSink};
 use esosmc::sim::runner::{run_counted, RunStats};
 use esosmc::sim::simulate::channel_names;
-use esosmc::solve::dopri5::Tolerances;
+use esosmc::solve::Method;
+use esosmc::solve::Tolerances;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
@@ -136,7 +137,7 @@ fn main() {
         }
         for rtol in rtols {
             let mut s = base.clone();
-            s.integrator = Integrator::Dopri5(Tolerances {
+            s.integrator = Method::Dopri5(Tolerances {
                 rtol,
                 atol: rtol * 1e-3,
             });
@@ -144,7 +145,7 @@ fn main() {
         }
         for rtol in &rtols[..10] {
             let mut s = base.clone();
-            s.integrator = Integrator::Dop853(Tolerances {
+            s.integrator = Method::Dop853(Tolerances {
                 rtol: *rtol,
                 atol: rtol * 1e-3,
             });
@@ -152,7 +153,7 @@ fn main() {
         }
         for rtol in &rtols[..8] {
             let mut s = base.clone();
-            s.integrator = Integrator::Rodas4(Tolerances {
+            s.integrator = Method::Rodas4(Tolerances {
                 rtol: *rtol,
                 atol: rtol * 1e-3,
             });

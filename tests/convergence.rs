@@ -3,9 +3,10 @@
 //! times and lands on the jumps of the signals; and its streamed metrics equal
 //! the recorded run's, bit for bit, on one thread or many.
 
-use esosmc::scenario::{Integrator, Scenario};
+use esosmc::scenario::Scenario;
 use esosmc::sim::simulate::{run_all, run_controller, ControllerResult, Keep};
-use esosmc::solve::dopri5::Tolerances;
+use esosmc::solve::Method;
+use esosmc::solve::Tolerances;
 use std::path::Path;
 
 mod common;
@@ -30,9 +31,9 @@ fn with_method(s: &Scenario, method: &str, rtol: f64) -> Scenario {
     };
     let mut out = s.clone();
     out.integrator = match method {
-        "dopri5" => Integrator::Dopri5(tol),
-        "dop853" => Integrator::Dop853(tol),
-        "rodas4" => Integrator::Rodas4(tol),
+        "dopri5" => Method::Dopri5(tol),
+        "dop853" => Method::Dop853(tol),
+        "rodas4" => Method::Rodas4(tol),
         _ => unreachable!("{method}"),
     };
     out
@@ -65,7 +66,7 @@ fn max_relative_difference(a: &[f64], b: &[f64]) -> f64 {
 fn adaptive_methods_converge_to_rk4_as_the_tolerance_tightens() {
     for file in ["case1.toml", "case4.toml", "manipulator.toml"] {
         let s = paper(file);
-        assert_eq!(s.integrator, Integrator::Rk4);
+        assert_eq!(s.integrator, Method::Rk4);
         let rk4 = means(&run_all(&s, Keep::MetricsOnly).unwrap());
         for (method, rtols) in ADAPTIVE {
             let diffs: Vec<f64> = rtols
@@ -237,16 +238,16 @@ fn with_simulation(lines: &str) -> Result<Scenario, String> {
 
 #[test]
 fn integrator_keys() {
-    assert_eq!(with_simulation("").unwrap().integrator, Integrator::Rk4);
+    assert_eq!(with_simulation("").unwrap().integrator, Method::Rk4);
     assert_eq!(
         with_simulation("integrator = \"rk4\"").unwrap().integrator,
-        Integrator::Rk4
+        Method::Rk4
     );
     assert_eq!(
         with_simulation("integrator = \"dopri5\"")
             .unwrap()
             .integrator,
-        Integrator::Dopri5(Tolerances {
+        Method::Dopri5(Tolerances {
             rtol: esosmc::scenario::DEFAULT_RTOL,
             atol: esosmc::scenario::DEFAULT_ATOL,
         })
@@ -255,14 +256,14 @@ fn integrator_keys() {
         with_simulation("integrator = \"dopri5\"\nrtol = 1e-9\natol = 1e-12")
             .unwrap()
             .integrator,
-        Integrator::Dopri5(Tolerances {
+        Method::Dopri5(Tolerances {
             rtol: 1e-9,
             atol: 1e-12
         })
     );
     for (name, want) in [
-        ("dop853", Integrator::Dop853 as fn(Tolerances) -> Integrator),
-        ("rodas4", Integrator::Rodas4),
+        ("dop853", Method::Dop853 as fn(Tolerances) -> Method),
+        ("rodas4", Method::Rodas4),
     ] {
         assert_eq!(
             with_simulation(&format!(

@@ -5,8 +5,9 @@
 //! 5(4), DOP853 and RODAS4 alike, through the trait the simulator uses.
 
 use esosmc::solve::dop853::Dop853;
-use esosmc::solve::dopri5::{Adaptive, Dopri5, StepError, Tolerances};
+use esosmc::solve::dopri5::Dopri5;
 use esosmc::solve::rodas4::Rodas4;
+use esosmc::solve::{Adaptive, StepError, Tolerances};
 
 /// xorshift64: a fixed, dependency-free stream of test inputs.
 struct Rng(u64);

@@ -2,13 +2,14 @@
 //! reports every output sample once, whatever the integrator, the mode or the
 //! sink, and reporting changes no result.
 
-use esosmc::scenario::{Integrator, Scenario};
+use esosmc::scenario::Scenario;
 use esosmc::sim::record::{MetricsSink, TrackingSink};
 use esosmc::sim::runner::run_counted;
 use esosmc::sim::simulate::{
     channel_names, run_all_tracking_with, run_all_with, total_samples, Keep,
 };
-use esosmc::solve::dopri5::Tolerances;
+use esosmc::solve::Method;
+use esosmc::solve::Tolerances;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -21,7 +22,7 @@ fn scenario(file: &str, duration: f64) -> Scenario {
 /// The scenarios of the test: fixed-step, adaptive (with a jump) and sampled-data.
 fn cases() -> Vec<(&'static str, Scenario)> {
     let mut dopri5 = scenario("scenarios/paper/case4.toml", 6.0);
-    dopri5.integrator = Integrator::Dopri5(Tolerances {
+    dopri5.integrator = Method::Dopri5(Tolerances {
         rtol: 1e-8,
         atol: 1e-11,
     });

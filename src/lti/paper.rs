@@ -433,9 +433,7 @@ pub fn sine_response(
     use crate::model::effects::Effects;
     use crate::model::plant::{Dynamics, Plant, SecondOrder};
     use crate::model::signal::Signal;
-    use crate::scenario::{
-        ChannelParams, ControllerSpec, Integrator, Mode, Scenario, SlidingModeParams,
-    };
+    use crate::scenario::{ChannelParams, ControllerSpec, Mode, Scenario, SlidingModeParams};
     use crate::sim::runner::{run, ChannelSample, Sink};
     use esosmc_core::{EsoGains, SlidingModeConfig, Surface};
 
@@ -486,7 +484,7 @@ pub fn sine_response(
         step: dt,
         output_step: dt,
         mode: Mode::Continuous,
-        integrator: Integrator::Rk4,
+        integrator: crate::solve::Method::Rk4,
         divergence_bound: Some(f64::MAX),
         units: vec![crate::analysis::metrics::Unit::Rad],
         controllers: vec![ControllerSpec {

@@ -3,7 +3,7 @@
 
 use crate::analysis::metrics::{ChannelMetrics, Tracked, TrackingMetrics, TrackingView};
 pub use crate::files::destination::{OutputError, StagedDir, StagedFiles};
-use crate::scenario::{ChannelParams, Integrator, Scenario};
+use crate::scenario::{ChannelParams, Scenario};
 use crate::sim::runner::{ChannelSample, RunStats};
 use crate::sim::simulate::ControllerResult;
 use serde::Serialize;
@@ -54,12 +54,7 @@ pub struct IntegratorEntry {
 impl IntegratorEntry {
     /// The integrator of `scenario`.
     pub fn of(scenario: &Scenario) -> Self {
-        let (method, tol) = match scenario.integrator {
-            Integrator::Rk4 => ("rk4", None),
-            Integrator::Dopri5(t) => ("dopri5", Some(t)),
-            Integrator::Dop853(t) => ("dop853", Some(t)),
-            Integrator::Rodas4(t) => ("rodas4", Some(t)),
-        };
+        let (method, tol) = (scenario.integrator.name(), scenario.integrator.tolerances());
         IntegratorEntry {
             method,
             step_s: scenario.step,

@@ -42,7 +42,7 @@ use crate::model::controller::{ChannelLaw, ControllerKind, Discretisation};
 use crate::model::effects::{Effects, MAX_DELAY_SAMPLES};
 use crate::model::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
 use crate::model::signal::Signal;
-use crate::solve::dopri5::Tolerances;
+use crate::solve::{Method, Tolerances};
 use esosmc_core::{AdrcConfig, ConfigError, EsoGains, PidConfig, SlidingModeConfig, Surface};
 use serde::de::{self, Deserializer, Visitor};
 use serde::{Deserialize, Serialize};
@@ -70,22 +70,6 @@ pub enum Mode {
         /// How the observers are stepped.
         discretisation: Discretisation,
     },
-}
-
-/// How continuous mode integrates the loop (`simulation.integrator`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Integrator {
-    /// Fixed-step classical RK4 at `step_s` (the default).
-    Rk4,
-    /// Adaptive Dormand–Prince 5(4) with these tolerances; `step_s` is the
-    /// first trial step.
-    Dopri5(Tolerances),
-    /// Adaptive Dormand–Prince 8(5,3) (DOP853, for tight tolerances) with
-    /// these tolerances; `step_s` is the first trial step.
-    Dop853(Tolerances),
-    /// Adaptive RODAS4 (L-stable Rosenbrock, order 4(3), for stiff loops) with
-    /// these tolerances; `step_s` is the first trial step.
-    Rodas4(Tolerances),
 }
 
 /// Default relative tolerance of the adaptive integrators (`dopri5`, `dop853`, `rodas4`).
@@ -205,7 +189,7 @@ pub struct Scenario {
     /// Controller mode.
     pub mode: Mode,
     /// Integrator of continuous mode.
-    pub integrator: Integrator,
+    pub integrator: Method,
     /// One bound for every state (`simulation.divergence_bound`): a state
     /// whose magnitude exceeds it stops the run as diverged. `None` (the
     /// default) bounds each state by the scenario's own scale instead
@@ -1764,17 +1748,39 @@ impl RawScenario {
             None => None,
             Some(b) => Some(cx.positive(b, "simulation.divergence_bound")?),
         };
-        let integrator = match sim
+        let (method, span) = sim
             .integrator
             .as_ref()
-            .map(|i| (i.get_ref().as_str(), i.span()))
-        {
-            None | Some(("rk4", _)) => {
-                forbidden(cx, &sim.rtol, "simulation.rtol", "integrator rk4")?;
-                forbidden(cx, &sim.atol, "simulation.atol", "integrator rk4")?;
-                Integrator::Rk4
+            .map_or(("rk4", 0..0), |i| (i.get_ref().as_str(), i.span()));
+        // Which method, before its tolerances are read (then the method with them).
+        let default_tol = Tolerances {
+            rtol: DEFAULT_RTOL,
+            atol: DEFAULT_ATOL,
+        };
+        let integrator = match Method::named(method, default_tol) {
+            None => {
+                return Err(cx.err(
+                    span,
+                    "simulation.integrator",
+                    format!("expected {}", Method::choices()),
+                ));
             }
-            Some((method @ ("dopri5" | "dop853" | "rodas4"), span)) => {
+            Some(fixed) if fixed.tolerances().is_none() => {
+                forbidden(
+                    cx,
+                    &sim.rtol,
+                    "simulation.rtol",
+                    &format!("integrator {method}"),
+                )?;
+                forbidden(
+                    cx,
+                    &sim.atol,
+                    "simulation.atol",
+                    &format!("integrator {method}"),
+                )?;
+                fixed
+            }
+            Some(adaptive) => {
                 if mode != Mode::Continuous {
                     return Err(cx.err(
                         span,
@@ -1803,19 +1809,7 @@ impl RawScenario {
                     None => DEFAULT_ATOL,
                     Some(a) => cx.positive(a, "simulation.atol")?,
                 };
-                let tol = Tolerances { rtol, atol };
-                match method {
-                    "dopri5" => Integrator::Dopri5(tol),
-                    "dop853" => Integrator::Dop853(tol),
-                    _ => Integrator::Rodas4(tol),
-                }
-            }
-            Some((_, span)) => {
-                return Err(cx.err(
-                    span,
-                    "simulation.integrator",
-                    "expected `rk4`, `dopri5`, `dop853` or `rodas4`",
-                ));
+                Method::named(method, Tolerances { rtol, atol }).unwrap_or(adaptive)
             }
         };
 

@@ -2,7 +2,7 @@
 //! seventh-order dense output: for tight tolerances, where an eighth-order
 //! method needs far fewer evaluations than a fifth-order one.
 //!
-//! Written here for the reasons of [`crate::solve::dopri5`]. The method (Hairer,
+//! Written here for the reasons of [`crate::solve`]. The method (Hairer,
 //! Nørsett & Wanner, *Solving ODEs I*, §II.10, code DOP853; coefficients as
 //! published with it):
 //!
@@ -27,8 +27,9 @@
 // compiler rounds each to the nearest f64.
 #![allow(clippy::excessive_precision)]
 
-use crate::solve::dopri5::{end_exactly, trial, Adaptive, Stats, StepError, Tolerances};
-use crate::solve::rk4::Rhs;
+use crate::solve::{
+    check_finite, explicit_stage, weighted, Adaptive, Rhs, StepError, Stepper, Tolerances,
+};
 
 const C2: f64 = 0.526001519587677318785587544488e-01;
 const C3: f64 = 0.789002279381515978178381316732e-01;
@@ -43,99 +44,146 @@ const C11: f64 = 0.857142857142857142857142857142;
 const C14: f64 = 0.1;
 const C15: f64 = 0.2;
 const C16: f64 = 0.777777777777777777777777777778;
-const B1: f64 = 5.42937341165687622380535766363e-02;
-const B6: f64 = 4.45031289275240888144113950566;
-const B7: f64 = 1.89151789931450038304281599044;
-const B8: f64 = -5.8012039600105847814672114227;
-const B9: f64 = 3.1116436695781989440891606237e-01;
-const B10: f64 = -1.52160949662516078556178806805e-01;
-const B11: f64 = 2.01365400804030348374776537501e-01;
-const B12: f64 = 4.47106157277725905176885569043e-02;
 const BHH1: f64 = 0.244094488188976377952755905512;
 const BHH2: f64 = 0.733846688281611857341361741547;
 const BHH3: f64 = 0.220588235294117647058823529412e-01;
-const ER1: f64 = 0.1312004499419488073250102996e-01;
-const ER6: f64 = -0.1225156446376204440720569753e+01;
-const ER7: f64 = -0.4957589496572501915214079952;
-const ER8: f64 = 0.1664377182454986536961530415e+01;
-const ER9: f64 = -0.3503288487499736816886487290;
-const ER10: f64 = 0.3341791187130174790297318841;
-const ER11: f64 = 0.8192320648511571246570742613e-01;
-const ER12: f64 = -0.2235530786388629525884427845e-01;
-const A21: f64 = 5.26001519587677318785587544488e-02;
-const A31: f64 = 1.97250569845378994544595329183e-02;
-const A32: f64 = 5.91751709536136983633785987549e-02;
-const A41: f64 = 2.95875854768068491816892993775e-02;
-const A43: f64 = 8.87627564304205475450678981324e-02;
-const A51: f64 = 2.41365134159266685502369798665e-01;
-const A53: f64 = -8.84549479328286085344864962717e-01;
-const A54: f64 = 9.24834003261792003115737966543e-01;
-const A61: f64 = 3.7037037037037037037037037037e-02;
-const A64: f64 = 1.70828608729473871279604482173e-01;
-const A65: f64 = 1.25467687566822425016691814123e-01;
-const A71: f64 = 3.7109375e-02;
-const A74: f64 = 1.70252211019544039314978060272e-01;
-const A75: f64 = 6.02165389804559606850219397283e-02;
-const A76: f64 = -1.7578125e-02;
-const A81: f64 = 3.70920001185047927108779319836e-02;
-const A84: f64 = 1.70383925712239993810214054705e-01;
-const A85: f64 = 1.07262030446373284651809199168e-01;
-const A86: f64 = -1.53194377486244017527936158236e-02;
-const A87: f64 = 8.27378916381402288758473766002e-03;
-const A91: f64 = 6.24110958716075717114429577812e-01;
-const A94: f64 = -3.36089262944694129406857109825;
-const A95: f64 = -8.68219346841726006818189891453e-01;
-const A96: f64 = 2.75920996994467083049415600797e+01;
-const A97: f64 = 2.01540675504778934086186788979e+01;
-const A98: f64 = -4.34898841810699588477366255144e+01;
-const A101: f64 = 4.77662536438264365890433908527e-01;
-const A104: f64 = -2.48811461997166764192642586468;
-const A105: f64 = -5.90290826836842996371446475743e-01;
-const A106: f64 = 2.12300514481811942347288949897e+01;
-const A107: f64 = 1.52792336328824235832596922938e+01;
-const A108: f64 = -3.32882109689848629194453265587e+01;
-const A109: f64 = -2.03312017085086261358222928593e-02;
-const A111: f64 = -9.3714243008598732571704021658e-01;
-const A114: f64 = 5.18637242884406370830023853209;
-const A115: f64 = 1.09143734899672957818500254654;
-const A116: f64 = -8.14978701074692612513997267357;
-const A117: f64 = -1.85200656599969598641566180701e+01;
-const A118: f64 = 2.27394870993505042818970056734e+01;
-const A119: f64 = 2.49360555267965238987089396762;
-const A1110: f64 = -3.0467644718982195003823669022;
-const A121: f64 = 2.27331014751653820792359768449;
-const A124: f64 = -1.05344954667372501984066689879e+01;
-const A125: f64 = -2.00087205822486249909675718444;
-const A126: f64 = -1.79589318631187989172765950534e+01;
-const A127: f64 = 2.79488845294199600508499808837e+01;
-const A128: f64 = -2.85899827713502369474065508674;
-const A129: f64 = -8.87285693353062954433549289258;
-const A1210: f64 = 1.23605671757943030647266201528e+01;
-const A1211: f64 = 6.43392746015763530355970484046e-01;
-const A141: f64 = 5.61675022830479523392909219681e-02;
-const A147: f64 = 2.53500210216624811088794765333e-01;
-const A148: f64 = -2.46239037470802489917441475441e-01;
-const A149: f64 = -1.24191423263816360469010140626e-01;
-const A1410: f64 = 1.5329179827876569731206322685e-01;
-const A1411: f64 = 8.20105229563468988491666602057e-03;
-const A1412: f64 = 7.56789766054569976138603589584e-03;
-const A1413: f64 = -8.298e-03;
-const A151: f64 = 3.18346481635021405060768473261e-02;
-const A156: f64 = 2.83009096723667755288322961402e-02;
-const A157: f64 = 5.35419883074385676223797384372e-02;
-const A158: f64 = -5.49237485713909884646569340306e-02;
-const A1511: f64 = -1.08347328697249322858509316994e-04;
-const A1512: f64 = 3.82571090835658412954920192323e-04;
-const A1513: f64 = -3.40465008687404560802977114492e-04;
-const A1514: f64 = 1.41312443674632500278074618366e-01;
-const A161: f64 = -4.28896301583791923408573538692e-01;
-const A166: f64 = -4.69762141536116384314449447206;
-const A167: f64 = 7.68342119606259904184240953878;
-const A168: f64 = 4.06898981839711007970213554331;
-const A169: f64 = 3.56727187455281109270669543021e-01;
-const A1613: f64 = -1.39902416515901462129418009734e-03;
-const A1614: f64 = 2.9475147891527723389556272149;
-const A1615: f64 = -9.15095847217987001081870187138;
+/// Stage 2, over `k1`.
+const A2: [f64; 1] = [5.26001519587677318785587544488e-02];
+/// Stage 3, over `k1, k2`.
+const A3: [f64; 2] = [
+    1.97250569845378994544595329183e-02,
+    5.91751709536136983633785987549e-02,
+];
+/// Stage 4, over `k1, k3`.
+const A4: [f64; 2] = [
+    2.95875854768068491816892993775e-02,
+    8.87627564304205475450678981324e-02,
+];
+/// Stage 5, over `k1, k3, k4`.
+const A5: [f64; 3] = [
+    2.41365134159266685502369798665e-01,
+    -8.84549479328286085344864962717e-01,
+    9.24834003261792003115737966543e-01,
+];
+/// Stage 6, over `k1, k4, k5`.
+const A6: [f64; 3] = [
+    3.7037037037037037037037037037e-02,
+    1.70828608729473871279604482173e-01,
+    1.25467687566822425016691814123e-01,
+];
+/// Stage 7, over `k1, k4 .. k6`.
+const A7: [f64; 4] = [
+    3.7109375e-02,
+    1.70252211019544039314978060272e-01,
+    6.02165389804559606850219397283e-02,
+    -1.7578125e-02,
+];
+/// Stage 8, over `k1, k4 .. k7`.
+const A8: [f64; 5] = [
+    3.70920001185047927108779319836e-02,
+    1.70383925712239993810214054705e-01,
+    1.07262030446373284651809199168e-01,
+    -1.53194377486244017527936158236e-02,
+    8.27378916381402288758473766002e-03,
+];
+/// Stage 9, over `k1, k4 .. k8`.
+const A9: [f64; 6] = [
+    6.24110958716075717114429577812e-01,
+    -3.36089262944694129406857109825,
+    -8.68219346841726006818189891453e-01,
+    2.75920996994467083049415600797e+01,
+    2.01540675504778934086186788979e+01,
+    -4.34898841810699588477366255144e+01,
+];
+/// Stage 10, over `k1, k4 .. k9`.
+const A10: [f64; 7] = [
+    4.77662536438264365890433908527e-01,
+    -2.48811461997166764192642586468,
+    -5.90290826836842996371446475743e-01,
+    2.12300514481811942347288949897e+01,
+    1.52792336328824235832596922938e+01,
+    -3.32882109689848629194453265587e+01,
+    -2.03312017085086261358222928593e-02,
+];
+/// Stage 11, over `k1, k4 .. k10`.
+const A11: [f64; 8] = [
+    -9.3714243008598732571704021658e-01,
+    5.18637242884406370830023853209,
+    1.09143734899672957818500254654,
+    -8.14978701074692612513997267357,
+    -1.85200656599969598641566180701e+01,
+    2.27394870993505042818970056734e+01,
+    2.49360555267965238987089396762,
+    -3.0467644718982195003823669022,
+];
+/// Stage 12, over `k1, k4 .. k11`.
+const A12: [f64; 9] = [
+    2.27331014751653820792359768449,
+    -1.05344954667372501984066689879e+01,
+    -2.00087205822486249909675718444,
+    -1.79589318631187989172765950534e+01,
+    2.79488845294199600508499808837e+01,
+    -2.85899827713502369474065508674,
+    -8.87285693353062954433549289258,
+    1.23605671757943030647266201528e+01,
+    6.43392746015763530355970484046e-01,
+];
+/// Stage 14, over `k1, k7 .. k13`.
+const A14: [f64; 8] = [
+    5.61675022830479523392909219681e-02,
+    2.53500210216624811088794765333e-01,
+    -2.46239037470802489917441475441e-01,
+    -1.24191423263816360469010140626e-01,
+    1.5329179827876569731206322685e-01,
+    8.20105229563468988491666602057e-03,
+    7.56789766054569976138603589584e-03,
+    -8.298e-03,
+];
+/// Stage 15, over `k1, k6 .. k8, k11 .. k14`.
+const A15: [f64; 8] = [
+    3.18346481635021405060768473261e-02,
+    2.83009096723667755288322961402e-02,
+    5.35419883074385676223797384372e-02,
+    -5.49237485713909884646569340306e-02,
+    -1.08347328697249322858509316994e-04,
+    3.82571090835658412954920192323e-04,
+    -3.40465008687404560802977114492e-04,
+    1.41312443674632500278074618366e-01,
+];
+/// Stage 16, over `k1, k6 .. k9, k13 .. k15`.
+const A16: [f64; 8] = [
+    -4.28896301583791923408573538692e-01,
+    -4.69762141536116384314449447206,
+    7.68342119606259904184240953878,
+    4.06898981839711007970213554331,
+    3.56727187455281109270669543021e-01,
+    -1.39902416515901462129418009734e-03,
+    2.9475147891527723389556272149,
+    -9.15095847217987001081870187138,
+];
+/// The eighth-order solution, over `k1, k6 .. k12`.
+const B: [f64; 8] = [
+    5.42937341165687622380535766363e-02,
+    4.45031289275240888144113950566,
+    1.89151789931450038304281599044,
+    -5.8012039600105847814672114227,
+    3.1116436695781989440891606237e-01,
+    -1.52160949662516078556178806805e-01,
+    2.01365400804030348374776537501e-01,
+    4.47106157277725905176885569043e-02,
+];
+/// The fifth-order error estimate, over `k1, k6 .. k12`.
+const ER: [f64; 8] = [
+    0.1312004499419488073250102996e-01,
+    -0.1225156446376204440720569753e+01,
+    -0.4957589496572501915214079952,
+    0.1664377182454986536961530415e+01,
+    -0.3503288487499736816886487290,
+    0.3341791187130174790297318841,
+    0.8192320648511571246570742613e-01,
+    -0.2235530786388629525884427845e-01,
+];
+
 // Dense output: rows 4 to 7 of the interpolant, over stages 1, 6..12 and the
 // FSAL stage (13), then the three extra stages 14..16.
 const D4: [f64; 12] = [
@@ -206,25 +254,17 @@ const FAC_MAX: f64 = 3.0;
 /// Uses only its own fields (no heap).
 #[derive(Clone, Debug)]
 pub struct Dop853<const N: usize> {
-    tol: Tolerances,
-    t: f64,
-    x: [f64; N],
+    stepper: Stepper<N>,
     /// `f(t, x)`, the first stage of the next step (FSAL).
     f0: [f64; N],
-    h: f64,
-    /// The shortest step allowed ([`Adaptive::set_min_step`]).
-    min_step: f64,
-    /// The last accepted step: its start, length, start state, and the
-    /// stages the dense output is built from (1, 6..13).
-    t_prev: f64,
+    /// The last accepted step: its length, start state, and the stages the
+    /// dense output is built from (1, 6..13).
     h_prev: f64,
-    inv_h_prev: f64,
     x_prev: [f64; N],
     stages: [[f64; N]; 9],
     /// The dense-output coefficients of the last step, once prepared.
     rcont: [[f64; N]; 8],
     dense_ready: bool,
-    stats: Stats,
 }
 
 impl<const N: usize> Dop853<N> {
@@ -234,219 +274,159 @@ impl<const N: usize> Dop853<N> {
         let mut f0 = [0.0; N];
         f.eval(t0, &x0, &mut f0);
         Dop853 {
-            tol,
-            t: t0,
-            x: x0,
+            stepper: Stepper::new(t0, x0, tol, h0, 1),
             f0,
-            h: h0,
-            min_step: 0.0,
-            t_prev: t0,
             h_prev: 0.0,
-            inv_h_prev: 0.0,
             x_prev: x0,
             stages: [[0.0; N]; 9],
             rcont: [[0.0; N]; 8],
             dense_ready: false,
-            stats: Stats {
-                evaluations: 1,
-                ..Stats::default()
-            },
         }
     }
-}
 
-/// The degree-7 dense-output polynomial at `θ`.
-#[inline(always)]
-fn interpolate(r: &[f64; 8], theta: f64) -> f64 {
-    let theta1 = 1.0 - theta;
-    let tail = r[4] + theta * (r[5] + theta1 * (r[6] + theta * r[7]));
-    r[0] + theta * (r[1] + theta1 * (r[2] + theta * (r[3] + theta1 * tail)))
+    /// The stages 2 to 12 of a trial step of length `h` from `(t, x)` with
+    /// the first stage `k1`, the twelfth at `t_new` (`[k1, k2, .., k12]`).
+    #[inline(always)]
+    fn stages<F: Rhs<N>>(
+        f: &mut F,
+        t: f64,
+        x: &[f64; N],
+        h: f64,
+        t_new: f64,
+        k1: [f64; N],
+    ) -> [[f64; N]; 12] {
+        let k2 = explicit_stage(f, t + C2 * h, x, h, &A2, [&k1]);
+        let k3 = explicit_stage(f, t + C3 * h, x, h, &A3, [&k1, &k2]);
+        let k4 = explicit_stage(f, t + C4 * h, x, h, &A4, [&k1, &k3]);
+        let k5 = explicit_stage(f, t + C5 * h, x, h, &A5, [&k1, &k3, &k4]);
+        let k6 = explicit_stage(f, t + C6 * h, x, h, &A6, [&k1, &k4, &k5]);
+        let k7 = explicit_stage(f, t + C7 * h, x, h, &A7, [&k1, &k4, &k5, &k6]);
+        let k8 = explicit_stage(f, t + C8 * h, x, h, &A8, [&k1, &k4, &k5, &k6, &k7]);
+        let k9 = explicit_stage(f, t + C9 * h, x, h, &A9, [&k1, &k4, &k5, &k6, &k7, &k8]);
+        let k10 = explicit_stage(
+            f,
+            t + C10 * h,
+            x,
+            h,
+            &A10,
+            [&k1, &k4, &k5, &k6, &k7, &k8, &k9],
+        );
+        let k11 = explicit_stage(
+            f,
+            t + C11 * h,
+            x,
+            h,
+            &A11,
+            [&k1, &k4, &k5, &k6, &k7, &k8, &k9, &k10],
+        );
+        let k12 = explicit_stage(
+            f,
+            t_new,
+            x,
+            h,
+            &A12,
+            [&k1, &k4, &k5, &k6, &k7, &k8, &k9, &k10, &k11],
+        );
+        [k1, k2, k3, k4, k5, k6, k7, k8, k9, k10, k11, k12]
+    }
+
+    /// The error estimate of a trial step of length `h` from `x` to `x_new`
+    /// (stages `k`, `b` the eighth-order increment per unit step):
+    /// `err = E5 / sqrt(N (E5 + 0.01 E3))` times `|h|`.
+    #[inline(always)]
+    fn error(
+        &self,
+        h: f64,
+        x: &[f64; N],
+        x_new: &[f64; N],
+        b: &[f64; N],
+        k: &[[f64; N]; 12],
+    ) -> f64 {
+        let ks = [&k[0], &k[5], &k[6], &k[7], &k[8], &k[9], &k[10], &k[11]];
+        let (mut e5, mut e3) = (0.0, 0.0);
+        for i in 0..N {
+            let sc = self.stepper.tol.scale(x[i], x_new[i]);
+            let d3 = (b[i] - BHH1 * k[0][i] - BHH2 * k[8][i] - BHH3 * k[11][i]) / sc;
+            let d5 = weighted(&ER, &ks, i) / sc;
+            e3 += d3 * d3;
+            e5 += d5 * d5;
+        }
+        let deno = e5 + 0.01 * e3;
+        // Both sums zero: an exact step. NaN sums stay NaN.
+        if deno == 0.0 {
+            0.0
+        } else {
+            h.abs() * e5 / (N as f64 * deno).sqrt()
+        }
+    }
 }
 
 impl<const N: usize> Adaptive<N> for Dop853<N> {
     const NAME: &'static str = "dop853";
 
-    /// The current time.
-    #[inline]
-    fn t(&self) -> f64 {
-        self.t
+    /// `r0 .. r7` of [`Self::interpolate`].
+    type Dense = [f64; 8];
+
+    fn start<F: Rhs<N>>(
+        f: &mut F,
+        t0: f64,
+        x0: [f64; N],
+        tol: Tolerances,
+        h0: f64,
+        _time_dependent: bool,
+    ) -> Self {
+        Dop853::new(f, t0, x0, tol, h0)
     }
 
-    /// The current state.
-    #[inline]
-    fn x(&self) -> &[f64; N] {
-        &self.x
+    #[inline(always)]
+    fn stepper(&self) -> &Stepper<N> {
+        &self.stepper
     }
 
-    /// The work done so far.
-    fn stats(&self) -> Stats {
-        self.stats
-    }
-
-    fn set_min_step(&mut self, h: f64) {
-        self.min_step = h;
+    #[inline(always)]
+    fn stepper_mut(&mut self) -> &mut Stepper<N> {
+        &mut self.stepper
     }
 
     /// Re-evaluates the first stage at the current point (after a step that
     /// ended on a jump in time).
     fn restart<F: Rhs<N>>(&mut self, f: &mut F) {
-        f.eval(self.t, &self.x, &mut self.f0);
-        self.stats.evaluations += 1;
+        self.stepper.evaluate_here(f, &mut self.f0);
     }
 
-    /// Takes one accepted step, as [`crate::solve::dopri5::Dopri5::step`] does.
+    /// Takes one accepted step, as [`crate::solve::dopri5::Dopri5`] does.
     fn step<F: Rhs<N>>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>> {
-        let (t, x) = (self.t, self.x);
-        let k1 = self.f0;
+        let (t, x) = (self.stepper.t, self.stepper.x);
         let mut rejected = false;
         loop {
-            let (h, t_new, last) = trial(t, self.h, t_stop, self.min_step)?;
+            let step = self.stepper.trial(t_stop)?;
+            let (h, t_new) = (step.h, step.t_new);
+            let k = Self::stages(f, t, &x, h, t_new, self.f0);
+            self.stepper.stats.evaluations += 11;
 
-            let mut y = [0.0; N];
-            let z = [0.0; N];
-            let (mut k2, mut k3, mut k4, mut k5, mut k6) = (z, z, z, z, z);
-            let (mut k7, mut k8, mut k9, mut k10, mut k11, mut k12) = (z, z, z, z, z, z);
-            for i in 0..N {
-                y[i] = x[i] + h * (A21 * k1[i]);
-            }
-            f.eval(t + C2 * h, &y, &mut k2);
-            for i in 0..N {
-                y[i] = x[i] + h * (A31 * k1[i] + A32 * k2[i]);
-            }
-            f.eval(t + C3 * h, &y, &mut k3);
-            for i in 0..N {
-                y[i] = x[i] + h * (A41 * k1[i] + A43 * k3[i]);
-            }
-            f.eval(t + C4 * h, &y, &mut k4);
-            for i in 0..N {
-                y[i] = x[i] + h * (A51 * k1[i] + A53 * k3[i] + A54 * k4[i]);
-            }
-            f.eval(t + C5 * h, &y, &mut k5);
-            for i in 0..N {
-                y[i] = x[i] + h * (A61 * k1[i] + A64 * k4[i] + A65 * k5[i]);
-            }
-            f.eval(t + C6 * h, &y, &mut k6);
-            for i in 0..N {
-                y[i] = x[i] + h * (A71 * k1[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
-            }
-            f.eval(t + C7 * h, &y, &mut k7);
-            for i in 0..N {
-                y[i] = x[i]
-                    + h * (A81 * k1[i] + A84 * k4[i] + A85 * k5[i] + A86 * k6[i] + A87 * k7[i]);
-            }
-            f.eval(t + C8 * h, &y, &mut k8);
-            for i in 0..N {
-                y[i] = x[i]
-                    + h * (A91 * k1[i]
-                        + A94 * k4[i]
-                        + A95 * k5[i]
-                        + A96 * k6[i]
-                        + A97 * k7[i]
-                        + A98 * k8[i]);
-            }
-            f.eval(t + C9 * h, &y, &mut k9);
-            for i in 0..N {
-                y[i] = x[i]
-                    + h * (A101 * k1[i]
-                        + A104 * k4[i]
-                        + A105 * k5[i]
-                        + A106 * k6[i]
-                        + A107 * k7[i]
-                        + A108 * k8[i]
-                        + A109 * k9[i]);
-            }
-            f.eval(t + C10 * h, &y, &mut k10);
-            for i in 0..N {
-                y[i] = x[i]
-                    + h * (A111 * k1[i]
-                        + A114 * k4[i]
-                        + A115 * k5[i]
-                        + A116 * k6[i]
-                        + A117 * k7[i]
-                        + A118 * k8[i]
-                        + A119 * k9[i]
-                        + A1110 * k10[i]);
-            }
-            f.eval(t + C11 * h, &y, &mut k11);
-            for i in 0..N {
-                y[i] = x[i]
-                    + h * (A121 * k1[i]
-                        + A124 * k4[i]
-                        + A125 * k5[i]
-                        + A126 * k6[i]
-                        + A127 * k7[i]
-                        + A128 * k8[i]
-                        + A129 * k9[i]
-                        + A1210 * k10[i]
-                        + A1211 * k11[i]);
-            }
-            f.eval(t_new, &y, &mut k12);
-            self.stats.evaluations += 11;
-
-            let mut x_new = [0.0; N];
-            let (mut e5, mut e3) = (0.0, 0.0);
-            for i in 0..N {
-                let b = B1 * k1[i]
-                    + B6 * k6[i]
-                    + B7 * k7[i]
-                    + B8 * k8[i]
-                    + B9 * k9[i]
-                    + B10 * k10[i]
-                    + B11 * k11[i]
-                    + B12 * k12[i];
-                x_new[i] = x[i] + h * b;
-                let sc = self.tol.atol + self.tol.rtol * x[i].abs().max(x_new[i].abs());
-                let d3 = (b - BHH1 * k1[i] - BHH2 * k9[i] - BHH3 * k12[i]) / sc;
-                let d5 = (ER1 * k1[i]
-                    + ER6 * k6[i]
-                    + ER7 * k7[i]
-                    + ER8 * k8[i]
-                    + ER9 * k9[i]
-                    + ER10 * k10[i]
-                    + ER11 * k11[i]
-                    + ER12 * k12[i])
-                    / sc;
-                e3 += d3 * d3;
-                e5 += d5 * d5;
-            }
-            let deno = e5 + 0.01 * e3;
-            // Both sums zero: an exact step. NaN sums stay NaN.
-            let err = if deno == 0.0 {
-                0.0
-            } else {
-                h.abs() * e5 / (N as f64 * deno).sqrt()
-            };
-            // (A non-finite state can come with a finite estimate: an
-            // overflowed component scales its own error to zero.)
-            if !err.is_finite() || x_new.iter().any(|v| !v.is_finite()) {
-                return Err(StepError::NonFinite { t: t_new, x: x_new });
-            }
+            let ks = [&k[0], &k[5], &k[6], &k[7], &k[8], &k[9], &k[10], &k[11]];
+            let b: [f64; N] = std::array::from_fn(|i| weighted(&B, &ks, i));
+            let x_new: [f64; N] = std::array::from_fn(|i| x[i] + h * b[i]);
+            let err = self.error(h, &x, &x_new, &b, &k);
+            check_finite(err, t_new, &x_new)?;
             // err^(1/8) by three square roots.
             let fac11 = err.sqrt().sqrt().sqrt();
             if err <= 1.0 {
-                let mut h_next = h / (fac11 / SAFETY).clamp(FAC_MIN, FAC_MAX);
-                if rejected {
-                    h_next = h_next.min(h);
-                }
                 let mut k13 = [0.0; N];
                 f.eval(t_new, &x_new, &mut k13);
-                self.stats.evaluations += 1;
-                self.t_prev = t;
+                self.stepper.stats.evaluations += 1;
                 self.h_prev = h;
-                self.inv_h_prev = 1.0 / h;
                 self.x_prev = x;
+                let [k1, _, _, _, _, k6, k7, k8, k9, k10, k11, k12] = k;
                 self.stages = [k1, k6, k7, k8, k9, k10, k11, k12, k13];
                 self.dense_ready = false;
-                self.t = t_new;
-                self.x = x_new;
                 self.f0 = k13;
-                self.h = if last { h_next.max(self.h) } else { h_next };
-                self.stats.accepted += 1;
+                let h_next = h / (fac11 / SAFETY).clamp(FAC_MIN, FAC_MAX);
+                self.stepper.accept(step, x_new, h_next, rejected);
                 return Ok(());
             }
-            self.h = h / (fac11 / SAFETY).min(FAC_MAX);
+            self.stepper.reject(h / (fac11 / SAFETY).min(FAC_MAX));
             rejected = true;
-            self.stats.rejected += 1;
         }
     }
 
@@ -456,7 +436,7 @@ impl<const N: usize> Adaptive<N> for Dop853<N> {
         if self.dense_ready {
             return;
         }
-        let (t, h, x) = (self.t_prev, self.h_prev, self.x_prev);
+        let (t, h, x) = (self.stepper.t_prev, self.h_prev, self.x_prev);
         let [k1, k6, k7, k8, k9, k10, k11, k12, k13] = self.stages;
         let mut d = [[0.0; N]; 4];
         for i in 0..N {
@@ -467,47 +447,33 @@ impl<const N: usize> Adaptive<N> for Dop853<N> {
                 row[i] = (0..9).map(|j| coef[j] * ks[j]).sum();
             }
         }
-        let mut y = [0.0; N];
-        let (mut k14, mut k15, mut k16) = ([0.0; N], [0.0; N], [0.0; N]);
+        let k14 = explicit_stage(
+            f,
+            t + C14 * h,
+            &x,
+            h,
+            &A14,
+            [&k1, &k7, &k8, &k9, &k10, &k11, &k12, &k13],
+        );
+        let k15 = explicit_stage(
+            f,
+            t + C15 * h,
+            &x,
+            h,
+            &A15,
+            [&k1, &k6, &k7, &k8, &k11, &k12, &k13, &k14],
+        );
+        let k16 = explicit_stage(
+            f,
+            t + C16 * h,
+            &x,
+            h,
+            &A16,
+            [&k1, &k6, &k7, &k8, &k9, &k13, &k14, &k15],
+        );
+        self.stepper.stats.evaluations += 3;
         for i in 0..N {
-            y[i] = x[i]
-                + h * (A141 * k1[i]
-                    + A147 * k7[i]
-                    + A148 * k8[i]
-                    + A149 * k9[i]
-                    + A1410 * k10[i]
-                    + A1411 * k11[i]
-                    + A1412 * k12[i]
-                    + A1413 * k13[i]);
-        }
-        f.eval(t + C14 * h, &y, &mut k14);
-        for i in 0..N {
-            y[i] = x[i]
-                + h * (A151 * k1[i]
-                    + A156 * k6[i]
-                    + A157 * k7[i]
-                    + A158 * k8[i]
-                    + A1511 * k11[i]
-                    + A1512 * k12[i]
-                    + A1513 * k13[i]
-                    + A1514 * k14[i]);
-        }
-        f.eval(t + C15 * h, &y, &mut k15);
-        for i in 0..N {
-            y[i] = x[i]
-                + h * (A161 * k1[i]
-                    + A166 * k6[i]
-                    + A167 * k7[i]
-                    + A168 * k8[i]
-                    + A169 * k9[i]
-                    + A1613 * k13[i]
-                    + A1614 * k14[i]
-                    + A1615 * k15[i]);
-        }
-        f.eval(t + C16 * h, &y, &mut k16);
-        self.stats.evaluations += 3;
-        for i in 0..N {
-            let dx = self.x[i] - x[i];
+            let dx = self.stepper.x[i] - x[i];
             let b = h * k1[i] - dx;
             self.rcont[0][i] = x[i];
             self.rcont[1][i] = dx;
@@ -521,37 +487,29 @@ impl<const N: usize> Adaptive<N> for Dop853<N> {
         self.dense_ready = true;
     }
 
-    /// Component `i` of the dense output at `t` inside the last step, after
-    /// [`Self::prepare_dense`]: exactly the end state at the step's end.
+    #[inline(always)]
+    fn dense_coefficients(&self, i: usize) -> [f64; 8] {
+        self.rcont.map(|r| r[i])
+    }
+
+    /// The degree-7 dense-output polynomial at `θ`:
     ///
     /// ```text
     /// x(t_prev + θ h) = r0 + θ (r1 + θ' (r2 + θ (r3 + θ' (r4 + θ (r5 + θ' (r6 + θ r7))))))
     /// ```
     /// with `θ' = 1 - θ`.
     #[inline(always)]
-    fn dense_component(&self, t: f64, i: usize) -> f64 {
-        if t == self.t {
-            return self.x[i];
-        }
-        let theta = (t - self.t_prev) * self.inv_h_prev;
-        interpolate(&self.rcont.map(|r| r[i]), theta)
-    }
-
-    #[inline]
-    fn dense_batch(&self, ts: &[f64], i: usize, out: &mut [f64]) {
-        let (t_prev, inv_h) = (self.t_prev, self.inv_h_prev);
-        let r = self.rcont.map(|r| r[i]);
-        for (o, &t) in out.iter_mut().zip(ts) {
-            *o = interpolate(&r, (t - t_prev) * inv_h);
-        }
-        end_exactly(ts, out, self.t, self.x[i]);
+    fn interpolate(r: &[f64; 8], theta: f64) -> f64 {
+        let theta1 = 1.0 - theta;
+        let tail = r[4] + theta * (r[5] + theta1 * (r[6] + theta * r[7]));
+        r[0] + theta * (r[1] + theta1 * (r[2] + theta * (r[3] + theta1 * tail)))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::dopri5::test_problems::{exact, oscillator};
+    use crate::solve::test_problems::{exact, oscillator};
 
     /// `x' = cos t · x` (time-dependent), `x = exp(sin t)`.
     fn growth(t: f64, x: &[f64; 1], dx: &mut [f64; 1]) {

@@ -1,26 +1,23 @@
 //! Fixed-step classical Runge-Kutta (RK4) on fixed-size state arrays.
 //!
-//! Written here rather than taken from a crate: the method is twenty lines, the
-//! closed loop needs it on a stack array with no allocation in the step, and the
-//! simulator controls exactly where steps land (output samples, switches of the
-//! signals), which general-purpose ODE crates hide behind their own stepping.
+//! Written here rather than taken from a crate (see [`crate::solve`]): the
+//! method is twenty lines, the closed loop needs it on a stack array with no
+//! allocation in the step, and the simulator controls exactly where steps land
+//! (output samples, switches of the signals).
 
-/// The right-hand side of `x' = f(t, x)` on a fixed-size state: `eval(t, x,
-/// dx)` writes the derivative into `dx`.
-///
-/// Every closure `FnMut(f64, &[f64; N], &mut [f64; N])` is one. A type of its
-/// own whose `eval` is `#[inline(always)]` is inlined into each stage of the
-/// step functions ([`rk4_step`], [`crate::solve::dopri5::Dopri5::step`]), which a
-/// closure with a large body may not be.
-pub trait Rhs<const N: usize> {
-    /// Writes `f(t, x)` into `dx`.
-    fn eval(&mut self, t: f64, x: &[f64; N], dx: &mut [f64; N]);
-}
+use crate::solve::{FixedStep, Rhs};
 
-impl<const N: usize, F: FnMut(f64, &[f64; N], &mut [f64; N])> Rhs<N> for F {
+/// Classical RK4 as a [`FixedStep`] method ([`rk4_step`]).
+#[derive(Clone, Copy, Debug)]
+pub struct Rk4;
+
+impl FixedStep for Rk4 {
+    const NAME: &'static str = "rk4";
+    const EVALUATIONS: u64 = 4;
+
     #[inline(always)]
-    fn eval(&mut self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
-        self(t, x, dx)
+    fn step<const N: usize, F: Rhs<N>>(f: &mut F, t: f64, dt: f64, x: &mut [f64; N]) {
+        rk4_step(f, t, dt, x);
     }
 }
 

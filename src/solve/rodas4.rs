@@ -12,7 +12,7 @@
 //! the accuracy asked for.
 //!
 //! Written here rather than taken from a crate for the reasons of
-//! [`crate::solve::dopri5`] (fixed-size stack arrays, steps that end where the
+//! [`crate::solve`] (fixed-size stack arrays, steps that end where the
 //! simulator says, samples at exact times). The Jacobian is a forward
 //! difference (`N` evaluations per step) and the `N × N` solve a small LU
 //! factorisation with partial pivoting, both below: a linear-algebra crate
@@ -51,8 +51,7 @@
 // compiler rounds each to the nearest f64.
 #![allow(clippy::excessive_precision)]
 
-use crate::solve::dopri5::{end_exactly, trial, Adaptive, Stats, StepError, Tolerances};
-use crate::solve::rk4::Rhs;
+use crate::solve::{check_finite, weighted, Adaptive, Rhs, StepError, Stepper, Tolerances};
 
 // RODAS coefficient set 1 (Hairer & Wanner).
 const GAMMA: f64 = 0.25;
@@ -64,42 +63,65 @@ const D1: f64 = 0.25;
 const D2: f64 = -0.1043;
 const D3: f64 = 0.1035;
 const D4: f64 = -0.3620000000000023e-01;
-const A21: f64 = 0.1544000000000000e+01;
-const A31: f64 = 0.9466785280815826e+00;
-const A32: f64 = 0.2557011698983284e+00;
-const A41: f64 = 0.3314825187068521e+01;
-const A42: f64 = 0.2896124015972201e+01;
-const A43: f64 = 0.9986419139977817e+00;
-const A51: f64 = 0.1221224509226641e+01;
-const A52: f64 = 0.6019134481288629e+01;
-const A53: f64 = 0.1253708332932087e+02;
-const A54: f64 = -0.6878860361058950e+00;
-const C21: f64 = -0.5668800000000000e+01;
-const C31: f64 = -0.2430093356833875e+01;
-const C32: f64 = -0.2063599157091915e+00;
-const C41: f64 = -0.1073529058151375e+00;
-const C42: f64 = -0.9594562251023355e+01;
-const C43: f64 = -0.2047028614809616e+02;
-const C51: f64 = 0.7496443313967647e+01;
-const C52: f64 = -0.1024680431464352e+02;
-const C53: f64 = -0.3399990352819905e+02;
-const C54: f64 = 0.1170890893206160e+02;
-const C61: f64 = 0.8083246795921522e+01;
-const C62: f64 = -0.7981132988064893e+01;
-const C63: f64 = -0.3152159432874371e+02;
-const C64: f64 = 0.1631930543123136e+02;
-const C65: f64 = -0.6058818238834054e+01;
+/// `a_2j`, over `k1`.
+const A2: [f64; 1] = [0.1544000000000000e+01];
+/// `a_3j`, over `k1, k2`.
+const A3: [f64; 2] = [0.9466785280815826e+00, 0.2557011698983284e+00];
+/// `a_4j`, over `k1 .. k3`.
+const A4: [f64; 3] = [
+    0.3314825187068521e+01,
+    0.2896124015972201e+01,
+    0.9986419139977817e+00,
+];
+/// `a_5j` (= `a_6j`), over `k1 .. k4`.
+const A5: [f64; 4] = [
+    0.1221224509226641e+01,
+    0.6019134481288629e+01,
+    0.1253708332932087e+02,
+    -0.6878860361058950e+00,
+];
+/// `c_2j`, over `k1`.
+const CK2: [f64; 1] = [-0.5668800000000000e+01];
+/// `c_3j`, over `k1, k2`.
+const CK3: [f64; 2] = [-0.2430093356833875e+01, -0.2063599157091915e+00];
+/// `c_4j`, over `k1 .. k3`.
+const CK4: [f64; 3] = [
+    -0.1073529058151375e+00,
+    -0.9594562251023355e+01,
+    -0.2047028614809616e+02,
+];
+/// `c_5j`, over `k1 .. k4`.
+const CK5: [f64; 4] = [
+    0.7496443313967647e+01,
+    -0.1024680431464352e+02,
+    -0.3399990352819905e+02,
+    0.1170890893206160e+02,
+];
+/// `c_6j`, over `k1 .. k5`.
+const CK6: [f64; 5] = [
+    0.8083246795921522e+01,
+    -0.7981132988064893e+01,
+    -0.3152159432874371e+02,
+    0.1631930543123136e+02,
+    -0.6058818238834054e+01,
+];
 // Dense output.
-const D21: f64 = 0.1012623508344586e+02;
-const D22: f64 = -0.7487995877610167e+01;
-const D23: f64 = -0.3480091861555747e+02;
-const D24: f64 = -0.7992771707568823e+01;
-const D25: f64 = 0.1025137723295662e+01;
-const D31: f64 = -0.6762803392801253e+00;
-const D32: f64 = 0.6087714651680015e+01;
-const D33: f64 = 0.1643084320892478e+02;
-const D34: f64 = 0.2476722511418386e+02;
-const D35: f64 = -0.6594389125716872e+01;
+/// `d_2j` of `q_1`, over `k1 .. k5`.
+const DQ1: [f64; 5] = [
+    0.1012623508344586e+02,
+    -0.7487995877610167e+01,
+    -0.3480091861555747e+02,
+    -0.7992771707568823e+01,
+    0.1025137723295662e+01,
+];
+/// `d_3j` of `q_2`, over `k1 .. k5`.
+const DQ2: [f64; 5] = [
+    -0.6762803392801253e+00,
+    0.6087714651680015e+01,
+    0.1643084320892478e+02,
+    0.2476722511418386e+02,
+    -0.6594389125716872e+01,
+];
 
 // Step-size control (RODAS defaults).
 const SAFETY: f64 = 0.9;
@@ -180,24 +202,23 @@ impl<const N: usize> Lu<N> {
 /// accepted step. Uses only its own fields (no heap).
 #[derive(Clone, Debug)]
 pub struct Rodas4<const N: usize> {
-    tol: Tolerances,
+    stepper: Stepper<N>,
     time_dependent: bool,
-    t: f64,
-    x: [f64; N],
-    h: f64,
-    /// The shortest step allowed ([`Adaptive::set_min_step`]).
-    min_step: f64,
     /// The last accepted step and its error (at least 0.01), for the
     /// predictive controller; `h_old = 0` before the first.
     h_old: f64,
     err_old: f64,
-    /// Start and reciprocal length of the last accepted step, for dense output.
-    t_prev: f64,
-    inv_h_prev: f64,
     /// Dense-output coefficients of the last accepted step:
     /// `x_prev, x_new, q_1, q_2`.
     cont: [[f64; N]; 4],
-    stats: Stats,
+}
+
+/// The linearisation of `f` at the start of a step: `f(t, x)`, the Jacobian
+/// `J` and `∂f/∂t` (zero for a right-hand side that does not depend on time).
+struct Linearisation<const N: usize> {
+    f0: [f64; N],
+    jac: [[f64; N]; N],
+    ft: [f64; N],
 }
 
 impl<const N: usize> Rodas4<N> {
@@ -206,59 +227,21 @@ impl<const N: usize> Rodas4<N> {
     /// `t`, and the method skips the evaluation for `∂f/∂t` (then zero).
     pub fn new(t0: f64, x0: [f64; N], tol: Tolerances, h0: f64, time_dependent: bool) -> Self {
         Rodas4 {
-            tol,
+            stepper: Stepper::new(t0, x0, tol, h0, 0),
             time_dependent,
-            t: t0,
-            x: x0,
-            h: h0,
-            min_step: 0.0,
             h_old: 0.0,
             err_old: 1.0,
-            t_prev: t0,
-            inv_h_prev: 0.0,
             cont: [x0, x0, [0.0; N], [0.0; N]],
-            stats: Stats::default(),
         }
     }
-}
 
-impl<const N: usize> Adaptive<N> for Rodas4<N> {
-    const NAME: &'static str = "rodas4";
-
-    /// The current time.
-    #[inline]
-    fn t(&self) -> f64 {
-        self.t
-    }
-
-    /// The current state.
-    #[inline]
-    fn x(&self) -> &[f64; N] {
-        &self.x
-    }
-
-    /// The work done so far.
-    fn stats(&self) -> Stats {
-        self.stats
-    }
-
-    fn set_min_step(&mut self, h: f64) {
-        self.min_step = h;
-    }
-
-    /// Takes one accepted step, retrying with smaller steps until the error
-    /// estimate passes, without passing `t_stop`: a step that would reach within
-    /// 1% of a step of `t_stop` is stretched or shortened to end exactly on it
-    /// (its last two stages evaluated at `t_stop` itself). The Jacobian is
-    /// evaluated once per call, at the step's start, and kept for its retries.
-    fn step<F>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>>
-    where
-        F: Rhs<N>,
-    {
-        let (t, x) = (self.t, self.x);
+    /// `f`, its forward-difference Jacobian (column by column, `jac[i][j] =
+    /// ∂f_i/∂x_j`) and `∂f/∂t` at the current point: `1 + N` evaluations, one
+    /// more when `f` depends on time.
+    fn linearise<F: Rhs<N>>(&mut self, f: &mut F) -> Linearisation<N> {
+        let (t, x) = (self.stepper.t, self.stepper.x);
         let mut f0 = [0.0; N];
         f.eval(t, &x, &mut f0);
-        // Forward-difference Jacobian, column by column, `jac[i][j] = ∂f_i/∂x_j`.
         let mut jac = [[0.0; N]; N];
         for j in 0..N {
             let mut xp = x;
@@ -281,172 +264,205 @@ impl<const N: usize> Adaptive<N> for Rodas4<N> {
                 ft[i] = (fp[i] - f0[i]) * inv;
             }
         }
-        self.stats.evaluations += 1 + N as u64 + u64::from(self.time_dependent);
+        self.stepper.stats.evaluations += 1 + N as u64 + u64::from(self.time_dependent);
+        Linearisation { f0, jac, ft }
+    }
 
+    /// The six stages of a trial step of length `h` from `(t, x)` to `t_new`
+    /// with the factorised `E = I/(γh) - J`; returns `[k1, .., k6]` and the
+    /// point `x + Σ_{j<6} a_6j k_j` the last stage was evaluated at.
+    #[inline(always)]
+    fn stages<F: Rhs<N>>(
+        f: &mut F,
+        lin: &Linearisation<N>,
+        lu: &Lu<N>,
+        (t, x): (f64, &[f64; N]),
+        h: f64,
+        t_new: f64,
+    ) -> ([[f64; N]; 6], [f64; N]) {
+        let (f0, ft) = (&lin.f0, &lin.ft);
+        let inv_h = 1.0 / h;
+        let mut rhs = [0.0; N];
+        let mut y = [0.0; N];
+        let mut fy = [0.0; N];
+
+        for i in 0..N {
+            rhs[i] = f0[i] + h * D1 * ft[i];
+        }
+        let k1 = lu.solve(&rhs);
+
+        for i in 0..N {
+            y[i] = x[i] + weighted(&A2, &[&k1], i);
+        }
+        f.eval(t + C2 * h, &y, &mut fy);
+        for i in 0..N {
+            rhs[i] = fy[i] + h * D2 * ft[i] + weighted(&CK2, &[&k1], i) * inv_h;
+        }
+        let k2 = lu.solve(&rhs);
+
+        for i in 0..N {
+            y[i] = x[i] + weighted(&A3, &[&k1, &k2], i);
+        }
+        f.eval(t + C3 * h, &y, &mut fy);
+        for i in 0..N {
+            rhs[i] = fy[i] + h * D3 * ft[i] + weighted(&CK3, &[&k1, &k2], i) * inv_h;
+        }
+        let k3 = lu.solve(&rhs);
+
+        for i in 0..N {
+            y[i] = x[i] + weighted(&A4, &[&k1, &k2, &k3], i);
+        }
+        f.eval(t + C4 * h, &y, &mut fy);
+        for i in 0..N {
+            rhs[i] = fy[i] + h * D4 * ft[i] + weighted(&CK4, &[&k1, &k2, &k3], i) * inv_h;
+        }
+        let k4 = lu.solve(&rhs);
+
+        let ks = [&k1, &k2, &k3, &k4];
+        for i in 0..N {
+            y[i] = x[i] + weighted(&A5, &ks, i);
+        }
+        f.eval(t_new, &y, &mut fy);
+        for i in 0..N {
+            rhs[i] = fy[i] + weighted(&CK5, &ks, i) * inv_h;
+        }
+        let k5 = lu.solve(&rhs);
+
+        for i in 0..N {
+            y[i] += k5[i];
+        }
+        f.eval(t_new, &y, &mut fy);
+        let ks = [&k1, &k2, &k3, &k4, &k5];
+        for i in 0..N {
+            rhs[i] = fy[i] + weighted(&CK6, &ks, i) * inv_h;
+        }
+        let k6 = lu.solve(&rhs);
+        ([k1, k2, k3, k4, k5, k6], y)
+    }
+
+    /// The step-size factor `h / h_new` after a step of length `h` with the
+    /// error `err`: `clamp(err^¼ / 0.9, 1/6, 5)`, after an accepted step at
+    /// least Gustafsson's prediction `(h_old / h) (err² / err_old)^¼ / 0.9`.
+    #[inline(always)]
+    fn factor(&self, h: f64, err: f64) -> f64 {
+        // err^(1/4) by two square roots.
+        let fac = (err.sqrt().sqrt() / SAFETY).clamp(FAC_MIN, FAC_MAX);
+        if err <= 1.0 && self.h_old > 0.0 {
+            let pred = (self.h_old * (1.0 / h) * (err * err / self.err_old).sqrt().sqrt() / SAFETY)
+                .clamp(FAC_MIN, FAC_MAX);
+            return fac.max(pred);
+        }
+        fac
+    }
+}
+
+impl<const N: usize> Adaptive<N> for Rodas4<N> {
+    const NAME: &'static str = "rodas4";
+
+    /// `x_prev, x_new, q_1, q_2` of [`Self::interpolate`].
+    type Dense = [f64; 4];
+
+    /// [`Rodas4::new`]: no evaluation at the start.
+    fn start<F: Rhs<N>>(
+        _f: &mut F,
+        t0: f64,
+        x0: [f64; N],
+        tol: Tolerances,
+        h0: f64,
+        time_dependent: bool,
+    ) -> Self {
+        Rodas4::new(t0, x0, tol, h0, time_dependent)
+    }
+
+    #[inline(always)]
+    fn stepper(&self) -> &Stepper<N> {
+        &self.stepper
+    }
+
+    #[inline(always)]
+    fn stepper_mut(&mut self) -> &mut Stepper<N> {
+        &mut self.stepper
+    }
+
+    /// Takes one accepted step, retrying with smaller steps until the error
+    /// estimate passes, without passing `t_stop`: a step that would reach within
+    /// 1% of a step of `t_stop` is stretched or shortened to end exactly on it
+    /// (its last two stages evaluated at `t_stop` itself). The Jacobian is
+    /// evaluated once per call, at the step's start, and kept for its retries.
+    fn step<F>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>>
+    where
+        F: Rhs<N>,
+    {
+        let (t, x) = (self.stepper.t, self.stepper.x);
+        let lin = self.linearise(f);
         let mut rejected = false;
         loop {
-            let (h, t_new, last) = trial(t, self.h, t_stop, self.min_step)?;
+            let step = self.stepper.trial(t_stop)?;
+            let (h, t_new) = (step.h, step.t_new);
 
             let diag = 1.0 / (GAMMA * h);
             let mut e = [[0.0; N]; N];
             for i in 0..N {
                 for j in 0..N {
-                    e[i][j] = -jac[i][j];
+                    e[i][j] = -lin.jac[i][j];
                 }
                 e[i][i] += diag;
             }
             let Some(lu) = Lu::factor(e) else {
-                if !jac.iter().flatten().all(|v| v.is_finite()) {
+                if !lin.jac.iter().flatten().all(|v| v.is_finite()) {
                     return Err(StepError::NonFinite { t, x });
                 }
                 // `1/(γh)` hit an eigenvalue of `J`: try a shorter step.
-                self.h = 0.5 * h;
-                self.stats.rejected += 1;
+                self.stepper.reject(0.5 * h);
                 rejected = true;
                 continue;
             };
-            let inv_h = 1.0 / h;
-            let mut rhs = [0.0; N];
-            let mut y = [0.0; N];
-            let mut fy = [0.0; N];
+            let (k, y) = Self::stages(f, &lin, &lu, (t, &x), h, t_new);
+            self.stepper.stats.evaluations += 5;
 
-            for i in 0..N {
-                rhs[i] = f0[i] + h * D1 * ft[i];
-            }
-            let k1 = lu.solve(&rhs);
-
-            for i in 0..N {
-                y[i] = x[i] + A21 * k1[i];
-            }
-            f.eval(t + C2 * h, &y, &mut fy);
-            for i in 0..N {
-                rhs[i] = fy[i] + h * D2 * ft[i] + C21 * k1[i] * inv_h;
-            }
-            let k2 = lu.solve(&rhs);
-
-            for i in 0..N {
-                y[i] = x[i] + A31 * k1[i] + A32 * k2[i];
-            }
-            f.eval(t + C3 * h, &y, &mut fy);
-            for i in 0..N {
-                rhs[i] = fy[i] + h * D3 * ft[i] + (C31 * k1[i] + C32 * k2[i]) * inv_h;
-            }
-            let k3 = lu.solve(&rhs);
-
-            for i in 0..N {
-                y[i] = x[i] + A41 * k1[i] + A42 * k2[i] + A43 * k3[i];
-            }
-            f.eval(t + C4 * h, &y, &mut fy);
-            for i in 0..N {
-                rhs[i] = fy[i] + h * D4 * ft[i] + (C41 * k1[i] + C42 * k2[i] + C43 * k3[i]) * inv_h;
-            }
-            let k4 = lu.solve(&rhs);
-
-            for i in 0..N {
-                y[i] = x[i] + A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i];
-            }
-            f.eval(t_new, &y, &mut fy);
-            for i in 0..N {
-                rhs[i] = fy[i] + (C51 * k1[i] + C52 * k2[i] + C53 * k3[i] + C54 * k4[i]) * inv_h;
-            }
-            let k5 = lu.solve(&rhs);
-
-            for i in 0..N {
-                y[i] += k5[i];
-            }
-            f.eval(t_new, &y, &mut fy);
-            for i in 0..N {
-                rhs[i] = fy[i]
-                    + (C61 * k1[i] + C62 * k2[i] + C63 * k3[i] + C64 * k4[i] + C65 * k5[i]) * inv_h;
-            }
-            let k6 = lu.solve(&rhs);
-            self.stats.evaluations += 5;
-
-            let mut x_new = [0.0; N];
-            let mut sum = 0.0;
-            for i in 0..N {
-                x_new[i] = y[i] + k6[i];
-                let sc = self.tol.atol + self.tol.rtol * x[i].abs().max(x_new[i].abs());
-                sum += (k6[i] / sc) * (k6[i] / sc);
-            }
-            let err = (sum / N as f64).sqrt();
-            // (A non-finite state can come with a finite estimate: an
-            // overflowed component scales its own error to zero.)
-            if !err.is_finite() || x_new.iter().any(|v| !v.is_finite()) {
-                return Err(StepError::NonFinite { t: t_new, x: x_new });
-            }
-            // err^(1/4) by two square roots.
-            let mut fac = (err.sqrt().sqrt() / SAFETY).clamp(FAC_MIN, FAC_MAX);
+            let x_new: [f64; N] = std::array::from_fn(|i| y[i] + k[5][i]);
+            let err = self.stepper.tol.rms(&k[5], &x, &x_new);
+            check_finite(err, t_new, &x_new)?;
+            let fac = self.factor(h, err);
             if err <= 1.0 {
-                if self.h_old > 0.0 {
-                    // Gustafsson: (h_old / h) (err² / err_old)^(1/4) / 0.9.
-                    let pred = (self.h_old * inv_h * (err * err / self.err_old).sqrt().sqrt()
-                        / SAFETY)
-                        .clamp(FAC_MIN, FAC_MAX);
-                    fac = fac.max(pred);
-                }
-                let mut h_next = h / fac;
-                if rejected {
-                    h_next = h_next.min(h);
-                }
                 self.h_old = h;
                 self.err_old = err.max(0.01);
+                let ks = [&k[0], &k[1], &k[2], &k[3], &k[4]];
                 for i in 0..N {
                     self.cont[0][i] = x[i];
                     self.cont[1][i] = x_new[i];
-                    self.cont[2][i] =
-                        D21 * k1[i] + D22 * k2[i] + D23 * k3[i] + D24 * k4[i] + D25 * k5[i];
-                    self.cont[3][i] =
-                        D31 * k1[i] + D32 * k2[i] + D33 * k3[i] + D34 * k4[i] + D35 * k5[i];
+                    self.cont[2][i] = weighted(&DQ1, &ks, i);
+                    self.cont[3][i] = weighted(&DQ2, &ks, i);
                 }
-                self.t_prev = t;
-                self.inv_h_prev = inv_h;
-                self.t = t_new;
-                self.x = x_new;
-                // A step stretched or cut to land on `t_stop` says little about
-                // the next one: keep the controller's proposal for the full step.
-                self.h = if last { h_next.max(self.h) } else { h_next };
-                self.stats.accepted += 1;
+                self.stepper.accept(step, x_new, h / fac, rejected);
                 return Ok(());
             }
-            self.h = h / fac;
+            self.stepper.reject(h / fac);
             rejected = true;
-            self.stats.rejected += 1;
         }
-    }
-
-    /// Component `i < N` of [`Self::dense`] (the same value, bit for bit).
-    #[inline(always)]
-    fn dense_component(&self, t: f64, i: usize) -> f64 {
-        if t == self.t {
-            return self.x[i];
-        }
-        let theta = (t - self.t_prev) * self.inv_h_prev;
-        let theta1 = 1.0 - theta;
-        let c = &self.cont;
-        theta1 * c[0][i] + theta * (c[1][i] + theta1 * (c[2][i] + theta * c[3][i]))
     }
 
     /// Nothing to do: every step evaluates `f` at its start.
     fn restart<F: Rhs<N>>(&mut self, _f: &mut F) {}
 
-    #[inline]
-    fn dense_batch(&self, ts: &[f64], i: usize, out: &mut [f64]) {
-        let (t_prev, inv_h) = (self.t_prev, self.inv_h_prev);
-        let [c0, c1, c2, c3] = self.cont.map(|c| c[i]);
-        for (o, &t) in out.iter_mut().zip(ts) {
-            let theta = (t - t_prev) * inv_h;
-            let theta1 = 1.0 - theta;
-            *o = theta1 * c0 + theta * (c1 + theta1 * (c2 + theta * c3));
-        }
-        end_exactly(ts, out, self.t, self.x[i]);
+    #[inline(always)]
+    fn dense_coefficients(&self, i: usize) -> [f64; 4] {
+        self.cont.map(|c| c[i])
+    }
+
+    /// The third-order dense output at `θ`:
+    /// `(1-θ) x_prev + θ (x_new + (1-θ) (q_1 + θ q_2))`.
+    #[inline(always)]
+    fn interpolate(c: &[f64; 4], theta: f64) -> f64 {
+        let theta1 = 1.0 - theta;
+        theta1 * c[0] + theta * (c[1] + theta1 * (c[2] + theta * c[3]))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::dopri5::test_problems::{exact, oscillator};
+    use crate::solve::test_problems::{exact, oscillator};
 
     /// Prothero–Robinson: `x' = λ (x - g(t)) + g'(t)`, `g = sin`, exact
     /// solution `x = sin t` from `x(0) = 0` for any `λ`; stiff for `λ ≪ 0`.

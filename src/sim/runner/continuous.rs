@@ -29,11 +29,8 @@ use super::{Cause, ChannelSample, Divergence, Loop, RunStats, Sink, MAX_STATE};
 use crate::model::controller::{ChannelLaw, LAW_STATE_LEN};
 use crate::model::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
 use crate::model::signal::Signal;
-use crate::scenario::{Integrator, Scenario};
-use crate::solve::dop853::Dop853;
-use crate::solve::dopri5::{Adaptive, Dopri5, StepError};
-use crate::solve::rk4::{rk4_step, Rhs};
-use crate::solve::rodas4::Rodas4;
+use crate::scenario::Scenario;
+use crate::solve::{Adaptive, FixedStep, Integration, Rhs, StepError, Tolerances};
 use esosmc_core::{EsoState, Reference, SlidingModeConfig, SlidingModeState, Terms};
 
 /// A signal with its constant case resolved once.
@@ -506,36 +503,58 @@ fn integrate<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
     x: [f64; N],
     sink: &mut S,
 ) -> Result<RunStats, Divergence> {
-    match scenario.integrator {
-        Integrator::Rk4 => rk4(k, scenario, lp, name, x, sink),
-        Integrator::Dopri5(tol) => {
-            let mut f = Derivative {
-                kernel: k,
-                cap: f64::INFINITY,
-            };
-            let mut solver = Dopri5::new(&mut f, 0.0, x, tol, scenario.step);
-            solver.set_min_step(min_step(scenario));
-            adaptive(k, scenario, lp, name, solver, sink)
-        }
-        Integrator::Dop853(tol) => {
-            let mut f = Derivative {
-                kernel: k,
-                cap: f64::INFINITY,
-            };
-            let mut solver = Dop853::new(&mut f, 0.0, x, tol, scenario.step);
-            solver.set_min_step(min_step(scenario));
-            adaptive(k, scenario, lp, name, solver, sink)
-        }
-        Integrator::Rodas4(tol) => {
-            let mut solver = Rodas4::new(0.0, x, tol, scenario.step, k.time_dependent());
-            solver.set_min_step(min_step(scenario));
-            adaptive(k, scenario, lp, name, solver, sink)
-        }
+    scenario.integrator.integrate(Run {
+        kernel: k,
+        scenario,
+        lp,
+        name,
+        x,
+        sink,
+    })
+}
+
+/// A run of the loop from `x`, waiting for its method ([`Integration`]).
+struct Run<'a, 'k, S, P, L, const C: usize, const N: usize> {
+    kernel: &'a Kernel<'k, P, L, C, N>,
+    scenario: &'a Scenario,
+    lp: &'a Loop<'a>,
+    name: &'a str,
+    x: [f64; N],
+    sink: &'a mut S,
+}
+
+impl<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize> Integration<N>
+    for Run<'_, '_, S, P, L, C, N>
+{
+    type Output = Result<RunStats, Divergence>;
+
+    fn fixed<M: FixedStep>(self) -> Self::Output {
+        fixed::<M, S, P, L, C, N>(
+            self.kernel,
+            self.scenario,
+            self.lp,
+            self.name,
+            self.x,
+            self.sink,
+        )
+    }
+
+    fn adaptive<A: Adaptive<N>>(self, tol: Tolerances) -> Self::Output {
+        let k = self.kernel;
+        let mut f = Derivative {
+            kernel: k,
+            cap: f64::INFINITY,
+        };
+        let h0 = self.scenario.step;
+        let mut solver = A::start(&mut f, 0.0, self.x, tol, h0, k.time_dependent());
+        solver.set_min_step(min_step(self.scenario));
+        adaptive(k, self.scenario, self.lp, self.name, solver, self.sink)
     }
 }
 
-/// Fixed-step RK4: step `n` starts at `n · dt` (computed, not accumulated).
-fn rk4<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
+/// A fixed-step method `M` (RK4): step `n` starts at `n · dt` (computed, not
+/// accumulated).
+fn fixed<M: FixedStep, S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     scenario: &Scenario,
     lp: &Loop,
@@ -562,9 +581,17 @@ fn rk4<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
             let t0 = n as f64 * dt;
             let t1 = (n + 1) as f64 * dt;
             if next_jump <= t1 {
-                next_jump = rk4_across_jumps(k, &jumps, &mut cursor, t0, t1, &mut x, &mut stats);
+                next_jump = fixed_across_jumps::<M, _, _, C, N>(
+                    k,
+                    &jumps,
+                    &mut cursor,
+                    t0,
+                    t1,
+                    &mut x,
+                    &mut stats,
+                );
             } else {
-                rk4_step(&mut f, t0, dt, &mut x);
+                M::step(&mut f, t0, dt, &mut x);
             }
             n += 1;
             k.check(lp, t1, &x, name)?;
@@ -573,19 +600,19 @@ fn rk4<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
         sink.sample(t, &k.sample_for::<S>(t, &x));
     }
     stats.steps += n as u64;
-    stats.evaluations += 4 * n as u64;
+    stats.evaluations += M::EVALUATIONS * n as u64;
     stats.samples = samples as u64;
     Ok(stats)
 }
 
-/// The RK4 step `[t0, t1]` that contains the jumps `t0 < t_j ≤ t1`: split at
+/// The fixed step `[t0, t1]` that contains the jumps `t0 < t_j ≤ t1`: split at
 /// each jump, the part before it evaluated from the left. `jumps[*cursor..]`
 /// are the jumps after `t0` (sorted); the cursor is moved past those the step
 /// takes, so that a run visits each jump once. Returns the next jump after
 /// `t1`. Off the hot path.
 #[cold]
 #[inline(never)]
-fn rk4_across_jumps<P: Channels<C>, L: Law, const C: usize, const N: usize>(
+fn fixed_across_jumps<M: FixedStep, P: Channels<C>, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     jumps: &[f64],
     cursor: &mut usize,
@@ -605,7 +632,7 @@ fn rk4_across_jumps<P: Channels<C>, L: Law, const C: usize, const N: usize>(
             kernel: k,
             cap: left_of(tj),
         };
-        rk4_step(&mut f, a, tj - a, x);
+        M::step(&mut f, a, tj - a, x);
         a = tj;
         parts += 1;
     }
@@ -614,12 +641,12 @@ fn rk4_across_jumps<P: Channels<C>, L: Law, const C: usize, const N: usize>(
             kernel: k,
             cap: f64::INFINITY,
         };
-        rk4_step(&mut f, a, t1 - a, x);
+        M::step(&mut f, a, t1 - a, x);
         parts += 1;
     }
     // The caller counts the step once; count its extra parts here.
     stats.steps += parts - 1;
-    stats.evaluations += 4 * (parts - 1);
+    stats.evaluations += M::EVALUATIONS * (parts - 1);
     jumps.get(*cursor).copied().unwrap_or(f64::INFINITY)
 }
 
