@@ -401,12 +401,9 @@ impl<const N: usize> Adaptive<N> for Rodas4<N> {
             let (h, t_new) = (step.h, step.t_new);
 
             let diag = 1.0 / (GAMMA * h);
-            let mut e = [[0.0; N]; N];
-            for i in 0..N {
-                for j in 0..N {
-                    e[i][j] = -lin.jac[i][j];
-                }
-                e[i][i] += diag;
+            let mut e = lin.jac.map(|row| row.map(|v| -v));
+            for (i, row) in e.iter_mut().enumerate() {
+                row[i] += diag;
             }
             let Some(lu) = Lu::factor(e) else {
                 if !lin.jac.iter().flatten().all(|v| v.is_finite()) {

@@ -11,7 +11,25 @@ use crate::model::controller::Discretisation;
 use crate::scenario::{Mode, Scenario};
 use crate::sim::record::Recording;
 use crate::sim::runner::{run, Divergence};
+use esosmc_core::ConfigError;
 use serde::Serialize;
+
+/// Why a run of the study could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// A law could not be discretised at a sample period.
+    #[error("{0}")]
+    Discretise(ConfigError),
+    /// A continuous-time reference run diverged.
+    #[error(transparent)]
+    Run(#[from] Divergence),
+}
+
+impl From<ConfigError> for StudyError {
+    fn from(e: ConfigError) -> Self {
+        StudyError::Discretise(e)
+    }
+}
 
 /// `scenario` restricted to controller `index`, run at sample period `ts`
 /// (`None`: continuous) with plant step `step`, output every `output_step`,
@@ -23,14 +41,14 @@ pub fn variant(
     step: f64,
     output_step: f64,
     duration: f64,
-) -> Result<Scenario, String> {
+) -> Result<Scenario, StudyError> {
     let mut s = scenario.clone();
     let mut spec = s.controllers[index].clone();
     s.mode = match ts {
         None => Mode::Continuous,
         Some((period, d)) => {
             for law in spec.channels.iter_mut() {
-                *law = law.discretised(d, period).map_err(|e| e.to_string())?;
+                *law = law.discretised(d, period)?;
             }
             Mode::Sampled {
                 period,
@@ -61,11 +79,11 @@ pub fn sampled_deviation(
     step: f64,
     output_step: f64,
     duration: f64,
-) -> Result<f64, String> {
+) -> Result<f64, StudyError> {
     let cont = variant(scenario, index, None, step, output_step, duration)?;
     let samp = variant(scenario, index, Some((ts, d)), step, output_step, duration)?;
-    let a = positions(&cont).map_err(|e| e.to_string())?;
-    let b = positions(&samp).map_err(|e| e.to_string())?;
+    let a = positions(&cont)?;
+    let b = positions(&samp)?;
     let mut worst: f64 = 0.0;
     for (ca, cb) in a.channels.iter().zip(&b.channels) {
         for (x, y) in ca.iter().zip(cb) {
@@ -101,7 +119,7 @@ pub fn largest_stable_period(
     lo: f64,
     hi: f64,
     duration: f64,
-) -> Result<StableLimit, String> {
+) -> Result<StableLimit, StudyError> {
     let late_max = |rec: &Recording| -> f64 {
         let n = rec.times.len();
         rec.channels
@@ -111,8 +129,8 @@ pub fn largest_stable_period(
     };
     let cont_step = (lo / 4.0).min(1e-4);
     let cont = variant(scenario, index, None, cont_step, cont_step * 10.0, duration)?;
-    let reference = late_max(&positions(&cont).map_err(|e| e.to_string())?);
-    let works = |ts: f64| -> Result<bool, String> {
+    let reference = late_max(&positions(&cont)?);
+    let works = |ts: f64| -> Result<bool, StudyError> {
         // Plant steps of at most Ts/4 and 1e-4 s; output at every sample.
         let sub = ((ts / 1e-4).ceil() as usize).max(4);
         let mut s = variant(
@@ -200,13 +218,13 @@ pub const CONVERGENCE_PERIODS: [f64; 6] = [8e-3, 4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4]
 /// [`CONVERGENCE_PERIODS`] (4 s, plant step 1e-4 s... compared every 8 ms) and
 /// the largest working period between 0.1 ms and 0.5 s (20 s runs). Controllers
 /// run in parallel; the result is in the scenario's order.
-pub fn study(scenario: &Scenario) -> Result<StudyDocument, String> {
+pub fn study(scenario: &Scenario) -> Result<StudyDocument, StudyError> {
     use rayon::prelude::*;
     let discs = [Discretisation::ForwardEuler, Discretisation::ZeroOrderHold];
     let jobs: Vec<(usize, Discretisation)> = (0..scenario.controllers.len())
         .flat_map(|i| discs.iter().map(move |&d| (i, d)))
         .collect();
-    let results: Vec<Result<(Convergence, StableLimit), String>> = jobs
+    let results: Vec<Result<(Convergence, StableLimit), StudyError>> = jobs
         .par_iter()
         .map(|&(i, d)| {
             let points = CONVERGENCE_PERIODS
@@ -217,7 +235,7 @@ pub fn study(scenario: &Scenario) -> Result<StudyDocument, String> {
                         max_deviation: sampled_deviation(scenario, i, ts, d, 2.5e-5, 8e-3, 4.0)?,
                     })
                 })
-                .collect::<Result<Vec<_>, String>>()?;
+                .collect::<Result<Vec<_>, StudyError>>()?;
             let spec = &scenario.controllers[i];
             let conv = Convergence {
                 controller: spec.name.clone(),

@@ -23,11 +23,174 @@
 
 use crate::analysis::metrics::{ChannelMetrics, Tracked, TrackingMetrics, TrackingView, Unit};
 use crate::analysis::step::STEP_KEYS;
-use crate::scenario::{clip, clip_quoted, Scenario};
+use crate::scenario::{clip, clip_quoted, Scenario, ScenarioError};
 use crate::sim::runner::Divergence;
 use crate::sim::simulate::{run_controller, run_controller_tracking, Keep};
 use rayon::prelude::*;
 use std::path::Path;
+
+/// Why the key or the values of a `--set KEY=VALUES` spec cannot be read.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SpecError {
+    /// No `=`.
+    #[error("expected KEY=VALUES")]
+    NoEquals,
+    /// A part of the key that is not a name.
+    #[error(
+        "`{}` is not a key (letters, digits, `_` and `-`, then optional [index] or [*])",
+        clip(.0)
+    )]
+    NotAKey(String),
+    /// A `[` not closed, or text after a `]`.
+    #[error("`{}`: expected [index] or [*]", clip(.0))]
+    ExpectedIndex(String),
+    /// Brackets around something other than a number or `*`.
+    #[error("`{}`: `{}` is not an index (0, 1, … or *)", clip(.part), clip(.inner))]
+    NotAnIndex {
+        /// The part of the key.
+        part: String,
+        /// What stands between the brackets.
+        inner: String,
+    },
+    /// Nothing after `=`.
+    #[error("no values")]
+    NoValues,
+    /// Colons, but not a range.
+    #[error("expected v1,v2,…, start:stop:count or start:stop:count:log")]
+    NotARange,
+    /// An end of a range that is not a finite number.
+    #[error("`{}` is not a finite number", clip(.0))]
+    NotFinite(String),
+    /// A range's count that is not a whole number ≥ 1.
+    #[error("count `{}` must be a whole number ≥ 1", clip(.0))]
+    BadCount(String),
+    /// A range of more than [`MAX_POINTS`] values.
+    #[error("count {0} exceeds {MAX_POINTS}")]
+    TooManyValues(usize),
+    /// A geometric range with an end at or below zero.
+    #[error("a geometric range needs start and stop greater than zero")]
+    GeometricNotPositive,
+    /// An empty element of a list.
+    #[error("an empty value in the list")]
+    EmptyValue,
+    /// An element of a list that is neither TOML nor a bare word.
+    #[error("`{}` is not a TOML value", clip(.0))]
+    NotToml(String),
+}
+
+/// Why a key cannot be set in the scenario file; each names the path walked
+/// so far.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum KeyError {
+    /// A single value for an array.
+    #[error("`{0}` is an array: set its elements, `{0}[0]`, …, or all of them, `{0}[*]`")]
+    WholeArray(String),
+    /// A key inside something that is not a table.
+    #[error("`{0}` is not a table")]
+    NotATable(String),
+    /// A table or array on the way that the file does not have.
+    #[error("`{0}` is not in the file")]
+    NotInFile(String),
+    /// An index into something that is not an array.
+    #[error("`{0}` is not an array")]
+    NotAnArray(String),
+    /// An index past the end.
+    #[error("`{at}` has {len} element(s), no [{index}]")]
+    NoElement {
+        /// The array.
+        at: String,
+        /// Its length.
+        len: usize,
+        /// The index asked for.
+        index: usize,
+    },
+    /// `[*]` over an empty array.
+    #[error("`{0}[*]` matches nothing: the array is empty")]
+    EmptyArray(String),
+}
+
+/// Why a sweep cannot be built, written or drawn.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// A `--set` spec that cannot be read.
+    #[error("--set `{}`: {why}", clip(.spec))]
+    Spec {
+        /// The spec as given.
+        spec: String,
+        /// What is wrong with it.
+        why: SpecError,
+    },
+    /// The scenario file, or the scenario of a point, is not valid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The scenario file is not a TOML table.
+    #[error("{name}: {error}")]
+    Toml {
+        /// The file.
+        name: String,
+        /// The parser's message.
+        error: toml::de::Error,
+    },
+    /// No `--set`.
+    #[error("give at least one --set KEY=VALUES")]
+    NoAxes,
+    /// Two specs that set a common key.
+    #[error(
+        "--set `{}` sets `{}`, which --set `{}` sets too",
+        clip(.later),
+        clip(.key),
+        clip(.earlier)
+    )]
+    Overlap {
+        /// The later spec.
+        later: String,
+        /// The key both set.
+        key: String,
+        /// The earlier spec.
+        earlier: String,
+    },
+    /// More than [`MAX_POINTS`] points.
+    #[error("the grid has more than {MAX_POINTS} points; sweep fewer values")]
+    TooManyPoints,
+    /// A key that cannot be set in the file.
+    #[error("{name}: --set `{}`: {}", clip(.key), clip_quoted(&.error.to_string()))]
+    Key {
+        /// The file.
+        name: String,
+        /// The key as written.
+        key: String,
+        /// Why.
+        error: KeyError,
+    },
+    /// A point's table that cannot be written as TOML.
+    #[error("{label}: {error}")]
+    Serialise {
+        /// The point.
+        label: String,
+        /// The serialiser's message.
+        error: toml::ser::Error,
+    },
+    /// `--plot` on a sweep with no varying axis.
+    #[error("--plot needs an axis with two or more values")]
+    NothingToPlot,
+    /// `--plot` on a sweep with more than two varying axes.
+    #[error("--plot draws one or two axes with several values; this sweep has {0}")]
+    TooManyToPlot(usize),
+    /// `--plot` with a first varying axis that is not numeric.
+    #[error("--plot: the first varying axis, `{key}`, must be numeric (found `{value}`)")]
+    NotNumeric {
+        /// The axis.
+        key: String,
+        /// Its first value that is not a number.
+        value: String,
+    },
+    /// The CSV cannot be written.
+    #[error(transparent)]
+    Csv(#[from] csv::Error),
+    /// The CSV cannot be flushed.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+}
 
 /// The largest grid a sweep accepts (every point's scenario is built before
 /// the runs: a larger sweep is better split).
@@ -58,16 +221,19 @@ pub struct Axis {
 
 impl Axis {
     /// Parses `KEY=VALUES` (see the module documentation).
-    pub fn parse(spec: &str) -> Result<Axis, String> {
-        let fail = |why: &str| format!("--set `{}`: {why}", clip(spec));
+    pub fn parse(spec: &str) -> Result<Axis, SweepError> {
+        let fail = |why: SpecError| SweepError::Spec {
+            spec: spec.to_string(),
+            why,
+        };
         let (key, values) = spec
             .split_once('=')
-            .ok_or_else(|| fail("expected KEY=VALUES"))?;
+            .ok_or_else(|| fail(SpecError::NoEquals))?;
         let key = key.trim();
-        let path = parse_path(key).map_err(|w| fail(&w))?;
+        let path = parse_path(key).map_err(fail)?;
         let values = values.trim();
         let geometric = values.ends_with(":log");
-        let values = parse_values(values).map_err(|w| fail(&w))?;
+        let values = parse_values(values).map_err(fail)?;
         Ok(Axis {
             key: key.to_string(),
             path,
@@ -78,7 +244,7 @@ impl Axis {
 }
 
 /// `name(.name | [index] | [*])*`.
-fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
+fn parse_path(key: &str) -> Result<Vec<Segment>, SpecError> {
     let mut path = Vec::new();
     for part in key.split('.') {
         let (name, mut rest) = match part.find('[') {
@@ -87,27 +253,21 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
         };
         let valid = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-';
         if name.is_empty() || !name.chars().all(valid) {
-            return Err(format!(
-                "`{}` is not a key (letters, digits, `_` and `-`, then optional [index] or [*])",
-                clip(part)
-            ));
+            return Err(SpecError::NotAKey(part.to_string()));
         }
         path.push(Segment::Key(name.to_string()));
         while !rest.is_empty() {
             let close = rest
                 .find(']')
                 .filter(|_| rest.starts_with('['))
-                .ok_or_else(|| format!("`{}`: expected [index] or [*]", clip(part)))?;
+                .ok_or_else(|| SpecError::ExpectedIndex(part.to_string()))?;
             let inner = &rest[1..close];
             path.push(if inner == "*" {
                 Segment::Every
             } else {
-                Segment::Index(inner.parse().map_err(|_| {
-                    format!(
-                        "`{}`: `{}` is not an index (0, 1, … or *)",
-                        clip(part),
-                        clip(inner)
-                    )
+                Segment::Index(inner.parse().map_err(|_| SpecError::NotAnIndex {
+                    part: part.to_string(),
+                    inner: inner.to_string(),
                 })?)
             });
             rest = &rest[close + 1..];
@@ -117,9 +277,9 @@ fn parse_path(key: &str) -> Result<Vec<Segment>, String> {
 }
 
 /// A list, `start:stop:count` or `start:stop:count:log`.
-fn parse_values(text: &str) -> Result<Vec<toml::Value>, String> {
+fn parse_values(text: &str) -> Result<Vec<toml::Value>, SpecError> {
     if text.is_empty() {
-        return Err("no values".to_string());
+        return Err(SpecError::NoValues);
     }
     let parts: Vec<&str> = text.split(':').map(str::trim).collect();
     if parts.len() == 1 {
@@ -131,25 +291,25 @@ fn parse_values(text: &str) -> Result<Vec<toml::Value>, String> {
     let log = match parts.len() {
         3 => false,
         4 if parts[3] == "log" => true,
-        _ => return Err("expected v1,v2,…, start:stop:count or start:stop:count:log".to_string()),
+        _ => return Err(SpecError::NotARange),
     };
-    let number = |s: &str| -> Result<f64, String> {
+    let number = |s: &str| -> Result<f64, SpecError> {
         s.parse::<f64>()
             .ok()
             .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("`{}` is not a finite number", clip(s)))
+            .ok_or_else(|| SpecError::NotFinite(s.to_string()))
     };
     let (start, stop) = (number(parts[0])?, number(parts[1])?);
     let count: usize = parts[2]
         .parse()
         .ok()
         .filter(|&n| n >= 1)
-        .ok_or_else(|| format!("count `{}` must be a whole number ≥ 1", clip(parts[2])))?;
+        .ok_or_else(|| SpecError::BadCount(parts[2].to_string()))?;
     if count > MAX_POINTS {
-        return Err(format!("count {count} exceeds {MAX_POINTS}"));
+        return Err(SpecError::TooManyValues(count));
     }
     if log && !(start > 0.0 && stop > 0.0) {
-        return Err("a geometric range needs start and stop greater than zero".to_string());
+        return Err(SpecError::GeometricNotPositive);
     }
     Ok((0..count)
         .map(|i| {
@@ -183,9 +343,9 @@ fn fifteen_digits(v: f64) -> f64 {
 }
 
 /// A TOML literal (`5`, `2.5`, `true`, `"x"`), or a bare word as a string.
-fn parse_literal(text: &str) -> Result<toml::Value, String> {
+fn parse_literal(text: &str) -> Result<toml::Value, SpecError> {
     if text.is_empty() {
-        return Err("an empty value in the list".to_string());
+        return Err(SpecError::EmptyValue);
     }
     match toml::from_str::<toml::Table>(&format!("v = {text}")) {
         Ok(mut t) => Ok(t
@@ -194,18 +354,21 @@ fn parse_literal(text: &str) -> Result<toml::Value, String> {
         Err(_) if !text.contains(['"', '\'', '[', '{', '=']) => {
             Ok(toml::Value::String(text.to_string()))
         }
-        Err(_) => Err(format!("`{}` is not a TOML value", clip(text))),
+        Err(_) => Err(SpecError::NotToml(text.to_string())),
     }
 }
 
 /// Sets `value` at `path` in `v` (every element for `[*]`); `at` names the
 /// path walked so far, for errors.
-fn set(v: &mut toml::Value, path: &[Segment], value: &toml::Value, at: &str) -> Result<(), String> {
+fn set(
+    v: &mut toml::Value,
+    path: &[Segment],
+    value: &toml::Value,
+    at: &str,
+) -> Result<(), KeyError> {
     let Some((first, rest)) = path.split_first() else {
         if v.is_array() && !value.is_array() {
-            return Err(format!(
-                "`{at}` is an array: set its elements, `{at}[0]`, …, or all of them, `{at}[*]`"
-            ));
+            return Err(KeyError::WholeArray(at.to_string()));
         }
         *v = like(value, v);
         return Ok(());
@@ -213,7 +376,7 @@ fn set(v: &mut toml::Value, path: &[Segment], value: &toml::Value, at: &str) -> 
     match first {
         Segment::Key(k) => {
             let toml::Value::Table(t) = v else {
-                return Err(format!("`{at}` is not a table"));
+                return Err(KeyError::NotATable(at.to_string()));
             };
             let here = if at.is_empty() {
                 k.clone()
@@ -226,25 +389,27 @@ fn set(v: &mut toml::Value, path: &[Segment], value: &toml::Value, at: &str) -> 
                     t.insert(k.clone(), value.clone());
                     Ok(())
                 }
-                None => Err(format!("`{here}` is not in the file")),
+                None => Err(KeyError::NotInFile(here)),
             }
         }
         Segment::Index(i) => {
             let toml::Value::Array(a) = v else {
-                return Err(format!("`{at}` is not an array"));
+                return Err(KeyError::NotAnArray(at.to_string()));
             };
-            let n = a.len();
-            let child = a
-                .get_mut(*i)
-                .ok_or_else(|| format!("`{at}` has {n} element(s), no [{i}]"))?;
+            let len = a.len();
+            let child = a.get_mut(*i).ok_or_else(|| KeyError::NoElement {
+                at: at.to_string(),
+                len,
+                index: *i,
+            })?;
             set(child, rest, value, &format!("{at}[{i}]"))
         }
         Segment::Every => {
             let toml::Value::Array(a) = v else {
-                return Err(format!("`{at}` is not an array"));
+                return Err(KeyError::NotAnArray(at.to_string()));
             };
             if a.is_empty() {
-                return Err(format!("`{at}[*]` matches nothing: the array is empty"));
+                return Err(KeyError::EmptyArray(at.to_string()));
             }
             for (i, child) in a.iter_mut().enumerate() {
                 set(child, rest, value, &format!("{at}[{i}]"))?;
@@ -312,7 +477,7 @@ fn path_text(path: &[Segment]) -> String {
 /// Refuses two axes that set a common key of `base` (the same key, or a
 /// table or array and a key inside it): the later would overwrite the earlier
 /// at every point and the rows would be labelled with values that never ran.
-fn overlap(base: &toml::Value, axes: &[Axis], specs: &[String]) -> Result<(), String> {
+fn overlap(base: &toml::Value, axes: &[Axis], specs: &[String]) -> Result<(), SweepError> {
     let keys: Vec<Vec<Vec<Segment>>> = axes
         .iter()
         .map(|a| {
@@ -329,12 +494,11 @@ fn overlap(base: &toml::Value, axes: &[Axis], specs: &[String]) -> Result<(), St
                     if a[..n] == b[..n] {
                         // The deeper key: the one both set.
                         let key = if a.len() > b.len() { a } else { b };
-                        return Err(format!(
-                            "--set `{}` sets `{}`, which --set `{}` sets too",
-                            clip(&specs[j]),
-                            clip(&path_text(key)),
-                            clip(&specs[i])
-                        ));
+                        return Err(SweepError::Overlap {
+                            later: specs[j].clone(),
+                            key: path_text(key),
+                            earlier: specs[i].clone(),
+                        });
                     }
                 }
             }
@@ -379,16 +543,19 @@ impl Grid {
     /// Reads `file`, parses the `--set` specs and builds and validates the
     /// scenario of every point. Errors are one line naming the file, the spec
     /// or the point and key.
-    pub fn new(file: &Path, specs: &[String]) -> Result<Grid, String> {
+    pub fn new(file: &Path, specs: &[String]) -> Result<Grid, SweepError> {
         // The file itself first, with its own line and key on error.
-        let text = crate::scenario::read_input(file).map_err(|e| e.to_string())?;
+        let text = crate::scenario::read_input(file)?;
         let name = file.display().to_string();
-        Scenario::from_toml(&text, &name).map_err(|e| e.to_string())?;
+        Scenario::from_toml(&text, &name)?;
         let base: toml::Value = toml::from_str::<toml::Table>(&text)
             .map(toml::Value::Table)
-            .map_err(|e| format!("{name}: {e}"))?;
+            .map_err(|error| SweepError::Toml {
+                name: name.clone(),
+                error,
+            })?;
         if specs.is_empty() {
-            return Err("give at least one --set KEY=VALUES".to_string());
+            return Err(SweepError::NoAxes);
         }
         let axes = specs
             .iter()
@@ -398,9 +565,7 @@ impl Grid {
         let points = axes.iter().try_fold(1usize, |n, a| {
             n.checked_mul(a.values.len()).filter(|&n| n <= MAX_POINTS)
         });
-        let points = points.ok_or_else(|| {
-            format!("the grid has more than {MAX_POINTS} points; sweep fewer values")
-        })?;
+        let points = points.ok_or(SweepError::TooManyPoints)?;
         let mut scenarios = Vec::with_capacity(points);
         for i in 0..points {
             let values = Self::values_of(&axes, i);
@@ -414,15 +579,20 @@ impl Grid {
             };
             let mut doc = base.clone();
             for (a, v) in axes.iter().zip(&values) {
-                set(&mut doc, &a.path, v, "").map_err(|e| {
-                    format!("{name}: --set `{}`: {}", clip(&a.key), clip_quoted(&e))
+                set(&mut doc, &a.path, v, "").map_err(|error| SweepError::Key {
+                    name: name.clone(),
+                    key: a.key.clone(),
+                    error,
                 })?;
             }
-            let text = toml::to_string(&doc).map_err(|e| format!("{}: {e}", label()))?;
+            let text = toml::to_string(&doc).map_err(|error| SweepError::Serialise {
+                label: label(),
+                error,
+            })?;
             let s = Scenario::from_toml(&text, &label()).map_err(|mut e| {
                 // Lines refer to the generated text, not to the file.
                 e.line = None;
-                e.to_string()
+                e
             })?;
             scenarios.push(s);
         }
@@ -603,7 +773,7 @@ pub fn write_csv<W: std::io::Write>(
     grid: &Grid,
     outcomes: &[Outcome],
     full: bool,
-) -> Result<(), String> {
+) -> Result<(), SweepError> {
     let mut out = csv::Writer::from_writer(w);
     let mut metrics = tracking_columns();
     if full {
@@ -614,7 +784,7 @@ pub fn write_csv<W: std::io::Write>(
     header.extend(["controller", "channel", "status"]);
     header.extend(&metrics);
     header.push("detail");
-    out.write_record(&header).map_err(|e| e.to_string())?;
+    out.write_record(&header)?;
     for o in outcomes {
         let s = &grid.scenarios[o.point];
         let mut lead: Vec<String> = vec![o.point.to_string()];
@@ -643,10 +813,10 @@ pub fn write_csv<W: std::io::Write>(
             rec.push(status.to_string());
             rec.extend(values);
             rec.push(detail);
-            out.write_record(&rec).map_err(|e| e.to_string())?;
+            out.write_record(&rec)?;
         }
     }
-    out.flush().map_err(|e| e.to_string())
+    Ok(out.flush()?)
 }
 
 /// Per controller: the point with the smallest mean |e| (averaged over the
@@ -721,28 +891,22 @@ fn failures(runs: &[&Outcome]) -> String {
 /// The axes a sweep's figure draws: x, the first axis with two or more
 /// values (numeric), and the series, the second such axis if any. Refused
 /// for a sweep with no varying axis or more than two.
-pub fn plot_axes(grid: &Grid) -> Result<(usize, Option<usize>), String> {
+pub fn plot_axes(grid: &Grid) -> Result<(usize, Option<usize>), SweepError> {
     let varying: Vec<usize> = (0..grid.axes.len())
         .filter(|&a| grid.axes[a].values.len() > 1)
         .collect();
     let (x, series) = match varying[..] {
-        [] => return Err("--plot needs an axis with two or more values".to_string()),
+        [] => return Err(SweepError::NothingToPlot),
         [x] => (x, None),
         [x, s] => (x, Some(s)),
-        _ => {
-            return Err(format!(
-                "--plot draws one or two axes with several values; this sweep has {}",
-                varying.len()
-            ))
-        }
+        _ => return Err(SweepError::TooManyToPlot(varying.len())),
     };
     let axis = &grid.axes[x];
     if let Some(v) = axis.values.iter().find(|v| number(v).is_none()) {
-        return Err(format!(
-            "--plot: the first varying axis, `{}`, must be numeric (found `{}`)",
-            axis.key,
-            value_text(v)
-        ));
+        return Err(SweepError::NotNumeric {
+            key: axis.key.clone(),
+            value: value_text(v),
+        });
     }
     Ok((x, series))
 }
@@ -776,7 +940,7 @@ pub fn figure(
     outcomes: &[Outcome],
     name: &str,
     title: &str,
-) -> Result<crate::render::plot::Figure, String> {
+) -> Result<crate::render::plot::Figure, SweepError> {
     use crate::render::plot::{Figure, LineKind, Panel, Series};
     let (x, series) = plot_axes(grid)?;
     let mut controllers: Vec<&str> = Vec::new();
@@ -958,10 +1122,13 @@ mod tests {
         let e_c5 = set_one("c[5].k");
         let e_ch = set_one("c[0].ch");
         assert_eq!(v["c"][1]["new"].as_integer(), Some(1));
-        assert_eq!(e_d.unwrap_err(), "`d` is not in the file");
-        assert_eq!(e_c5.unwrap_err(), "`c` has 2 element(s), no [5]");
+        assert_eq!(e_d.unwrap_err().to_string(), "`d` is not in the file");
         assert_eq!(
-            e_ch.unwrap_err(),
+            e_c5.unwrap_err().to_string(),
+            "`c` has 2 element(s), no [5]"
+        );
+        assert_eq!(
+            e_ch.unwrap_err().to_string(),
             "`c[0].ch` is an array: set its elements, `c[0].ch[0]`, …, or all of them, `c[0].ch[*]`"
         );
     }
@@ -979,7 +1146,7 @@ mod tests {
                 .collect();
             for spec in &specs {
                 if let Err(e) = Axis::parse(spec) {
-                    assert!(e.starts_with("--set `"), "{spec:?}: {e}");
+                    assert!(e.to_string().starts_with("--set `"), "{spec:?}: {e}");
                 }
             }
         }

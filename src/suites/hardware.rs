@@ -94,7 +94,7 @@ pub fn hardware(out: &Path) -> Result<HardwareReport, ReproduceError> {
                 })
                 .collect::<Result<Vec<_>, String>>()
         },
-        || study(&study_scenario),
+        || study(&study_scenario).map_err(|e| e.to_string()),
     );
     let runs = runs?;
     let study_doc = study_doc?;

@@ -1,0 +1,82 @@
+//! The `esosmc` command line: one file per command (its arguments and what it
+//! does) and [`common`], what they share (the [`common::Failure`] with its exit
+//! code, output staging, progress bars, stdout).
+//!
+//! A new command is one new file with its `Args` struct and its function, plus
+//! its variant in [`Command`] and its arm in [`main`].
+
+mod bode;
+mod common;
+mod docs;
+mod reproduce;
+mod run;
+mod study;
+mod sweep;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// ESO-based sliding-mode control: simulate, analyse, reproduce.
+#[derive(Parser)]
+#[command(name = "esosmc", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run every controller of a scenario file and print a table of metrics.
+    Run(run::RunArgs),
+    /// Run a scenario over a grid of values of its keys (gains, tolerances,
+    /// anything in the file) and write one CSV row per point, controller and
+    /// channel. A run that diverges is a row that says so, not a failure.
+    Sweep(sweep::SweepArgs),
+    /// Frequency analysis of every controller of a scenario on its own plant,
+    /// linearised at an equilibrium, beside the nominal model (the paper's
+    /// transfer functions, eqs 53, 60, 61, A31): closed-loop poles, stability,
+    /// gain and phase margins of the loop broken at the plant input.
+    Bode(bode::BodeArgs),
+    /// Discretisation study: how each controller's discrete update converges to
+    /// its continuous-time law as Ts → 0, and the largest Ts at which it still
+    /// works, with forward Euler and with the exact zero-order hold.
+    Study(study::StudyArgs),
+    /// Reproduce the paper end to end: run the five paper scenarios (embedded
+    /// in the binary), write every figure (PNG and SVG), report.md,
+    /// report.html and metrics.json to DIR (replaced as a whole).
+    Reproduce(reproduce::ReproduceArgs),
+    /// Print a shell completion script: `esosmc completions bash >
+    /// ~/.local/share/bash-completion/completions/esosmc`.
+    Completions(docs::CompletionsArgs),
+    /// Print the manual page (roff): `esosmc man | man -l -`. With --out, write
+    /// one page per command instead, esosmc.1 and esosmc-SUBCOMMAND.1.
+    Man(docs::ManArgs),
+}
+
+/// Parses the command line, runs the command and reports its failure on
+/// stderr: exit 0 on success, 2 for bad input, 1 for a failed run.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    // Before any parallel work: no value of RAYON_NUM_THREADS may panic.
+    if let Err(e) = esosmc::sim::threads::init() {
+        eprintln!("esosmc: error: {e}");
+        let input = !matches!(e, esosmc::sim::threads::ThreadsError::CannotStart(_));
+        return ExitCode::from(if input { 2 } else { 1 });
+    }
+    let result = match cli.command {
+        Command::Run(args) => run::run(args),
+        Command::Sweep(args) => sweep::sweep(args),
+        Command::Bode(args) => bode::bode(args),
+        Command::Study(args) => study::study(args),
+        Command::Reproduce(args) => reproduce::reproduce(args),
+        Command::Completions(args) => docs::completions(args),
+        Command::Man(args) => docs::man(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("esosmc: error: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}

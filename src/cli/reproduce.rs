@@ -1,0 +1,91 @@
+//! `esosmc reproduce`.
+
+use super::common::{emit, input_error, run_error, Failure};
+use esosmc::render::output::table;
+use std::path::PathBuf;
+
+// The command's doc comment, its help text, is on [`super::Command`].
+#[derive(clap::Args)]
+pub struct ReproduceArgs {
+    /// Which suite: `paper` (the paper's five simulations, every table and
+    /// figure) or `hardware` (four controllers under sampling, noise,
+    /// quantisation, limits and delay, and the discretisation study).
+    #[arg(long, value_enum, default_value = "paper")]
+    pub suite: Suite,
+    /// Output folder (default: results/paper or results/hardware).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print `{"scenarios": [<metrics document of each scenario>]}` instead
+    /// of the summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The suites of `esosmc reproduce`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Suite {
+    /// The paper's simulations.
+    Paper,
+    /// The hardware comparison and discretisation study.
+    Hardware,
+}
+
+/// `esosmc reproduce --suite hardware`.
+fn hardware(out: PathBuf, json: bool) -> Result<(), Failure> {
+    use esosmc::suites::paper::ReproduceError;
+    let rep = esosmc::suites::hardware::hardware(&out).map_err(|e| match e {
+        ReproduceError::Output(m) => input_error(m),
+        ReproduceError::Failed(m) => run_error(m),
+    })?;
+    if json {
+        let docs: Vec<_> = rep
+            .runs
+            .iter()
+            .map(|r| esosmc::render::output::metrics_document(&r.scenario, &r.results))
+            .collect();
+        let doc = serde_json::json!({ "scenarios": docs, "study": rep.study });
+        let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
+        return emit(&format!("{text}\n"));
+    }
+    let mut lines = String::new();
+    for r in &rep.runs {
+        lines += &table(&r.scenario, &r.results);
+    }
+    lines += &format!("wrote {} files to {}\n", rep.files.len(), out.display());
+    emit(&lines)
+}
+
+/// `esosmc reproduce`: the paper's suite (or the hardware suite) into its
+/// output folder, and a summary (or the metrics documents).
+pub(crate) fn reproduce(args: ReproduceArgs) -> Result<(), Failure> {
+    use esosmc::suites::paper::{self, Options, ReproduceError};
+    let ReproduceArgs { suite, out, json } = args;
+    if suite == Suite::Hardware {
+        return hardware(
+            out.unwrap_or_else(|| PathBuf::from("results/hardware")),
+            json,
+        );
+    }
+    let out = out.unwrap_or_else(|| PathBuf::from("results/paper"));
+    let scenarios = paper::paper_scenarios().map_err(run_error)?;
+    let opts = Options {
+        out: out.clone(),
+        ..Options::default()
+    };
+    let rep = paper::reproduce(scenarios, &opts).map_err(|e| match e {
+        ReproduceError::Output(m) => input_error(m),
+        ReproduceError::Failed(m) => run_error(m),
+    })?;
+    if json {
+        let doc = paper::json_document(&rep.runs);
+        let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
+        emit(&format!("{text}\n"))
+    } else {
+        emit(&format!(
+            "{}wrote {} files to {}\n",
+            paper::summary(&rep),
+            rep.files.len(),
+            out.display()
+        ))
+    }
+}
