@@ -271,17 +271,7 @@ impl<const N: usize> Dop853<N> {
     /// Starts at `(t0, x0)` with a first trial step `h0 > 0`. Evaluates `f`
     /// once.
     pub fn new<F: Rhs<N>>(f: &mut F, t0: f64, x0: [f64; N], tol: Tolerances, h0: f64) -> Self {
-        let mut f0 = [0.0; N];
-        f.eval(t0, &x0, &mut f0);
-        Dop853 {
-            stepper: Stepper::new(t0, x0, tol, h0, 1),
-            f0,
-            h_prev: 0.0,
-            x_prev: x0,
-            stages: [[0.0; N]; 9],
-            rcont: [[0.0; N]; 8],
-            dense_ready: false,
-        }
+        Self::start(f, Stepper::new(t0, x0, tol, h0), false)
     }
 
     /// The stages 2 to 12 of a trial step of length `h` from `(t, x)` with
@@ -367,25 +357,24 @@ impl<const N: usize> Adaptive<N> for Dop853<N> {
     /// `r0 .. r7` of [`Self::interpolate`].
     type Dense = [f64; 8];
 
-    fn start<F: Rhs<N>>(
-        f: &mut F,
-        t0: f64,
-        x0: [f64; N],
-        tol: Tolerances,
-        h0: f64,
-        _time_dependent: bool,
-    ) -> Self {
-        Dop853::new(f, t0, x0, tol, h0)
+    /// Evaluates `f` once, the first stage.
+    fn start<F: Rhs<N>>(f: &mut F, mut stepper: Stepper<N>, _time_dependent: bool) -> Self {
+        let mut f0 = [0.0; N];
+        stepper.evaluate_here(f, &mut f0);
+        Dop853 {
+            x_prev: stepper.x,
+            stepper,
+            f0,
+            h_prev: 0.0,
+            stages: [[0.0; N]; 9],
+            rcont: [[0.0; N]; 8],
+            dense_ready: false,
+        }
     }
 
     #[inline(always)]
     fn stepper(&self) -> &Stepper<N> {
         &self.stepper
-    }
-
-    #[inline(always)]
-    fn stepper_mut(&mut self) -> &mut Stepper<N> {
-        &mut self.stepper
     }
 
     /// Re-evaluates the first stage at the current point (after a step that

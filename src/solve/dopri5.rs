@@ -113,14 +113,7 @@ impl<const N: usize> Dopri5<N> {
     where
         F: Rhs<N>,
     {
-        let mut f0 = [0.0; N];
-        f.eval(t0, &x0, &mut f0);
-        Dopri5 {
-            stepper: Stepper::new(t0, x0, tol, h0, 1),
-            f0,
-            ln_err_prev: LN_ERR_FLOOR,
-            rcont: [x0, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
-        }
+        Self::start(f, Stepper::new(t0, x0, tol, h0), false)
     }
 }
 
@@ -130,25 +123,21 @@ impl<const N: usize> Adaptive<N> for Dopri5<N> {
     /// `r0 .. r4` of [`Self::interpolate`].
     type Dense = [f64; 5];
 
-    fn start<F: Rhs<N>>(
-        f: &mut F,
-        t0: f64,
-        x0: [f64; N],
-        tol: Tolerances,
-        h0: f64,
-        _time_dependent: bool,
-    ) -> Self {
-        Dopri5::new(f, t0, x0, tol, h0)
+    /// Evaluates `f` once, the first stage.
+    fn start<F: Rhs<N>>(f: &mut F, mut stepper: Stepper<N>, _time_dependent: bool) -> Self {
+        let mut f0 = [0.0; N];
+        stepper.evaluate_here(f, &mut f0);
+        Dopri5 {
+            rcont: [stepper.x, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
+            stepper,
+            f0,
+            ln_err_prev: LN_ERR_FLOOR,
+        }
     }
 
     #[inline(always)]
     fn stepper(&self) -> &Stepper<N> {
         &self.stepper
-    }
-
-    #[inline(always)]
-    fn stepper_mut(&mut self) -> &mut Stepper<N> {
-        &mut self.stepper
     }
 
     /// Re-evaluates the first stage `f(t, x)` at the current point, so that

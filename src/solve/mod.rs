@@ -97,8 +97,7 @@ pub enum StepError<const N: usize> {
         x: [f64; N],
     },
     /// The step size needed fell below the integrator's minimum
-    /// ([`Adaptive::set_min_step`]) or below what the time resolution
-    /// allows.
+    /// ([`Stepper::min_step`]) or below what the time resolution allows.
     StepSizeUnderflow {
         /// Time reached.
         t: f64,
@@ -137,23 +136,14 @@ pub trait Adaptive<const N: usize>: Sized {
     /// The dense-output coefficients of one component over the last step.
     type Dense: Copy;
 
-    /// Starts at `(t0, x0)` with a first trial step `h0 > 0`. With
-    /// `time_dependent = false` the caller promises that `f` does not depend
-    /// on `t` (a method may then skip evaluations for `∂f/∂t`).
-    fn start<F: Rhs<N>>(
-        f: &mut F,
-        t0: f64,
-        x0: [f64; N],
-        tol: Tolerances,
-        h0: f64,
-        time_dependent: bool,
-    ) -> Self;
+    /// Starts from `stepper`: its point, tolerances, first trial step `h > 0`
+    /// and shortest step ([`Stepper::min_step`]). With `time_dependent =
+    /// false` the caller promises that `f` does not depend on `t` (a method
+    /// may then skip evaluations for `∂f/∂t`).
+    fn start<F: Rhs<N>>(f: &mut F, stepper: Stepper<N>, time_dependent: bool) -> Self;
 
     /// The point, step size and counters of the integration.
     fn stepper(&self) -> &Stepper<N>;
-
-    /// [`Self::stepper`], to change.
-    fn stepper_mut(&mut self) -> &mut Stepper<N>;
 
     /// One accepted step ending at or before `t_stop` (on it when within 1% of
     /// a step), retrying with smaller steps until the error estimate passes.
@@ -194,14 +184,6 @@ pub trait Adaptive<const N: usize>: Sized {
     #[inline]
     fn stats(&self) -> Stats {
         self.stepper().stats
-    }
-
-    /// Sets the shortest step the method may take (0 at the start: only the
-    /// resolution of time limits it). A step that lands on `t_stop` may be
-    /// shorter; any other step that would be is an error,
-    /// [`StepError::StepSizeUnderflow`].
-    fn set_min_step(&mut self, h: f64) {
-        self.stepper_mut().min_step = h;
     }
 
     /// Component `i` of the dense output at `t` inside the last accepted step
@@ -251,7 +233,10 @@ pub struct Stepper<const N: usize> {
     pub x: [f64; N],
     /// The next trial step.
     pub h: f64,
-    /// The shortest step allowed ([`Adaptive::set_min_step`]).
+    /// The shortest step allowed (0 from [`Stepper::new`]: only the
+    /// resolution of time limits it). A step that lands on `t_stop` may be
+    /// shorter; any other step that would be is an error,
+    /// [`StepError::StepSizeUnderflow`].
     pub min_step: f64,
     /// Start of the last accepted step.
     pub t_prev: f64,
@@ -274,9 +259,9 @@ pub struct Trial {
 }
 
 impl<const N: usize> Stepper<N> {
-    /// At `(t0, x0)` with the first trial step `h0`, `evaluations` of `f`
-    /// already taken.
-    pub fn new(t0: f64, x0: [f64; N], tol: Tolerances, h0: f64, evaluations: u64) -> Self {
+    /// At `(t0, x0)` with the first trial step `h0`, no shortest step and no
+    /// work done.
+    pub fn new(t0: f64, x0: [f64; N], tol: Tolerances, h0: f64) -> Self {
         Stepper {
             tol,
             t: t0,
@@ -285,10 +270,7 @@ impl<const N: usize> Stepper<N> {
             min_step: 0.0,
             t_prev: t0,
             inv_h_prev: 0.0,
-            stats: Stats {
-                evaluations,
-                ..Stats::default()
-            },
+            stats: Stats::default(),
         }
     }
 

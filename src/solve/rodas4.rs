@@ -226,12 +226,18 @@ impl<const N: usize> Rodas4<N> {
     /// `time_dependent = false` the caller promises that `f` does not depend on
     /// `t`, and the method skips the evaluation for `∂f/∂t` (then zero).
     pub fn new(t0: f64, x0: [f64; N], tol: Tolerances, h0: f64, time_dependent: bool) -> Self {
+        Self::from_stepper(Stepper::new(t0, x0, tol, h0), time_dependent)
+    }
+
+    /// Starts from `stepper` (no evaluation: every step evaluates `f` at its
+    /// own start).
+    fn from_stepper(stepper: Stepper<N>, time_dependent: bool) -> Self {
         Rodas4 {
-            stepper: Stepper::new(t0, x0, tol, h0, 0),
+            cont: [stepper.x, stepper.x, [0.0; N], [0.0; N]],
+            stepper,
             time_dependent,
             h_old: 0.0,
             err_old: 1.0,
-            cont: [x0, x0, [0.0; N], [0.0; N]],
         }
     }
 
@@ -362,26 +368,14 @@ impl<const N: usize> Adaptive<N> for Rodas4<N> {
     /// `x_prev, x_new, q_1, q_2` of [`Self::interpolate`].
     type Dense = [f64; 4];
 
-    /// [`Rodas4::new`]: no evaluation at the start.
-    fn start<F: Rhs<N>>(
-        _f: &mut F,
-        t0: f64,
-        x0: [f64; N],
-        tol: Tolerances,
-        h0: f64,
-        time_dependent: bool,
-    ) -> Self {
-        Rodas4::new(t0, x0, tol, h0, time_dependent)
+    /// No evaluation at the start: every step evaluates `f` at its own.
+    fn start<F: Rhs<N>>(_f: &mut F, stepper: Stepper<N>, time_dependent: bool) -> Self {
+        Self::from_stepper(stepper, time_dependent)
     }
 
     #[inline(always)]
     fn stepper(&self) -> &Stepper<N> {
         &self.stepper
-    }
-
-    #[inline(always)]
-    fn stepper_mut(&mut self) -> &mut Stepper<N> {
-        &mut self.stepper
     }
 
     /// Takes one accepted step, retrying with smaller steps until the error

@@ -30,7 +30,7 @@ use crate::model::controller::{ChannelLaw, LAW_STATE_LEN};
 use crate::model::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
 use crate::model::signal::Signal;
 use crate::scenario::Scenario;
-use crate::solve::{Adaptive, FixedStep, Integration, Rhs, StepError, Tolerances};
+use crate::solve::{Adaptive, FixedStep, Integration, Rhs, StepError, Stepper, Tolerances};
 use esosmc_core::{EsoState, Reference, SlidingModeConfig, SlidingModeState, Terms};
 
 /// A signal with its constant case resolved once.
@@ -545,9 +545,9 @@ impl<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize> Integratio
             kernel: k,
             cap: f64::INFINITY,
         };
-        let h0 = self.scenario.step;
-        let mut solver = A::start(&mut f, 0.0, self.x, tol, h0, k.time_dependent());
-        solver.set_min_step(min_step(self.scenario));
+        let mut stepper = Stepper::new(0.0, self.x, tol, self.scenario.step);
+        stepper.min_step = min_step(self.scenario);
+        let solver = A::start(&mut f, stepper, k.time_dependent());
         adaptive(k, self.scenario, self.lp, self.name, solver, self.sink)
     }
 }
