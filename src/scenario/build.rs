@@ -1,7 +1,7 @@
 //! Scenarios built in code rather than read from a file: the probes that
 //! simulate one loop under a chosen input.
 
-use super::{ControllerSpec, Integrator, Mode, Scenario};
+use super::{ControllerSpec, Mode, Scenario};
 use crate::analysis::metrics::Unit;
 use crate::model::effects::Effects;
 use crate::model::plant::Plant;
@@ -44,7 +44,7 @@ impl Scenario {
             step: timing.step,
             output_step: timing.step,
             mode: Mode::Continuous,
-            integrator: Integrator::Rk4,
+            integrator: crate::solve::Method::Rk4,
             divergence_bound: Some(f64::MAX),
             units: vec![Unit::Rad; n],
             controllers: vec![controller],
