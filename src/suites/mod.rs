@@ -1,5 +1,7 @@
 //! Report suites of `esosmc reproduce`: the paper's ([`paper`]) and the
-//! hardware suite ([`hardware`]).
+//! hardware suite ([`hardware`]), each writing one output [`bundle`].
 
+pub mod bundle;
+pub mod figure;
 pub mod hardware;
 pub mod paper;

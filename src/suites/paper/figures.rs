@@ -1,9 +1,12 @@
 //! Every figure of the reproduction, built from the runs and the analysis.
 //! Names follow the paper's figure numbers (`fig07_case1_error`); the
 //! analysis figures start with `extra_`.
+//!
+//! Each figure is one [`FigureDef`] constant (its name, its caption, how it is
+//! drawn) listed once in [`FIGURES`]; the report places it by that constant.
 
 use super::evidence::{recording, replay_channel};
-use super::{ScenarioRun, SineProbe, FIG5_PARAMS, PAPER_TABLES};
+use super::{PaperResults, ScenarioRun, SineProbe, FIG5_PARAMS, PAPER_TABLES};
 use crate::lti::paper::{exact_linearisation, logspace, Bode, LinearPlant, LoopParams, PaperModel};
 use crate::render::plot::{
     controller_color, darken, lighten, Bars, Content, Figure, Legend, LineKind, Panel, Series,
@@ -11,39 +14,293 @@ use crate::render::plot::{
 };
 use crate::sim::runner::ChannelSample;
 use crate::sim::simulate::ControllerResult;
+use crate::suites::figure::FigureDef;
 use num_complex::Complex64;
 use plotters::style::RGBColor;
 
-/// The file stems of every figure [`all`] builds, in order.
-pub const EXPECTED: [&str; 27] = [
-    "fig03_bode_s_over_x3",
-    "fig05_bode_e_over_x3",
-    "fig07_case1_error",
-    "fig08_case1_control",
-    "fig09_case1_states",
-    "fig10_case2_disturbance",
-    "fig11_case2_error",
-    "fig12_case2_control",
-    "fig13_case2_states",
-    "fig14_case3_reference",
-    "fig15_case3_disturbance",
-    "fig16_case3_error",
-    "fig17_case3_control",
-    "fig18_case3_states",
-    "fig19_case4_disturbance",
-    "fig20_case4_error",
-    "fig21_case4_states",
-    "fig22_average_errors",
-    "fig24_arm_reference",
-    "fig25_arm_q1_error",
-    "fig26_arm_q1_torque",
-    "fig27_arm_q2_error",
-    "fig28_arm_q2_torque",
-    "extra_exact_vs_paper",
-    "extra_theory_vs_simulation",
-    "extra_case1_reaching",
-    "extra_linear_replay",
+/// A figure of the paper suite.
+pub type PaperFigure = FigureDef<PaperResults>;
+
+/// Every figure of the paper suite, in the order they are built.
+pub const FIGURES: [&PaperFigure; 27] = [
+    &FIG03,
+    &FIG05,
+    &FIG07,
+    &FIG08,
+    &FIG09,
+    &FIG10,
+    &FIG11,
+    &FIG12,
+    &FIG13,
+    &FIG14,
+    &FIG15,
+    &FIG16,
+    &FIG17,
+    &FIG18,
+    &FIG19,
+    &FIG20,
+    &FIG21,
+    &FIG22,
+    &FIG24,
+    &FIG25,
+    &FIG26,
+    &FIG27,
+    &FIG28,
+    &EXTRA_EXACT_VS_PAPER,
+    &EXTRA_THEORY_VS_SIMULATION,
+    &EXTRA_CASE1_REACHING,
+    &EXTRA_LINEAR_REPLAY,
 ];
+
+/// Every figure of [`FIGURES`], built from the runs and the probes.
+pub fn all(results: &PaperResults) -> Vec<Figure> {
+    FIGURES.iter().map(|f| f.build(results)).collect()
+}
+
+/// Figure 3: s/x₃ (eq 53) with the paper's parameters.
+pub const FIG03: PaperFigure = FigureDef {
+    name: "fig03_bode_s_over_x3",
+    caption: "Figure 3: s/x₃ (eq 53), the paper's parameters",
+    draw: |name, _| fig03(name),
+};
+
+/// Figure 5: e/x₃ of both controllers (eqs 60, 61).
+pub const FIG05: PaperFigure = FigureDef {
+    name: "fig05_bode_e_over_x3",
+    caption: "Figure 5: e/x₃ of both controllers (eqs 60, 61), the paper's parameters",
+    draw: |name, _| fig05(name),
+};
+
+/// Figure 7: tracking error, case 1.
+pub const FIG07: PaperFigure = FigureDef {
+    name: "fig07_case1_error",
+    caption: "Figure 7: tracking error, case 1",
+    draw: |name, r| {
+        let title = "Figure 7: tracking error, case 1 (1 rad step)";
+        error_fig(name, title, r.run("case1"), 0, 1.0)
+    },
+};
+
+/// Figure 8: control inputs, case 1.
+pub const FIG08: PaperFigure = FigureDef {
+    name: "fig08_case1_control",
+    caption: "Figure 8: control inputs, case 1",
+    draw: |name, r| control_fig(name, "Figure 8: control input, case 1", r.run("case1")),
+};
+
+/// Figure 9: states and estimates, case 1.
+pub const FIG09: PaperFigure = FigureDef {
+    name: "fig09_case1_states",
+    caption: "Figure 9: actual and ESO-estimated states, case 1",
+    draw: |name, r| {
+        let title = "Figure 9: actual vs ESO-estimated states, case 1";
+        states_fig(name, title, r.run("case1"))
+    },
+};
+
+/// Figure 10: disturbance, case 2.
+pub const FIG10: PaperFigure = FigureDef {
+    name: "fig10_case2_disturbance",
+    caption: "Figure 10: disturbance, case 2",
+    draw: |name, r| {
+        let title = "Figure 10: disturbance d(t), case 2";
+        signal_fig(name, title, r.run("case2"), false)
+    },
+};
+
+/// Figure 11: tracking error, case 2.
+pub const FIG11: PaperFigure = FigureDef {
+    name: "fig11_case2_error",
+    caption: "Figure 11: tracking error, case 2",
+    draw: |name, r| {
+        let title = "Figure 11: tracking error, case 2";
+        error_fig(name, title, r.run("case2"), 0, 1.0)
+    },
+};
+
+/// Figure 12: control inputs, case 2.
+pub const FIG12: PaperFigure = FigureDef {
+    name: "fig12_case2_control",
+    caption: "Figure 12: control inputs, case 2",
+    draw: |name, r| control_fig(name, "Figure 12: control input, case 2", r.run("case2")),
+};
+
+/// Figure 13: states, estimates and perturbation, case 2.
+pub const FIG13: PaperFigure = FigureDef {
+    name: "fig13_case2_states",
+    caption: "Figure 13: actual and estimated states and perturbation, case 2",
+    draw: |name, r| {
+        let title = "Figure 13: actual vs estimated states and perturbation x₃, case 2";
+        states_fig(name, title, r.run("case2"))
+    },
+};
+
+/// Figure 14: reference, case 3.
+pub const FIG14: PaperFigure = FigureDef {
+    name: "fig14_case3_reference",
+    caption: "Figure 14: reference, case 3",
+    draw: |name, r| {
+        let title = "Figure 14: reference r(t), case 3";
+        signal_fig(name, title, r.run("case3"), true)
+    },
+};
+
+/// Figure 15: disturbance, case 3.
+pub const FIG15: PaperFigure = FigureDef {
+    name: "fig15_case3_disturbance",
+    caption: "Figure 15: disturbance, case 3",
+    draw: |name, r| {
+        let title = "Figure 15: disturbance d(t), case 3";
+        signal_fig(name, title, r.run("case3"), false)
+    },
+};
+
+/// Figure 16: tracking error, case 3.
+pub const FIG16: PaperFigure = FigureDef {
+    name: "fig16_case3_error",
+    caption: "Figure 16: tracking error, case 3",
+    draw: |name, r| {
+        let title = "Figure 16: tracking error, case 3";
+        error_fig(name, title, r.run("case3"), 0, 1.0)
+    },
+};
+
+/// Figure 17: control inputs, case 3.
+pub const FIG17: PaperFigure = FigureDef {
+    name: "fig17_case3_control",
+    caption: "Figure 17: control inputs, case 3",
+    draw: |name, r| control_fig(name, "Figure 17: control input, case 3", r.run("case3")),
+};
+
+/// Figure 18: states, estimates and perturbation, case 3.
+pub const FIG18: PaperFigure = FigureDef {
+    name: "fig18_case3_states",
+    caption: "Figure 18: actual and estimated states and perturbation, case 3",
+    draw: |name, r| {
+        let title = "Figure 18: actual vs estimated states and perturbation x₃, case 3";
+        states_fig(name, title, r.run("case3"))
+    },
+};
+
+/// Figure 19: disturbance, case 4.
+pub const FIG19: PaperFigure = FigureDef {
+    name: "fig19_case4_disturbance",
+    caption: "Figure 19: disturbance, case 4",
+    draw: |name, r| {
+        let title = "Figure 19: disturbance d(t), case 4 (9 rad/s, then 24 rad/s)";
+        signal_fig(name, title, r.run("case4"), false)
+    },
+};
+
+/// Figure 20: tracking error, case 4.
+pub const FIG20: PaperFigure = FigureDef {
+    name: "fig20_case4_error",
+    caption: "Figure 20: tracking error, case 4",
+    draw: |name, r| {
+        let title = "Figure 20: tracking error, case 4";
+        error_fig(name, title, r.run("case4"), 0, 1.0)
+    },
+};
+
+/// Figure 21: states, estimates and perturbation, case 4.
+pub const FIG21: PaperFigure = FigureDef {
+    name: "fig21_case4_states",
+    caption: "Figure 21: actual and estimated states and perturbation, case 4",
+    draw: |name, r| {
+        let title = "Figure 21: actual vs estimated states and perturbation x₃, case 4";
+        states_fig(name, title, r.run("case4"))
+    },
+};
+
+/// Figure 22: the average errors beside the paper's.
+pub const FIG22: PaperFigure = FigureDef {
+    name: "fig22_average_errors",
+    caption: "Figure 22: absolute average errors of this run beside the paper's",
+    draw: |name, r| fig22(name, r),
+};
+
+/// Figure 24: the arm's references.
+pub const FIG24: PaperFigure = FigureDef {
+    name: "fig24_arm_reference",
+    caption: "Figure 24: reference trajectory of each joint",
+    draw: |name, r| fig24(name, r.run("manipulator")),
+};
+
+/// Figure 25: tracking error of joint 1.
+pub const FIG25: PaperFigure = FigureDef {
+    name: "fig25_arm_q1_error",
+    caption: "Figure 25: tracking error of joint 1, with the average errors",
+    draw: |name, r| {
+        let title = "Figure 25: tracking error of joint 1 (manipulator)";
+        error_fig(name, title, r.run("manipulator"), 0, 0.5)
+    },
+};
+
+/// Figure 26: torque of joint 1.
+pub const FIG26: PaperFigure = FigureDef {
+    name: "fig26_arm_q1_torque",
+    caption: "Figure 26: torque of joint 1",
+    draw: |name, r| {
+        torque_fig(
+            name,
+            "Figure 26: torque of joint 1",
+            r.run("manipulator"),
+            0,
+        )
+    },
+};
+
+/// Figure 27: tracking error of joint 2.
+pub const FIG27: PaperFigure = FigureDef {
+    name: "fig27_arm_q2_error",
+    caption: "Figure 27: tracking error of joint 2, with the average errors",
+    draw: |name, r| {
+        let title = "Figure 27: tracking error of joint 2 (manipulator)";
+        error_fig(name, title, r.run("manipulator"), 1, 0.5)
+    },
+};
+
+/// Figure 28: torque of joint 2.
+pub const FIG28: PaperFigure = FigureDef {
+    name: "fig28_arm_q2_torque",
+    caption: "Figure 28: torque of joint 2",
+    draw: |name, r| {
+        torque_fig(
+            name,
+            "Figure 28: torque of joint 2",
+            r.run("manipulator"),
+            1,
+        )
+    },
+};
+
+/// The exact linearisation against the paper's eqs 60/61.
+pub const EXTRA_EXACT_VS_PAPER: PaperFigure = FigureDef {
+    name: "extra_exact_vs_paper",
+    caption: "Exact linearisation of the implemented loop (lines) vs the paper's eqs 60/61 (dashed), Table 1 parameters",
+    draw: |name, r| extra_exact_vs_paper(name, r.run("case2")),
+};
+
+/// The sine probes against theory.
+pub const EXTRA_THEORY_VS_SIMULATION: PaperFigure = FigureDef {
+    name: "extra_theory_vs_simulation",
+    caption: "|e/d| simulated (markers) vs the exact linearisation (lines) and eqs 60/61 (dashed)",
+    draw: |name, r| extra_theory_vs_simulation(name, &r.probes),
+};
+
+/// Case 1's reaching phase.
+pub const EXTRA_CASE1_REACHING: PaperFigure = FigureDef {
+    name: "extra_case1_reaching",
+    caption: "Case 1: the reaching phase (ŝ) and the PID surface's integral state z",
+    draw: |name, r| extra_case1_reaching(name, r.run("case1")),
+};
+
+/// The simulated error against the linear replay.
+pub const EXTRA_LINEAR_REPLAY: PaperFigure = FigureDef {
+    name: "extra_linear_replay",
+    caption: "Simulated error (wide lines) and the exact linearisation driven by the recorded x₃ (dashed)",
+    draw: |name, r| extra_linear_replay(name, r),
+};
 
 const T_LABEL: &str = "time t (s)";
 const W_LABEL: &str = "angular frequency ω (rad/s)";
@@ -121,147 +378,6 @@ fn with_detail(panel: Panel, from: f64) -> Vec<Panel> {
     vec![panel, detail]
 }
 
-fn run<'a>(runs: &'a [ScenarioRun], name: &str) -> &'a ScenarioRun {
-    runs.iter()
-        .find(|r| r.scenario.name == name)
-        .expect("the paper scenarios are all run")
-}
-
-/// Every figure, in [`EXPECTED`] order.
-pub fn all(runs: &[ScenarioRun], probes: &[SineProbe]) -> Vec<Figure> {
-    let (c1, c2, c3, c4, arm) = (
-        run(runs, "case1"),
-        run(runs, "case2"),
-        run(runs, "case3"),
-        run(runs, "case4"),
-        run(runs, "manipulator"),
-    );
-    let figs = vec![
-        fig03(),
-        fig05(),
-        error_fig(
-            "fig07_case1_error",
-            "Figure 7: tracking error, case 1 (1 rad step)",
-            c1,
-            0,
-            1.0,
-        ),
-        control_fig("fig08_case1_control", "Figure 8: control input, case 1", c1),
-        states_fig(
-            "fig09_case1_states",
-            "Figure 9: actual vs ESO-estimated states, case 1",
-            c1,
-        ),
-        signal_fig(
-            "fig10_case2_disturbance",
-            "Figure 10: disturbance d(t), case 2",
-            c2,
-            false,
-        ),
-        error_fig(
-            "fig11_case2_error",
-            "Figure 11: tracking error, case 2",
-            c2,
-            0,
-            1.0,
-        ),
-        control_fig(
-            "fig12_case2_control",
-            "Figure 12: control input, case 2",
-            c2,
-        ),
-        states_fig(
-            "fig13_case2_states",
-            "Figure 13: actual vs estimated states and perturbation x₃, case 2",
-            c2,
-        ),
-        signal_fig(
-            "fig14_case3_reference",
-            "Figure 14: reference r(t), case 3",
-            c3,
-            true,
-        ),
-        signal_fig(
-            "fig15_case3_disturbance",
-            "Figure 15: disturbance d(t), case 3",
-            c3,
-            false,
-        ),
-        error_fig(
-            "fig16_case3_error",
-            "Figure 16: tracking error, case 3",
-            c3,
-            0,
-            1.0,
-        ),
-        control_fig(
-            "fig17_case3_control",
-            "Figure 17: control input, case 3",
-            c3,
-        ),
-        states_fig(
-            "fig18_case3_states",
-            "Figure 18: actual vs estimated states and perturbation x₃, case 3",
-            c3,
-        ),
-        signal_fig(
-            "fig19_case4_disturbance",
-            "Figure 19: disturbance d(t), case 4 (9 rad/s, then 24 rad/s)",
-            c4,
-            false,
-        ),
-        error_fig(
-            "fig20_case4_error",
-            "Figure 20: tracking error, case 4",
-            c4,
-            0,
-            1.0,
-        ),
-        states_fig(
-            "fig21_case4_states",
-            "Figure 21: actual vs estimated states and perturbation x₃, case 4",
-            c4,
-        ),
-        fig22(runs),
-        fig24(arm),
-        error_fig(
-            "fig25_arm_q1_error",
-            "Figure 25: tracking error of joint 1 (manipulator)",
-            arm,
-            0,
-            0.5,
-        ),
-        torque_fig(
-            "fig26_arm_q1_torque",
-            "Figure 26: torque of joint 1",
-            arm,
-            0,
-        ),
-        error_fig(
-            "fig27_arm_q2_error",
-            "Figure 27: tracking error of joint 2 (manipulator)",
-            arm,
-            1,
-            0.5,
-        ),
-        torque_fig(
-            "fig28_arm_q2_torque",
-            "Figure 28: torque of joint 2",
-            arm,
-            1,
-        ),
-        extra_exact_vs_paper(c2),
-        extra_theory_vs_simulation(probes),
-        extra_case1_reaching(c1),
-        extra_linear_replay(c2, c3, c4, arm),
-    ];
-    debug_assert_eq!(
-        figs.iter().map(|f| f.name.as_str()).collect::<Vec<_>>(),
-        EXPECTED
-    );
-    figs
-}
-
 fn fig5_params(c2: Option<f64>) -> LoopParams {
     let (a, k, eps_o, eps_c, c1, c2v) = FIG5_PARAMS;
     LoopParams::from_bandwidth(a, k, eps_o, eps_c, c1, c2.map(|_| c2v))
@@ -299,13 +415,13 @@ fn bode_panels(
     ]
 }
 
-fn fig03() -> Figure {
+fn fig03(name: &str) -> Figure {
     let omega = logspace(1e-2, 1e4, 400);
     let m = PaperModel::new(fig5_params(Some(2.5)));
     let h: Vec<Complex64> = omega.iter().map(|&w| m.s_over_x3(w)).collect();
     let (a, k, eps_o, eps_c, _, _) = FIG5_PARAMS;
     Figure::stacked(
-        "fig03_bode_s_over_x3",
+        name,
         format!("Figure 3: s/x₃ (eq 53), a = {a}, K = {k}, εo = {eps_o}, εc = {eps_c}"),
         bode_panels(
             &omega,
@@ -315,7 +431,7 @@ fn fig03() -> Figure {
     )
 }
 
-fn fig05() -> Figure {
+fn fig05(name: &str) -> Figure {
     let omega = logspace(1e-2, 1e4, 400);
     let curves = [
         ("eso-smc", None, "eq 61"),
@@ -344,7 +460,7 @@ fn fig05() -> Figure {
     .collect();
     let (a, k, eps_o, eps_c, c1, c2) = FIG5_PARAMS;
     Figure::stacked(
-        "fig05_bode_e_over_x3",
+        name,
         format!("Figure 5: e/x₃ (eqs 60, 61), a = {a}, K = {k}, c1 = {c1}, c2 = {c2}, εo = {eps_o}, εc = {eps_c}"),
         bode_panels(&omega, curves, "e/x₃"),
     )
@@ -499,11 +615,11 @@ fn signal_fig(name: &str, title: &str, run: &ScenarioRun, reference: bool) -> Fi
     )
 }
 
-fn fig22(runs: &[ScenarioRun]) -> Figure {
+fn fig22(name: &str, results: &PaperResults) -> Figure {
     let mut panels = Vec::new();
-    for name in ["case1", "case2", "case3", "case4"] {
-        let r = run(runs, name);
-        let paper = PAPER_TABLES.iter().find(|t| t.0 == name);
+    for case in ["case1", "case2", "case3", "case4"] {
+        let r = results.run(case);
+        let paper = PAPER_TABLES.iter().find(|t| t.0 == case);
         let mut bars = Vec::new();
         for (kind, idx) in [("eso-smc", 0), ("eso-pidsmc", 1)] {
             let Some(res) = r.by_kind(kind) else { continue };
@@ -515,8 +631,8 @@ fn fig22(runs: &[ScenarioRun]) -> Figure {
             });
         }
         let title = match paper {
-            Some(t) => format!("{name} ({})", t.1),
-            None => format!("{name} (paper: not tabulated)"),
+            Some(t) => format!("{case} ({})", t.1),
+            None => format!("{case} (paper: not tabulated)"),
         };
         panels.push(Panel {
             title,
@@ -533,7 +649,7 @@ fn fig22(runs: &[ScenarioRun]) -> Figure {
         });
     }
     let mut f = Figure::grid(
-        "fig22_average_errors",
+        name,
         "Figure 22: absolute average error, this reproduction beside the paper",
         panels,
         2,
@@ -542,7 +658,7 @@ fn fig22(runs: &[ScenarioRun]) -> Figure {
     f
 }
 
-fn fig24(arm: &ScenarioRun) -> Figure {
+fn fig24(name: &str, arm: &ScenarioRun) -> Figure {
     let times = &recording(&arm.results[0]).times;
     let colors = [SIGNAL_COLOR, ACCENT_COLOR];
     let series = arm
@@ -559,7 +675,7 @@ fn fig24(arm: &ScenarioRun) -> Figure {
         })
         .collect();
     Figure::stacked(
-        "fig24_arm_reference",
+        name,
         "Figure 24: reference trajectory of each joint (quintic, then held)",
         vec![Panel::lines(
             "Joint references",
@@ -570,7 +686,7 @@ fn fig24(arm: &ScenarioRun) -> Figure {
     )
 }
 
-fn extra_exact_vs_paper(case: &ScenarioRun) -> Figure {
+fn extra_exact_vs_paper(name: &str, case: &ScenarioRun) -> Figure {
     let omega = logspace(1e-2, 1e3, 400);
     let mut curves = Vec::new();
     for r in &case.results {
@@ -615,13 +731,13 @@ fn extra_exact_vs_paper(case: &ScenarioRun) -> Figure {
         }
     }
     Figure::stacked(
-        "extra_exact_vs_paper",
+        name,
         "Exact linearisation vs the paper's eqs 60/61 (Table 1: a = 15, K = 50, c1 = 5, c2 = 2.5)",
         panels,
     )
 }
 
-fn extra_theory_vs_simulation(probes: &[SineProbe]) -> Figure {
+fn extra_theory_vs_simulation(name: &str, probes: &[SineProbe]) -> Figure {
     let omega = logspace(5e-2, 2e2, 300);
     let mut mag = Vec::new();
     let mut phase = Vec::new();
@@ -710,7 +826,7 @@ fn extra_theory_vs_simulation(probes: &[SineProbe]) -> Figure {
         );
     }
     Figure::stacked(
-        "extra_theory_vs_simulation",
+        name,
         "Theory vs simulation: the loop's response to a small sine disturbance",
         vec![
             Panel::lines("Gain |e/d| (Table 1 parameters)", W_LABEL, "gain (dB)", mag).log_x(),
@@ -719,7 +835,7 @@ fn extra_theory_vs_simulation(probes: &[SineProbe]) -> Figure {
     )
 }
 
-fn extra_case1_reaching(case: &ScenarioRun) -> Figure {
+fn extra_case1_reaching(name: &str, case: &ScenarioRun) -> Figure {
     let s_hat = case
         .results
         .iter()
@@ -751,7 +867,7 @@ fn extra_case1_reaching(case: &ScenarioRun) -> Figure {
         }
     }
     Figure::stacked(
-        "extra_case1_reaching",
+        name,
         "Case 1: reaching phase and the PID surface's integral state",
         vec![
             s_panel,
@@ -765,14 +881,10 @@ fn extra_case1_reaching(case: &ScenarioRun) -> Figure {
     )
 }
 
-fn extra_linear_replay(
-    c2: &ScenarioRun,
-    c3: &ScenarioRun,
-    c4: &ScenarioRun,
-    arm: &ScenarioRun,
-) -> Figure {
+fn extra_linear_replay(name: &str, results: &PaperResults) -> Figure {
     let mut panels = Vec::new();
-    for (run, ch) in [(c2, 0), (c3, 0), (c4, 0), (arm, 0)] {
+    for case in ["case2", "case3", "case4", "manipulator"] {
+        let (run, ch) = (results.run(case), 0);
         let mut series = Vec::new();
         for r in &run.results {
             let rep = replay_channel(&run.scenario, r, ch);
@@ -807,7 +919,7 @@ fn extra_linear_replay(
         ));
     }
     let mut f = Figure::grid(
-        "extra_linear_replay",
+        name,
         "Simulated error vs the exact linearisation driven by the recorded x₃(t)",
         panels,
         2,

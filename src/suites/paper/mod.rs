@@ -16,10 +16,11 @@ mod figures;
 mod text;
 
 use crate::lti::paper::{sine_response, LinearPlant, LoopParams, SineFit};
-use crate::render::output::{metrics_document, StagedDir};
-use crate::render::plot::Figure;
+use crate::render::output::metrics_document;
 use crate::scenario::{Scenario, ScenarioError};
 use crate::sim::simulate::{run_all, ControllerResult, Keep};
+pub use crate::suites::bundle::ReproduceError;
+use crate::suites::bundle::{metrics_documents, Bundle};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -156,6 +157,27 @@ pub struct Difference {
     pub long: String,
 }
 
+/// What the paper's figures and report are built from: the runs and the
+/// sine probes.
+#[derive(Clone, Debug)]
+pub struct PaperResults {
+    /// The runs, in [`SCENARIO_NAMES`] order.
+    pub runs: Vec<ScenarioRun>,
+    /// The sine probes (SMC then PIDSMC, Table 1 parameters).
+    pub probes: Vec<SineProbe>,
+}
+
+impl PaperResults {
+    /// The run of the scenario `name`, one of [`SCENARIO_NAMES`] (every one
+    /// is run: [`reproduce`] refuses other scenario lists).
+    pub fn run(&self, name: &str) -> &ScenarioRun {
+        self.runs
+            .iter()
+            .find(|r| r.scenario.name == name)
+            .expect("the paper scenarios are all run")
+    }
+}
+
 /// What a reproduction produced.
 #[derive(Clone, Debug)]
 pub struct Reproduction {
@@ -181,41 +203,6 @@ pub fn json_document(runs: &[ScenarioRun]) -> serde_json::Value {
         })
         .collect();
     serde_json::json!({ "scenarios": docs })
-}
-
-/// Why a reproduction failed.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum ReproduceError {
-    /// The output folder cannot be written (bad input).
-    Output(String),
-    /// A run, a probe or writing a file failed.
-    Failed(String),
-}
-
-impl std::fmt::Display for ReproduceError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            ReproduceError::Output(m) | ReproduceError::Failed(m) => f.write_str(m),
-        }
-    }
-}
-
-impl std::error::Error for ReproduceError {}
-
-impl From<crate::files::destination::OutputError> for ReproduceError {
-    fn from(e: crate::files::destination::OutputError) -> Self {
-        if e.exit_code() == 2 {
-            ReproduceError::Output(e.to_string())
-        } else {
-            ReproduceError::Failed(e.to_string())
-        }
-    }
-}
-
-impl From<String> for ReproduceError {
-    fn from(m: String) -> Self {
-        ReproduceError::Failed(m)
-    }
 }
 
 /// A plain-text summary: mean |e| (deg) of each controller and channel, with
@@ -276,6 +263,47 @@ fn progress_style(template: &str) -> ProgressStyle {
     ProgressStyle::with_template(template).unwrap_or_else(|_| ProgressStyle::default_spinner())
 }
 
+/// The progress bars of a reproduction: one spinner per scenario and one for
+/// the sine probes, drawn on stderr when `show` (and it is a terminal).
+struct Progress {
+    multi: MultiProgress,
+    runs: Vec<ProgressBar>,
+    probes: ProgressBar,
+}
+
+impl Progress {
+    fn new(show: bool, scenarios: &[Scenario]) -> Self {
+        let multi = MultiProgress::with_draw_target(if show {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        });
+        let spinner = |label: String| {
+            let pb = multi.add(ProgressBar::new_spinner());
+            pb.set_style(progress_style("{spinner} {prefix:<12} {msg}"));
+            pb.set_prefix(label);
+            pb.set_message("running");
+            pb.enable_steady_tick(Duration::from_millis(120));
+            pb
+        };
+        let runs = scenarios.iter().map(|s| spinner(s.name.clone())).collect();
+        let probes = spinner("sine probes".to_string());
+        Progress {
+            multi,
+            runs,
+            probes,
+        }
+    }
+
+    /// A bar counting the figures drawn.
+    fn figures(&self, count: usize) -> ProgressBar {
+        let bar = self.multi.add(ProgressBar::new(count as u64));
+        bar.set_style(progress_style("  {prefix:<12} {bar:30} {pos}/{len} {msg}"));
+        bar.set_prefix("figures");
+        bar
+    }
+}
+
 /// Runs the scenarios (which must be the paper's five, in [`SCENARIO_NAMES`]
 /// order; their durations and steps may be changed) and writes the output
 /// folder `opts.out`.
@@ -286,49 +314,52 @@ pub fn reproduce(scenarios: Vec<Scenario>, opts: &Options) -> Result<Reproductio
             "reproduce needs the scenarios {SCENARIO_NAMES:?} in that order, got {names:?}"
         )));
     }
-    crate::render::plot::register_fonts()?;
     // Prepare the output folder first, so an unwritable path fails before work.
-    let staged = StagedDir::new(&opts.out)?;
+    let mut bundle = Bundle::open(&opts.out)?;
+    let progress = Progress::new(opts.progress, &scenarios);
+    let results = run_paper(scenarios, opts, &progress)?;
 
-    let multi = MultiProgress::with_draw_target(if opts.progress {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    });
-    let spinner = |label: String| {
-        let pb = multi.add(ProgressBar::new_spinner());
-        pb.set_style(progress_style("{spinner} {prefix:<12} {msg}"));
-        pb.set_prefix(label);
-        pb.set_message("running");
-        pb.enable_steady_tick(Duration::from_millis(120));
-        pb
-    };
-    let bars: Vec<ProgressBar> = scenarios.iter().map(|s| spinner(s.name.clone())).collect();
-    let probe_bar = spinner("sine probes".to_string());
+    let figures = figures::all(&results);
+    let draw_bar = progress.figures(figures.len());
+    bundle.figures(&figures, || draw_bar.inc(1))?;
+    draw_bar.finish_with_message("PNG + SVG");
 
+    let doc = text::report(&results.runs, &results.probes, &figures);
+    let differences = text::differences(&results.runs);
+    let files = bundle.commit(&doc, &metrics_json(&results.runs)?)?;
+    Ok(Reproduction {
+        runs: results.runs,
+        probes: results.probes,
+        files,
+        out: opts.out.clone(),
+        differences,
+    })
+}
+
+/// `{"scenarios": [<metrics document of each scenario>]}`.
+fn metrics_json(runs: &[ScenarioRun]) -> Result<serde_json::Value, ReproduceError> {
+    let docs = metrics_documents(runs.iter().map(|r| (&r.scenario, r.results.as_slice())))?;
+    Ok(serde_json::json!({ "scenarios": docs }))
+}
+
+/// Runs the scenarios, in parallel with the sine probes of Table 1's loops.
+fn run_paper(
+    scenarios: Vec<Scenario>,
+    opts: &Options,
+    progress: &Progress,
+) -> Result<PaperResults, ReproduceError> {
     let table1 = table1_params(&scenarios[1]);
     let (runs, probes) = rayon::join(
         || {
             scenarios
                 .into_par_iter()
-                .zip(bars.par_iter())
-                .map(|(scenario, pb)| {
-                    let start = Instant::now();
-                    let results = run_all(&scenario, Keep::TimeSeries)
-                        .map_err(|e| format!("scenario {}: {e}", scenario.name))?;
-                    let seconds = start.elapsed().as_secs_f64();
-                    pb.finish_with_message(format!("done in {seconds:.2} s"));
-                    Ok(ScenarioRun {
-                        scenario,
-                        results,
-                        seconds,
-                    })
-                })
-                .collect::<Result<Vec<_>, String>>()
+                .zip(progress.runs.par_iter())
+                .map(|(scenario, pb)| run_scenario(scenario, pb))
+                .collect::<Result<Vec<_>, ReproduceError>>()
         },
         || {
             let r = run_probes(&table1, &opts.sine_frequencies);
-            probe_bar.finish_with_message(format!(
+            progress.probes.finish_with_message(format!(
                 "{} frequencies × {} controllers",
                 opts.sine_frequencies.len(),
                 table1.len()
@@ -336,44 +367,23 @@ pub fn reproduce(scenarios: Vec<Scenario>, opts: &Options) -> Result<Reproductio
             r
         },
     );
-    let runs = runs?;
-    let probes = probes?;
+    Ok(PaperResults {
+        runs: runs?,
+        probes: probes?,
+    })
+}
 
-    let figures = figures::all(&runs, &probes);
-    let draw_bar = multi.add(ProgressBar::new(figures.len() as u64));
-    draw_bar.set_style(progress_style("  {prefix:<12} {bar:30} {pos}/{len} {msg}"));
-    draw_bar.set_prefix("figures");
-    figures
-        .par_iter()
-        .map(|f| {
-            write_figure(&staged, f)?;
-            draw_bar.inc(1);
-            Ok(())
-        })
-        .collect::<Result<Vec<()>, String>>()?;
-    draw_bar.finish_with_message("PNG + SVG");
-
-    let doc = text::report(&runs, &probes, &figures);
-    let differences = text::differences(&runs);
-    staged.write("report.md", doc.to_markdown().as_bytes())?;
-    let html = doc.to_html(|name| std::fs::read(staged.path(&format!("{name}.png"))).ok());
-    staged.write("report.html", html.as_bytes())?;
-    let json = serde_json::to_string_pretty(&json_document(&runs)).map_err(|e| e.to_string())?;
-    staged.write("metrics.json", format!("{json}\n").as_bytes())?;
-
-    let mut files: Vec<String> = figures
-        .iter()
-        .flat_map(|f| [format!("{}.png", f.name), format!("{}.svg", f.name)])
-        .chain(["report.md", "report.html", "metrics.json"].map(String::from))
-        .collect();
-    files.sort();
-    staged.commit()?;
-    Ok(Reproduction {
-        runs,
-        probes,
-        files,
-        out: opts.out.clone(),
-        differences,
+/// Runs one scenario, time series kept, and says on `pb` how long it took.
+fn run_scenario(scenario: Scenario, pb: &ProgressBar) -> Result<ScenarioRun, ReproduceError> {
+    let start = Instant::now();
+    let results = run_all(&scenario, Keep::TimeSeries)
+        .map_err(|e| ReproduceError::Failed(format!("scenario {}: {e}", scenario.name)))?;
+    let seconds = start.elapsed().as_secs_f64();
+    pb.finish_with_message(format!("done in {seconds:.2} s"));
+    Ok(ScenarioRun {
+        scenario,
+        results,
+        seconds,
     })
 }
 
@@ -394,7 +404,7 @@ fn table1_params(scenario: &Scenario) -> Vec<(&'static str, LoopParams)> {
 fn run_probes(
     params: &[(&'static str, LoopParams)],
     omegas: &[f64],
-) -> Result<Vec<SineProbe>, String> {
+) -> Result<Vec<SineProbe>, ReproduceError> {
     let jobs: Vec<(usize, f64)> = (0..params.len())
         .flat_map(|i| omegas.iter().map(move |&w| (i, w)))
         .collect();
@@ -403,7 +413,7 @@ fn run_probes(
         .map(|&(i, w)| {
             let p = &params[i].1;
             sine_response(p, &LinearPlant::nominal(p.b0), w, SINE_AMPLITUDE)
-                .map_err(|e| format!("sine probe at {w} rad/s: {e}"))
+                .map_err(|e| ReproduceError::Failed(format!("sine probe at {w} rad/s: {e}")))
         })
         .collect::<Result<_, _>>()?;
     Ok(params
@@ -420,13 +430,6 @@ fn run_probes(
                 .collect(),
         })
         .collect())
-}
-
-fn write_figure(staged: &StagedDir, f: &Figure) -> Result<(), String> {
-    f.write_png(&staged.path(&format!("{}.png", f.name)))?;
-    staged
-        .write(&format!("{}.svg", f.name), f.to_svg()?.as_bytes())
-        .map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
@@ -470,7 +473,7 @@ mod tests {
         };
         let rep = reproduce(scenarios, &opts).unwrap();
         let mut expected: Vec<String> = Vec::new();
-        for stem in figures::EXPECTED {
+        for stem in figures::FIGURES.map(|f| f.name) {
             expected.push(format!("{stem}.png"));
             expected.push(format!("{stem}.svg"));
         }
@@ -489,7 +492,7 @@ mod tests {
         assert!(html.contains("data:image/png;base64,"));
         assert!(!html.contains("src=\"http"), "nothing fetched");
         let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-        for stem in figures::EXPECTED {
+        for stem in figures::FIGURES.map(|f| f.name) {
             assert!(
                 md.contains(&format!("({stem}.png)")),
                 "{stem} not in report.md"

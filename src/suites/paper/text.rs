@@ -5,6 +5,7 @@ use super::evidence::{
     error_split, gains, loop_params, recording, replay_channel, sine_amplitude, step_evidence,
     surface_step, x3_rms, Replay, StepEvidence, SurfaceStep,
 };
+use super::figures::*;
 use super::{Difference, ScenarioRun, SineProbe, FIG5_PARAMS, PAPER_TABLES, SINE_AMPLITUDE};
 use crate::lti::paper::{crossover, exact_linearisation, LinearPlant, LoopParams, PaperModel};
 use crate::model::plant::{Dynamics, Plant};
@@ -444,10 +445,7 @@ fn tables_2_to_4(d: &mut Document, runs: &[ScenarioRun]) {
         ],
         rows,
     );
-    d.figure(
-        "fig22_average_errors",
-        "Figure 22: absolute average errors of this run beside the paper's",
-    );
+    FIG22.show(d);
 }
 
 fn metrics_table(d: &mut Document, run: &ScenarioRun, unit: &str) {
@@ -489,58 +487,11 @@ fn metrics_table(d: &mut Document, run: &ScenarioRun, unit: &str) {
 
 fn section_31(d: &mut Document, runs: &[ScenarioRun]) {
     d.heading(1, "Section 3.1: the second-order plant, cases 1-4");
-    let figs: [(&str, &[(&str, &str)]); 4] = [
-        (
-            "case1",
-            &[
-                ("fig07_case1_error", "Figure 7: tracking error, case 1"),
-                ("fig08_case1_control", "Figure 8: control inputs, case 1"),
-                (
-                    "fig09_case1_states",
-                    "Figure 9: actual and ESO-estimated states, case 1",
-                ),
-                (
-                    "extra_case1_reaching",
-                    "Case 1: the reaching phase (ŝ) and the PID surface's integral state z",
-                ),
-            ],
-        ),
-        (
-            "case2",
-            &[
-                ("fig10_case2_disturbance", "Figure 10: disturbance, case 2"),
-                ("fig11_case2_error", "Figure 11: tracking error, case 2"),
-                ("fig12_case2_control", "Figure 12: control inputs, case 2"),
-                (
-                    "fig13_case2_states",
-                    "Figure 13: actual and estimated states and perturbation, case 2",
-                ),
-            ],
-        ),
-        (
-            "case3",
-            &[
-                ("fig14_case3_reference", "Figure 14: reference, case 3"),
-                ("fig15_case3_disturbance", "Figure 15: disturbance, case 3"),
-                ("fig16_case3_error", "Figure 16: tracking error, case 3"),
-                ("fig17_case3_control", "Figure 17: control inputs, case 3"),
-                (
-                    "fig18_case3_states",
-                    "Figure 18: actual and estimated states and perturbation, case 3",
-                ),
-            ],
-        ),
-        (
-            "case4",
-            &[
-                ("fig19_case4_disturbance", "Figure 19: disturbance, case 4"),
-                ("fig20_case4_error", "Figure 20: tracking error, case 4"),
-                (
-                    "fig21_case4_states",
-                    "Figure 21: actual and estimated states and perturbation, case 4",
-                ),
-            ],
-        ),
+    let figs: [(&str, &[&PaperFigure]); 4] = [
+        ("case1", &[&FIG07, &FIG08, &FIG09, &EXTRA_CASE1_REACHING]),
+        ("case2", &[&FIG10, &FIG11, &FIG12, &FIG13]),
+        ("case3", &[&FIG14, &FIG15, &FIG16, &FIG17, &FIG18]),
+        ("case4", &[&FIG19, &FIG20, &FIG21]),
     ];
     for (name, list) in figs {
         let r = run(runs, name);
@@ -551,8 +502,8 @@ fn section_31(d: &mut Document, runs: &[ScenarioRun]) {
             describe(&r.scenario.disturbances[0])
         ));
         metrics_table(d, r, "rad/s²");
-        for (fig, caption) in list.iter() {
-            d.figure(*fig, *caption);
+        for fig in list {
+            fig.show(d);
         }
     }
 }
@@ -619,20 +570,11 @@ fn manipulator(d: &mut Document, arm: &ScenarioRun) {
         ],
         rows,
     );
-    d.figure(
-        "fig24_arm_reference",
-        "Figure 24: reference trajectory of each joint",
-    );
-    d.figure(
-        "fig25_arm_q1_error",
-        "Figure 25: tracking error of joint 1, with the average errors",
-    );
-    d.figure("fig26_arm_q1_torque", "Figure 26: torque of joint 1");
-    d.figure(
-        "fig27_arm_q2_error",
-        "Figure 27: tracking error of joint 2, with the average errors",
-    );
-    d.figure("fig28_arm_q2_torque", "Figure 28: torque of joint 2");
+    FIG24.show(d);
+    FIG25.show(d);
+    FIG26.show(d);
+    FIG27.show(d);
+    FIG28.show(d);
 }
 
 /// The range of M11(q) and the largest |G1(q)| along a run of the arm.
@@ -767,14 +709,8 @@ fn frequency(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams, probes: &
          the linearisation of plant + observer + integral state + law with both saturations \
          in their linear region (`esosmc::lti::paper::exact_linearisation`)."
     ));
-    d.figure(
-        "fig03_bode_s_over_x3",
-        "Figure 3: s/x₃ (eq 53), the paper's parameters",
-    );
-    d.figure(
-        "fig05_bode_e_over_x3",
-        "Figure 5: e/x₃ of both controllers (eqs 60, 61), the paper's parameters",
-    );
+    FIG03.show(d);
+    FIG05.show(d);
     let fig5_smc = LoopParams::from_bandwidth(a, k, eps_o, eps_c, c1, None);
     let fig5_pid = LoopParams::from_bandwidth(a, k, eps_o, eps_c, c1, Some(c2));
     let cross = |h1: &dyn Fn(f64) -> f64, h2: &dyn Fn(f64) -> f64| {
@@ -832,10 +768,7 @@ fn frequency(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams, probes: &
         ],
         rows,
     );
-    d.figure(
-        "extra_exact_vs_paper",
-        "Exact linearisation of the implemented loop (lines) vs the paper's eqs 60/61 (dashed), Table 1 parameters",
-    );
+    EXTRA_EXACT_VS_PAPER.show(d);
     let mut rows = Vec::new();
     for probe in probes {
         let p = probe.params;
@@ -870,10 +803,7 @@ fn frequency(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams, probes: &
         ],
         rows,
     );
-    d.figure(
-        "extra_theory_vs_simulation",
-        "|e/d| simulated (markers) vs the exact linearisation (lines) and eqs 60/61 (dashed)",
-    );
+    EXTRA_THEORY_VS_SIMULATION.show(d);
 }
 
 /// Where this run's results differ from the paper's, from the same numbers as
@@ -1057,10 +987,7 @@ fn disagreements(
         ],
         rows,
     );
-    d.figure(
-        "extra_linear_replay",
-        "Simulated error (wide lines) and the exact linearisation driven by the recorded x₃ (dashed)",
-    );
+    EXTRA_LINEAR_REPLAY.show(d);
 
     // Case 1.
     let (s, p) = (&c1e.smc, &c1e.pid);
