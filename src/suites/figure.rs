@@ -15,19 +15,22 @@ pub struct FigureDef<I: ?Sized> {
     pub name: &'static str,
     /// The caption the report shows it with.
     pub caption: &'static str,
-    /// Builds the figure, named by its first argument.
-    pub draw: fn(&str, &I) -> Figure,
+    /// The figure's title (the part of it that does not depend on the
+    /// results).
+    pub title: &'static str,
+    /// Builds the figure from its file stem, its title and the results.
+    pub draw: fn(&str, &str, &I) -> Figure,
 }
 
 impl<I: ?Sized> FigureDef<I> {
     /// The figure built from `inputs`, named [`FigureDef::name`].
     pub fn build(&self, inputs: &I) -> Figure {
-        (self.draw)(self.name, inputs)
+        (self.draw)(self.name, self.title, inputs)
     }
 
     /// The figure built from `inputs` with the file stem `stem`.
     pub fn build_as(&self, stem: &str, inputs: &I) -> Figure {
-        (self.draw)(stem, inputs)
+        (self.draw)(stem, self.title, inputs)
     }
 
     /// Places the figure in `d` with its caption.

@@ -30,15 +30,12 @@ pub const STUDY_FIGURES: [&StudyFigure; 2] = [&STUDY_CONVERGENCE, &STUDY_STABILI
 pub const RUN_ERROR: RunFigure = FigureDef {
     name: "error",
     caption: "Tracking error of each channel, four controllers.",
-    draw: |name, run| {
-        let title = format!(
-            "Tracking error under hardware conditions: {}",
-            plant_label(&run.scenario)
-        );
+    title: "Tracking error under hardware conditions",
+    draw: |name, title, run| {
         let panels = per_channel(run, "tracking error e = y − r", "error (deg)", &|s| {
             s.e.to_degrees()
         });
-        Figure::stacked(name, title, panels)
+        Figure::stacked(name, plant_title(title, run), panels)
     },
 };
 
@@ -46,14 +43,11 @@ pub const RUN_ERROR: RunFigure = FigureDef {
 pub const RUN_CONTROL: RunFigure = FigureDef {
     name: "control",
     caption: "Applied input of each channel (after saturation, rate limit and delay).",
-    draw: |name, run| {
-        let title = format!(
-            "Applied input (after limits and delay): {}",
-            plant_label(&run.scenario)
-        );
+    title: "Applied input (after limits and delay)",
+    draw: |name, title, run| {
         let unit = "u (input units; N·m for the arm)";
         let panels = per_channel(run, "applied input u", unit, &|s| s.u);
-        Figure::stacked(name, title, panels)
+        Figure::stacked(name, plant_title(title, run), panels)
     },
 };
 
@@ -61,21 +55,24 @@ pub const RUN_CONTROL: RunFigure = FigureDef {
 pub const RUN_SUMMARY: RunFigure = FigureDef {
     name: "summary",
     caption: "Error, chattering (Σ|Δu|) and control energy side by side.",
-    draw: |name, run| summary(name, run),
+    title: "Error, chattering and effort of the four controllers",
+    draw: summary,
 };
 
 /// The sampled laws converging to their continuous-time loops.
 pub const STUDY_CONVERGENCE: StudyFigure = FigureDef {
     name: "hw_study_convergence",
     caption: "Every sampled law converges to its continuous-time loop as Ts → 0.",
-    draw: |name, doc| convergence(name, doc),
+    title: "Discretisation study: sampled-data loop → continuous-time loop as Ts → 0 (case 2)",
+    draw: convergence,
 };
 
 /// The largest working sample period of each law.
 pub const STUDY_STABILITY: StudyFigure = FigureDef {
     name: "hw_study_stability",
     caption: "Largest working Ts of each law, forward Euler beside the exact ZOH observer.",
-    draw: |name, doc| stability(name, doc),
+    title: "Discretisation study: largest sample period at which each law still works (case 2)",
+    draw: stability,
 };
 
 /// The file stem of a run's figure: `hw_<run>_<name>`.
@@ -97,6 +94,11 @@ fn plant_label(s: &Scenario) -> String {
         Some(first) => first.to_lowercase().chain(c).collect(),
         None => s.name.clone(),
     }
+}
+
+/// `title: <plant>`, the plant in a few words.
+fn plant_title(title: &str, run: &HardwareRun) -> String {
+    format!("{title}: {}", plant_label(&run.scenario))
 }
 
 /// Decimated `(t, f(sample))` points of one channel.
@@ -183,13 +185,10 @@ fn metric_panel(
     bar_panel(title, "channel", unit, categories, bars)
 }
 
-fn summary(name: &str, run: &HardwareRun) -> Figure {
+fn summary(name: &str, title: &str, run: &HardwareRun) -> Figure {
     Figure::grid(
         name,
-        format!(
-            "Error, chattering and effort of the four controllers: {}",
-            plant_label(&run.scenario)
-        ),
+        plant_title(title, run),
         vec![
             metric_panel(run, "mean |e|", "mean |e| (deg)", &|m| m.mean_abs_error_deg),
             metric_panel(run, "max |e|", "max |e| (deg)", &|m| m.max_abs_error_deg),
@@ -210,7 +209,7 @@ fn summary(name: &str, run: &HardwareRun) -> Figure {
     )
 }
 
-fn convergence(name: &str, doc: &StudyDocument) -> Figure {
+fn convergence(name: &str, title: &str, doc: &StudyDocument) -> Figure {
     // Log-log: plot log10 of the deviation against a log x axis.
     let series = doc
         .convergence
@@ -231,7 +230,7 @@ fn convergence(name: &str, doc: &StudyDocument) -> Figure {
         .collect();
     Figure::stacked(
         name,
-        "Discretisation study: sampled-data loop → continuous-time loop as Ts → 0 (case 2)",
+        title,
         vec![Panel::lines(
             "max |y_Ts − y_continuous| (solid: forward Euler, dashed: exact ZOH observer)",
             "sample period Ts (ms)",
@@ -242,7 +241,7 @@ fn convergence(name: &str, doc: &StudyDocument) -> Figure {
     )
 }
 
-fn stability(name: &str, doc: &StudyDocument) -> Figure {
+fn stability(name: &str, title: &str, doc: &StudyDocument) -> Figure {
     let controllers: Vec<String> = doc
         .stability
         .iter()
@@ -271,7 +270,7 @@ fn stability(name: &str, doc: &StudyDocument) -> Figure {
     .collect();
     Figure::stacked(
         name,
-        "Discretisation study: largest sample period at which each law still works (case 2)",
+        title,
         vec![bar_panel(
             "largest working Ts",
             "controller",

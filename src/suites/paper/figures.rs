@@ -7,7 +7,9 @@
 
 use super::evidence::{recording, replay_channel};
 use super::{PaperResults, ScenarioRun, SineProbe, FIG5_PARAMS, PAPER_TABLES};
-use crate::lti::paper::{exact_linearisation, logspace, Bode, LinearPlant, LoopParams, PaperModel};
+use crate::lti::paper::{
+    exact_linearisation, logspace, Bode, LinearPlant, LoopParams, PaperModel, StateSpace,
+};
 use crate::render::plot::{
     controller_color, darken, lighten, Bars, Content, Figure, Legend, LineKind, Panel, Series,
     ACCENT_COLOR, SIGNAL_COLOR,
@@ -61,245 +63,216 @@ pub fn all(results: &PaperResults) -> Vec<Figure> {
 pub const FIG03: PaperFigure = FigureDef {
     name: "fig03_bode_s_over_x3",
     caption: "Figure 3: s/x₃ (eq 53), the paper's parameters",
-    draw: |name, _| fig03(name),
+    title: "Figure 3: s/x₃ (eq 53)",
+    draw: |name, title, _| fig03(name, title),
 };
 
 /// Figure 5: e/x₃ of both controllers (eqs 60, 61).
 pub const FIG05: PaperFigure = FigureDef {
     name: "fig05_bode_e_over_x3",
     caption: "Figure 5: e/x₃ of both controllers (eqs 60, 61), the paper's parameters",
-    draw: |name, _| fig05(name),
+    title: "Figure 5: e/x₃ (eqs 60, 61)",
+    draw: |name, title, _| fig05(name, title),
 };
 
 /// Figure 7: tracking error, case 1.
 pub const FIG07: PaperFigure = FigureDef {
     name: "fig07_case1_error",
     caption: "Figure 7: tracking error, case 1",
-    draw: |name, r| {
-        let title = "Figure 7: tracking error, case 1 (1 rad step)";
-        error_fig(name, title, r.run("case1"), 0, 1.0)
-    },
+    title: "Figure 7: tracking error, case 1 (1 rad step)",
+    draw: |name, title, r| error_fig(name, title, r.run("case1"), 0, 1.0),
 };
 
 /// Figure 8: control inputs, case 1.
 pub const FIG08: PaperFigure = FigureDef {
     name: "fig08_case1_control",
     caption: "Figure 8: control inputs, case 1",
-    draw: |name, r| control_fig(name, "Figure 8: control input, case 1", r.run("case1")),
+    title: "Figure 8: control input, case 1",
+    draw: |name, title, r| control_fig(name, title, r.run("case1")),
 };
 
 /// Figure 9: states and estimates, case 1.
 pub const FIG09: PaperFigure = FigureDef {
     name: "fig09_case1_states",
     caption: "Figure 9: actual and ESO-estimated states, case 1",
-    draw: |name, r| {
-        let title = "Figure 9: actual vs ESO-estimated states, case 1";
-        states_fig(name, title, r.run("case1"))
-    },
+    title: "Figure 9: actual vs ESO-estimated states, case 1",
+    draw: |name, title, r| states_fig(name, title, r.run("case1")),
 };
 
 /// Figure 10: disturbance, case 2.
 pub const FIG10: PaperFigure = FigureDef {
     name: "fig10_case2_disturbance",
     caption: "Figure 10: disturbance, case 2",
-    draw: |name, r| {
-        let title = "Figure 10: disturbance d(t), case 2";
-        signal_fig(name, title, r.run("case2"), false)
-    },
+    title: "Figure 10: disturbance d(t), case 2",
+    draw: |name, title, r| signal_fig(name, title, r.run("case2"), false),
 };
 
 /// Figure 11: tracking error, case 2.
 pub const FIG11: PaperFigure = FigureDef {
     name: "fig11_case2_error",
     caption: "Figure 11: tracking error, case 2",
-    draw: |name, r| {
-        let title = "Figure 11: tracking error, case 2";
-        error_fig(name, title, r.run("case2"), 0, 1.0)
-    },
+    title: "Figure 11: tracking error, case 2",
+    draw: |name, title, r| error_fig(name, title, r.run("case2"), 0, 1.0),
 };
 
 /// Figure 12: control inputs, case 2.
 pub const FIG12: PaperFigure = FigureDef {
     name: "fig12_case2_control",
     caption: "Figure 12: control inputs, case 2",
-    draw: |name, r| control_fig(name, "Figure 12: control input, case 2", r.run("case2")),
+    title: "Figure 12: control input, case 2",
+    draw: |name, title, r| control_fig(name, title, r.run("case2")),
 };
 
 /// Figure 13: states, estimates and perturbation, case 2.
 pub const FIG13: PaperFigure = FigureDef {
     name: "fig13_case2_states",
     caption: "Figure 13: actual and estimated states and perturbation, case 2",
-    draw: |name, r| {
-        let title = "Figure 13: actual vs estimated states and perturbation x₃, case 2";
-        states_fig(name, title, r.run("case2"))
-    },
+    title: "Figure 13: actual vs estimated states and perturbation x₃, case 2",
+    draw: |name, title, r| states_fig(name, title, r.run("case2")),
 };
 
 /// Figure 14: reference, case 3.
 pub const FIG14: PaperFigure = FigureDef {
     name: "fig14_case3_reference",
     caption: "Figure 14: reference, case 3",
-    draw: |name, r| {
-        let title = "Figure 14: reference r(t), case 3";
-        signal_fig(name, title, r.run("case3"), true)
-    },
+    title: "Figure 14: reference r(t), case 3",
+    draw: |name, title, r| signal_fig(name, title, r.run("case3"), true),
 };
 
 /// Figure 15: disturbance, case 3.
 pub const FIG15: PaperFigure = FigureDef {
     name: "fig15_case3_disturbance",
     caption: "Figure 15: disturbance, case 3",
-    draw: |name, r| {
-        let title = "Figure 15: disturbance d(t), case 3";
-        signal_fig(name, title, r.run("case3"), false)
-    },
+    title: "Figure 15: disturbance d(t), case 3",
+    draw: |name, title, r| signal_fig(name, title, r.run("case3"), false),
 };
 
 /// Figure 16: tracking error, case 3.
 pub const FIG16: PaperFigure = FigureDef {
     name: "fig16_case3_error",
     caption: "Figure 16: tracking error, case 3",
-    draw: |name, r| {
-        let title = "Figure 16: tracking error, case 3";
-        error_fig(name, title, r.run("case3"), 0, 1.0)
-    },
+    title: "Figure 16: tracking error, case 3",
+    draw: |name, title, r| error_fig(name, title, r.run("case3"), 0, 1.0),
 };
 
 /// Figure 17: control inputs, case 3.
 pub const FIG17: PaperFigure = FigureDef {
     name: "fig17_case3_control",
     caption: "Figure 17: control inputs, case 3",
-    draw: |name, r| control_fig(name, "Figure 17: control input, case 3", r.run("case3")),
+    title: "Figure 17: control input, case 3",
+    draw: |name, title, r| control_fig(name, title, r.run("case3")),
 };
 
 /// Figure 18: states, estimates and perturbation, case 3.
 pub const FIG18: PaperFigure = FigureDef {
     name: "fig18_case3_states",
     caption: "Figure 18: actual and estimated states and perturbation, case 3",
-    draw: |name, r| {
-        let title = "Figure 18: actual vs estimated states and perturbation x₃, case 3";
-        states_fig(name, title, r.run("case3"))
-    },
+    title: "Figure 18: actual vs estimated states and perturbation x₃, case 3",
+    draw: |name, title, r| states_fig(name, title, r.run("case3")),
 };
 
 /// Figure 19: disturbance, case 4.
 pub const FIG19: PaperFigure = FigureDef {
     name: "fig19_case4_disturbance",
     caption: "Figure 19: disturbance, case 4",
-    draw: |name, r| {
-        let title = "Figure 19: disturbance d(t), case 4 (9 rad/s, then 24 rad/s)";
-        signal_fig(name, title, r.run("case4"), false)
-    },
+    title: "Figure 19: disturbance d(t), case 4 (9 rad/s, then 24 rad/s)",
+    draw: |name, title, r| signal_fig(name, title, r.run("case4"), false),
 };
 
 /// Figure 20: tracking error, case 4.
 pub const FIG20: PaperFigure = FigureDef {
     name: "fig20_case4_error",
     caption: "Figure 20: tracking error, case 4",
-    draw: |name, r| {
-        let title = "Figure 20: tracking error, case 4";
-        error_fig(name, title, r.run("case4"), 0, 1.0)
-    },
+    title: "Figure 20: tracking error, case 4",
+    draw: |name, title, r| error_fig(name, title, r.run("case4"), 0, 1.0),
 };
 
 /// Figure 21: states, estimates and perturbation, case 4.
 pub const FIG21: PaperFigure = FigureDef {
     name: "fig21_case4_states",
     caption: "Figure 21: actual and estimated states and perturbation, case 4",
-    draw: |name, r| {
-        let title = "Figure 21: actual vs estimated states and perturbation x₃, case 4";
-        states_fig(name, title, r.run("case4"))
-    },
+    title: "Figure 21: actual vs estimated states and perturbation x₃, case 4",
+    draw: |name, title, r| states_fig(name, title, r.run("case4")),
 };
 
 /// Figure 22: the average errors beside the paper's.
 pub const FIG22: PaperFigure = FigureDef {
     name: "fig22_average_errors",
     caption: "Figure 22: absolute average errors of this run beside the paper's",
-    draw: |name, r| fig22(name, r),
+    title: "Figure 22: absolute average error, this reproduction beside the paper",
+    draw: fig22,
 };
 
 /// Figure 24: the arm's references.
 pub const FIG24: PaperFigure = FigureDef {
     name: "fig24_arm_reference",
     caption: "Figure 24: reference trajectory of each joint",
-    draw: |name, r| fig24(name, r.run("manipulator")),
+    title: "Figure 24: reference trajectory of each joint (quintic, then held)",
+    draw: |name, title, r| fig24(name, title, r.run("manipulator")),
 };
 
 /// Figure 25: tracking error of joint 1.
 pub const FIG25: PaperFigure = FigureDef {
     name: "fig25_arm_q1_error",
     caption: "Figure 25: tracking error of joint 1, with the average errors",
-    draw: |name, r| {
-        let title = "Figure 25: tracking error of joint 1 (manipulator)";
-        error_fig(name, title, r.run("manipulator"), 0, 0.5)
-    },
+    title: "Figure 25: tracking error of joint 1 (manipulator)",
+    draw: |name, title, r| error_fig(name, title, r.run("manipulator"), 0, 0.5),
 };
 
 /// Figure 26: torque of joint 1.
 pub const FIG26: PaperFigure = FigureDef {
     name: "fig26_arm_q1_torque",
     caption: "Figure 26: torque of joint 1",
-    draw: |name, r| {
-        torque_fig(
-            name,
-            "Figure 26: torque of joint 1",
-            r.run("manipulator"),
-            0,
-        )
-    },
+    title: "Figure 26: torque of joint 1",
+    draw: |name, title, r| torque_fig(name, title, r.run("manipulator"), 0),
 };
 
 /// Figure 27: tracking error of joint 2.
 pub const FIG27: PaperFigure = FigureDef {
     name: "fig27_arm_q2_error",
     caption: "Figure 27: tracking error of joint 2, with the average errors",
-    draw: |name, r| {
-        let title = "Figure 27: tracking error of joint 2 (manipulator)";
-        error_fig(name, title, r.run("manipulator"), 1, 0.5)
-    },
+    title: "Figure 27: tracking error of joint 2 (manipulator)",
+    draw: |name, title, r| error_fig(name, title, r.run("manipulator"), 1, 0.5),
 };
 
 /// Figure 28: torque of joint 2.
 pub const FIG28: PaperFigure = FigureDef {
     name: "fig28_arm_q2_torque",
     caption: "Figure 28: torque of joint 2",
-    draw: |name, r| {
-        torque_fig(
-            name,
-            "Figure 28: torque of joint 2",
-            r.run("manipulator"),
-            1,
-        )
-    },
+    title: "Figure 28: torque of joint 2",
+    draw: |name, title, r| torque_fig(name, title, r.run("manipulator"), 1),
 };
 
 /// The exact linearisation against the paper's eqs 60/61.
 pub const EXTRA_EXACT_VS_PAPER: PaperFigure = FigureDef {
     name: "extra_exact_vs_paper",
     caption: "Exact linearisation of the implemented loop (lines) vs the paper's eqs 60/61 (dashed), Table 1 parameters",
-    draw: |name, r| extra_exact_vs_paper(name, r.run("case2")),
+    title: "Exact linearisation vs the paper's eqs 60/61 (Table 1: a = 15, K = 50, c1 = 5, c2 = 2.5)",
+    draw: |name, title, r| extra_exact_vs_paper(name, title, r.run("case2")),
 };
 
 /// The sine probes against theory.
 pub const EXTRA_THEORY_VS_SIMULATION: PaperFigure = FigureDef {
     name: "extra_theory_vs_simulation",
     caption: "|e/d| simulated (markers) vs the exact linearisation (lines) and eqs 60/61 (dashed)",
-    draw: |name, r| extra_theory_vs_simulation(name, &r.probes),
+    title: "Theory vs simulation: the loop's response to a small sine disturbance",
+    draw: |name, title, r| extra_theory_vs_simulation(name, title, &r.probes),
 };
 
 /// Case 1's reaching phase.
 pub const EXTRA_CASE1_REACHING: PaperFigure = FigureDef {
     name: "extra_case1_reaching",
     caption: "Case 1: the reaching phase (ŝ) and the PID surface's integral state z",
-    draw: |name, r| extra_case1_reaching(name, r.run("case1")),
+    title: "Case 1: reaching phase and the PID surface's integral state",
+    draw: |name, title, r| extra_case1_reaching(name, title, r.run("case1")),
 };
 
 /// The simulated error against the linear replay.
 pub const EXTRA_LINEAR_REPLAY: PaperFigure = FigureDef {
     name: "extra_linear_replay",
     caption: "Simulated error (wide lines) and the exact linearisation driven by the recorded x₃ (dashed)",
-    draw: |name, r| extra_linear_replay(name, r),
+    title: "Simulated error vs the exact linearisation driven by the recorded x₃(t)",
+    draw: extra_linear_replay,
 };
 
 const T_LABEL: &str = "time t (s)";
@@ -415,14 +388,14 @@ fn bode_panels(
     ]
 }
 
-fn fig03(name: &str) -> Figure {
+fn fig03(name: &str, title: &str) -> Figure {
     let omega = logspace(1e-2, 1e4, 400);
     let m = PaperModel::new(fig5_params(Some(2.5)));
     let h: Vec<Complex64> = omega.iter().map(|&w| m.s_over_x3(w)).collect();
     let (a, k, eps_o, eps_c, _, _) = FIG5_PARAMS;
     Figure::stacked(
         name,
-        format!("Figure 3: s/x₃ (eq 53), a = {a}, K = {k}, εo = {eps_o}, εc = {eps_c}"),
+        format!("{title}, a = {a}, K = {k}, εo = {eps_o}, εc = {eps_c}"),
         bode_panels(
             &omega,
             vec![("s/x₃, eq 53".into(), SIGNAL_COLOR, LineKind::Solid, 3, h)],
@@ -431,7 +404,7 @@ fn fig03(name: &str) -> Figure {
     )
 }
 
-fn fig05(name: &str) -> Figure {
+fn fig05(name: &str, title: &str) -> Figure {
     let omega = logspace(1e-2, 1e4, 400);
     let curves = [
         ("eso-smc", None, "eq 61"),
@@ -461,7 +434,7 @@ fn fig05(name: &str) -> Figure {
     let (a, k, eps_o, eps_c, c1, c2) = FIG5_PARAMS;
     Figure::stacked(
         name,
-        format!("Figure 5: e/x₃ (eqs 60, 61), a = {a}, K = {k}, c1 = {c1}, c2 = {c2}, εo = {eps_o}, εc = {eps_c}"),
+        format!("{title}, a = {a}, K = {k}, c1 = {c1}, c2 = {c2}, εo = {eps_o}, εc = {eps_c}"),
         bode_panels(&omega, curves, "e/x₃"),
     )
 }
@@ -615,7 +588,7 @@ fn signal_fig(name: &str, title: &str, run: &ScenarioRun, reference: bool) -> Fi
     )
 }
 
-fn fig22(name: &str, results: &PaperResults) -> Figure {
+fn fig22(name: &str, title: &str, results: &PaperResults) -> Figure {
     let mut panels = Vec::new();
     for case in ["case1", "case2", "case3", "case4"] {
         let r = results.run(case);
@@ -648,17 +621,12 @@ fn fig22(name: &str, results: &PaperResults) -> Figure {
             },
         });
     }
-    let mut f = Figure::grid(
-        name,
-        "Figure 22: absolute average error, this reproduction beside the paper",
-        panels,
-        2,
-    );
+    let mut f = Figure::grid(name, title, panels, 2);
     f.size.1 = 1200;
     f
 }
 
-fn fig24(name: &str, arm: &ScenarioRun) -> Figure {
+fn fig24(name: &str, title: &str, arm: &ScenarioRun) -> Figure {
     let times = &recording(&arm.results[0]).times;
     let colors = [SIGNAL_COLOR, ACCENT_COLOR];
     let series = arm
@@ -676,7 +644,7 @@ fn fig24(name: &str, arm: &ScenarioRun) -> Figure {
         .collect();
     Figure::stacked(
         name,
-        "Figure 24: reference trajectory of each joint (quintic, then held)",
+        title,
         vec![Panel::lines(
             "Joint references",
             T_LABEL,
@@ -686,7 +654,7 @@ fn fig24(name: &str, arm: &ScenarioRun) -> Figure {
     )
 }
 
-fn extra_exact_vs_paper(name: &str, case: &ScenarioRun) -> Figure {
+fn extra_exact_vs_paper(name: &str, title: &str, case: &ScenarioRun) -> Figure {
     let omega = logspace(1e-2, 1e3, 400);
     let mut curves = Vec::new();
     for r in &case.results {
@@ -730,104 +698,21 @@ fn extra_exact_vs_paper(name: &str, case: &ScenarioRun) -> Figure {
             }
         }
     }
-    Figure::stacked(
-        name,
-        "Exact linearisation vs the paper's eqs 60/61 (Table 1: a = 15, K = 50, c1 = 5, c2 = 2.5)",
-        panels,
-    )
+    Figure::stacked(name, title, panels)
 }
 
-fn extra_theory_vs_simulation(name: &str, probes: &[SineProbe]) -> Figure {
+fn extra_theory_vs_simulation(name: &str, title: &str, probes: &[SineProbe]) -> Figure {
     let omega = logspace(5e-2, 2e2, 300);
     let mut mag = Vec::new();
     let mut phase = Vec::new();
     for probe in probes {
-        let p = probe.params;
-        let c = controller_color(probe.kind);
-        let name = if p.c2.is_some() {
-            "ESO-based PIDSMC"
-        } else {
-            "ESO-based SMC"
-        };
-        let ss = exact_linearisation(&p, &LinearPlant::nominal(p.b0));
-        let m = PaperModel::new(p);
-        let exact: Vec<Complex64> = omega.iter().map(|&w| ss.response(w)).collect();
-        let paper: Vec<Complex64> = omega.iter().map(|&w| m.e_over_x3(w)).collect();
-        let be = Bode::from_response(&exact);
-        let bp = Bode::from_response(&paper);
-        mag.push(Series::line(
-            format!("{name}: exact linearisation"),
-            c,
-            omega
-                .iter()
-                .zip(&exact)
-                .map(|(w, z)| (*w, db(*z)))
-                .collect(),
-        ));
-        mag.push(Series::dashed(
-            format!("{name}: paper eq {}", if p.c2.is_some() { 60 } else { 61 }),
-            darken(c, 0.45),
-            omega
-                .iter()
-                .zip(&paper)
-                .map(|(w, z)| (*w, db(*z)))
-                .collect(),
-        ));
-        phase.push(Series::line(
-            format!("{name}: exact linearisation"),
-            c,
-            omega
-                .iter()
-                .copied()
-                .zip(be.phase_deg.iter().copied())
-                .collect(),
-        ));
-        phase.push(Series::dashed(
-            format!("{name}: paper eq {}", if p.c2.is_some() { 60 } else { 61 }),
-            darken(c, 0.45),
-            omega
-                .iter()
-                .copied()
-                .zip(bp.phase_deg.iter().copied())
-                .collect(),
-        ));
-        let sim_mag: Vec<(f64, f64)> = probe
-            .fits
-            .iter()
-            .map(|f| (f.omega, 20.0 * f.gain.log10()))
-            .collect();
-        // The fitted phase, shifted by whole turns next to the exact curve.
-        let sim_phase: Vec<(f64, f64)> = probe
-            .fits
-            .iter()
-            .map(|f| {
-                let reference = Bode::from_response(
-                    &omega
-                        .iter()
-                        .take_while(|&&w| w <= f.omega)
-                        .map(|&w| ss.response(w))
-                        .chain(std::iter::once(ss.response(f.omega)))
-                        .collect::<Vec<_>>(),
-                )
-                .phase_deg
-                .last()
-                .copied()
-                .unwrap_or(0.0);
-                let turns = ((reference - f.phase_deg) / 360.0).round();
-                (f.omega, f.phase_deg + 360.0 * turns)
-            })
-            .collect();
-        let radius = if p.c2.is_some() { 7 } else { 13 };
-        mag.push(
-            Series::markers(format!("{name}: simulated (sine fit)"), c, sim_mag).width(radius),
-        );
-        phase.push(
-            Series::markers(format!("{name}: simulated (sine fit)"), c, sim_phase).width(radius),
-        );
+        let (m, p) = probe_series(probe, &omega);
+        mag.extend(m);
+        phase.extend(p);
     }
     Figure::stacked(
         name,
-        "Theory vs simulation: the loop's response to a small sine disturbance",
+        title,
         vec![
             Panel::lines("Gain |e/d| (Table 1 parameters)", W_LABEL, "gain (dB)", mag).log_x(),
             Panel::lines("Phase of e relative to d", W_LABEL, "phase (deg)", phase).log_x(),
@@ -835,7 +720,98 @@ fn extra_theory_vs_simulation(name: &str, probes: &[SineProbe]) -> Figure {
     )
 }
 
-fn extra_case1_reaching(name: &str, case: &ScenarioRun) -> Figure {
+/// The gain and phase series of one probed controller: the exact
+/// linearisation, the paper's eq 60/61 and the simulated points.
+fn probe_series(probe: &SineProbe, omega: &[f64]) -> (Vec<Series>, Vec<Series>) {
+    let mut mag = Vec::new();
+    let mut phase = Vec::new();
+    let p = probe.params;
+    let c = controller_color(probe.kind);
+    let name = if p.c2.is_some() {
+        "ESO-based PIDSMC"
+    } else {
+        "ESO-based SMC"
+    };
+    let ss = exact_linearisation(&p, &LinearPlant::nominal(p.b0));
+    let m = PaperModel::new(p);
+    let exact: Vec<Complex64> = omega.iter().map(|&w| ss.response(w)).collect();
+    let paper: Vec<Complex64> = omega.iter().map(|&w| m.e_over_x3(w)).collect();
+    let be = Bode::from_response(&exact);
+    let bp = Bode::from_response(&paper);
+    mag.push(Series::line(
+        format!("{name}: exact linearisation"),
+        c,
+        omega
+            .iter()
+            .zip(&exact)
+            .map(|(w, z)| (*w, db(*z)))
+            .collect(),
+    ));
+    mag.push(Series::dashed(
+        format!("{name}: paper eq {}", if p.c2.is_some() { 60 } else { 61 }),
+        darken(c, 0.45),
+        omega
+            .iter()
+            .zip(&paper)
+            .map(|(w, z)| (*w, db(*z)))
+            .collect(),
+    ));
+    phase.push(Series::line(
+        format!("{name}: exact linearisation"),
+        c,
+        omega
+            .iter()
+            .copied()
+            .zip(be.phase_deg.iter().copied())
+            .collect(),
+    ));
+    phase.push(Series::dashed(
+        format!("{name}: paper eq {}", if p.c2.is_some() { 60 } else { 61 }),
+        darken(c, 0.45),
+        omega
+            .iter()
+            .copied()
+            .zip(bp.phase_deg.iter().copied())
+            .collect(),
+    ));
+    let sim_mag: Vec<(f64, f64)> = probe
+        .fits
+        .iter()
+        .map(|f| (f.omega, 20.0 * f.gain.log10()))
+        .collect();
+    // The fitted phase, shifted by whole turns next to the exact curve.
+    let sim_phase: Vec<(f64, f64)> = probe
+        .fits
+        .iter()
+        .map(|f| (f.omega, unwrapped_phase(&ss, omega, f.omega, f.phase_deg)))
+        .collect();
+    let radius = if p.c2.is_some() { 7 } else { 13 };
+    mag.push(Series::markers(format!("{name}: simulated (sine fit)"), c, sim_mag).width(radius));
+    phase
+        .push(Series::markers(format!("{name}: simulated (sine fit)"), c, sim_phase).width(radius));
+    (mag, phase)
+}
+
+/// A fitted phase (deg) at `w`, shifted by whole turns next to the exact
+/// linearisation's phase there (unwrapped along `omega` up to `w`).
+fn unwrapped_phase(ss: &StateSpace, omega: &[f64], w: f64, phase_deg: f64) -> f64 {
+    let reference = Bode::from_response(
+        &omega
+            .iter()
+            .take_while(|&&v| v <= w)
+            .map(|&v| ss.response(v))
+            .chain(std::iter::once(ss.response(w)))
+            .collect::<Vec<_>>(),
+    )
+    .phase_deg
+    .last()
+    .copied()
+    .unwrap_or(0.0);
+    let turns = ((reference - phase_deg) / 360.0).round();
+    phase_deg + 360.0 * turns
+}
+
+fn extra_case1_reaching(name: &str, title: &str, case: &ScenarioRun) -> Figure {
     let s_hat = case
         .results
         .iter()
@@ -868,7 +844,7 @@ fn extra_case1_reaching(name: &str, case: &ScenarioRun) -> Figure {
     }
     Figure::stacked(
         name,
-        "Case 1: reaching phase and the PID surface's integral state",
+        title,
         vec![
             s_panel,
             Panel::lines(
@@ -881,7 +857,7 @@ fn extra_case1_reaching(name: &str, case: &ScenarioRun) -> Figure {
     )
 }
 
-fn extra_linear_replay(name: &str, results: &PaperResults) -> Figure {
+fn extra_linear_replay(name: &str, title: &str, results: &PaperResults) -> Figure {
     let mut panels = Vec::new();
     for case in ["case2", "case3", "case4", "manipulator"] {
         let (run, ch) = (results.run(case), 0);
@@ -918,12 +894,7 @@ fn extra_linear_replay(name: &str, results: &PaperResults) -> Figure {
             series,
         ));
     }
-    let mut f = Figure::grid(
-        name,
-        "Simulated error vs the exact linearisation driven by the recorded x₃(t)",
-        panels,
-        2,
-    );
+    let mut f = Figure::grid(name, title, panels, 2);
     f.size.1 = 1200;
     f
 }

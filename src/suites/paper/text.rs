@@ -101,64 +101,19 @@ pub fn describe(sig: &Signal) -> String {
             fmt_num(*time),
             fmt_num(*after)
         ),
-        Signal::Ramp {
+        &Signal::Ramp {
             slope,
             start,
             offset,
-        } => {
-            let t = if *start == 0.0 {
-                "t".to_string()
-            } else {
-                format!("(t − {})", fmt_num(*start))
-            };
-            let base = if *slope == 1.0 {
-                t
-            } else {
-                format!("{} {t}", fmt_num(*slope))
-            };
-            if *offset == 0.0 {
-                base
-            } else {
-                format!("{} + {base}", fmt_num(*offset))
-            }
-        }
-        Signal::Sine {
+        } => describe_ramp(slope, start, offset),
+        &Signal::Sine {
             amplitude,
             omega,
             phase,
             offset,
-        } => {
-            let coef = |v: f64| {
-                if v == 1.0 {
-                    String::new()
-                } else {
-                    format!("{} ", fmt_num(v))
-                }
-            };
-            let mut s = format!("{}sin({}t", coef(*amplitude), coef(*omega));
-            if *phase != 0.0 {
-                s += &format!(" + {}", fmt_num(*phase));
-            }
-            s.push(')');
-            if *offset != 0.0 {
-                s = format!("{} + {s}", fmt_num(*offset));
-            }
-            s
-        }
+        } => describe_sine([amplitude, omega, phase, offset]),
         Signal::Sum(terms) => terms.iter().map(describe).collect::<Vec<_>>().join(" + "),
-        Signal::Piecewise { breaks, pieces } => {
-            let mut parts = Vec::new();
-            for (i, p) in pieces.iter().enumerate() {
-                let when = match (i.checked_sub(1).map(|j| breaks[j]), breaks.get(i)) {
-                    (None, Some(b)) => format!("t < {} s", fmt_num(*b)),
-                    (Some(a), Some(b)) => format!("{} ≤ t < {} s", fmt_num(a), fmt_num(*b)),
-                    (Some(a), None) => format!("t ≥ {} s", fmt_num(a)),
-                    (None, None) => "all t".into(),
-                };
-                parts.push(format!("{} for {when}", describe(p)));
-            }
-            parts.join("; ")
-        }
+        Signal::Piecewise { breaks, pieces } => describe_piecewise(breaks, pieces),
         Signal::Quintic {
             start,
             duration,
@@ -172,6 +127,61 @@ pub fn describe(sig: &Signal) -> String {
             fmt_num(start + duration)
         ),
     }
+}
+
+/// `offset + slope (t − start)`, leaving out what is 0 (or a unit slope).
+fn describe_ramp(slope: f64, start: f64, offset: f64) -> String {
+    let t = if start == 0.0 {
+        "t".to_string()
+    } else {
+        format!("(t − {})", fmt_num(start))
+    };
+    let base = if slope == 1.0 {
+        t
+    } else {
+        format!("{} {t}", fmt_num(slope))
+    };
+    if offset == 0.0 {
+        base
+    } else {
+        format!("{} + {base}", fmt_num(offset))
+    }
+}
+
+/// `offset + amplitude sin(omega t + phase)`, leaving out what is 0 (or a
+/// unit coefficient).
+fn describe_sine([amplitude, omega, phase, offset]: [f64; 4]) -> String {
+    let coef = |v: f64| {
+        if v == 1.0 {
+            String::new()
+        } else {
+            format!("{} ", fmt_num(v))
+        }
+    };
+    let mut s = format!("{}sin({}t", coef(amplitude), coef(omega));
+    if phase != 0.0 {
+        s += &format!(" + {}", fmt_num(phase));
+    }
+    s.push(')');
+    if offset != 0.0 {
+        s = format!("{} + {s}", fmt_num(offset));
+    }
+    s
+}
+
+/// Each piece with the interval it holds on.
+fn describe_piecewise(breaks: &[f64], pieces: &[Signal]) -> String {
+    let mut parts = Vec::new();
+    for (i, p) in pieces.iter().enumerate() {
+        let when = match (i.checked_sub(1).map(|j| breaks[j]), breaks.get(i)) {
+            (None, Some(b)) => format!("t < {} s", fmt_num(*b)),
+            (Some(a), Some(b)) => format!("{} ≤ t < {} s", fmt_num(a), fmt_num(*b)),
+            (Some(a), None) => format!("t ≥ {} s", fmt_num(a)),
+            (None, None) => "all t".into(),
+        };
+        parts.push(format!("{} for {when}", describe(p)));
+    }
+    parts.join("; ")
 }
 
 /// The step response of case 1, simulated and on the ideal surfaces.
@@ -251,19 +261,18 @@ pub fn report(runs: &[ScenarioRun], probes: &[SineProbe], figures: &[Figure]) ->
     let arm = run(runs, "manipulator");
     let table1 = loop_params(pair(c2).0, 0);
     let table1_pid = loop_params(pair(c2).1, 0);
-    let replays: Vec<(&ScenarioRun, usize, Replay, Replay)> =
-        [(c1, 0), (c2, 0), (c3, 0), (c4, 0), (arm, 0), (arm, 1)]
-            .into_iter()
-            .map(|(r, ch)| {
-                let (smc, pid) = pair(r);
-                (
-                    r,
-                    ch,
-                    replay_channel(&r.scenario, smc, ch),
-                    replay_channel(&r.scenario, pid, ch),
-                )
-            })
-            .collect();
+    let replays: Vec<ReplayRow> = [(c1, 0), (c2, 0), (c3, 0), (c4, 0), (arm, 0), (arm, 1)]
+        .into_iter()
+        .map(|(r, ch)| {
+            let (smc, pid) = pair(r);
+            (
+                r,
+                ch,
+                replay_channel(&r.scenario, smc, ch),
+                replay_channel(&r.scenario, pid, ch),
+            )
+        })
+        .collect();
     let step_size = c1.scenario.references[0].value(c1.scenario.duration);
     let (smc1, pid1) = (loop_params(pair(c1).0, 0), loop_params(pair(c1).1, 0));
     let (t_end, dt) = (c1.scenario.duration, c1.scenario.output_step);
@@ -284,7 +293,14 @@ pub fn report(runs: &[ScenarioRun], probes: &[SineProbe], figures: &[Figure]) ->
     manipulator(&mut d, arm);
     table6(&mut d, runs, &table1, &table1_pid);
     frequency(&mut d, &table1, &table1_pid, probes);
-    disagreements(&mut d, runs, &replays, &case1, &table1, &table1_pid);
+    let evidence = Evidence {
+        runs,
+        replays: &replays,
+        case1: &case1,
+        smc_p: &table1,
+        pid_p: &table1_pid,
+    };
+    disagreements(&mut d, &evidence);
     chosen_values(&mut d, runs);
     files(&mut d, figures);
     d
@@ -324,12 +340,7 @@ fn intro(d: &mut Document, runs: &[ScenarioRun]) {
     );
 }
 
-fn summary(
-    d: &mut Document,
-    runs: &[ScenarioRun],
-    replays: &[(&ScenarioRun, usize, Replay, Replay)],
-    c1e: &Case1,
-) {
+fn summary(d: &mut Document, runs: &[ScenarioRun], replays: &[ReplayRow], c1e: &Case1) {
     d.heading(1, "Summary");
     let mut items = Vec::new();
     for (name, table, ps, pp) in PAPER_TABLES {
@@ -370,6 +381,12 @@ fn summary(
         ));
     }
     d.bullets(items);
+    summary_why(d, runs, replays, c1e);
+}
+
+/// The summary's "Why" paragraph: case 1 from the ideal surfaces, the other
+/// runs from the exact linearisation.
+fn summary_why(d: &mut Document, runs: &[ScenarioRun], replays: &[ReplayRow], c1e: &Case1) {
     let mismatch = |name: &str, ch: usize| {
         replays
             .iter()
@@ -601,7 +618,16 @@ fn table6(d: &mut Document, runs: &[ScenarioRun], smc_p: &LoopParams, pid_p: &Lo
          effective against perturbation and model-free. Here each property is judged from \
          this run's numbers, for both controllers.",
     );
-    // Small tracking error.
+    let rows = vec![
+        small_error_row(runs),
+        perturbation_row(runs, smc_p, pid_p),
+        model_free_row(runs),
+    ];
+    d.table(&["property", "ESO-based SMC", "ESO-based PIDSMC"], rows);
+}
+
+/// Table 6's "small tracking error", judged from every run's mean |e|.
+fn small_error_row(runs: &[ScenarioRun]) -> Vec<String> {
     let mut smc_errs = Vec::new();
     let mut pid_cmp = Vec::new();
     let (mut smaller, mut larger, mut similar) = (0, 0, 0);
@@ -623,7 +649,7 @@ fn table6(d: &mut Document, runs: &[ScenarioRun], smc_p: &LoopParams, pid_p: &Lo
             pid_cmp.push(format!("{label} {} ({})", f3(ratio), verdict(ratio)));
         }
     }
-    let small = vec![
+    vec![
         "Small tracking error".to_string(),
         format!("mean |e|: {}", smc_errs.join(", ")),
         format!(
@@ -633,8 +659,12 @@ fn table6(d: &mut Document, runs: &[ScenarioRun], smc_p: &LoopParams, pid_p: &Lo
             (SIMILAR * 100.0).round(),
             smaller + larger + similar
         ),
-    ];
-    // Effective against perturbation.
+    ]
+}
+
+/// Table 6's "effective against perturbation": the observer's error on x₃
+/// and the linearised gains at the cases' frequencies.
+fn perturbation_row(runs: &[ScenarioRun], smc_p: &LoopParams, pid_p: &LoopParams) -> Vec<String> {
     let c2 = run(runs, "case2");
     let c4 = run(runs, "case4");
     let perturbation = |r: &ControllerResult, p: &LoopParams| {
@@ -654,7 +684,7 @@ fn table6(d: &mut Document, runs: &[ScenarioRun], smc_p: &LoopParams, pid_p: &Lo
         )
     };
     let (smc2, pid2) = pair(c2);
-    let effective = vec![
+    vec![
         "Effective against perturbation".to_string(),
         perturbation(smc2, smc_p),
         format!(
@@ -665,8 +695,12 @@ fn table6(d: &mut Document, runs: &[ScenarioRun], smc_p: &LoopParams, pid_p: &Lo
             f3(gains(pid_p, 9.0).exact / gains(smc_p, 9.0).exact),
             f3(gains(pid_p, 24.0).exact / gains(smc_p, 24.0).exact)
         ),
-    ];
-    // Model-free.
+    ]
+}
+
+/// Table 6's "model-free": the arm's true inertia and gravity against the
+/// one b0 each law knows.
+fn model_free_row(runs: &[ScenarioRun]) -> Vec<String> {
     let arm = run(runs, "manipulator");
     let model_free = |r: &ControllerResult| {
         let mut b0: Vec<String> = r
@@ -691,11 +725,7 @@ fn table6(d: &mut Document, runs: &[ScenarioRun], smc_p: &LoopParams, pid_p: &Lo
         }
     };
     let (asmc, apid) = pair(arm);
-    let mf = vec!["Model-free".to_string(), model_free(asmc), model_free(apid)];
-    d.table(
-        &["property", "ESO-based SMC", "ESO-based PIDSMC"],
-        vec![small, effective, mf],
-    );
+    vec!["Model-free".to_string(), model_free(asmc), model_free(apid)]
 }
 
 fn frequency(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams, probes: &[SineProbe]) {
@@ -711,6 +741,17 @@ fn frequency(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams, probes: &
     ));
     FIG03.show(d);
     FIG05.show(d);
+    crossovers(d, smc_p, pid_p);
+    gains_table(d, smc_p, pid_p);
+    EXTRA_EXACT_VS_PAPER.show(d);
+    probes_table(d, probes);
+    EXTRA_THEORY_VS_SIMULATION.show(d);
+}
+
+/// Where the two controllers' |e/x₃| curves meet, by eqs 60/61 and by the
+/// exact linearisation.
+fn crossovers(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams) {
+    let (a, k, eps_o, eps_c, c1, c2) = FIG5_PARAMS;
     let fig5_smc = LoopParams::from_bandwidth(a, k, eps_o, eps_c, c1, None);
     let fig5_pid = LoopParams::from_bandwidth(a, k, eps_o, eps_c, c1, Some(c2));
     let cross = |h1: &dyn Fn(f64) -> f64, h2: &dyn Fn(f64) -> f64| {
@@ -734,6 +775,10 @@ fn frequency(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams, probes: &
         f3((pid_p.c2.unwrap_or(0.0) / 2.0).sqrt()),
         cross(&exact_mag(*pid_p), &exact_mag(*smc_p)),
     ));
+}
+
+/// Table 1's loops at the cases' frequencies: exact and eqs 60/61.
+fn gains_table(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams) {
     let mut rows = Vec::new();
     for w in [0.1, 0.9, 9.0, 24.0] {
         let (es, obs, _) = error_split(smc_p, w);
@@ -768,7 +813,10 @@ fn frequency(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams, probes: &
         ],
         rows,
     );
-    EXTRA_EXACT_VS_PAPER.show(d);
+}
+
+/// The sine probes against the exact linearisation and eqs 60/61.
+fn probes_table(d: &mut Document, probes: &[SineProbe]) {
     let mut rows = Vec::new();
     for probe in probes {
         let p = probe.params;
@@ -803,7 +851,6 @@ fn frequency(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams, probes: &
         ],
         rows,
     );
-    EXTRA_THEORY_VS_SIMULATION.show(d);
 }
 
 /// Where this run's results differ from the paper's, from the same numbers as
@@ -813,120 +860,165 @@ fn frequency(d: &mut Document, smc_p: &LoopParams, pid_p: &LoopParams, probes: &
 /// by more than [`DIFFERENCE`]; case 4 and the arm against the paper's words
 /// ("similar"; "much smaller", taken as a ratio below 1 − [`DIFFERENCE`]).
 pub fn differences(runs: &[ScenarioRun]) -> Vec<Difference> {
-    let far = |ours: f64, paper: f64| (ours / paper - 1.0).abs() > DIFFERENCE;
-    let mut out = Vec::new();
-    for (name, table, ps, pp) in PAPER_TABLES {
-        let Some(r) = runs.iter().find(|r| r.scenario.name == name) else {
-            continue;
-        };
-        let (smc, pid) = pair(r);
-        let (ours, paper) = (mean(pid, 0) / mean(smc, 0), pp / ps);
-        let errors = format!(
-            "SMC {}° and PIDSMC {}° against the paper's {}° and {}°",
-            f6(mean(smc, 0)),
-            f6(mean(pid, 0)),
-            f6(ps),
-            f6(pp)
-        );
-        let what = format!("{name} ({table})");
-        if verdict(ours) != verdict(paper) || far(ours, paper) {
-            let how = if verdict(ours) == verdict(paper) {
-                format!(
-                    "the PIDSMC's error is {} in both, by {} here",
-                    verdict(ours),
-                    if (ours - 1.0).abs() < (paper - 1.0).abs() {
-                        "less"
-                    } else {
-                        "more"
-                    }
-                )
-            } else {
-                format!(
-                    "the PIDSMC's error is {} here, {} in the paper",
-                    verdict(ours),
-                    verdict(paper)
-                )
-            };
-            out.push(Difference {
-                short: format!("{what} PIDSMC/SMC {}, paper {}", f3(ours), f3(paper)),
-                long: format!(
-                    "**{what}**: PIDSMC/SMC = {} against the paper's {}: {how}; {errors}.",
-                    f3(ours),
-                    f3(paper)
-                ),
-            });
-        } else if far(mean(smc, 0), ps) || far(mean(pid, 0), pp) {
-            out.push(Difference {
-                short: format!(
-                    "{what} errors {}× and {}× the paper's",
-                    f3(mean(smc, 0) / ps),
-                    f3(mean(pid, 0) / pp)
-                ),
-                long: format!(
-                    "**{what}**: the ratio PIDSMC/SMC agrees ({} against {}), the errors do \
-                     not: {errors}.",
-                    f3(ours),
-                    f3(paper)
-                ),
-            });
-        }
-    }
-    if let Some(r) = runs.iter().find(|r| r.scenario.name == "case4") {
-        let (smc, pid) = pair(r);
-        let ours = mean(pid, 0) / mean(smc, 0);
-        if verdict(ours) != "similar" {
-            out.push(Difference {
-                short: format!("case4 PIDSMC/SMC {}, paper \"similar\"", f3(ours)),
-                long: format!(
-                    "**case4**: PIDSMC/SMC = {}, the PIDSMC's error {}; the paper calls the \
-                     two similar.",
-                    f3(ours),
-                    verdict(ours)
-                ),
-            });
-        }
-    }
-    if let Some(arm) = runs.iter().find(|r| r.scenario.name == "manipulator") {
-        let (smc, pid) = pair(arm);
-        let joints: Vec<(String, f64)> = (0..smc.metrics.len())
-            .map(|ch| {
-                (
-                    smc.metrics[ch].channel.clone(),
-                    mean(pid, ch) / mean(smc, ch),
-                )
-            })
-            // "Much smaller": by more than DIFFERENCE.
-            .filter(|(_, ratio)| *ratio > 1.0 - DIFFERENCE)
-            .collect();
-        if !joints.is_empty() {
-            let names: Vec<&str> = joints.iter().map(|(n, _)| n.as_str()).collect();
-            let ratios: Vec<String> = joints.iter().map(|(_, r)| f3(*r)).collect();
-            out.push(Difference {
-                short: format!(
-                    "manipulator {} PIDSMC/SMC {}, paper \"much smaller\"",
-                    names.join(", "),
-                    ratios.join(", ")
-                ),
-                long: format!(
-                    "**manipulator** ({}): PIDSMC/SMC = {}; the paper says the PIDSMC's error \
-                     is much smaller.",
-                    names.join(", "),
-                    ratios.join(", ")
-                ),
-            });
-        }
-    }
-    out
+    PAPER_TABLES
+        .iter()
+        .filter_map(|&(name, table, ps, pp)| table_difference(runs, name, table, (ps, pp)))
+        .chain(case4_difference(runs))
+        .chain(arm_difference(runs))
+        .collect()
 }
 
-fn disagreements(
-    d: &mut Document,
+/// The difference of one of Tables 2-4 (`ps`, `pp`: the paper's SMC and
+/// PIDSMC errors), if any: the ratio first, else the errors.
+fn table_difference(
     runs: &[ScenarioRun],
-    replays: &[(&ScenarioRun, usize, Replay, Replay)],
-    c1e: &Case1,
-    smc_p: &LoopParams,
-    pid_p: &LoopParams,
-) {
+    name: &str,
+    table: &str,
+    (ps, pp): (f64, f64),
+) -> Option<Difference> {
+    let r = runs.iter().find(|r| r.scenario.name == name)?;
+    let (smc, pid) = pair(r);
+    let (ours, paper) = (mean(pid, 0) / mean(smc, 0), pp / ps);
+    let errors = format!(
+        "SMC {}° and PIDSMC {}° against the paper's {}° and {}°",
+        f6(mean(smc, 0)),
+        f6(mean(pid, 0)),
+        f6(ps),
+        f6(pp)
+    );
+    let what = format!("{name} ({table})");
+    let far = |ours: f64, paper: f64| (ours / paper - 1.0).abs() > DIFFERENCE;
+    if verdict(ours) != verdict(paper) || far(ours, paper) {
+        let how = if verdict(ours) == verdict(paper) {
+            format!(
+                "the PIDSMC's error is {} in both, by {} here",
+                verdict(ours),
+                if (ours - 1.0).abs() < (paper - 1.0).abs() {
+                    "less"
+                } else {
+                    "more"
+                }
+            )
+        } else {
+            format!(
+                "the PIDSMC's error is {} here, {} in the paper",
+                verdict(ours),
+                verdict(paper)
+            )
+        };
+        Some(Difference {
+            short: format!("{what} PIDSMC/SMC {}, paper {}", f3(ours), f3(paper)),
+            long: format!(
+                "**{what}**: PIDSMC/SMC = {} against the paper's {}: {how}; {errors}.",
+                f3(ours),
+                f3(paper)
+            ),
+        })
+    } else if far(mean(smc, 0), ps) || far(mean(pid, 0), pp) {
+        Some(Difference {
+            short: format!(
+                "{what} errors {}× and {}× the paper's",
+                f3(mean(smc, 0) / ps),
+                f3(mean(pid, 0) / pp)
+            ),
+            long: format!(
+                "**{what}**: the ratio PIDSMC/SMC agrees ({} against {}), the errors do \
+                 not: {errors}.",
+                f3(ours),
+                f3(paper)
+            ),
+        })
+    } else {
+        None
+    }
+}
+
+/// Case 4 against the paper's "similar".
+fn case4_difference(runs: &[ScenarioRun]) -> Option<Difference> {
+    let r = runs.iter().find(|r| r.scenario.name == "case4")?;
+    let (smc, pid) = pair(r);
+    let ours = mean(pid, 0) / mean(smc, 0);
+    (verdict(ours) != "similar").then(|| Difference {
+        short: format!("case4 PIDSMC/SMC {}, paper \"similar\"", f3(ours)),
+        long: format!(
+            "**case4**: PIDSMC/SMC = {}, the PIDSMC's error {}; the paper calls the \
+                 two similar.",
+            f3(ours),
+            verdict(ours)
+        ),
+    })
+}
+
+/// The arm against the paper's "much smaller" (by more than [`DIFFERENCE`]).
+fn arm_difference(runs: &[ScenarioRun]) -> Option<Difference> {
+    let arm = runs.iter().find(|r| r.scenario.name == "manipulator")?;
+    let (smc, pid) = pair(arm);
+    let joints: Vec<(String, f64)> = (0..smc.metrics.len())
+        .map(|ch| {
+            (
+                smc.metrics[ch].channel.clone(),
+                mean(pid, ch) / mean(smc, ch),
+            )
+        })
+        // "Much smaller": by more than DIFFERENCE.
+        .filter(|(_, ratio)| *ratio > 1.0 - DIFFERENCE)
+        .collect();
+    (!joints.is_empty()).then(|| {
+        let names: Vec<&str> = joints.iter().map(|(n, _)| n.as_str()).collect();
+        let ratios: Vec<String> = joints.iter().map(|(_, r)| f3(*r)).collect();
+        Difference {
+            short: format!(
+                "manipulator {} PIDSMC/SMC {}, paper \"much smaller\"",
+                names.join(", "),
+                ratios.join(", ")
+            ),
+            long: format!(
+                "**manipulator** ({}): PIDSMC/SMC = {}; the paper says the PIDSMC's error \
+                 is much smaller.",
+                names.join(", "),
+                ratios.join(", ")
+            ),
+        }
+    })
+}
+
+/// A replay of one channel of a run: (run, channel, SMC, PIDSMC).
+type ReplayRow<'a> = (&'a ScenarioRun, usize, Replay, Replay);
+
+/// What the report's discussion draws on: the runs, the replays, case 1's
+/// step evidence and Table 1's loop parameters (SMC, PIDSMC).
+#[derive(Clone, Copy)]
+struct Evidence<'a> {
+    runs: &'a [ScenarioRun],
+    replays: &'a [ReplayRow<'a>],
+    case1: &'a Case1,
+    smc_p: &'a LoopParams,
+    pid_p: &'a LoopParams,
+}
+
+/// The PID surface's c2 and the roots (slow, fast) of
+/// z'' + c1 z' + c2 z = 0.
+fn pid_roots(p: &LoopParams) -> (f64, f64, f64) {
+    let c2v = p.c2.unwrap_or(0.0);
+    let disc = (p.c1 * p.c1 - 4.0 * c2v).max(0.0).sqrt();
+    (c2v, -(p.c1 - disc) / 2.0, -(p.c1 + disc) / 2.0)
+}
+
+/// The section on the differences from the paper: the list, then the
+/// evidence run by run.
+fn disagreements(d: &mut Document, e: &Evidence) {
+    differences_list(d, e.runs);
+    linear_replay(d, e.replays);
+    case1_dynamics(d, e);
+    case1_ideal_surfaces(d, e);
+    cases_2_and_3(d, e);
+    case2_magnitudes(d, e.runs);
+    case4(d, e);
+    manipulator_differences(d, e);
+}
+
+/// The heading and the list of [`differences`].
+fn differences_list(d: &mut Document, runs: &[ScenarioRun]) {
     d.heading(1, DIFFERENCES_HEADING);
     let found = differences(runs);
     if found.is_empty() {
@@ -946,8 +1038,11 @@ fn disagreements(
         ));
         d.bullets(found.into_iter().map(|x| x.long).collect());
     }
+}
 
-    // The linear replay, the evidence for everything after case 1.
+/// The replay of the recorded x₃ through the exact linearisation, the
+/// evidence for everything after case 1.
+fn linear_replay(d: &mut Document, replays: &[ReplayRow]) {
     d.heading(2, "The loop follows its exact linearisation");
     d.para(
         "With b = b0 the plant is x₂' = b0 u + x₃ by the definition of x₃, and in error \
@@ -988,13 +1083,19 @@ fn disagreements(
         rows,
     );
     EXTRA_LINEAR_REPLAY.show(d);
+}
 
-    // Case 1.
+/// Case 1 in the simulation: the reaching phase, then the motion on each surface.
+fn case1_dynamics(d: &mut Document, e: &Evidence) {
+    let Evidence {
+        runs,
+        case1: c1e,
+        pid_p,
+        ..
+    } = *e;
     let (s, p) = (&c1e.smc, &c1e.pid);
     let (smc1, pid1) = pair(run(runs, "case1"));
-    let c2v = pid_p.c2.unwrap_or(0.0);
-    let disc = (pid_p.c1 * pid_p.c1 - 4.0 * c2v).max(0.0).sqrt();
-    let (root_slow, root_fast) = (-(pid_p.c1 - disc) / 2.0, -(pid_p.c1 + disc) / 2.0);
+    let (c2v, root_slow, root_fast) = pid_roots(pid_p);
     let opt = |v: Option<f64>| v.map_or("—".into(), f3);
     d.heading(2, "Case 1: the PIDSMC's error is larger, not smaller");
     d.para(format!(
@@ -1036,6 +1137,20 @@ fn disagreements(
         f4(s.mean_after_reach_deg),
         f4(p.mean_after_reach_deg),
     ));
+}
+
+/// Case 1 on the ideal surfaces, against the paper's value.
+fn case1_ideal_surfaces(d: &mut Document, e: &Evidence) {
+    let Evidence {
+        runs,
+        replays,
+        case1: c1e,
+        pid_p,
+        ..
+    } = *e;
+    let (s, smc1) = (&c1e.smc, pair(run(runs, "case1")).0);
+    let (c2v, root_slow, _) = pid_roots(pid_p);
+    let opt = |v: Option<f64>| v.map_or("—".into(), f3);
     d.para(format!(
         "The ideal surfaces alone, started on s = 0 from e(0) = −{} rad with true states and \
          sampled like the simulation, give mean |e| = {}° (PD) and {}° (PID) over {} s, a \
@@ -1080,8 +1195,17 @@ fn disagreements(
         f3(c1e.ideal_pd.mean_abs_deg),
         f6(mean(smc1, 0)),
     ));
+}
 
-    // Cases 2 and 3.
+/// Cases 2 and 3: the error split at 0.9 rad/s, and each case's ratio.
+fn cases_2_and_3(d: &mut Document, e: &Evidence) {
+    let Evidence {
+        runs,
+        replays,
+        smc_p,
+        pid_p,
+        ..
+    } = *e;
     d.heading(
         2,
         "Cases 2 and 3: a smaller PIDSMC advantage, and smaller errors",
@@ -1146,6 +1270,10 @@ fn disagreements(
         );
     }
     d.para(txt);
+}
+
+/// Case 2's magnitudes: what the disturbance amplitude (ours) would have to be.
+fn case2_magnitudes(d: &mut Document, runs: &[ScenarioRun]) {
     let c2 = run(runs, "case2");
     let (smc2, pid2) = pair(c2);
     let amp = match &c2.scenario.disturbances[0] {
@@ -1172,8 +1300,17 @@ fn disagreements(
             f3(x3_rms(smc2, 0).0),
         ));
     }
+}
 
-    // Case 4.
+/// Case 4: the ratio, the fitted amplitudes and the saturations.
+fn case4(d: &mut Document, e: &Evidence) {
+    let Evidence {
+        runs,
+        replays,
+        smc_p,
+        pid_p,
+        ..
+    } = *e;
     d.heading(2, "Case 4: agreement");
     let c4 = run(runs, "case4");
     let (smc4, pid4) = pair(c4);
@@ -1243,8 +1380,11 @@ fn disagreements(
         pid4.metrics[0].stability_margin.map_or("—".into(), f3),
         f1(100.0 * (mean(pid4, 0) / mean(smc4, 0) - 1.0).abs().max(0.001)),
     ));
+}
 
-    // Manipulator.
+/// The manipulator: each joint's ratio, simulated and linearised.
+fn manipulator_differences(d: &mut Document, e: &Evidence) {
+    let Evidence { runs, replays, .. } = *e;
     d.heading(2, "Manipulator: the PIDSMC is only marginally better");
     let arm = run(runs, "manipulator");
     let (asmc, apid) = pair(arm);
@@ -1301,17 +1441,9 @@ fn chosen_values(d: &mut Document, runs: &[ScenarioRun]) {
             "ours: the paper gives no uncertainty model".into(),
         ]);
     }
-    let init = |s: &Scenario| {
-        let list = |v: &[f64]| v.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ");
-        format!(
-            "positions ({}), velocities ({}); observer and integral states 0",
-            list(&s.initial_position),
-            list(&s.initial_velocity)
-        )
-    };
     rows.push(vec![
         "initial state, cases 1-4".into(),
-        init(c1),
+        initial_state(c1),
         "ours".into(),
     ]);
     rows.push(vec![
@@ -1354,6 +1486,24 @@ fn chosen_values(d: &mut Document, runs: &[ScenarioRun]) {
         describe(&c4.disturbances[0]),
         "amplitude ours; 9 then 24 rad/s, switching at 5 s, from the paper".into(),
     ]);
+    rows.extend(arm_rows(arm));
+    d.table(&["item", "in this run", "source"], rows);
+}
+
+/// A scenario's initial state, in words.
+fn initial_state(s: &Scenario) -> String {
+    let list = |v: &[f64]| v.iter().map(|x| fmt_num(*x)).collect::<Vec<_>>().join(", ");
+    format!(
+        "positions ({}), velocities ({}); observer and integral states 0",
+        list(&s.initial_position),
+        list(&s.initial_velocity)
+    )
+}
+
+/// The rows of [`chosen_values`] for the arm: geometry, references, initial
+/// state.
+fn arm_rows(arm: &Scenario) -> Vec<Vec<String>> {
+    let mut rows = Vec::new();
     if let Plant::TwoLinkArm(a) = &arm.plant {
         rows.push(vec![
             "arm geometry".into(),
@@ -1378,8 +1528,12 @@ fn chosen_values(d: &mut Document, runs: &[ScenarioRun]) {
             "ours: the paper shows a \"polynomial\" (Figure 24)".into(),
         ]);
     }
-    rows.push(vec!["arm initial state".into(), init(arm), "ours".into()]);
-    d.table(&["item", "in this run", "source"], rows);
+    rows.push(vec![
+        "arm initial state".into(),
+        initial_state(arm),
+        "ours".into(),
+    ]);
+    rows
 }
 
 /// Two values, `0.5, 0.4`.
