@@ -47,6 +47,11 @@ impl Frame {
         }
     }
 
+    /// The points of `s` in axis units.
+    fn axis_points(&self, s: &Series) -> Vec<(f64, f64)> {
+        s.points.iter().map(|p| (self.tx(p.0), p.1)).collect()
+    }
+
     /// Whether `p` (axis units) is finite and inside both ranges.
     fn contains(&self, p: (f64, f64)) -> bool {
         p.0.is_finite()
@@ -215,163 +220,155 @@ fn draw_mesh<DB: DrawingBackend>(
     mesh.draw()
 }
 
-/// A series drawn as markers: a filled circle with a black rim per point
-/// inside the plot.
-fn draw_markers<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    s: &Series,
-    pts: Vec<(f64, f64)>,
-    label: Option<&str>,
-    f: &Frame,
-    cover: &mut Coverage,
-) -> DrawResult<(), DB> {
-    let r = f.px(s.width as f64);
-    let inside: Vec<(f64, f64)> = pts.into_iter().filter(|p| f.contains(*p)).collect();
-    cover.segments.extend(inside.iter().map(|&p| (p, p)));
-    let color = s.color;
-    let rim = f.px(1.5);
-    let ann = chart.draw_series(inside.into_iter().map(|p| {
-        EmptyElement::at(p)
-            + Circle::new((0, 0), r, color.filled())
-            + Circle::new((0, 0), r, BLACK.stroke_width(rim))
-    }))?;
-    if let Some(l) = label {
-        ann.label(l).legend(move |(x, y)| {
-            EmptyElement::at((x + 18, y))
-                + Circle::new((0, 0), r, color.filled())
-                + Circle::new((0, 0), r, BLACK.stroke_width(1))
-        });
-    }
-    Ok(())
+/// A chart being drawn on: the panel's frame, and what its data cover so
+/// far (for placing an automatic legend).
+struct Plot<'c, 'a, DB: DrawingBackend> {
+    chart: &'c mut Chart<'a, DB>,
+    f: &'c Frame,
+    cover: Coverage,
 }
 
-/// A series drawn as a solid or dashed line: decimated, clipped to the plot
-/// and split where it turns back; the first piece carries the legend entry.
-fn draw_line<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    s: &Series,
-    pts: Vec<(f64, f64)>,
-    label: Option<&str>,
-    f: &Frame,
-    cover: &mut Coverage,
-) -> DrawResult<(), DB> {
-    let style = s.color.stroke_width(f.px(s.width as f64));
-    let pts = decimate(&pts, MAX_DRAWN_POINTS);
-    let mut labelled = false;
-    let pieces = clip_polyline(&pts, f.xr, f.yr)
-        .into_iter()
-        .flat_map(|piece| {
-            let pixels: Vec<(i32, i32)> = piece.iter().map(|p| chart.backend_coord(p)).collect();
-            split_at_reversals(&piece, &pixels)
-        });
-    for piece in pieces.collect::<Vec<_>>() {
-        cover
-            .segments
-            .extend(piece.windows(2).map(|w| (w[0], w[1])));
-        let ann = match s.kind {
-            LineKind::Dashed => {
-                chart.draw_series(DashedLineSeries::new(piece, f.px(14.0), f.px(8.0), style))?
-            }
-            _ => chart.draw_series(LineSeries::new(piece, style))?,
-        };
-        if let (Some(l), false) = (label, labelled) {
-            labelled = true;
-            let dashed = s.kind == LineKind::Dashed;
-            let unit = f.px(1.0) as i32;
+impl<'a, DB: DrawingBackend + 'a> Plot<'_, 'a, DB> {
+    /// A series drawn as markers: a filled circle with a black rim per point
+    /// inside the plot.
+    fn markers(&mut self, s: &Series, label: Option<&str>) -> DrawResult<(), DB> {
+        let (chart, f, cover) = (&mut *self.chart, self.f, &mut self.cover);
+        let pts = f.axis_points(s);
+        let r = f.px(s.width as f64);
+        let inside: Vec<(f64, f64)> = pts.into_iter().filter(|p| f.contains(*p)).collect();
+        cover.segments.extend(inside.iter().map(|&p| (p, p)));
+        let color = s.color;
+        let rim = f.px(1.5);
+        let ann = chart.draw_series(inside.into_iter().map(|p| {
+            EmptyElement::at(p)
+                + Circle::new((0, 0), r, color.filled())
+                + Circle::new((0, 0), r, BLACK.stroke_width(rim))
+        }))?;
+        if let Some(l) = label {
             ann.label(l).legend(move |(x, y)| {
-                let seg = |a: i32, b: i32| {
-                    PathElement::new(vec![(x + a * unit, y), (x + b * unit, y)], style)
-                };
-                if dashed {
-                    EmptyElement::at((0, 0)) + seg(0, 10) + seg(15, 25) + seg(30, 40)
-                } else {
-                    EmptyElement::at((0, 0)) + seg(0, 14) + seg(13, 27) + seg(26, 40)
-                }
+                EmptyElement::at((x + 18, y))
+                    + Circle::new((0, 0), r, color.filled())
+                    + Circle::new((0, 0), r, BLACK.stroke_width(1))
             });
         }
+        Ok(())
     }
-    Ok(())
-}
 
-/// Every series of a line panel, in order.
-fn draw_series<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    series: &[Series],
-    show_legend: bool,
-    f: &Frame,
-    cover: &mut Coverage,
-) -> DrawResult<(), DB> {
-    for s in series {
-        let pts: Vec<(f64, f64)> = s.points.iter().map(|p| (f.tx(p.0), p.1)).collect();
-        let label = s.label.as_deref().filter(|_| show_legend);
-        if s.kind == LineKind::Markers {
-            draw_markers(chart, s, pts, label, f, cover)?;
-        } else {
-            draw_line(chart, s, pts, label, f, cover)?;
+    /// A series drawn as a solid or dashed line: decimated, clipped to the plot
+    /// and split where it turns back; the first piece carries the legend entry.
+    fn line(&mut self, s: &Series, label: Option<&str>) -> DrawResult<(), DB> {
+        let (chart, f, cover) = (&mut *self.chart, self.f, &mut self.cover);
+        let pts = f.axis_points(s);
+        let style = s.color.stroke_width(f.px(s.width as f64));
+        let pts = decimate(&pts, MAX_DRAWN_POINTS);
+        let mut labelled = false;
+        let pieces = clip_polyline(&pts, f.xr, f.yr)
+            .into_iter()
+            .flat_map(|piece| {
+                let pixels: Vec<(i32, i32)> =
+                    piece.iter().map(|p| chart.backend_coord(p)).collect();
+                split_at_reversals(&piece, &pixels)
+            });
+        for piece in pieces.collect::<Vec<_>>() {
+            cover
+                .segments
+                .extend(piece.windows(2).map(|w| (w[0], w[1])));
+            let ann = match s.kind {
+                LineKind::Dashed => {
+                    chart.draw_series(DashedLineSeries::new(piece, f.px(14.0), f.px(8.0), style))?
+                }
+                _ => chart.draw_series(LineSeries::new(piece, style))?,
+            };
+            if let (Some(l), false) = (label, labelled) {
+                labelled = true;
+                let dashed = s.kind == LineKind::Dashed;
+                let unit = f.px(1.0) as i32;
+                ann.label(l).legend(move |(x, y)| {
+                    let seg = |a: i32, b: i32| {
+                        PathElement::new(vec![(x + a * unit, y), (x + b * unit, y)], style)
+                    };
+                    if dashed {
+                        EmptyElement::at((0, 0)) + seg(0, 10) + seg(15, 25) + seg(30, 40)
+                    } else {
+                        EmptyElement::at((0, 0)) + seg(0, 14) + seg(13, 27) + seg(26, 40)
+                    }
+                });
+            }
         }
+        Ok(())
     }
-    Ok(())
-}
 
-/// The bars of a bar panel: one group per category, one bar per [`Bars`]
-/// in each, each labelled with its value.
-fn draw_bars<'a, DB: DrawingBackend + 'a>(
-    chart: &mut Chart<'a, DB>,
-    categories: &[String],
-    bars: &[Bars],
-    show_legend: bool,
-    f: &Frame,
-    cover: &mut Coverage,
-) -> DrawResult<(), DB> {
-    let yr = f.yr;
-    let m = bars.len().max(1) as f64;
-    let group = 0.8;
-    let w = group / m;
-    for (j, b) in bars.iter().enumerate() {
-        let color = b.color;
-        let rects: Vec<_> = b
-            .values
-            .iter()
-            .enumerate()
-            .take(categories.len())
-            .filter_map(|(i, v)| v.map(|v| (i, v)))
-            .map(|(i, v)| {
-                let x0 = i as f64 - group / 2.0 + j as f64 * w + 0.08 * w;
-                let x1 = x0 + 0.84 * w;
-                (x0, x1, v)
-            })
-            .collect();
-        cover.boxes.extend(
-            rects
+    /// Every series of a line panel, in order.
+    fn series(&mut self, series: &[Series], show_legend: bool) -> DrawResult<(), DB> {
+        for s in series {
+            let label = s.label.as_deref().filter(|_| show_legend);
+            if s.kind == LineKind::Markers {
+                self.markers(s, label)?;
+            } else {
+                self.line(s, label)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The bars of a bar panel: one group per category, one bar per [`Bars`]
+    /// in each, each labelled with its value.
+    fn bars(
+        &mut self,
+        categories: &[String],
+        bars: &[Bars],
+        show_legend: bool,
+    ) -> DrawResult<(), DB> {
+        let (chart, f, cover) = (&mut *self.chart, self.f, &mut self.cover);
+        let yr = f.yr;
+        let m = bars.len().max(1) as f64;
+        let group = 0.8;
+        let w = group / m;
+        for (j, b) in bars.iter().enumerate() {
+            let color = b.color;
+            let rects: Vec<_> = b
+                .values
                 .iter()
-                .map(|&(x0, x1, v)| ((x0, 0.0), (x1, v + 0.1 * (yr.1 - yr.0)))),
-        );
-        let ann =
-            chart.draw_series(rects.iter().map(|&(x0, x1, v)| {
+                .enumerate()
+                .take(categories.len())
+                .filter_map(|(i, v)| v.map(|v| (i, v)))
+                .map(|(i, v)| {
+                    let x0 = i as f64 - group / 2.0 + j as f64 * w + 0.08 * w;
+                    let x1 = x0 + 0.84 * w;
+                    (x0, x1, v)
+                })
+                .collect();
+            cover.boxes.extend(
+                rects
+                    .iter()
+                    .map(|&(x0, x1, v)| ((x0, 0.0), (x1, v + 0.1 * (yr.1 - yr.0)))),
+            );
+            let ann = chart.draw_series(rects.iter().map(|&(x0, x1, v)| {
                 Rectangle::new([(x0, 0.0), (x1, v.min(yr.1))], color.filled())
             }))?;
-        if show_legend {
-            let unit = f.px(1.0) as i32;
-            ann.label(b.label.as_str()).legend(move |(x, y)| {
-                Rectangle::new(
-                    [(x, y - 9 * unit), (x + 36 * unit, y + 9 * unit)],
-                    color.filled(),
+            if show_legend {
+                let unit = f.px(1.0) as i32;
+                ann.label(b.label.as_str()).legend(move |(x, y)| {
+                    Rectangle::new(
+                        [(x, y - 9 * unit), (x + 36 * unit, y + 9 * unit)],
+                        color.filled(),
+                    )
+                });
+            }
+            let font = (FAMILY, f.px(20.0))
+                .into_font()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Center, VPos::Bottom));
+            chart.draw_series(rects.iter().map(|&(x0, x1, v)| {
+                Text::new(
+                    format_bar_value(v),
+                    (0.5 * (x0 + x1), v.min(yr.1)),
+                    font.clone(),
                 )
-            });
+            }))?;
         }
-        let font = (FAMILY, f.px(20.0))
-            .into_font()
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Bottom));
-        chart.draw_series(rects.iter().map(|&(x0, x1, v)| {
-            Text::new(
-                format_bar_value(v),
-                (0.5 * (x0 + x1), v.min(yr.1)),
-                font.clone(),
-            )
-        }))?;
+        Ok(())
     }
-    Ok(())
 }
 
 /// Draws `panel` on `area`; `own_legend` draws its legend inside the plot
@@ -387,17 +384,19 @@ pub(super) fn draw_panel<DB: DrawingBackend>(
     let mut chart = build_chart(area, panel, &f, (x, y, ydec))?;
     draw_mesh(&mut chart, panel, &f, (xdec, ydec))?;
     let show_legend = own_legend && panel.legend != Legend::None;
-    // What the data cover, for placing an automatic legend.
-    let mut cover = Coverage::default();
+    let mut plot = Plot {
+        chart: &mut chart,
+        f: &f,
+        cover: Coverage::default(),
+    };
     match &panel.content {
-        Content::Lines(series) => draw_series(&mut chart, series, show_legend, &f, &mut cover)?,
-        Content::Bars { categories, bars } => {
-            draw_bars(&mut chart, categories, bars, show_legend, &f, &mut cover)?
-        }
+        Content::Lines(series) => plot.series(series, show_legend)?,
+        Content::Bars { categories, bars } => plot.bars(categories, bars, show_legend)?,
     }
     if !show_legend {
         return Ok(());
     }
+    let cover = plot.cover;
     draw_panel_legend(area, &mut chart, panel, &cover, &f)
 }
 

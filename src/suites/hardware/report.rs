@@ -7,6 +7,7 @@ use super::tuning::{full_stop, per_channel, sentence, tuning_rule};
 use super::{HardwareRun, HARDWARE_SCENARIOS, STUDY_SCENARIO};
 use crate::model::plant::Plant;
 use crate::render::report::Document;
+use crate::render::table::channel_rows;
 use crate::scenario::{ChannelParams, Mode, Scenario};
 use crate::sim::simulate::ControllerResult;
 use crate::studies::study::{StudyDocument, CONVERGENCE_PERIODS};
@@ -185,24 +186,11 @@ fn tuning(d: &mut Document, run: &HardwareRun, text: &str) {
 /// The metrics table of the run and the notes on it.
 fn results(d: &mut Document, run: &HardwareRun) {
     d.heading(2, "Results");
-    let mut rows = Vec::new();
-    for r in &run.results {
-        for m in &r.metrics {
-            let mut row = vec![r.name.clone(), m.channel.clone()];
-            row.extend(
-                [
-                    m.mean_abs_error_deg,
-                    m.rms_error_deg,
-                    m.max_abs_error_deg,
-                    m.control_tv,
-                    m.control_energy,
-                    m.max_abs_control,
-                ]
-                .map(fmt),
-            );
-            rows.push(row);
-        }
-    }
+    let rows = channel_rows(&run.results, |m| {
+        let errors = [m.mean_abs_error_deg, m.rms_error_deg, m.max_abs_error_deg];
+        let effort = [m.control_tv, m.control_energy, m.max_abs_control];
+        errors.into_iter().chain(effort).map(fmt).collect()
+    });
     d.table(
         &[
             "controller",

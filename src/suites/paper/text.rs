@@ -12,6 +12,7 @@ use crate::model::plant::{Dynamics, Plant};
 use crate::model::signal::Signal;
 use crate::render::plot::Figure;
 use crate::render::report::Document;
+use crate::render::table::channel_rows;
 use crate::scenario::{Mode, Scenario};
 use crate::sim::simulate::ControllerResult;
 
@@ -465,24 +466,17 @@ fn tables_2_to_4(d: &mut Document, runs: &[ScenarioRun]) {
     FIG22.show(d);
 }
 
+/// The metrics of each controller and channel of a run of section 3.1.
 fn metrics_table(d: &mut Document, run: &ScenarioRun, unit: &str) {
-    let mut rows = Vec::new();
-    for r in &run.results {
-        for m in &r.metrics {
-            rows.push(vec![
-                r.name.clone(),
-                m.channel.clone(),
-                f6(m.mean_abs_error_deg),
-                f6(m.rms_error_deg),
-                f6(m.max_abs_error_deg),
-                f3(m.max_abs_control),
-                f3(m.control_tv),
-                f3(m.control_energy),
-                f4(m.x3_rms_estimation_error),
-                m.stability_margin.map_or("—".into(), f3),
-            ]);
-        }
-    }
+    let rows = channel_rows(&run.results, |m| {
+        let errors = [m.mean_abs_error_deg, m.rms_error_deg, m.max_abs_error_deg];
+        let effort = [m.max_abs_control, m.control_tv, m.control_energy];
+        let mut cells: Vec<String> = errors.map(f6).into_iter().collect();
+        cells.extend(effort.map(f3));
+        cells.push(f4(m.x3_rms_estimation_error));
+        cells.push(m.stability_margin.map_or("—".into(), f3));
+        cells
+    });
     let max_u = format!("max |u| ({unit})");
     let energy = format!("∫u² dt (({unit})²·s)");
     d.table(
@@ -533,21 +527,13 @@ fn manipulator(d: &mut Document, arm: &ScenarioRun) {
         describe(&arm.scenario.references[0]),
         describe(&arm.scenario.references[1])
     ));
-    let mut rows = Vec::new();
-    for r in &arm.results {
-        for m in &r.metrics {
-            rows.push(vec![
-                r.name.clone(),
-                m.channel.clone(),
-                f6(m.mean_abs_error_deg),
-                f6(m.max_abs_error_deg),
-                f3(m.max_abs_control),
-                f3(m.control_tv),
-                f3(m.control_energy),
-                m.stability_margin.map_or("—".into(), f3),
-            ]);
-        }
-    }
+    let rows = channel_rows(&arm.results, |m| {
+        let effort = [m.max_abs_control, m.control_tv, m.control_energy];
+        let mut cells = vec![f6(m.mean_abs_error_deg), f6(m.max_abs_error_deg)];
+        cells.extend(effort.map(f3));
+        cells.push(m.stability_margin.map_or("—".into(), f3));
+        cells
+    });
     d.table(
         &[
             "controller",
@@ -1087,12 +1073,7 @@ fn linear_replay(d: &mut Document, replays: &[ReplayRow]) {
 
 /// Case 1 in the simulation: the reaching phase, then the motion on each surface.
 fn case1_dynamics(d: &mut Document, e: &Evidence) {
-    let Evidence {
-        runs,
-        case1: c1e,
-        pid_p,
-        ..
-    } = *e;
+    let (runs, c1e, pid_p) = (e.runs, e.case1, e.pid_p);
     let (s, p) = (&c1e.smc, &c1e.pid);
     let (smc1, pid1) = pair(run(runs, "case1"));
     let (c2v, root_slow, root_fast) = pid_roots(pid_p);
@@ -1141,13 +1122,7 @@ fn case1_dynamics(d: &mut Document, e: &Evidence) {
 
 /// Case 1 on the ideal surfaces, against the paper's value.
 fn case1_ideal_surfaces(d: &mut Document, e: &Evidence) {
-    let Evidence {
-        runs,
-        replays,
-        case1: c1e,
-        pid_p,
-        ..
-    } = *e;
+    let (runs, replays, c1e, pid_p) = (e.runs, e.replays, e.case1, e.pid_p);
     let (s, smc1) = (&c1e.smc, pair(run(runs, "case1")).0);
     let (c2v, root_slow, _) = pid_roots(pid_p);
     let opt = |v: Option<f64>| v.map_or("—".into(), f3);
@@ -1199,13 +1174,7 @@ fn case1_ideal_surfaces(d: &mut Document, e: &Evidence) {
 
 /// Cases 2 and 3: the error split at 0.9 rad/s, and each case's ratio.
 fn cases_2_and_3(d: &mut Document, e: &Evidence) {
-    let Evidence {
-        runs,
-        replays,
-        smc_p,
-        pid_p,
-        ..
-    } = *e;
+    let (runs, replays, smc_p, pid_p) = (e.runs, e.replays, e.smc_p, e.pid_p);
     d.heading(
         2,
         "Cases 2 and 3: a smaller PIDSMC advantage, and smaller errors",
@@ -1304,13 +1273,7 @@ fn case2_magnitudes(d: &mut Document, runs: &[ScenarioRun]) {
 
 /// Case 4: the ratio, the fitted amplitudes and the saturations.
 fn case4(d: &mut Document, e: &Evidence) {
-    let Evidence {
-        runs,
-        replays,
-        smc_p,
-        pid_p,
-        ..
-    } = *e;
+    let (runs, replays, smc_p, pid_p) = (e.runs, e.replays, e.smc_p, e.pid_p);
     d.heading(2, "Case 4: agreement");
     let c4 = run(runs, "case4");
     let (smc4, pid4) = pair(c4);
@@ -1384,7 +1347,7 @@ fn case4(d: &mut Document, e: &Evidence) {
 
 /// The manipulator: each joint's ratio, simulated and linearised.
 fn manipulator_differences(d: &mut Document, e: &Evidence) {
-    let Evidence { runs, replays, .. } = *e;
+    let (runs, replays) = (e.runs, e.replays);
     d.heading(2, "Manipulator: the PIDSMC is only marginally better");
     let arm = run(runs, "manipulator");
     let (asmc, apid) = pair(arm);
@@ -1456,36 +1419,32 @@ fn chosen_values(d: &mut Document, runs: &[ScenarioRun]) {
         ),
         "ours: the paper's Simulink solver is not reported".into(),
     ]);
-    rows.push(vec![
-        "case 2 reference".into(),
-        describe(&c2.references[0]),
-        "ours".into(),
-    ]);
-    rows.push(vec![
-        "case 2 disturbance".into(),
-        describe(&c2.disturbances[0]),
-        "amplitude ours; 0.9 rad/s sine from the paper".into(),
-    ]);
-    rows.push(vec![
-        "case 3 reference".into(),
-        describe(&c3.references[0]),
-        "slope and amplitude ours; ramp + 1 rad/s sine from the paper".into(),
-    ]);
-    rows.push(vec![
-        "case 3 disturbance".into(),
-        describe(&c3.disturbances[0]),
-        "ours".into(),
-    ]);
-    rows.push(vec![
-        "case 4 reference".into(),
-        describe(&c4.references[0]),
-        "ours".into(),
-    ]);
-    rows.push(vec![
-        "case 4 disturbance".into(),
-        describe(&c4.disturbances[0]),
-        "amplitude ours; 9 then 24 rad/s, switching at 5 s, from the paper".into(),
-    ]);
+    // (item, signal, where its values come from)
+    let signals: [(&str, &Signal, &str); 6] = [
+        ("case 2 reference", &c2.references[0], "ours"),
+        (
+            "case 2 disturbance",
+            &c2.disturbances[0],
+            "amplitude ours; 0.9 rad/s sine from the paper",
+        ),
+        (
+            "case 3 reference",
+            &c3.references[0],
+            "slope and amplitude ours; ramp + 1 rad/s sine from the paper",
+        ),
+        ("case 3 disturbance", &c3.disturbances[0], "ours"),
+        ("case 4 reference", &c4.references[0], "ours"),
+        (
+            "case 4 disturbance",
+            &c4.disturbances[0],
+            "amplitude ours; 9 then 24 rad/s, switching at 5 s, from the paper",
+        ),
+    ];
+    rows.extend(
+        signals
+            .into_iter()
+            .map(|(item, sig, source)| vec![item.into(), describe(sig), source.into()]),
+    );
     rows.extend(arm_rows(arm));
     d.table(&["item", "in this run", "source"], rows);
 }
