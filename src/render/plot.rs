@@ -17,8 +17,8 @@
 //! width ([`fit_text`]), and cut with `…` only as a last resort.
 //!
 //! The parts: the figure model ([`model`]), fonts and text fitting
-//! ([`fonts`]), axes and ticks ([`ticks`]), line geometry ([`geometry`]),
-//! drawing a panel ([`panel`]) and its legends ([`legend`]), the PNG and SVG
+//! ([`fonts`]), axes and ticks (`ticks`), line geometry ([`geometry`]),
+//! drawing a panel (`panel`) and its legends (`legend`), the PNG and SVG
 //! backends ([`backend`]); the palette is here.
 
 pub mod backend;

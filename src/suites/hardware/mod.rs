@@ -4,8 +4,8 @@
 //! with their tables, figures and report.
 //!
 //! Every number in the report comes from the run that writes it. The parts:
-//! the figures ([`figures`]), the report ([`report`]), the tuning rule read
-//! from each scenario's comments ([`tuning`]).
+//! the figures ([`figures`]), the report (`report`), the tuning rule read
+//! from each scenario's comments (`tuning`).
 
 pub mod figures;
 mod report;

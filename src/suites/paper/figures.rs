@@ -24,7 +24,7 @@ use plotters::style::RGBColor;
 pub type PaperFigure = FigureDef<PaperResults>;
 
 /// Every figure of the paper suite, in the order they are built.
-pub const FIGURES: [&PaperFigure; 27] = [
+pub const FIGURES: &[&PaperFigure] = &[
     &FIG03,
     &FIG05,
     &FIG07,

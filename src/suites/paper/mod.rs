@@ -6,7 +6,7 @@
 //! sinusoids ([`crate::lti::paper::sine_response`]), draws every figure of
 //! docs/scenarios.md §2 and §3 (PNG and SVG) plus the analysis figures, and writes
 //! `report.md`, a self-contained `report.html` and `metrics.json` into one
-//! output folder, all or nothing ([`StagedDir`]).
+//! output folder, all or nothing ([`crate::suites::bundle`]).
 //!
 //! Every number in the report is computed in the run; the paper's values
 //! ([`PAPER_TABLES`]) are the only constants.
@@ -473,7 +473,7 @@ mod tests {
         };
         let rep = reproduce(scenarios, &opts).unwrap();
         let mut expected: Vec<String> = Vec::new();
-        for stem in figures::FIGURES.map(|f| f.name) {
+        for stem in figures::FIGURES.iter().map(|f| f.name) {
             expected.push(format!("{stem}.png"));
             expected.push(format!("{stem}.svg"));
         }
@@ -492,7 +492,7 @@ mod tests {
         assert!(html.contains("data:image/png;base64,"));
         assert!(!html.contains("src=\"http"), "nothing fetched");
         let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-        for stem in figures::FIGURES.map(|f| f.name) {
+        for stem in figures::FIGURES.iter().map(|f| f.name) {
             assert!(
                 md.contains(&format!("({stem}.png)")),
                 "{stem} not in report.md"
