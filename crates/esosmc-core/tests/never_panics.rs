@@ -10,7 +10,7 @@ use esosmc_core::{
     SlidingModeConfig, SlidingModeState, Surface, Terms, ZohObserver,
 };
 use proptest::prelude::*;
-use proptest::test_runner::FileFailurePersistence;
+use proptest::test_runner::{FailurePersistence, FileFailurePersistence};
 use std::fmt::Debug;
 
 /// A float type with the strategies the properties draw from.
@@ -529,14 +529,34 @@ fn baselines<T: Gen>(
 
 // ----- instantiation for f32 and f64 -----
 
+/// The extension proptest gives this file's name for its failures:
+/// `never_panics.proptest-regressions`, beside this file (committed).
+const REGRESSIONS: &str = "proptest-regressions";
+
 /// `cases` cases; failures are kept beside this file
 /// (`never_panics.proptest-regressions`) and replayed first.
 fn config(cases: u32) -> ProptestConfig {
     ProptestConfig {
         cases,
-        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource("regressions"))),
+        failure_persistence: Some(Box::new(FileFailurePersistence::WithSource(REGRESSIONS))),
         ..ProptestConfig::default()
     }
+}
+
+/// The persistence every property uses reads the committed file: its seeds
+/// are loaded (and so replayed before any new case).
+#[test]
+fn committed_regressions_are_loaded() {
+    let committed = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/never_panics.proptest-regressions");
+    let seeds_in_file = std::fs::read_to_string(committed)
+        .expect("the committed regressions file")
+        .lines()
+        .filter(|l| l.starts_with("cc "))
+        .count();
+    assert!(seeds_in_file > 0, "{committed} holds no seed");
+    let persistence = config(1).failure_persistence.expect("a persistence");
+    let loaded = persistence.load_persisted_failures2(Some(file!()));
+    assert_eq!(loaded.len(), seeds_in_file, "seeds loaded from {committed}");
 }
 
 macro_rules! properties {
