@@ -119,18 +119,8 @@ pieces = [
   {{ kind = "sine", amplitude = 10.0, omega_rad_s = 9.0 }},
   {{ kind = "sine", amplitude = 10.0, omega_rad_s = 24.0 }},
 ]
-[[controller]]
-name = "pidsmc"
-kind = "eso-pidsmc"
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 15.0
-eps_o = 1.0
-k = 50.0
-eps_c = 1.0
-c1 = 5.0
-c2 = 2.5
-"#
+{controller}"#,
+        controller = common::pidsmc("pidsmc")
     );
     Scenario::from_toml(&text, "step").unwrap()
 }

@@ -12,10 +12,12 @@ use common::{scratch, BIN};
 
 /// Three short scenarios covering both plants, both modes, both laws,
 /// disturbances and seeded measurement noise.
-const SCENARIOS: [(&str, &str); 3] = [
-    (
-        "second-order",
-        r#"name = "det-second-order"
+fn scenarios() -> [(&'static str, String); 3] {
+    [
+        (
+            "second-order",
+            format!(
+                r#"name = "det-second-order"
 description = "sine disturbance, both laws, continuous"
 [simulation]
 duration_s = 0.2
@@ -24,7 +26,7 @@ output_step_s = 1e-3
 [plant]
 kind = "second-order"
 input_gain = 1.0
-dynamics = { kind = "velocity-cos", gain = 5.0 }
+dynamics = {{ kind = "velocity-cos", gain = 5.0 }}
 [[reference]]
 kind = "sine"
 amplitude = 1.0
@@ -33,32 +35,15 @@ omega_rad_s = 3.0
 kind = "sine"
 amplitude = 5.0
 omega_rad_s = 9.0
-[[controller]]
-name = "ESO-based SMC"
-kind = "eso-smc"
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 15.0
-eps_o = 1.0
-k = 50.0
-eps_c = 1.0
-c1 = 5.0
-[[controller]]
-name = "ESO-based PIDSMC"
-kind = "eso-pidsmc"
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 15.0
-eps_o = 1.0
-k = 50.0
-eps_c = 1.0
-c1 = 5.0
-c2 = 2.5
-"#,
-    ),
-    (
-        "sampled-noise",
-        r#"name = "det-sampled-noise"
+{}{}"#,
+                common::smc("ESO-based SMC"),
+                common::pidsmc("ESO-based PIDSMC")
+            ),
+        ),
+        (
+            "sampled-noise",
+            format!(
+                r#"name = "det-sampled-noise"
 description = "sampled mode with seeded measurement noise"
 [simulation]
 duration_s = 0.2
@@ -77,28 +62,7 @@ after = 1.0
 [effects]
 noise_std = 1e-3
 noise_seed = 42
-[[controller]]
-name = "SMC"
-kind = "eso-smc"
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 15.0
-eps_o = 1.0
-k = 50.0
-eps_c = 1.0
-c1 = 5.0
-[[controller]]
-name = "PIDSMC"
-kind = "eso-pidsmc"
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 15.0
-eps_o = 1.0
-k = 50.0
-eps_c = 1.0
-c1 = 5.0
-c2 = 2.5
-[[controller]]
+{}{}[[controller]]
 name = "PIDSMC fast observer"
 kind = "eso-pidsmc"
 [[controller.channel]]
@@ -110,23 +74,20 @@ eps_c = 1.0
 c1 = 5.0
 c2 = 2.5
 "#,
-    ),
-    (
-        "arm",
-        r#"name = "det-arm"
+                common::smc("SMC"),
+                common::pidsmc("PIDSMC")
+            ),
+        ),
+        (
+            "arm",
+            format!(
+                r#"name = "det-arm"
 description = "two-link arm, quintic moves"
 [simulation]
 duration_s = 0.1
 step_s = 1e-4
 output_step_s = 1e-3
-[plant]
-kind = "two-link-arm"
-masses_kg = [2.0, 1.5]
-lengths_m = [0.5, 0.4]
-com_m = [0.25, 0.2]
-inertias_kg_m2 = [0.041666666666666664, 0.02]
-gravity_m_s2 = 9.81
-[[reference]]
+{}[[reference]]
 kind = "quintic"
 duration_s = 0.1
 to = 0.5
@@ -134,45 +95,14 @@ to = 0.5
 kind = "quintic"
 duration_s = 0.1
 to = 0.3
-[[controller]]
-name = "SMC"
-kind = "eso-smc"
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 20.0
-eps_o = 1.0
-k = 100.0
-eps_c = 1.0
-c1 = 10.0
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 18.0
-eps_o = 1.0
-k = 88.0
-eps_c = 1.0
-c1 = 5.0
-[[controller]]
-name = "PIDSMC"
-kind = "eso-pidsmc"
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 20.0
-eps_o = 1.0
-k = 100.0
-eps_c = 1.0
-c1 = 10.0
-c2 = 2.5
-[[controller.channel]]
-b0 = 1.0
-observer_bandwidth = 18.0
-eps_o = 1.0
-k = 88.0
-eps_c = 1.0
-c1 = 5.0
-c2 = 2.5
-"#,
-    ),
-];
+{}{}"#,
+                common::ARM_PLANT,
+                common::arm_smc("SMC"),
+                common::arm_pidsmc("PIDSMC")
+            ),
+        ),
+    ]
+}
 
 /// What one run produced: stdout (the JSON document), and the files written.
 #[derive(Debug, PartialEq)]
@@ -210,10 +140,10 @@ fn run(file: &Path, out: &Path, threads: &str, metrics_only: bool) -> Run {
 
 #[test]
 fn same_bytes_across_runs_thread_counts_and_metrics_only() {
-    for (name, text) in SCENARIOS {
+    for (name, text) in scenarios() {
         let dir = scratch(name);
         let file = dir.join(format!("{name}.toml"));
-        std::fs::write(&file, text).expect("write scenario");
+        std::fs::write(&file, &text).expect("write scenario");
 
         let first = run(&file, &dir.join("a"), "1", false);
         let again = run(&file, &dir.join("b"), "1", false);
@@ -241,7 +171,7 @@ fn same_bytes_across_runs_thread_counts_and_metrics_only() {
 fn library_runs_are_repeatable() {
     use esosmc::render::output::{metrics_document, write_timeseries};
     use esosmc::sim::simulate::{run_all, Keep};
-    let s = Scenario::from_toml(SCENARIOS[1].1, "sampled-noise.toml").expect("valid");
+    let s = Scenario::from_toml(&scenarios()[1].1, "sampled-noise.toml").expect("valid");
     let render = |keep| {
         let results = run_all(&s, keep).expect("runs");
         let json = serde_json::to_string(&metrics_document(&s, &results)).expect("json");
@@ -260,7 +190,7 @@ fn library_runs_are_repeatable() {
 
 /// The second-order scenario with `k = LITERAL` in its first controller.
 fn with_k(literal: &str) -> String {
-    let text = SCENARIOS[0].1;
+    let text = scenarios()[0].1.clone();
     let replaced = text.replacen("k = 50.0", &format!("k = {literal}"), 1);
     assert_ne!(replaced, text);
     replaced
@@ -302,7 +232,7 @@ fn integers_beyond_2_pow_53_are_refused_not_rounded() {
         );
     }
     // Negative integers beyond -2^53, as an initial position.
-    let text = SCENARIOS[0].1.replacen(
+    let text = scenarios()[0].1.replacen(
         "[plant]",
         "[initial]\nposition = [-9007199254740993]\nvelocity = [0]\n[plant]",
         1,

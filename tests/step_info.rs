@@ -278,14 +278,7 @@ fn references_that_are_not_steps_report_why() {
     let r = run_all(&case3, Keep::MetricsOnly).unwrap();
     let json = serde_json::to_value(metrics_document(&case3, &r)).unwrap();
     let ch = &json["results"][0]["channels"][0];
-    for key in [
-        "rise_time_s",
-        "settling_time_s",
-        "overshoot_percent",
-        "peak",
-        "peak_time_s",
-        "steady_state_error",
-    ] {
+    for key in common::STEP_NUMBER_KEYS {
         assert!(ch[key].is_null(), "{key}: {}", ch[key]);
     }
     assert!(ch["step_metrics_note"]

@@ -118,36 +118,30 @@ fn rows_carry_the_metrics_of_a_run_of_the_edited_file() {
     );
     let mut csv = csv::Reader::from_reader(out.stdout.as_slice());
     let header: Vec<String> = csv.headers().unwrap().iter().map(String::from).collect();
-    assert_eq!(
-        header,
-        [
-            "point",
-            "controller[*].channel[0].k",
-            "simulation.integrator",
-            "simulation.duration_s",
-            "controller",
-            "channel",
-            "status",
-            "mean_abs_error_deg",
-            "rms_error_deg",
-            "max_abs_error_deg",
-            "iae",
-            "itae",
-            "samples",
-            "unit",
-            "mean_abs_error",
-            "rms_error",
-            "max_abs_error",
-            "rise_time_s",
-            "settling_time_s",
-            "overshoot_percent",
-            "peak",
-            "peak_time_s",
-            "steady_state_error",
-            "step_metrics_note",
-            "detail"
-        ]
-    );
+    let expected: Vec<&str> = [
+        "point",
+        "controller[*].channel[0].k",
+        "simulation.integrator",
+        "simulation.duration_s",
+        "controller",
+        "channel",
+        "status",
+        "mean_abs_error_deg",
+        "rms_error_deg",
+        "max_abs_error_deg",
+        "iae",
+        "itae",
+        "samples",
+        "unit",
+        "mean_abs_error",
+        "rms_error",
+        "max_abs_error",
+    ]
+    .into_iter()
+    .chain(common::STEP_NUMBER_KEYS)
+    .chain(["step_metrics_note", "detail"])
+    .collect();
+    assert_eq!(header, expected);
     let rows: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();
     assert_eq!(rows.len(), 4); // 2 points × 2 controllers × 1 channel
     let text = std::fs::read_to_string(&file).unwrap();

@@ -183,32 +183,16 @@ fn frequency_responses_match_python_control() {
             let ss = exact_linearisation(&p, &LinearPlant::nominal(1.0));
             let paper = PaperModel::new(p);
             for (i, &w) in fx.omega.iter().enumerate() {
-                let tag = |r: &str| format!("{} {} {r} at {w}", set.name, c.kind);
-                assert_close(
-                    &tag("exact e/d"),
-                    ss.response(w),
-                    c.exact_e_over_d.re[i],
-                    c.exact_e_over_d.im[i],
-                );
-                assert_close(
-                    &tag("eq 60/61"),
-                    paper.e_over_x3(w),
-                    c.paper_e_over_x3.re[i],
-                    c.paper_e_over_x3.im[i],
-                );
-                assert_close(
-                    &tag("eq 53"),
-                    paper.s_over_x3(w),
-                    c.paper_s_over_x3.re[i],
-                    c.paper_s_over_x3.im[i],
-                );
-                assert_close(
-                    &tag("A31"),
-                    paper.x3hat_over_x3(w),
-                    c.x3hat_over_x3.re[i],
-                    c.x3hat_over_x3.im[i],
-                );
-                checked += 4;
+                for (response, ours, theirs) in [
+                    ("exact e/d", ss.response(w), &c.exact_e_over_d),
+                    ("eq 60/61", paper.e_over_x3(w), &c.paper_e_over_x3),
+                    ("eq 53", paper.s_over_x3(w), &c.paper_s_over_x3),
+                    ("A31", paper.x3hat_over_x3(w), &c.x3hat_over_x3),
+                ] {
+                    let what = format!("{} {} {response} at {w}", set.name, c.kind);
+                    assert_close(&what, ours, theirs.re[i], theirs.im[i]);
+                    checked += 1;
+                }
             }
             // Poles: the triple observer pole splits numerically (~1e-4), so
             // compare the characteristic polynomials' values instead.

@@ -144,3 +144,47 @@ fn controller(name: &str, kind: &str, more: &str) -> String {
          b0 = 1.0\nobserver_bandwidth = 15.0\neps_o = 1.0\nk = 50.0\neps_c = 1.0\nc1 = 5.0\n{more}"
     )
 }
+
+/// The paper's arm (docs/scenarios.md §3) as a `[plant]` table: m = (2, 1.5)
+/// kg, L = (0.5, 0.4) m, lc = L/2, I = m L²/12, g = 9.81 m/s².
+pub const ARM_PLANT: &str = "[plant]\nkind = \"two-link-arm\"\nmasses_kg = [2.0, 1.5]\n\
+     lengths_m = [0.5, 0.4]\ncom_m = [0.25, 0.2]\ninertias_kg_m2 = [0.041666666666666664, 0.02]\n\
+     gravity_m_s2 = 9.81\n";
+
+/// An ESO-based SMC controller `name` for the arm, the gains of the paper's
+/// Table 5: joint 1 ω_o = 20, K = 100, c1 = 10; joint 2 ω_o = 18, K = 88,
+/// c1 = 5; b0 = 1 and εo = εc = 1 for both.
+pub fn arm_smc(name: &str) -> String {
+    arm_controller(name, "eso-smc", "")
+}
+
+/// An ESO-based PID-SMC controller `name` for the arm: the gains of
+/// [`arm_smc`], and c2 = 2.5 for both joints.
+pub fn arm_pidsmc(name: &str) -> String {
+    arm_controller(name, "eso-pidsmc", "c2 = 2.5\n")
+}
+
+fn arm_controller(name: &str, kind: &str, more: &str) -> String {
+    let joint = |a: f64, k: f64, c1: f64| {
+        format!(
+            "[[controller.channel]]\nb0 = 1.0\nobserver_bandwidth = {a:?}\neps_o = 1.0\n\
+             k = {k:?}\neps_c = 1.0\nc1 = {c1:?}\n{more}"
+        )
+    };
+    format!(
+        "[[controller]]\nname = \"{name}\"\nkind = \"{kind}\"\n{}{}",
+        joint(20.0, 100.0, 10.0),
+        joint(18.0, 88.0, 5.0)
+    )
+}
+
+/// The numeric step metrics' keys in the metrics document and the sweep's
+/// CSV, in their order (src/analysis/step.rs).
+pub const STEP_NUMBER_KEYS: [&str; 6] = [
+    "rise_time_s",
+    "settling_time_s",
+    "overshoot_percent",
+    "peak",
+    "peak_time_s",
+    "steady_state_error",
+];
