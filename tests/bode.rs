@@ -3,6 +3,7 @@
 //! python-control (fixture from `fixtures/gen_margins_python_control.py`) and
 //! against what the margins mean.
 
+use esosmc::lti::loops::LinearisationError;
 use esosmc::model::plant::{Dynamics, Plant};
 use esosmc::scenario::Scenario;
 use esosmc::studies::bode::{analyse, default_omega, BodeDocument, ControllerBode, LoopAnalysis};
@@ -174,7 +175,13 @@ fn a_stated_operating_point_changes_the_jacobian() {
     assert_eq!(df(&at0), 5.0);
     assert!((df(&at1) - 5.0 * 1f64.cos()).abs() < 1e-15);
     assert_eq!(at1.operating_point.source, "given by --at");
-    assert!(analyse(&s, &[1.0], Some(&[1.0, 2.0])).is_err());
+    assert!(matches!(
+        analyse(&s, &[1.0], Some(&[1.0, 2.0])),
+        Err(LinearisationError::Positions {
+            expected: 1,
+            found: 2
+        })
+    ));
 }
 
 #[test]

@@ -37,7 +37,8 @@ fn tight(name: &str, fixture: &Value) -> Scenario {
     let provenance = &fixture["provenance"];
     let (rtol, atol) = (provenance["rtol"].as_f64(), provenance["atol"].as_f64());
     let (rtol, atol) = (rtol.expect("rtol"), atol.expect("atol"));
-    let simulation = format!("mode = \"continuous\"\nintegrator = \"dop853\"\nrtol = {rtol:e}\natol = {atol:e}");
+    let simulation =
+        format!("mode = \"continuous\"\nintegrator = \"dop853\"\nrtol = {rtol:e}\natol = {atol:e}");
     let text = common::edited(name, &[("mode = \"continuous\"", &simulation)]);
     let s = Scenario::from_toml(&text, &format!("{name}.toml")).expect("the edited scenario");
     assert!(matches!(s.integrator, Integrator::Dop853(t) if t.rtol == rtol && t.atol == atol));
@@ -56,7 +57,10 @@ fn metrics(m: &ChannelMetrics) -> Vec<(&'static str, f64)> {
         ("control_energy", m.control_energy),
         ("max_abs_control", m.max_abs_control),
         ("x3_rms_estimation_error", m.x3_rms_estimation_error),
-        ("stability_margin", m.stability_margin.expect("an ESO-based law")),
+        (
+            "stability_margin",
+            m.stability_margin.expect("an ESO-based law"),
+        ),
     ]
 }
 
@@ -70,7 +74,9 @@ fn worst(got: &ChannelMetrics, truth: &Value) -> (f64, String) {
         }
     };
     for (key, v) in metrics(got) {
-        let t = truth[key].as_f64().unwrap_or_else(|| panic!("{key} in the fixture"));
+        let t = truth[key]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{key} in the fixture"));
         note(key, ((v - t) / t).abs() / REL);
     }
     if let Some(e) = got.step.steady_state_error {
@@ -88,13 +94,23 @@ fn paper_scenarios_match_an_independent_scipy_integration() {
     for name in SCENARIOS {
         let results = run_all(&tight(name, &fixture), Keep::MetricsOnly).expect("bounded");
         let truth = &fixture["scenarios"][name];
-        assert_eq!(truth.as_object().map(|o| o.len()), Some(results.len()), "{name}");
+        assert_eq!(
+            truth.as_object().map(|o| o.len()),
+            Some(results.len()),
+            "{name}"
+        );
         for r in &results {
-            let channels = truth[&r.name].as_array().expect("the controller in the fixture");
+            let channels = truth[&r.name]
+                .as_array()
+                .expect("the controller in the fixture");
             assert_eq!(channels.len(), r.metrics.len(), "{name} {}", r.name);
             for (ch, (got, want)) in r.metrics.iter().zip(channels).enumerate() {
                 let (ratio, key) = worst(got, want);
-                eprintln!("{name} / {} / {ch}: worst {key} at {:.2e}", r.name, ratio * REL);
+                eprintln!(
+                    "{name} / {} / {ch}: worst {key} at {:.2e}",
+                    r.name,
+                    ratio * REL
+                );
                 assert!(
                     ratio <= 1.0,
                     "{name} / {} / channel {ch}: {key} differs by {:.2e} (bound {REL:e})",

@@ -38,8 +38,18 @@ fn rms_and_max_of_a_sine_over_whole_periods() {
     let m = tracking(n, h, |t| a * (omega * t).sin());
     assert_eq!(m.samples, n as u64 + 1);
     let nf = n as f64;
-    close(m.rms_error, a * (nf / (2.0 * (nf + 1.0))).sqrt(), 1e-13, "RMS");
-    close(m.rms_error_deg, m.rms_error.to_degrees(), 1e-15, "RMS in degrees");
+    close(
+        m.rms_error,
+        a * (nf / (2.0 * (nf + 1.0))).sqrt(),
+        1e-13,
+        "RMS",
+    );
+    close(
+        m.rms_error_deg,
+        m.rms_error.to_degrees(),
+        1e-15,
+        "RMS in degrees",
+    );
     close(m.max_abs_error, a, 1e-15, "max |e|");
 }
 
@@ -53,14 +63,24 @@ fn mean_iae_and_itae_of_a_ramp() {
     let h = t_end / n as f64;
     let m = tracking(n, h, |t| t);
     close(m.mean_abs_error, t_end / 2.0, 1e-14, "mean |e|");
-    close(m.mean_abs_error_deg, (t_end / 2.0).to_degrees(), 1e-14, "mean |e| in degrees");
+    close(
+        m.mean_abs_error_deg,
+        (t_end / 2.0).to_degrees(),
+        1e-14,
+        "mean |e| in degrees",
+    );
     close(m.iae, t_end * t_end / 2.0, 1e-14, "IAE");
     let itae = t_end.powi(3) / 3.0 + h * h * t_end / 6.0;
     close(m.itae, itae, 1e-14, "ITAE");
     close(m.max_abs_error, t_end, 0.0, "max |e|");
     // The RMS of the samples k h: Σ k² h² / (N + 1) = h² N (2N + 1) / 6.
     let nf = n as f64;
-    close(m.rms_error, h * (nf * (2.0 * nf + 1.0) / 6.0).sqrt(), 1e-14, "RMS");
+    close(
+        m.rms_error,
+        h * (nf * (2.0 * nf + 1.0) / 6.0).sqrt(),
+        1e-14,
+        "RMS",
+    );
 }
 
 /// e = 1 − t on [0, 2] with a sample at the sign change t = 1: |e| is a tent,
@@ -76,7 +96,12 @@ fn the_error_counts_by_its_magnitude() {
     close(m.itae, 1.0, 1e-13, "ITAE");
     // mean |1 - k h| over k = 0 … N: 2 · Σ_{j=1}^{N/2} j h / (N + 1).
     let half = (n / 2) as f64;
-    close(m.mean_abs_error, h * half * (half + 1.0) / (n as f64 + 1.0), 1e-14, "mean |e|");
+    close(
+        m.mean_abs_error,
+        h * half * (half + 1.0) / (n as f64 + 1.0),
+        1e-14,
+        "mean |e|",
+    );
 }
 
 /// Zero everywhere but at one end: that sample alone makes every metric.
@@ -124,10 +149,25 @@ fn channel_metrics_of_closed_form_signals() {
     }
     let m = acc.finish("x");
     assert_eq!(m.tracking(), tracking(n, h, |t| t));
-    close(m.control_energy, t_end.powi(3) / 3.0 + h * h * t_end / 6.0, 1e-14, "energy");
+    close(
+        m.control_energy,
+        t_end.powi(3) / 3.0 + h * h * t_end / 6.0,
+        1e-14,
+        "energy",
+    );
     close(m.max_abs_control, t_end, 1e-15, "max |u|");
     close(m.control_tv, t_end, 1e-13, "TV");
     let nf = n as f64;
-    close(m.x3_rms_estimation_error, a * (nf / (2.0 * (nf + 1.0))).sqrt(), 1e-13, "x3 RMS");
-    close(m.stability_margin.expect("margin terms"), 50.0 - 45.0 * t_end, 1e-14, "margin");
+    close(
+        m.x3_rms_estimation_error,
+        a * (nf / (2.0 * (nf + 1.0))).sqrt(),
+        1e-13,
+        "x3 RMS",
+    );
+    close(
+        m.stability_margin.expect("margin terms"),
+        50.0 - 45.0 * t_end,
+        1e-14,
+        "margin",
+    );
 }

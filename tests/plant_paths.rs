@@ -73,7 +73,11 @@ fn continuous_and_sampled_paths_compute_the_same_acceleration() {
     let continuous = case3("mode = \"continuous\"");
     let sampled = case3("mode = \"sampled\"\nsample_period_s = 1e-3");
     assert_eq!(continuous.mode, Mode::Continuous);
-    assert!(matches!(sampled.mode, Mode::Sampled { .. }), "{:?}", sampled.mode);
+    assert!(
+        matches!(sampled.mode, Mode::Sampled { .. }),
+        "{:?}",
+        sampled.mode
+    );
     let (c, s) = (recordings(&continuous), recordings(&sampled));
     assert_eq!(c.len(), 2);
     for (rc, rs) in c.iter().zip(&s) {

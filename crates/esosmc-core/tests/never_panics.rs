@@ -547,7 +547,10 @@ fn config(cases: u32) -> ProptestConfig {
 /// are loaded (and so replayed before any new case).
 #[test]
 fn committed_regressions_are_loaded() {
-    let committed = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/never_panics.proptest-regressions");
+    let committed = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/never_panics.proptest-regressions"
+    );
     let seeds_in_file = std::fs::read_to_string(committed)
         .expect("the committed regressions file")
         .lines()
