@@ -12,7 +12,8 @@
 //! relative bound would ask two integrators to agree on rounding noise.
 
 use esosmc::analysis::metrics::ChannelMetrics;
-use esosmc::scenario::{Integrator, Scenario};
+use esosmc::scenario::Scenario;
+use esosmc::solve::Method;
 use esosmc::sim::simulate::{run_all, Keep};
 use serde_json::Value;
 
@@ -41,7 +42,7 @@ fn tight(name: &str, fixture: &Value) -> Scenario {
         format!("mode = \"continuous\"\nintegrator = \"dop853\"\nrtol = {rtol:e}\natol = {atol:e}");
     let text = common::edited(name, &[("mode = \"continuous\"", &simulation)]);
     let s = Scenario::from_toml(&text, &format!("{name}.toml")).expect("the edited scenario");
-    assert!(matches!(s.integrator, Integrator::Dop853(t) if t.rtol == rtol && t.atol == atol));
+    assert!(matches!(s.integrator, Method::Dop853(t) if t.rtol == rtol && t.atol == atol));
     s
 }
 

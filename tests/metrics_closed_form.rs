@@ -148,7 +148,7 @@ fn channel_metrics_of_closed_form_signals() {
         });
     }
     let m = acc.finish("x");
-    assert_eq!(m.tracking(), tracking(n, h, |t| t));
+    assert_eq!(m.tracking, tracking(n, h, |t| t));
     close(
         m.control_energy,
         t_end.powi(3) / 3.0 + h * h * t_end / 6.0,
