@@ -13,8 +13,8 @@
 
 use esosmc::analysis::metrics::ChannelMetrics;
 use esosmc::scenario::Scenario;
-use esosmc::solve::Method;
 use esosmc::sim::simulate::{run_all, Keep};
+use esosmc::solve::Method;
 use serde_json::Value;
 
 mod common;

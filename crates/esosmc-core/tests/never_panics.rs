@@ -11,7 +11,7 @@ use esosmc_core::{
     ZohObserver,
 };
 use proptest::prelude::*;
-use proptest::test_runner::{FailurePersistence, FileFailurePersistence};
+use proptest::test_runner::FileFailurePersistence;
 use std::fmt::Debug;
 
 /// A float type with the strategies the properties draw from.

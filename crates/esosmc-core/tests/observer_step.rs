@@ -11,7 +11,7 @@
 //! l3 = a³ εo = 4 (eq 21).
 
 use esosmc_core::{
-    EsoGains, EsoState, Float, Reference, SlidingModeConfig, SlidingModeState, Surface,
+    ControlLaw, EsoGains, EsoState, Float, Reference, SlidingModeConfig, SlidingModeState, Surface,
 };
 
 /// `v` in `T` (every value here is exact in `f32`).
