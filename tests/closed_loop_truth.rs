@@ -70,7 +70,8 @@ fn metrics(m: &ChannelMetrics) -> Vec<(&'static str, f64)> {
 fn worst(got: &ChannelMetrics, truth: &Value) -> (f64, String) {
     let mut worst = (0.0, String::new());
     let mut note = |key: &str, ratio: f64| {
-        if !(ratio <= worst.0) {
+        // A NaN deviation is the worst of all, and stays so.
+        if ratio.is_nan() || ratio > worst.0 {
             worst = (ratio, key.to_string());
         }
     };
