@@ -36,7 +36,7 @@ impl Figure {
             message,
         };
         let root = BitMapBackend::new(path, self.size).into_drawing_area();
-        self.draw(&root).map_err(failed)?;
+        self.draw(&root).map_err(|e| failed(e.to_string()))?;
         root.present().map_err(|e| failed(e.to_string()))
     }
 
@@ -50,34 +50,34 @@ impl Figure {
         let mut out = String::new();
         {
             let root = SVGBackend::with_string(&mut out, self.size).into_drawing_area();
-            self.draw(&root).map_err(failed)?;
+            self.draw(&root).map_err(|e| failed(e.to_string()))?;
             root.present().map_err(|e| failed(e.to_string()))?;
         }
         Ok(out)
     }
 
-    /// Draws the figure on `root`; the error is the backend's message.
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    /// Draws the figure on `root`.
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         let scale = self.size.0 as f64 / 1600.0;
         let px = |v: f64| (v * scale).round().max(1.0) as u32;
-        root.fill(&WHITE).map_err(err)?;
+        root.fill(&WHITE)?;
         let framed = root.margin(px(14.0), 0, 0, 0);
         let (title, size) = self.fitted_title();
-        let body = framed
-            .titled(&title, (FAMILY, size).into_font().color(&BLACK))
-            .map_err(err)?;
+        let body = framed.titled(&title, (FAMILY, size).into_font().color(&BLACK))?;
         let shared = self.panels.len() > 1;
         let body = if shared {
             let entries = legend_entries(&self.panels);
-            draw_legend_strip(&body, &entries, scale).map_err(err)?
+            draw_legend_strip(&body, &entries, scale)?
         } else {
             body
         };
         let rows = self.panels.len().div_ceil(self.columns).max(1);
         let cells = body.split_evenly((rows, self.columns));
         for (panel, cell) in self.panels.iter().zip(&cells) {
-            draw_panel(cell, panel, scale, !shared).map_err(err)?;
+            draw_panel(cell, panel, scale, !shared)?;
         }
         Ok(())
     }
