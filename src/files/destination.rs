@@ -195,6 +195,33 @@ pub struct ManifestEntry {
     pub single: bool,
 }
 
+/// Why a folder's manifest cannot be read: the folder is then refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ManifestError {
+    /// The file exists but cannot be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Unreadable {
+        /// The manifest's path.
+        path: PathBuf,
+        /// The system's error.
+        source: std::io::Error,
+    },
+    /// Something other than a regular file holds the manifest's name.
+    #[error("{} is not a regular file", path.display())]
+    NotAFile {
+        /// The manifest's path.
+        path: PathBuf,
+    },
+    /// The file is not a manifest esosmc wrote.
+    #[error("{} is not an esosmc manifest: {source}", path.display())]
+    Malformed {
+        /// The manifest's path.
+        path: PathBuf,
+        /// The parser's error.
+        source: serde_json::Error,
+    },
+}
+
 /// The files esosmc wrote in one folder ([`MANIFEST`]). A name may appear
 /// twice while a file is being replaced (its old and its new fingerprint), so
 /// that a kill at any instant leaves a file the manifest accepts.
@@ -215,21 +242,22 @@ impl Manifest {
     }
 
     /// Reads `folder`'s manifest: `Ok(None)` when there is none.
-    fn read(folder: &Path) -> Result<Option<Self>, String> {
+    fn read(folder: &Path) -> Result<Option<Self>, ManifestError> {
         let path = folder.join(MANIFEST);
+        let unreadable = |source| ManifestError::Unreadable {
+            path: path.clone(),
+            source,
+        };
         match std::fs::symlink_metadata(&path) {
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-            Err(e) => return Err(format!("cannot read {}: {e}", path.display())),
-            Ok(m) if !m.is_file() => {
-                return Err(format!("{} is not a regular file", path.display()))
-            }
+            Err(e) => return Err(unreadable(e)),
+            Ok(m) if !m.is_file() => return Err(ManifestError::NotAFile { path }),
             Ok(_) => {}
         }
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(&path).map_err(unreadable)?;
         serde_json::from_str(&text)
             .map(Some)
-            .map_err(|e| format!("{} is not an esosmc manifest: {e}", path.display()))
+            .map_err(|source| ManifestError::Malformed { path, source })
     }
 
     /// Whether `path` (relative) is listed with `fp`.
@@ -569,7 +597,7 @@ fn inspect_folder(target: &Path, path: &Path) -> Result<Seen, OutputError> {
     if files.is_empty() && others.is_empty() {
         return Ok(Seen::Folder(inode, files));
     }
-    let manifest = Manifest::read(path).map_err(|e| OutputError::refused(target, e))?;
+    let manifest = Manifest::read(path).map_err(|e| OutputError::refused(target, e.to_string()))?;
     let Some(manifest) = manifest else {
         let mut present: Vec<String> = files.iter().map(|(rel, _)| rel.clone()).collect();
         present.extend(others);
@@ -979,7 +1007,8 @@ impl StagedFiles {
         };
         let lock = FolderLock::take(&parent)?;
         clean_stale_staging(&parent);
-        let manifest = Manifest::read(&parent).map_err(|e| OutputError::refused(&parent, e))?;
+        let manifest =
+            Manifest::read(&parent).map_err(|e| OutputError::refused(&parent, e.to_string()))?;
         let mut files = Vec::new();
         let mut staged = StagedFiles {
             parent: parent.clone(),
