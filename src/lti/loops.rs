@@ -62,7 +62,8 @@
 
 use crate::lti::paper::StateSpace;
 use crate::model::controller::ChannelLaw;
-use crate::model::plant::{Plant, TwoLinkArm};
+pub use crate::model::plant::ArmJacobian;
+use crate::model::plant::{Plant, PlantKind, PlantVisitor};
 use nalgebra::{DMatrix, DVector};
 use std::fmt;
 
@@ -132,19 +133,9 @@ impl OperatingPoint {
         if let Some(channel) = position.iter().position(|q| !q.is_finite()) {
             return Err(LinearisationError::NotFinite { channel });
         }
-        let holding_input = match plant {
-            Plant::SecondOrder(p) => {
-                let f = p.dynamics.eval(position[0], 0.0);
-                if f == 0.0 {
-                    vec![0.0]
-                } else if p.input_gain == 0.0 {
-                    return Err(LinearisationError::NoHoldingInput);
-                } else {
-                    vec![-f / p.input_gain]
-                }
-            }
-            Plant::TwoLinkArm(arm) => arm.gravity_torque([position[0], position[1]]).to_vec(),
-        };
+        let holding_input = plant
+            .holding_input(position)
+            .ok_or(LinearisationError::NoHoldingInput)?;
         Ok(OperatingPoint {
             position: position.to_vec(),
             holding_input,
@@ -168,51 +159,36 @@ pub struct PlantModel {
     pub c: DMatrix<f64>,
 }
 
-/// The analytic Jacobian of the arm's accelerations at an equilibrium
-/// `(q*, q̇ = 0, τ* = G(q*))`: `q̈ ≈ Kq q + Kv q̇ + Minv τ` (deviations).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ArmJacobian {
-    /// `M(q*)⁻¹`.
-    pub m_inv: [[f64; 2]; 2],
-    /// `∂G/∂q` at `q*`.
-    pub gravity_stiffness: [[f64; 2]; 2],
-    /// `∂q̈/∂q = -M⁻¹ ∂G/∂q`.
-    pub kq: [[f64; 2]; 2],
-    /// `∂q̈/∂q̇ = -M⁻¹ B` (viscous friction).
-    pub kv: [[f64; 2]; 2],
+/// [`PlantModel::linearise`] for a plant of any kind.
+struct Linearise<'a> {
+    op: &'a OperatingPoint,
 }
 
-fn mul2(a: [[f64; 2]; 2], b: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
-    let mut out = [[0.0; 2]; 2];
-    for (i, row) in out.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = a[i][0] * b[0][j] + a[i][1] * b[1][j];
+impl PlantVisitor for Linearise<'_> {
+    type Output = PlantModel;
+    fn visit<const C: usize, const N: usize, P: PlantKind<C>>(self, p: &P) -> PlantModel {
+        let q: [f64; C] = std::array::from_fn(|i| self.op.position[i]);
+        let j = p.linearisation(q);
+        let mut a = DMatrix::zeros(2 * C, 2 * C);
+        let mut b_u = DMatrix::zeros(2 * C, C);
+        let mut b_d = DMatrix::zeros(2 * C, C);
+        let mut c = DMatrix::zeros(C, 2 * C);
+        for i in 0..C {
+            a[(i, i + C)] = 1.0;
+            c[(i, i)] = 1.0;
+            for k in 0..C {
+                a[(i + C, k)] = j.kq[i][k];
+                a[(i + C, k + C)] = j.kv[i][k];
+                b_u[(i + C, k)] = j.ku[i][k];
+                b_d[(i + C, k)] = j.kd[i][k];
+            }
         }
-    }
-    out
-}
-
-impl ArmJacobian {
-    /// The Jacobian of `arm` at configuration `q` (module documentation).
-    pub fn at(arm: &TwoLinkArm, q: [f64; 2]) -> Self {
-        let [m11, m12, m22] = arm.mass_matrix(q);
-        let det = m11 * m22 - m12 * m12;
-        let m_inv = [[m22 / det, -m12 / det], [-m12 / det, m11 / det]];
-        let [m1, m2] = arm.mass;
-        let g = arm.gravity;
-        let s12 = m2 * arm.com[1] * g * (q[0] + q[1]).sin();
-        let s1 = (m1 * arm.com[0] + m2 * arm.length[0]) * g * q[0].sin();
-        let gravity_stiffness = [[-s1 - s12, -s12], [-s12, -s12]];
-        let neg = |m: [[f64; 2]; 2]| m.map(|r| r.map(|v| -v));
-        let friction = [
-            [arm.viscous_friction[0], 0.0],
-            [0.0, arm.viscous_friction[1]],
-        ];
-        ArmJacobian {
-            m_inv,
-            gravity_stiffness,
-            kq: neg(mul2(m_inv, gravity_stiffness)),
-            kv: neg(mul2(m_inv, friction)),
+        PlantModel {
+            states: p.state_names().iter().map(|s| s.to_string()).collect(),
+            a,
+            b_u,
+            b_d,
+            c,
         }
     }
 }
@@ -223,43 +199,11 @@ impl PlantModel {
         self.c.nrows()
     }
 
-    /// `plant` linearised at `op` (module documentation).
+    /// `plant` linearised at `op` (module documentation): `x = [q, q̇]`,
+    /// `A = [[0, I], [kq, kv]]`, `Bu = [0; ku]`, `Bd = [0; kd]`, `C = [I, 0]`
+    /// with the plant's Jacobian ([`PlantKind::linearisation`]).
     pub fn linearise(plant: &Plant, op: &OperatingPoint) -> Self {
-        match plant {
-            Plant::SecondOrder(p) => {
-                let (f1, f2) = p.dynamics.jacobian(op.position[0], 0.0);
-                PlantModel {
-                    states: vec!["x1".into(), "x2".into()],
-                    a: DMatrix::from_row_slice(2, 2, &[0.0, 1.0, f1, f2]),
-                    b_u: DMatrix::from_row_slice(2, 1, &[0.0, p.input_gain]),
-                    b_d: DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
-                    c: DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
-                }
-            }
-            Plant::TwoLinkArm(arm) => {
-                let j = ArmJacobian::at(arm, [op.position[0], op.position[1]]);
-                let mut a = DMatrix::zeros(4, 4);
-                let mut b = DMatrix::zeros(4, 2);
-                for i in 0..2 {
-                    a[(i, i + 2)] = 1.0;
-                    for k in 0..2 {
-                        a[(i + 2, k)] = j.kq[i][k];
-                        a[(i + 2, k + 2)] = j.kv[i][k];
-                        b[(i + 2, k)] = j.m_inv[i][k];
-                    }
-                }
-                let mut c = DMatrix::zeros(2, 4);
-                c[(0, 0)] = 1.0;
-                c[(1, 1)] = 1.0;
-                PlantModel {
-                    states: ["q1", "q2", "dq1", "dq2"].map(String::from).to_vec(),
-                    a,
-                    b_u: b.clone(),
-                    b_d: b,
-                    c,
-                }
-            }
-        }
+        plant.with(Linearise { op })
     }
 
     /// The nominal channel `x'' = b0 u + d` (`f = 0`).
@@ -518,6 +462,7 @@ impl Loop {
 mod tests {
     use super::*;
     use crate::lti::paper::{exact_linearisation, LinearPlant, LoopParams};
+    use crate::model::plant::TwoLinkArm;
     use crate::model::plant::{Dynamics, SecondOrder};
     use esosmc_core::{AdrcConfig, EsoGains, PidConfig, SlidingModeConfig, Surface};
 

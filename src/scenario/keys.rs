@@ -13,7 +13,7 @@ use toml::Spanned;
 
 /// A finite `f64`. Integers are accepted when an `f64` holds them exactly.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Num(pub(crate) f64);
+pub struct Num(pub f64);
 
 impl<'de> Deserialize<'de> for Num {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
@@ -51,12 +51,13 @@ impl<'de> Deserialize<'de> for Num {
     }
 }
 
-pub(crate) type SNum = Spanned<Num>;
+/// A finite number with its place in the file.
+pub type SNum = Spanned<Num>;
 
 /// Exactly `N` finite numbers (an array of any other length is refused, not
 /// truncated).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Fixed<const N: usize>(pub(crate) [Num; N]);
+pub struct Fixed<const N: usize>(pub [Num; N]);
 
 impl<'de, const N: usize> Deserialize<'de> for Fixed<N> {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
@@ -69,7 +70,7 @@ impl<'de, const N: usize> Deserialize<'de> for Fixed<N> {
 }
 
 /// Error context: the text (for line numbers) and the file label.
-pub(crate) struct Cx<'a> {
+pub struct Cx<'a> {
     /// The whole document.
     pub text: &'a str,
     /// The file's label in errors.
@@ -77,7 +78,8 @@ pub(crate) struct Cx<'a> {
 }
 
 impl Cx<'_> {
-    pub(crate) fn err(
+    /// The error `message` about `key`, at the line of `span`.
+    pub fn err(
         &self,
         span: Range<usize>,
         key: impl Into<String>,
@@ -91,7 +93,8 @@ impl Cx<'_> {
         }
     }
 
-    pub(crate) fn positive(&self, v: &SNum, key: &str) -> Result<f64, ScenarioError> {
+    /// `v` when greater than zero.
+    pub fn positive(&self, v: &SNum, key: &str) -> Result<f64, ScenarioError> {
         let x = v.get_ref().0;
         if x > 0.0 {
             Ok(x)
@@ -104,7 +107,8 @@ impl Cx<'_> {
         }
     }
 
-    pub(crate) fn non_negative(&self, v: &SNum, key: &str) -> Result<f64, ScenarioError> {
+    /// `v` when not negative.
+    pub fn non_negative(&self, v: &SNum, key: &str) -> Result<f64, ScenarioError> {
         let x = v.get_ref().0;
         if x >= 0.0 {
             Ok(x)
@@ -113,7 +117,8 @@ impl Cx<'_> {
         }
     }
 
-    pub(crate) fn config(&self, e: ConfigError, span: Range<usize>, prefix: &str) -> ScenarioError {
+    /// A core constructor's refusal as the error of key `prefix.NAME`.
+    pub fn config(&self, e: ConfigError, span: Range<usize>, prefix: &str) -> ScenarioError {
         let (name, message) = match e {
             ConfigError::NotFinite("observer gains (from observer_bandwidth)") => (
                 "observer_bandwidth",
@@ -134,7 +139,7 @@ impl Cx<'_> {
 }
 
 /// Requires `v` to be given, naming the table's line when it is not.
-pub(crate) fn required<'v, T>(
+pub fn required<'v, T>(
     cx: &Cx,
     v: &'v Option<T>,
     table: Range<usize>,
@@ -146,7 +151,7 @@ pub(crate) fn required<'v, T>(
 }
 
 /// Refuses a key that does not belong to the chosen kind.
-pub(crate) fn forbidden<T>(
+pub fn forbidden<T>(
     cx: &Cx,
     v: &Option<Spanned<T>>,
     key: &str,
@@ -158,12 +163,8 @@ pub(crate) fn forbidden<T>(
     }
 }
 
-pub(crate) fn unknown_kind(
-    cx: &Cx,
-    kind: &Spanned<String>,
-    key: &str,
-    allowed: &[&str],
-) -> ScenarioError {
+/// A `kind` that is none of `allowed`.
+pub fn unknown_kind(cx: &Cx, kind: &Spanned<String>, key: &str, allowed: &[&str]) -> ScenarioError {
     cx.err(
         kind.span(),
         key,

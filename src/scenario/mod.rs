@@ -41,11 +41,11 @@ mod controller;
 mod effects;
 mod error;
 mod input;
-mod keys;
+pub mod keys;
 mod locate;
-mod plant;
 mod signal;
 mod simulation;
+pub(crate) mod table;
 
 pub use controller::{AdrcParams, ChannelParams, ControllerSpec, PidParams, SlidingModeParams};
 pub use error::{clip, clip_quoted, ScenarioError, ECHO_CHARS};
@@ -63,11 +63,11 @@ use effects::RawEffects;
 use input::bare_carriage_return;
 use keys::{Cx, Num};
 use locate::parse_error;
-use plant::RawPlant;
 use serde::Deserialize;
 use signal::RawSignal;
 use simulation::{discretise, RawSimulation, Timing};
 use std::path::Path;
+use table::KindOnly;
 use toml::Spanned;
 
 /// A validated scenario.
@@ -154,7 +154,7 @@ struct RawScenario {
     #[serde(default)]
     description: String,
     simulation: RawSimulation,
-    plant: RawPlant,
+    plant: KindOnly,
     initial: Option<RawInitial>,
     reference: Spanned<Vec<Spanned<RawSignal>>>,
     disturbance: Option<Spanned<Vec<Spanned<RawSignal>>>>,
@@ -177,9 +177,9 @@ impl RawScenario {
         if name.is_empty() {
             return Err(cx.err(self.name.span(), "name", "must not be empty"));
         }
-        let plant = self.plant.validate(cx)?;
+        let (plant, unit) = Plant::from_scenario(&self.plant.0, cx)?;
         let n = plant.channels();
-        let units = vec![self.plant.unit(cx)?; n];
+        let units = vec![unit; n];
         let Timing {
             duration,
             step,

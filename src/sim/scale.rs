@@ -44,7 +44,7 @@
 //! the scenario asks for is not a tracking result.
 
 use crate::model::controller::{ChannelLaw, LAW_STATE_LEN};
-use crate::model::plant::{Dynamics, Plant, TwoLinkArm};
+use crate::model::plant::ScaleTerms;
 use crate::scenario::{ChannelParams, ControllerSpec, Scenario};
 use crate::sim::runner::MAX_CHANNELS;
 
@@ -139,67 +139,9 @@ pub fn law_quantities(law: &ChannelLaw) -> [Quantity; LAW_STATE_LEN] {
     }
 }
 
-/// Bounds on the arm's inertia matrix over every configuration: `(λ_lo,
-/// λ_hi)` with every eigenvalue of `M(q)` in `[λ_lo, λ_hi]`. With `M11 = A +
-/// 2Bc`, `M12 = D + Bc`, `M22 = D` (`c = cos q2`): `tr M ≤ A + D + 2|B|`,
-/// `det M = AD - D² - B²c² ≥ AD - D² - B²`, and `λ_min ≥ det / tr`.
-fn inertia_bounds(arm: &TwoLinkArm) -> (f64, f64) {
-    let [m1, m2] = arm.mass;
-    let [l1, _] = arm.length;
-    let [lc1, lc2] = arm.com;
-    let [i1, i2] = arm.inertia;
-    let a = m1 * lc1 * lc1 + i1 + m2 * (l1 * l1 + lc2 * lc2) + i2;
-    let b = (m2 * l1 * lc2).abs();
-    let d = m2 * lc2 * lc2 + i2;
-    let trace = a + d + 2.0 * b;
-    let det = a * d - d * d - b * b;
-    let lo = det / trace;
-    // A singular arm (no inertia at all on a link) has no lower bound: its
-    // accelerations are unbounded and only the finiteness check applies.
-    let lo = if lo > 0.0 && lo.is_finite() {
-        lo
-    } else {
-        f64::MIN_POSITIVE
-    };
-    (lo, trace)
-}
-
 /// The largest of `values` (`f64::max` passes over a NaN).
 fn largest(values: &[f64]) -> f64 {
     values.iter().copied().fold(0.0, f64::max)
-}
-
-/// What the plant contributes: `(its fastest rate, the acceleration it is
-/// driven by without input, the largest and the smallest acceleration per
-/// unit input, the factor from a disturbance to an acceleration)`.
-fn plant_terms(plant: &Plant) -> (f64, f64, f64, f64, f64) {
-    match plant {
-        Plant::SecondOrder(p) => {
-            let rate = match p.dynamics {
-                Dynamics::None => 0.0,
-                Dynamics::VelocityCos { gain } => gain.abs(),
-                Dynamics::Linear {
-                    position_gain,
-                    velocity_gain,
-                } => largest(&[position_gain.abs().sqrt(), velocity_gain.abs()]),
-            };
-            let b = p.input_gain.abs();
-            (rate, 0.0, b, b, 1.0)
-        }
-        Plant::TwoLinkArm(arm) => {
-            let (lo, hi) = inertia_bounds(arm);
-            let [m1, m2] = arm.mass;
-            let gravity = arm.gravity * (m1 * arm.com[0] + m2 * arm.length[0] + m2 * arm.com[1]);
-            let friction = arm.viscous_friction[0].max(arm.viscous_friction[1]);
-            (
-                largest(&[(gravity / lo).sqrt(), friction / lo]),
-                gravity / lo,
-                1.0 / lo,
-                1.0 / hi,
-                1.0 / lo,
-            )
-        }
-    }
 }
 
 /// The observer's fastest rate, `max(l1/εo, √(l2/εo), ∛(l3/εo))`.
@@ -261,7 +203,13 @@ pub fn channel_scales(
     controller: &ControllerSpec,
 ) -> [ChannelScale; MAX_CHANNELS] {
     let t = scenario.duration;
-    let (mut w, mut drive, g_max, g_min, d_gain) = plant_terms(&scenario.plant);
+    let ScaleTerms {
+        rate: mut w,
+        drift: mut drive,
+        gain_max: g_max,
+        gain_min: g_min,
+        disturbance_gain: d_gain,
+    } = scenario.plant.scale();
     w = w.max(1.0 / t);
     for (ch, law) in controller.channels.iter().enumerate() {
         let (r, a) = law_terms(law, controller.params.get(ch), g_max);
@@ -333,6 +281,7 @@ impl Bounds {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::plant::TwoLinkArm;
 
     fn case1() -> Scenario {
         Scenario::from_toml(
@@ -388,7 +337,7 @@ mod tests {
     #[test]
     fn the_arm_inertia_bounds_hold_in_every_configuration() {
         let arm = TwoLinkArm::paper();
-        let (lo, hi) = inertia_bounds(&arm);
+        let (lo, hi) = arm.inertia_bounds();
         for k in 0..=720 {
             let q2 = (k as f64 * 0.5).to_radians();
             let [m11, m12, m22] = arm.mass_matrix([0.0, q2]);

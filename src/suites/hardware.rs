@@ -525,10 +525,7 @@ fn report(runs: &[HardwareRun], doc: &StudyDocument, study_scenario: &Scenario) 
         let names: Vec<String> = (0..s.plant.channels())
             .map(|c| s.plant.channel_name(c))
             .collect();
-        let (unit, rate_unit) = match s.plant {
-            crate::model::plant::Plant::TwoLinkArm(_) => (" N·m", " N·m/s"),
-            crate::model::plant::Plant::SecondOrder(_) => ("", " per second"),
-        };
+        let (unit, rate_unit) = s.plant.disturbance_units();
         let delay = match fx.delay_samples {
             0 => "none".to_string(),
             1 => "1 sample".to_string(),

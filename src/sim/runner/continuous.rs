@@ -27,7 +27,7 @@
 
 use super::{Cause, ChannelSample, Divergence, Loop, RunStats, Sink, MAX_STATE};
 use crate::model::controller::{ChannelLaw, LAW_STATE_LEN};
-use crate::model::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
+use crate::model::plant::{PlantKind, PlantVisitor};
 use crate::model::signal::Signal;
 use crate::scenario::{Integrator, Scenario};
 use crate::solve::dop853::Dop853;
@@ -67,60 +67,6 @@ impl<'a> Source<'a> {
             Source::Constant(v) => v[0],
             Source::General(s) => value_general(s, t),
         }
-    }
-}
-
-/// A plant of `C` channels, resolved once per run: the same arithmetic as
-/// [`Plant::acceleration`], without the dispatch in every evaluation.
-trait Channels<const C: usize>: Copy {
-    /// Accelerations for state `x = [q, q̇]`, inputs `u`, disturbances `d`.
-    fn acc(&self, x: &[f64], u: &[f64; C], d: &[f64; C]) -> [f64; C];
-}
-
-/// The known dynamics `f(x1, x2)` of a second-order channel.
-trait Drift: Copy {
-    fn f(&self, x1: f64, x2: f64) -> f64;
-}
-
-/// Any [`Dynamics`], dispatched per call.
-impl Drift for Dynamics {
-    #[inline(always)]
-    fn f(&self, x1: f64, x2: f64) -> f64 {
-        self.eval(x1, x2)
-    }
-}
-
-/// The paper's `f = gain · x2 · cos x1` (cases 1-4), as [`Dynamics::VelocityCos`].
-#[derive(Clone, Copy)]
-struct VelocityCos {
-    gain: f64,
-}
-
-impl Drift for VelocityCos {
-    #[inline(always)]
-    fn f(&self, x1: f64, x2: f64) -> f64 {
-        self.gain * x2 * x1.cos()
-    }
-}
-
-/// [`SecondOrder`] with its dynamics resolved.
-#[derive(Clone, Copy)]
-struct Channel<D> {
-    input_gain: f64,
-    drift: D,
-}
-
-impl<D: Drift> Channels<1> for Channel<D> {
-    #[inline(always)]
-    fn acc(&self, x: &[f64], u: &[f64; 1], d: &[f64; 1]) -> [f64; 1] {
-        [self.input_gain * u[0] + self.drift.f(x[0], x[1]) + d[0]]
-    }
-}
-
-impl Channels<2> for TwoLinkArm {
-    #[inline(always)]
-    fn acc(&self, x: &[f64], u: &[f64; 2], d: &[f64; 2]) -> [f64; 2] {
-        self.acceleration([x[0], x[1]], [x[2], x[3]], [u[0] + d[0], u[1] + d[1]])
     }
 }
 
@@ -228,7 +174,7 @@ struct Kernel<'a, P, L, const C: usize, const N: usize> {
     bounds: [f64; N],
 }
 
-impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L, C, N> {
+impl<'a, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L, C, N> {
     const LAYOUT: () = assert!(N == 2 * C + LAW_STATE_LEN * C);
 
     fn new(scenario: &'a Scenario, plant: P, laws: [L; C], bounds: [f64; N]) -> Self {
@@ -265,7 +211,7 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
             };
             d[ch] = self.disturbances[ch].value(t);
         }
-        let acc = self.plant.acc(&x[..2 * C], &u, &d);
+        let acc = self.plant.acceleration(&x[..2 * C], &u, &d);
         for ch in 0..C {
             dx[ch] = x[C + ch];
             dx[C + ch] = acc[ch];
@@ -409,7 +355,7 @@ struct Derivative<'k, K> {
     cap: f64,
 }
 
-impl<P: Channels<C>, L: Law, const C: usize, const N: usize> Rhs<N>
+impl<P: PlantKind<C>, L: Law, const C: usize, const N: usize> Rhs<N>
     for Derivative<'_, Kernel<'_, P, L, C, N>>
 {
     #[inline(always)]
@@ -446,34 +392,32 @@ pub(super) fn run<S: Sink>(
     name: &str,
     sink: &mut S,
 ) -> Result<RunStats, Divergence> {
-    const N1: usize = 2 + LAW_STATE_LEN;
-    const N2: usize = 4 + 2 * LAW_STATE_LEN;
-    match scenario.plant {
-        Plant::SecondOrder(SecondOrder {
-            input_gain,
-            dynamics: Dynamics::VelocityCos { gain },
-        }) => {
-            let p = Channel {
-                input_gain,
-                drift: VelocityCos { gain },
-            };
-            run_with::<S, _, 1, N1>(scenario, p, laws, lp, name, sink)
-        }
-        Plant::SecondOrder(SecondOrder {
-            input_gain,
-            dynamics,
-        }) => {
-            let p = Channel {
-                input_gain,
-                drift: dynamics,
-            };
-            run_with::<S, _, 1, N1>(scenario, p, laws, lp, name, sink)
-        }
-        Plant::TwoLinkArm(p) => run_with::<S, _, 2, N2>(scenario, p, laws, lp, name, sink),
+    scenario.plant.with(RunWith {
+        scenario,
+        laws,
+        lp,
+        name,
+        sink,
+    })
+}
+
+/// [`run_with`] for the scenario's plant kind.
+struct RunWith<'a, S> {
+    scenario: &'a Scenario,
+    laws: &'a [ChannelLaw],
+    lp: &'a Loop<'a>,
+    name: &'a str,
+    sink: &'a mut S,
+}
+
+impl<S: Sink> PlantVisitor for RunWith<'_, S> {
+    type Output = Result<RunStats, Divergence>;
+    fn visit<const C: usize, const N: usize, P: PlantKind<C>>(self, p: &P) -> Self::Output {
+        run_with::<S, P, C, N>(self.scenario, *p, self.laws, self.lp, self.name, self.sink)
     }
 }
 
-fn run_with<S: Sink, P: Channels<C>, const C: usize, const N: usize>(
+fn run_with<S: Sink, P: PlantKind<C>, const C: usize, const N: usize>(
     scenario: &Scenario,
     plant: P,
     laws: &[ChannelLaw],
@@ -498,7 +442,7 @@ fn run_with<S: Sink, P: Channels<C>, const C: usize, const N: usize>(
     }
 }
 
-fn integrate<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
+fn integrate<S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     scenario: &Scenario,
     lp: &Loop,
@@ -535,7 +479,7 @@ fn integrate<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
 }
 
 /// Fixed-step RK4: step `n` starts at `n · dt` (computed, not accumulated).
-fn rk4<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
+fn rk4<S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     scenario: &Scenario,
     lp: &Loop,
@@ -585,7 +529,7 @@ fn rk4<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
 /// `t1`. Off the hot path.
 #[cold]
 #[inline(never)]
-fn rk4_across_jumps<P: Channels<C>, L: Law, const C: usize, const N: usize>(
+fn rk4_across_jumps<P: PlantKind<C>, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     jumps: &[f64],
     cursor: &mut usize,
@@ -626,7 +570,7 @@ fn rk4_across_jumps<P: Channels<C>, L: Law, const C: usize, const N: usize>(
 /// An adaptive integration (Dormand–Prince 5(4), DOP853 or RODAS4, started from the
 /// first trial step `step_s`), in segments between the jumps; samples by dense
 /// output.
-fn adaptive<S: Sink, P: Channels<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
+fn adaptive<S: Sink, P: PlantKind<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     scenario: &Scenario,
     lp: &Loop,
@@ -745,7 +689,7 @@ fn over_budget<const N: usize, A: Adaptive<N>>(
 
 /// The divergence for a failed adaptive step.
 #[cold]
-fn step_failure<P: Channels<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
+fn step_failure<P: PlantKind<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     lp: &Loop,
     solver: &A,

@@ -7,7 +7,7 @@ use super::evidence::{
 };
 use super::{Difference, ScenarioRun, SineProbe, FIG5_PARAMS, PAPER_TABLES, SINE_AMPLITUDE};
 use crate::lti::paper::{crossover, exact_linearisation, LinearPlant, LoopParams, PaperModel};
-use crate::model::plant::{Dynamics, Plant};
+use crate::model::plant::Plant;
 use crate::model::signal::Signal;
 use crate::render::plot::Figure;
 use crate::render::report::Document;
@@ -213,21 +213,7 @@ fn verdict(ratio: f64) -> &'static str {
 
 /// The known dynamics f of a second-order plant, as a formula.
 fn dynamics(s: &Scenario) -> String {
-    match &s.plant {
-        Plant::SecondOrder(p) => match p.dynamics {
-            Dynamics::VelocityCos { gain } => format!("f = {} x₂ cos(x₁)", fmt_num(gain)),
-            Dynamics::None => "f = 0".into(),
-            Dynamics::Linear {
-                position_gain,
-                velocity_gain,
-            } => format!(
-                "f = {} x₁ + {} x₂",
-                fmt_num(position_gain),
-                fmt_num(velocity_gain)
-            ),
-        },
-        Plant::TwoLinkArm(_) => "the arm's dynamics".into(),
-    }
+    s.plant.dynamics_formula(&fmt_num)
 }
 
 fn integration(s: &Scenario) -> String {

@@ -1,0 +1,240 @@
+//! One table of the document deserialized on its own, as the struct of its
+//! kind, with the spans and the dotted paths of the whole document.
+//!
+//! A table whose keys depend on its `kind` (a plant's, a controller channel's)
+//! is read twice. The document pass reads only its `kind` ([`KindOnly`]),
+//! ignoring the other keys; once the kind is known, [`table_at`] reads the
+//! same table again from the document text as the kind's own struct (with
+//! `#[serde(deny_unknown_fields)]`): a key that is not the kind's is refused
+//! because the kind does not declare it. toml's [`Spanned`] does not survive
+//! serde's internally tagged enums or `flatten`, so the second pass walks the
+//! document itself ([`At`]) down to the table, ignoring everything else, and
+//! the toml deserializer still gives every error its line and
+//! `serde_path_to_error` its dotted key.
+
+use super::error::ScenarioError;
+use super::keys::Cx;
+use super::locate::parse_error;
+use serde::de::{self, DeserializeOwned, DeserializeSeed, IgnoredAny, MapAccess, SeqAccess};
+use serde::{Deserialize, Deserializer};
+use std::fmt;
+use std::marker::PhantomData;
+use toml::Spanned;
+
+/// One step of the path from the document to a table.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Step<'a> {
+    /// The value of a key of a table.
+    Key(&'a str),
+    /// An item of an array (of tables): the path to a controller's channel
+    /// table, `controller[i].channel[j]`.
+    #[allow(dead_code, reason = "the controller channels' path; tested below")]
+    Index(usize),
+}
+
+/// The `kind` of a table, every other key ignored (they are read by the
+/// kind's own struct, [`table_at`]).
+pub(crate) struct KindOnly(pub Spanned<String>);
+
+impl<'de> Deserialize<'de> for KindOnly {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> de::Visitor<'de> for V {
+            type Value = KindOnly;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a table with a `kind` key")
+            }
+            fn visit_map<M: MapAccess<'de>>(self, mut map: M) -> Result<KindOnly, M::Error> {
+                let mut kind = None;
+                while let Some(key) = map.next_key::<String>()? {
+                    if key == "kind" && kind.is_none() {
+                        kind = Some(map.next_value::<Spanned<String>>()?);
+                    } else {
+                        map.next_value::<IgnoredAny>()?;
+                    }
+                }
+                kind.map(KindOnly)
+                    .ok_or_else(|| de::Error::missing_field("kind"))
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
+/// The table reached by `path` from the top of the document, as a `T`.
+/// `what` names the table's kind in the message for a key `T` does not
+/// declare (`not a parameter of {what}; its keys are: …`).
+pub(crate) fn table_at<T: DeserializeOwned>(
+    cx: &Cx,
+    path: &[Step],
+    what: &str,
+) -> Result<T, ScenarioError> {
+    let mut track = serde_path_to_error::Track::new();
+    let de = toml::Deserializer::new(cx.text);
+    let found =
+        At::<T>::new(path).deserialize(serde_path_to_error::Deserializer::new(de, &mut track));
+    match found {
+        Ok(Some(t)) => Ok(t),
+        // The document pass found the table, so the second finds it too.
+        Ok(None) => Err(cx.err(0..0, dotted(path), "missing table")),
+        Err(e) => {
+            let e = serde_path_to_error::Error::new(track.path(), e);
+            Err(foreign_key(parse_error(cx.text, cx.file, e), what))
+        }
+    }
+}
+
+/// `a.b[1].c` for a path.
+fn dotted(path: &[Step]) -> String {
+    let mut out = String::new();
+    for step in path {
+        match step {
+            Step::Key(k) if out.is_empty() => out.push_str(k),
+            Step::Key(k) => {
+                out.push('.');
+                out.push_str(k);
+            }
+            Step::Index(i) => out.push_str(&format!("[{i}]")),
+        }
+    }
+    out
+}
+
+/// serde's `unknown key `x`, expected one of `a`, `b`` in the words of a
+/// kind: `not a parameter of {what}; its keys are: a, b`.
+fn foreign_key(mut e: ScenarioError, what: &str) -> ScenarioError {
+    if let Some(rest) = e.message.strip_prefix("unknown key `") {
+        let keys = rest
+            .split_once(", expected one of ")
+            .or_else(|| rest.split_once(", expected "))
+            .map_or(String::new(), |(_, keys)| keys.replace('`', ""));
+        e.message = if keys.is_empty() || keys.starts_with("nothing") {
+            format!("not a parameter of {what}")
+        } else {
+            format!("not a parameter of {what}; its keys are: {keys}")
+        };
+    }
+    e
+}
+
+/// A seed that walks `path` down the document and deserializes the value
+/// there as a `T` (`None` when the path leads nowhere), ignoring the rest.
+struct At<'p, T> {
+    path: &'p [Step<'p>],
+    found: PhantomData<T>,
+}
+
+impl<'p, T> At<'p, T> {
+    fn new(path: &'p [Step<'p>]) -> Self {
+        At {
+            path,
+            found: PhantomData,
+        }
+    }
+}
+
+impl<'de, T: DeserializeOwned> DeserializeSeed<'de> for At<'_, T> {
+    type Value = Option<T>;
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<Option<T>, D::Error> {
+        match self.path.first() {
+            None => T::deserialize(d).map(Some),
+            Some(Step::Key(_)) => d.deserialize_map(self),
+            Some(Step::Index(_)) => d.deserialize_seq(self),
+        }
+    }
+}
+
+impl<'de, T: DeserializeOwned> de::Visitor<'de> for At<'_, T> {
+    type Value = Option<T>;
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a table or an array of tables")
+    }
+
+    fn visit_map<M: MapAccess<'de>>(self, mut map: M) -> Result<Option<T>, M::Error> {
+        let (Some(Step::Key(want)), rest) = (self.path.first(), self.path.get(1..)) else {
+            return Ok(None);
+        };
+        let mut found = None;
+        while let Some(key) = map.next_key::<String>()? {
+            if key == *want && found.is_none() {
+                found = map.next_value_seed(At::<T>::new(rest.unwrap_or_default()))?;
+            } else {
+                map.next_value::<IgnoredAny>()?;
+            }
+        }
+        Ok(found)
+    }
+
+    fn visit_seq<S: SeqAccess<'de>>(self, mut seq: S) -> Result<Option<T>, S::Error> {
+        let (Some(Step::Index(want)), rest) = (self.path.first(), self.path.get(1..)) else {
+            return Ok(None);
+        };
+        for _ in 0..*want {
+            if seq.next_element::<IgnoredAny>()?.is_none() {
+                return Ok(None);
+            }
+        }
+        let found = seq
+            .next_element_seed(At::<T>::new(rest.unwrap_or_default()))?
+            .flatten();
+        while seq.next_element::<IgnoredAny>()?.is_some() {}
+        Ok(found)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(serde::Deserialize, Debug, PartialEq)]
+    #[serde(deny_unknown_fields)]
+    struct K {
+        k: i64,
+    }
+
+    const DOC: &str = "name = \"x\"\n\
+                       [[controller]]\n\
+                       [[controller.channel]]\n\
+                       k = 1\n\
+                       [[controller]]\n\
+                       [[controller.channel]]\n\
+                       k = 2\n\
+                       [[controller.channel]]\n\
+                       k = 3\n\
+                       kk = 4\n";
+
+    fn channel(i: usize, j: usize) -> Result<K, ScenarioError> {
+        let cx = Cx {
+            text: DOC,
+            file: "t.toml",
+        };
+        let path = [
+            Step::Key("controller"),
+            Step::Index(i),
+            Step::Key("channel"),
+            Step::Index(j),
+        ];
+        table_at::<K>(&cx, &path, "a test channel")
+    }
+
+    #[test]
+    fn a_path_of_keys_and_indices_reaches_its_table() {
+        assert_eq!(channel(0, 0), Ok(K { k: 1 }));
+        assert_eq!(channel(1, 0), Ok(K { k: 2 }));
+        assert_eq!(
+            channel(2, 0).map_err(|e| e.message),
+            Err("missing table".into())
+        );
+    }
+
+    #[test]
+    fn a_foreign_key_is_refused_with_its_line_path_and_the_kind_s_keys() {
+        let e = channel(1, 1).expect_err("kk is not a key of K");
+        assert_eq!(e.line, Some(10));
+        assert_eq!(e.key.as_deref(), Some("controller[1].channel[1].kk"));
+        assert_eq!(
+            e.message,
+            "not a parameter of a test channel; its keys are: k"
+        );
+    }
+}
