@@ -65,7 +65,7 @@ use keys::{Cx, Num};
 use locate::parse_error;
 use serde::Deserialize;
 use signal::RawSignal;
-use simulation::{discretise, RawSimulation, Timing};
+use simulation::{discretise, RawSimulation};
 use std::path::Path;
 use table::KindOnly;
 use toml::Spanned;
@@ -180,14 +180,8 @@ impl RawScenario {
         let (plant, unit) = Plant::from_scenario(&self.plant.0, cx)?;
         let n = plant.channels();
         let units = vec![unit; n];
-        let Timing {
-            duration,
-            step,
-            output_step,
-            mode,
-            integrator,
-            divergence_bound,
-        } = self.simulation.validate(cx)?;
+        let timing = self.simulation.validate(cx)?;
+        let mode = timing.mode;
         let (initial_position, initial_velocity) = self.initial(cx, n)?;
         let references = signals(cx, &self.reference, "reference", n)?;
         let disturbances = match &self.disturbance {
@@ -214,12 +208,12 @@ impl RawScenario {
             initial_velocity,
             references,
             disturbances,
-            duration,
-            step,
-            output_step,
+            duration: timing.duration,
+            step: timing.step,
+            output_step: timing.output_step,
             mode,
-            integrator,
-            divergence_bound,
+            integrator: timing.integrator,
+            divergence_bound: timing.divergence_bound,
             effects,
             units,
             controllers,

@@ -30,17 +30,67 @@ pub(crate) struct RawSignal {
     to: Option<SNum>,
 }
 
-pub(crate) const SIGNAL_KINDS: &[&str] = &[
-    "constant",
-    "step",
-    "ramp",
-    "sine",
-    "sum",
-    "piecewise",
-    "quintic",
+/// Every signal kind with the keys it takes: a key given that is not its
+/// kind's is refused.
+const SIGNAL_KEYS: &[(&str, &[&str])] = &[
+    ("constant", &["value"]),
+    ("step", &["time_s", "before", "after"]),
+    ("ramp", &["slope", "start_s", "offset"]),
+    ("sine", &["amplitude", "omega_rad_s", "phase_rad", "offset"]),
+    ("sum", &["terms"]),
+    ("piecewise", &["breaks_s", "pieces"]),
+    ("quintic", &["start_s", "duration_s", "from", "to"]),
 ];
 
+/// Where a signal table is (its span and dotted key) and what it is, for
+/// its errors.
+struct Here<'a> {
+    cx: &'a Cx<'a>,
+    table: Range<usize>,
+    key: &'a str,
+    what: String,
+}
+
+impl Here<'_> {
+    /// The dotted key of `name` in this table.
+    fn k(&self, name: &str) -> String {
+        format!("{}.{name}", self.key)
+    }
+
+    /// A required key.
+    fn need<'v, T>(&self, v: &'v Option<T>, name: &str) -> Result<&'v T, ScenarioError> {
+        required(self.cx, v, self.table.clone(), &self.k(name), &self.what)
+    }
+
+    /// A required number.
+    fn num(&self, v: &Option<SNum>, name: &str) -> Result<f64, ScenarioError> {
+        Ok(self.need(v, name)?.get_ref().0)
+    }
+
+    /// The signals of the required list `name` (`terms`, `pieces`).
+    fn sub(
+        &self,
+        list: &Option<Vec<Spanned<RawSignal>>>,
+        name: &str,
+    ) -> Result<Vec<Signal>, ScenarioError> {
+        self.need(list, name)?
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let key = format!("{}.{name}[{i}]", self.key);
+                s.get_ref().validate(self.cx, s.span(), &key)
+            })
+            .collect()
+    }
+}
+
+/// An optional number with its default.
+fn opt(v: &Option<SNum>, default: f64) -> f64 {
+    v.as_ref().map_or(default, |s| s.get_ref().0)
+}
+
 impl RawSignal {
+    /// The signal of this table (at `table`, named `key` in errors).
     pub(crate) fn validate(
         &self,
         cx: &Cx,
@@ -48,111 +98,98 @@ impl RawSignal {
         key: &str,
     ) -> Result<Signal, ScenarioError> {
         let kind = self.kind.get_ref().as_str();
-        let what = format!("a {kind} signal");
-        let k = |name: &str| format!("{key}.{name}");
-        let num = |v: &Option<SNum>, name: &str| -> Result<f64, ScenarioError> {
-            Ok(required(cx, v, table.clone(), &k(name), &what)?.get_ref().0)
+        let here = Here {
+            cx,
+            table,
+            key,
+            what: format!("a {kind} signal"),
         };
-        let opt = |v: &Option<SNum>, default: f64| v.as_ref().map_or(default, |s| s.get_ref().0);
-        // Which keys each kind takes; every other key is refused.
-        let allowed: &[&str] = match kind {
-            "constant" => &["value"],
-            "step" => &["time_s", "before", "after"],
-            "ramp" => &["slope", "start_s", "offset"],
-            "sine" => &["amplitude", "omega_rad_s", "phase_rad", "offset"],
-            "sum" => &["terms"],
-            "piecewise" => &["breaks_s", "pieces"],
-            "quintic" => &["start_s", "duration_s", "from", "to"],
-            _ => return Err(unknown_kind(cx, &self.kind, &k("kind"), SIGNAL_KINDS)),
+        let Some((_, allowed)) = SIGNAL_KEYS.iter().find(|(k, _)| *k == kind) else {
+            let all: Vec<&str> = SIGNAL_KEYS.iter().map(|(k, _)| *k).collect();
+            return Err(unknown_kind(cx, &self.kind, &here.k("kind"), &all));
         };
         for (name, span) in self.given() {
             if !allowed.contains(&name) {
-                return Err(cx.err(span, k(name), format!("not a parameter of {what}")));
+                let message = format!("not a parameter of {}", here.what);
+                return Err(cx.err(span, here.k(name), message));
             }
         }
-        let sub = |list: &Option<Vec<Spanned<RawSignal>>>,
-                   name: &str|
-         -> Result<Vec<Signal>, ScenarioError> {
-            let list = required(cx, list, table.clone(), &k(name), &what)?;
-            list.iter()
-                .enumerate()
-                .map(|(i, s)| {
-                    s.get_ref()
-                        .validate(cx, s.span(), &format!("{key}.{name}[{i}]"))
-                })
-                .collect()
-        };
-        Ok(match kind {
-            "constant" => Signal::Constant {
-                value: num(&self.value, "value")?,
-            },
-            "step" => Signal::Step {
-                time: num(&self.time_s, "time_s")?,
-                before: num(&self.before, "before")?,
-                after: num(&self.after, "after")?,
-            },
-            "ramp" => Signal::Ramp {
-                slope: num(&self.slope, "slope")?,
+        match kind {
+            "constant" => Ok(Signal::Constant {
+                value: here.num(&self.value, "value")?,
+            }),
+            "step" => Ok(Signal::Step {
+                time: here.num(&self.time_s, "time_s")?,
+                before: here.num(&self.before, "before")?,
+                after: here.num(&self.after, "after")?,
+            }),
+            "ramp" => Ok(Signal::Ramp {
+                slope: here.num(&self.slope, "slope")?,
                 start: opt(&self.start_s, 0.0),
                 offset: opt(&self.offset, 0.0),
-            },
-            "sine" => {
-                let omega = required(
-                    cx,
-                    &self.omega_rad_s,
-                    table.clone(),
-                    &k("omega_rad_s"),
-                    &what,
-                )?;
-                Signal::Sine {
-                    amplitude: num(&self.amplitude, "amplitude")?,
-                    omega: cx.non_negative(omega, &k("omega_rad_s"))?,
-                    phase: opt(&self.phase_rad, 0.0),
-                    offset: opt(&self.offset, 0.0),
-                }
-            }
-            "sum" => {
-                let terms = sub(&self.terms, "terms")?;
-                if terms.is_empty() {
-                    return Err(cx.err(table, k("terms"), "a sum needs at least one term"));
-                }
-                Signal::Sum(terms)
-            }
-            "piecewise" => {
-                let breaks = required(cx, &self.breaks_s, table.clone(), &k("breaks_s"), &what)?;
-                let pieces = sub(&self.pieces, "pieces")?;
-                let b: Vec<f64> = breaks.get_ref().iter().map(|n| n.0).collect();
-                if b.windows(2).any(|w| w[0] >= w[1]) {
-                    return Err(cx.err(
-                        breaks.span(),
-                        k("breaks_s"),
-                        "breaks must be strictly increasing",
-                    ));
-                }
-                if pieces.len() != b.len() + 1 {
-                    return Err(cx.err(
-                        table,
-                        k("pieces"),
-                        format!(
-                            "{} breaks need {} pieces, found {}",
-                            b.len(),
-                            b.len() + 1,
-                            pieces.len()
-                        ),
-                    ));
-                }
-                Signal::Piecewise { breaks: b, pieces }
-            }
-            "quintic" => {
-                let d = required(cx, &self.duration_s, table.clone(), &k("duration_s"), &what)?;
-                Signal::Quintic {
-                    start: opt(&self.start_s, 0.0),
-                    duration: cx.positive(d, &k("duration_s"))?,
-                    from: opt(&self.from, 0.0),
-                    to: num(&self.to, "to")?,
-                }
-            }
-            _ => return Err(unknown_kind(cx, &self.kind, &k("kind"), SIGNAL_KINDS)),
+            }),
+            "sine" => self.sine(&here),
+            "sum" => self.sum(&here),
+            "piecewise" => self.piecewise(&here),
+            _ => self.quintic(&here),
+        }
+    }
+
+    fn sine(&self, here: &Here) -> Result<Signal, ScenarioError> {
+        let omega = here.need(&self.omega_rad_s, "omega_rad_s")?;
+        Ok(Signal::Sine {
+            amplitude: here.num(&self.amplitude, "amplitude")?,
+            omega: here.cx.non_negative(omega, &here.k("omega_rad_s"))?,
+            phase: opt(&self.phase_rad, 0.0),
+            offset: opt(&self.offset, 0.0),
+        })
+    }
+
+    fn sum(&self, here: &Here) -> Result<Signal, ScenarioError> {
+        let terms = here.sub(&self.terms, "terms")?;
+        if terms.is_empty() {
+            return Err(here.cx.err(
+                here.table.clone(),
+                here.k("terms"),
+                "a sum needs at least one term",
+            ));
+        }
+        Ok(Signal::Sum(terms))
+    }
+
+    fn piecewise(&self, here: &Here) -> Result<Signal, ScenarioError> {
+        let breaks = here.need(&self.breaks_s, "breaks_s")?;
+        let pieces = here.sub(&self.pieces, "pieces")?;
+        let b: Vec<f64> = breaks.get_ref().iter().map(|n| n.0).collect();
+        if b.windows(2).any(|w| w[0] >= w[1]) {
+            return Err(here.cx.err(
+                breaks.span(),
+                here.k("breaks_s"),
+                "breaks must be strictly increasing",
+            ));
+        }
+        if pieces.len() != b.len() + 1 {
+            return Err(here.cx.err(
+                here.table.clone(),
+                here.k("pieces"),
+                format!(
+                    "{} breaks need {} pieces, found {}",
+                    b.len(),
+                    b.len() + 1,
+                    pieces.len()
+                ),
+            ));
+        }
+        Ok(Signal::Piecewise { breaks: b, pieces })
+    }
+
+    fn quintic(&self, here: &Here) -> Result<Signal, ScenarioError> {
+        let d = here.need(&self.duration_s, "duration_s")?;
+        Ok(Signal::Quintic {
+            start: opt(&self.start_s, 0.0),
+            duration: here.cx.positive(d, &here.k("duration_s"))?,
+            from: opt(&self.from, 0.0),
+            to: here.num(&self.to, "to")?,
         })
     }
 

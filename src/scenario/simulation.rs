@@ -65,19 +65,14 @@ pub(crate) struct RawSimulation {
     atol: Option<SNum>,
 }
 
-/// The validated `[simulation]` table.
+/// The validated `[simulation]` table: the fields of [`super::Scenario`] of
+/// the same names.
 pub(crate) struct Timing {
-    /// Duration `T` (s).
     pub duration: f64,
-    /// Integration step (s).
     pub step: f64,
-    /// Output sample spacing (s).
     pub output_step: f64,
-    /// Controller mode.
     pub mode: Mode,
-    /// Integrator of continuous mode.
     pub integrator: Integrator,
-    /// The bound of every state, when given.
     pub divergence_bound: Option<f64>,
 }
 

@@ -192,16 +192,13 @@ mod tests {
         k: i64,
     }
 
-    const DOC: &str = "name = \"x\"\n\
-                       [[controller]]\n\
-                       [[controller.channel]]\n\
-                       k = 1\n\
-                       [[controller]]\n\
-                       [[controller.channel]]\n\
-                       k = 2\n\
-                       [[controller.channel]]\n\
-                       k = 3\n\
-                       kk = 4\n";
+    /// Two controllers, of one and two channels; line 10 holds `kk`.
+    const DOC: &str = concat!(
+        "name = 'x'\n",
+        "[[controller]]\n[[controller.channel]]\nk = 1\n",
+        "[[controller]]\n[[controller.channel]]\nk = 2\n",
+        "[[controller.channel]]\nk = 3\nkk = 4\n",
+    );
 
     fn channel(i: usize, j: usize) -> Result<K, ScenarioError> {
         let cx = Cx {
