@@ -37,6 +37,7 @@
 //! so on); its errors are then reported in m, not degrees. The two-link arm's
 //! joints are rad.
 
+pub mod build;
 mod controller;
 mod effects;
 mod error;
