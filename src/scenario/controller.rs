@@ -215,6 +215,8 @@ impl RawChannel {
         out
     }
 
+    /// The law and parameters of this channel table (at `table`, named `key`
+    /// in errors) for a controller of `kind`.
     pub(crate) fn validate(
         &self,
         cx: &Cx,
@@ -222,32 +224,13 @@ impl RawChannel {
         key: &str,
         kind: ControllerKind,
     ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
-        let k = |name: &str| format!("{key}.{name}");
-        let what = kind.as_str();
-        let allowed: &[&str] = match kind {
-            ControllerKind::EsoSmc => {
-                &["b0", "observer_bandwidth", "l", "eps_o", "k", "eps_c", "c1"]
-            }
-            ControllerKind::EsoPidSmc => &[
-                "b0",
-                "observer_bandwidth",
-                "l",
-                "eps_o",
-                "k",
-                "eps_c",
-                "c1",
-                "c2",
-            ],
-            ControllerKind::Pid => &[
-                "kp",
-                "ki",
-                "kd",
-                "derivative_filter_s",
-                "anti_windup_gain",
-                "output_limit",
-            ],
-            ControllerKind::Adrc => &["b0", "observer_bandwidth", "controller_bandwidth"],
+        let at = ChannelAt {
+            cx,
+            table,
+            key,
+            kind,
         };
+        let allowed = channel_keys(kind);
         for (name, span) in self.given() {
             if !allowed.contains(&name) {
                 let hint = if name == "c2" && kind == ControllerKind::EsoSmc {
@@ -255,129 +238,76 @@ impl RawChannel {
                 } else {
                     ""
                 };
-                return Err(cx.err(span, k(name), format!("not a parameter of {what}{hint}")));
+                let message = format!("not a parameter of {}{hint}", kind.as_str());
+                return Err(cx.err(span, at.k(name), message));
             }
         }
-        let need = |v: &Option<SNum>, name: &str| -> Result<SNum, ScenarioError> {
-            required(cx, v, table.clone(), &k(name), what).cloned()
-        };
-        let pos = |v: &Option<SNum>, name: &str| -> Result<f64, ScenarioError> {
-            cx.positive(&need(v, name)?, &k(name))
-        };
-        let nonneg = |v: &Option<SNum>, name: &str| -> Result<f64, ScenarioError> {
-            cx.non_negative(&need(v, name)?, &k(name))
-        };
         match kind {
-            ControllerKind::Pid => {
-                let (kp, ki, kd) = (
-                    nonneg(&self.kp, "kp")?,
-                    nonneg(&self.ki, "ki")?,
-                    nonneg(&self.kd, "kd")?,
-                );
-                let tf = pos(&self.derivative_filter_s, "derivative_filter_s")?;
-                let kt = match &self.anti_windup_gain {
-                    None => 0.0,
-                    Some(v) => cx.non_negative(v, &k("anti_windup_gain"))?,
-                };
-                let limit = match &self.output_limit {
-                    None => None,
-                    Some(v) => Some(cx.positive(v, &k("output_limit"))?),
-                };
-                let lim = limit.unwrap_or(f64::INFINITY);
-                let cfg = PidConfig::new(kp, ki, kd, tf, kt, -lim, lim)
-                    .map_err(|e| cx.config(e, table.clone(), key))?;
-                Ok((
-                    ChannelLaw::Pid(cfg),
-                    ChannelParams::Pid(PidParams {
-                        kp,
-                        ki,
-                        kd,
-                        derivative_filter_s: tf,
-                        anti_windup_gain: kt,
-                        output_limit: limit,
-                    }),
-                ))
-            }
-            ControllerKind::Adrc => {
-                let b0 = need(&self.b0, "b0")?;
-                let wo = pos(&self.observer_bandwidth, "observer_bandwidth")?;
-                let wc = pos(&self.controller_bandwidth, "controller_bandwidth")?;
-                let cfg = AdrcConfig::from_bandwidths(wo, wc, b0.get_ref().0)
-                    .map_err(|e| cx.config(e, b0.span(), key))?;
-                Ok((
-                    ChannelLaw::Adrc(cfg),
-                    ChannelParams::Adrc(AdrcParams {
-                        b0: b0.get_ref().0,
-                        observer_bandwidth: wo,
-                        controller_bandwidth: wc,
-                    }),
-                ))
-            }
-            ControllerKind::EsoSmc | ControllerKind::EsoPidSmc => {
-                self.sliding_mode(cx, table, key, kind)
-            }
+            ControllerKind::Pid => self.pid(&at),
+            ControllerKind::Adrc => self.adrc(&at),
+            ControllerKind::EsoSmc | ControllerKind::EsoPidSmc => self.sliding_mode(&at),
         }
     }
 
-    pub(crate) fn sliding_mode(
-        &self,
-        cx: &Cx,
-        table: Range<usize>,
-        key: &str,
-        kind: ControllerKind,
-    ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
-        let k = |name: &str| format!("{key}.{name}");
-        let what = kind.as_str();
-        let need = |v: &Option<SNum>, name: &str| -> Result<SNum, ScenarioError> {
-            required(cx, v, table.clone(), &k(name), what).cloned()
+    fn pid(&self, at: &ChannelAt) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+        let (kp, ki, kd) = (
+            at.non_negative(&self.kp, "kp")?,
+            at.non_negative(&self.ki, "ki")?,
+            at.non_negative(&self.kd, "kd")?,
+        );
+        let tf = at.positive(&self.derivative_filter_s, "derivative_filter_s")?;
+        let kt = match &self.anti_windup_gain {
+            None => 0.0,
+            Some(v) => at.cx.non_negative(v, &at.k("anti_windup_gain"))?,
         };
-        let eps_o_n = need(&self.eps_o, "eps_o")?;
-        let eps_o = cx.positive(&eps_o_n, &k("eps_o"))?;
-        let (observer, bandwidth) = match (&self.observer_bandwidth, &self.l) {
-            (Some(a), None) => {
-                let bw = cx.positive(a, &k("observer_bandwidth"))?;
-                let g = EsoGains::from_bandwidth(bw, eps_o)
-                    .map_err(|e| cx.config(e, too_small_at(e, &eps_o_n, a), key))?;
-                (g, Some(bw))
-            }
-            (None, Some(l)) => {
-                let [l1, l2, l3] = l.get_ref().0;
-                let g = EsoGains::new(l1.0, l2.0, l3.0, eps_o)
-                    .map_err(|e| cx.config(e, too_small_at(e, &eps_o_n, l), key))?;
-                (g, None)
-            }
-            (Some(a), Some(_)) => {
-                return Err(cx.err(
-                    a.span(),
-                    k("observer_bandwidth"),
-                    "give either observer_bandwidth or l, not both",
-                ))
-            }
-            (None, None) => {
-                return Err(cx.err(
-                    table,
-                    k("observer_bandwidth"),
-                    "missing key: give observer_bandwidth (rad/s) or l = [l1, l2, l3]",
-                ))
-            }
+        let limit = match &self.output_limit {
+            None => None,
+            Some(v) => Some(at.cx.positive(v, &at.k("output_limit"))?),
         };
-        let c1_n = need(&self.c1, "c1")?;
-        let c1 = cx.positive(&c1_n, &k("c1"))?;
-        let (surface, c2) = match (kind, &self.c2) {
-            (ControllerKind::EsoPidSmc, Some(c2)) => {
-                let v = cx.non_negative(c2, &k("c2"))?;
-                (Surface::pid(c1, v), Some(v))
-            }
-            (ControllerKind::EsoPidSmc, None) => {
-                return Err(cx.err(table, k("c2"), "missing key (required for eso-pidsmc)"))
-            }
-            _ => (Surface::pd(c1), None),
-        };
-        let surface = surface.map_err(|e| cx.config(e, c1_n.span(), key))?;
-        let kk = cx.positive(&need(&self.k, "k")?, &k("k"))?;
-        let eps_c_n = need(&self.eps_c, "eps_c")?;
-        let eps_c = cx.positive(&eps_c_n, &k("eps_c"))?;
-        let b0_n = need(&self.b0, "b0")?;
+        let lim = limit.unwrap_or(f64::INFINITY);
+        let cfg = PidConfig::new(kp, ki, kd, tf, kt, -lim, lim)
+            .map_err(|e| at.cx.config(e, at.table.clone(), at.key))?;
+        Ok((
+            ChannelLaw::Pid(cfg),
+            ChannelParams::Pid(PidParams {
+                kp,
+                ki,
+                kd,
+                derivative_filter_s: tf,
+                anti_windup_gain: kt,
+                output_limit: limit,
+            }),
+        ))
+    }
+
+    fn adrc(&self, at: &ChannelAt) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+        let b0 = at.need(&self.b0, "b0")?;
+        let wo = at.positive(&self.observer_bandwidth, "observer_bandwidth")?;
+        let wc = at.positive(&self.controller_bandwidth, "controller_bandwidth")?;
+        let cfg = AdrcConfig::from_bandwidths(wo, wc, b0.get_ref().0)
+            .map_err(|e| at.cx.config(e, b0.span(), at.key))?;
+        Ok((
+            ChannelLaw::Adrc(cfg),
+            ChannelParams::Adrc(AdrcParams {
+                b0: b0.get_ref().0,
+                observer_bandwidth: wo,
+                controller_bandwidth: wc,
+            }),
+        ))
+    }
+
+    fn sliding_mode(&self, at: &ChannelAt) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+        let (cx, key) = (at.cx, at.key);
+        let eps_o_n = at.need(&self.eps_o, "eps_o")?;
+        let eps_o = cx.positive(&eps_o_n, &at.k("eps_o"))?;
+        let (observer, bandwidth) = self.observer(at, &eps_o_n, eps_o)?;
+        let c1_n = at.need(&self.c1, "c1")?;
+        let c1 = cx.positive(&c1_n, &at.k("c1"))?;
+        let (surface, c2) = self.surface(at, &c1_n, c1)?;
+        let kk = at.positive(&self.k, "k")?;
+        let eps_c_n = at.need(&self.eps_c, "eps_c")?;
+        let eps_c = cx.positive(&eps_c_n, &at.k("eps_c"))?;
+        let b0_n = at.need(&self.b0, "b0")?;
         let b0 = b0_n.get_ref().0;
         let cfg = SlidingModeConfig::new(observer, surface, kk, eps_c, b0)
             .map_err(|e| cx.config(e, too_small_at(e, &eps_c_n, &b0_n), key))?;
@@ -394,6 +324,130 @@ impl RawChannel {
                 c2,
             }),
         ))
+    }
+
+    /// The observer gains, from `observer_bandwidth` (also returned) or `l`.
+    fn observer(
+        &self,
+        at: &ChannelAt,
+        eps_o_n: &SNum,
+        eps_o: f64,
+    ) -> Result<(EsoGains<f64>, Option<f64>), ScenarioError> {
+        let (cx, key) = (at.cx, at.key);
+        match (&self.observer_bandwidth, &self.l) {
+            (Some(a), None) => {
+                let bw = cx.positive(a, &at.k("observer_bandwidth"))?;
+                let g = EsoGains::from_bandwidth(bw, eps_o)
+                    .map_err(|e| cx.config(e, too_small_at(e, eps_o_n, a), key))?;
+                Ok((g, Some(bw)))
+            }
+            (None, Some(l)) => {
+                let [l1, l2, l3] = l.get_ref().0;
+                let g = EsoGains::new(l1.0, l2.0, l3.0, eps_o)
+                    .map_err(|e| cx.config(e, too_small_at(e, eps_o_n, l), key))?;
+                Ok((g, None))
+            }
+            (Some(a), Some(_)) => Err(cx.err(
+                a.span(),
+                at.k("observer_bandwidth"),
+                "give either observer_bandwidth or l, not both",
+            )),
+            (None, None) => Err(cx.err(
+                at.table.clone(),
+                at.k("observer_bandwidth"),
+                "missing key: give observer_bandwidth (rad/s) or l = [l1, l2, l3]",
+            )),
+        }
+    }
+
+    /// The sliding surface of weight `c1`: PD, or PID with `c2` (also
+    /// returned) for `eso-pidsmc`.
+    fn surface(
+        &self,
+        at: &ChannelAt,
+        c1_n: &SNum,
+        c1: f64,
+    ) -> Result<(Surface<f64>, Option<f64>), ScenarioError> {
+        let (surface, c2) = match (at.kind, &self.c2) {
+            (ControllerKind::EsoPidSmc, Some(c2)) => {
+                let v = at.cx.non_negative(c2, &at.k("c2"))?;
+                (Surface::pid(c1, v), Some(v))
+            }
+            (ControllerKind::EsoPidSmc, None) => {
+                return Err(at.cx.err(
+                    at.table.clone(),
+                    at.k("c2"),
+                    "missing key (required for eso-pidsmc)",
+                ))
+            }
+            _ => (Surface::pd(c1), None),
+        };
+        let surface = surface.map_err(|e| at.cx.config(e, c1_n.span(), at.key))?;
+        Ok((surface, c2))
+    }
+}
+
+/// The keys a channel of a controller of `kind` takes; every other is refused.
+fn channel_keys(kind: ControllerKind) -> &'static [&'static str] {
+    match kind {
+        ControllerKind::EsoSmc => &["b0", "observer_bandwidth", "l", "eps_o", "k", "eps_c", "c1"],
+        ControllerKind::EsoPidSmc => &[
+            "b0",
+            "observer_bandwidth",
+            "l",
+            "eps_o",
+            "k",
+            "eps_c",
+            "c1",
+            "c2",
+        ],
+        ControllerKind::Pid => &[
+            "kp",
+            "ki",
+            "kd",
+            "derivative_filter_s",
+            "anti_windup_gain",
+            "output_limit",
+        ],
+        ControllerKind::Adrc => &["b0", "observer_bandwidth", "controller_bandwidth"],
+    }
+}
+
+/// Where a channel table is (its span and dotted key) and its controller's
+/// kind, for its errors.
+struct ChannelAt<'a> {
+    cx: &'a Cx<'a>,
+    table: Range<usize>,
+    key: &'a str,
+    kind: ControllerKind,
+}
+
+impl ChannelAt<'_> {
+    /// The dotted key of `name` in this table.
+    fn k(&self, name: &str) -> String {
+        format!("{}.{name}", self.key)
+    }
+
+    /// A required number.
+    fn need(&self, v: &Option<SNum>, name: &str) -> Result<SNum, ScenarioError> {
+        required(
+            self.cx,
+            v,
+            self.table.clone(),
+            &self.k(name),
+            self.kind.as_str(),
+        )
+        .cloned()
+    }
+
+    /// A required number greater than zero.
+    fn positive(&self, v: &Option<SNum>, name: &str) -> Result<f64, ScenarioError> {
+        self.cx.positive(&self.need(v, name)?, &self.k(name))
+    }
+
+    /// A required number not negative.
+    fn non_negative(&self, v: &Option<SNum>, name: &str) -> Result<f64, ScenarioError> {
+        self.cx.non_negative(&self.need(v, name)?, &self.k(name))
     }
 }
 
