@@ -175,3 +175,23 @@ pub fn unknown_kind(cx: &Cx, kind: &Spanned<String>, key: &str, allowed: &[&str]
         ),
     )
 }
+
+/// A list of exactly `n` numbers, one per channel.
+pub fn per_channel(
+    cx: &Cx,
+    v: &Spanned<Vec<Num>>,
+    key: &str,
+    n: usize,
+) -> Result<Vec<f64>, ScenarioError> {
+    if v.get_ref().len() != n {
+        return Err(cx.err(
+            v.span(),
+            key,
+            format!(
+                "the plant has {n} channel(s); give {n} value(s), found {}",
+                v.get_ref().len()
+            ),
+        ));
+    }
+    Ok(v.get_ref().iter().map(|x| x.0).collect())
+}

@@ -62,7 +62,7 @@ use crate::model::signal::Signal;
 use controller::RawController;
 use effects::RawEffects;
 use input::bare_carriage_return;
-use keys::{Cx, Num};
+use keys::{per_channel, Cx, Num};
 use locate::parse_error;
 use serde::Deserialize;
 use signal::RawSignal;
@@ -232,26 +232,6 @@ impl RawScenario {
             per_channel(cx, &init.velocity, "initial.velocity", n)?,
         ))
     }
-}
-
-/// A list of exactly `n` numbers, one per channel.
-fn per_channel(
-    cx: &Cx,
-    v: &Spanned<Vec<Num>>,
-    key: &str,
-    n: usize,
-) -> Result<Vec<f64>, ScenarioError> {
-    if v.get_ref().len() != n {
-        return Err(cx.err(
-            v.span(),
-            key,
-            format!(
-                "the plant has {n} channel(s); give {n} value(s), found {}",
-                v.get_ref().len()
-            ),
-        ));
-    }
-    Ok(v.get_ref().iter().map(|x| x.0).collect())
 }
 
 /// The signals of `[[key]]`, exactly one per channel.
