@@ -177,20 +177,8 @@ impl Signal {
             Signal::Piecewise { breaks, pieces } => {
                 pieces.get(piece_at(breaks, t)).map_or(0.0, |p| p.value(t))
             }
-            Signal::Quintic {
-                start,
-                duration,
-                from,
-                to,
-            } => {
-                if t <= *start {
-                    *from
-                } else if t >= start + duration {
-                    *to
-                } else {
-                    from + (to - from) * quintic_profile((t - start) / duration)
-                }
-            }
+            // The same arithmetic as `eval`'s first component.
+            Signal::Quintic { .. } => self.eval(t)[0],
             // `sin` alone: `sin_cos` is `(sin, cos)` (std), the same bits.
             Signal::Sine {
                 amplitude,

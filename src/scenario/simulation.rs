@@ -65,14 +65,15 @@ pub(crate) struct RawSimulation {
     atol: Option<SNum>,
 }
 
-/// The validated `[simulation]` table: the fields of [`super::Scenario`] of
-/// the same names.
+/// The validated `[simulation]` table.
 pub(crate) struct Timing {
-    pub duration: f64,
-    pub step: f64,
-    pub output_step: f64,
+    /// `(duration_s, step_s, output_step_s)`.
+    pub grid: (f64, f64, f64),
+    /// The controller mode.
     pub mode: Mode,
+    /// The integrator of continuous mode.
     pub integrator: Integrator,
+    /// `divergence_bound`, when given.
     pub divergence_bound: Option<f64>,
 }
 
@@ -94,9 +95,7 @@ impl RawSimulation {
         };
         let integrator = self.integrator(cx, mode)?;
         Ok(Timing {
-            duration,
-            step,
-            output_step,
+            grid: (duration, step, output_step),
             mode,
             integrator,
             divergence_bound,

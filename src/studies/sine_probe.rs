@@ -145,7 +145,7 @@ impl Sink for Fit {
 /// controller (both `sat` as implemented), and fits the steady-state error
 /// `e ≈ g·amplitude·sin(ω t + φ)` over whole periods after the transient.
 ///
-/// The fit uses two periods after the transient ([`Grid`]), sampled at every
+/// The fit uses two periods after the transient (`Grid`), sampled at every
 /// RK4 step, by discrete orthogonality of `sin` and `cos` over whole periods.
 ///
 /// Fails when the parameters do not form a valid controller, or the loop
