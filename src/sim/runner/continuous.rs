@@ -27,7 +27,7 @@
 
 use super::{Cause, ChannelSample, Divergence, Loop, RunStats, Sink, MAX_STATE};
 use crate::model::controller::{ChannelLaw, RecordedTerms, SliceLaw as Law, LAW_STATE_LEN};
-use crate::model::plant::{Dynamics, Plant, SecondOrder, TwoLinkArm};
+use crate::model::plant::{PlantKind, PlantVisitor};
 use crate::model::signal::Signal;
 use crate::scenario::Scenario;
 use crate::solve::{Adaptive, FixedStep, Integration, Rhs, StepError, Stepper, Tolerances};
@@ -64,60 +64,6 @@ impl<'a> Source<'a> {
             Source::Constant(v) => v[0],
             Source::General(s) => value_general(s, t),
         }
-    }
-}
-
-/// A plant of `C` channels, resolved once per run: the same arithmetic as
-/// [`Plant::acceleration`], without the dispatch in every evaluation.
-trait Channels<const C: usize>: Copy {
-    /// Accelerations for state `x = [q, q̇]`, inputs `u`, disturbances `d`.
-    fn acc(&self, x: &[f64], u: &[f64; C], d: &[f64; C]) -> [f64; C];
-}
-
-/// The known dynamics `f(x1, x2)` of a second-order channel.
-trait Drift: Copy {
-    fn f(&self, x1: f64, x2: f64) -> f64;
-}
-
-/// Any [`Dynamics`], dispatched per call.
-impl Drift for Dynamics {
-    #[inline(always)]
-    fn f(&self, x1: f64, x2: f64) -> f64 {
-        self.eval(x1, x2)
-    }
-}
-
-/// The paper's `f = gain · x2 · cos x1` (cases 1-4), as [`Dynamics::VelocityCos`].
-#[derive(Clone, Copy)]
-struct VelocityCos {
-    gain: f64,
-}
-
-impl Drift for VelocityCos {
-    #[inline(always)]
-    fn f(&self, x1: f64, x2: f64) -> f64 {
-        self.gain * x2 * x1.cos()
-    }
-}
-
-/// [`SecondOrder`] with its dynamics resolved.
-#[derive(Clone, Copy)]
-struct Channel<D> {
-    input_gain: f64,
-    drift: D,
-}
-
-impl<D: Drift> Channels<1> for Channel<D> {
-    #[inline(always)]
-    fn acc(&self, x: &[f64], u: &[f64; 1], d: &[f64; 1]) -> [f64; 1] {
-        [self.input_gain * u[0] + self.drift.f(x[0], x[1]) + d[0]]
-    }
-}
-
-impl Channels<2> for TwoLinkArm {
-    #[inline(always)]
-    fn acc(&self, x: &[f64], u: &[f64; 2], d: &[f64; 2]) -> [f64; 2] {
-        self.acceleration([x[0], x[1]], [x[2], x[3]], [u[0] + d[0], u[1] + d[1]])
     }
 }
 
@@ -171,7 +117,7 @@ struct Kernel<'a, P, L, const C: usize, const N: usize> {
     bounds: [f64; N],
 }
 
-impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L, C, N> {
+impl<'a, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L, C, N> {
     const LAYOUT: () = assert!(N == 2 * C + LAW_STATE_LEN * C);
 
     fn new(scenario: &'a Scenario, plant: P, laws: [L; C], bounds: [f64; N]) -> Self {
@@ -214,7 +160,7 @@ impl<'a, P: Channels<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L
             (terms[ch], u[ch]) = (ev.terms, ev.u);
             d[ch] = self.disturbances[ch].value(t);
         }
-        let acc = self.plant.acc(&x[..2 * C], &u, &d);
+        let acc = self.plant.acceleration(&x[..2 * C], &u, &d);
         dx[..C].copy_from_slice(&x[C..2 * C]);
         dx[C..2 * C].copy_from_slice(&acc);
         Evaluation { terms, u, acc }
@@ -349,7 +295,7 @@ struct Derivative<'k, K> {
     cap: f64,
 }
 
-impl<P: Channels<C>, L: Law, const C: usize, const N: usize> Rhs<N>
+impl<P: PlantKind<C>, L: Law, const C: usize, const N: usize> Rhs<N>
     for Derivative<'_, Kernel<'_, P, L, C, N>>
 {
     #[inline(always)]
@@ -386,34 +332,32 @@ pub(super) fn run<S: Sink>(
     name: &str,
     sink: &mut S,
 ) -> Result<RunStats, Divergence> {
-    const N1: usize = 2 + LAW_STATE_LEN;
-    const N2: usize = 4 + 2 * LAW_STATE_LEN;
-    match scenario.plant {
-        Plant::SecondOrder(SecondOrder {
-            input_gain,
-            dynamics: Dynamics::VelocityCos { gain },
-        }) => {
-            let p = Channel {
-                input_gain,
-                drift: VelocityCos { gain },
-            };
-            run_with::<S, _, 1, N1>(scenario, p, laws, lp, name, sink)
-        }
-        Plant::SecondOrder(SecondOrder {
-            input_gain,
-            dynamics,
-        }) => {
-            let p = Channel {
-                input_gain,
-                drift: dynamics,
-            };
-            run_with::<S, _, 1, N1>(scenario, p, laws, lp, name, sink)
-        }
-        Plant::TwoLinkArm(p) => run_with::<S, _, 2, N2>(scenario, p, laws, lp, name, sink),
+    scenario.plant.with(RunWith {
+        scenario,
+        laws,
+        lp,
+        name,
+        sink,
+    })
+}
+
+/// [`run_with`] for the scenario's plant kind.
+struct RunWith<'a, S> {
+    scenario: &'a Scenario,
+    laws: &'a [ChannelLaw],
+    lp: &'a Loop<'a>,
+    name: &'a str,
+    sink: &'a mut S,
+}
+
+impl<S: Sink> PlantVisitor for RunWith<'_, S> {
+    type Output = Result<RunStats, Divergence>;
+    fn visit<const C: usize, const N: usize, P: PlantKind<C>>(self, p: &P) -> Self::Output {
+        run_with::<S, P, C, N>(self.scenario, *p, self.laws, self.lp, self.name, self.sink)
     }
 }
 
-fn run_with<S: Sink, P: Channels<C>, const C: usize, const N: usize>(
+fn run_with<S: Sink, P: PlantKind<C>, const C: usize, const N: usize>(
     scenario: &Scenario,
     plant: P,
     laws: &[ChannelLaw],
@@ -438,7 +382,7 @@ fn run_with<S: Sink, P: Channels<C>, const C: usize, const N: usize>(
     }
 }
 
-fn integrate<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
+fn integrate<S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     scenario: &Scenario,
     lp: &Loop,
@@ -466,7 +410,7 @@ struct Run<'a, 'k, S, P, L, const C: usize, const N: usize> {
     sink: &'a mut S,
 }
 
-impl<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize> Integration<N>
+impl<S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Integration<N>
     for Run<'_, '_, S, P, L, C, N>
 {
     type Output = Result<RunStats, Divergence>;
@@ -497,7 +441,7 @@ impl<S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize> Integratio
 
 /// A fixed-step method `M` (RK4): step `n` starts at `n · dt` (computed, not
 /// accumulated).
-fn fixed<M: FixedStep, S: Sink, P: Channels<C>, L: Law, const C: usize, const N: usize>(
+fn fixed<M: FixedStep, S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     scenario: &Scenario,
     lp: &Loop,
@@ -555,7 +499,7 @@ fn fixed<M: FixedStep, S: Sink, P: Channels<C>, L: Law, const C: usize, const N:
 /// `t1`. Off the hot path.
 #[cold]
 #[inline(never)]
-fn fixed_across_jumps<M: FixedStep, P: Channels<C>, L: Law, const C: usize, const N: usize>(
+fn fixed_across_jumps<M: FixedStep, P: PlantKind<C>, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     jumps: &[f64],
     cursor: &mut usize,
@@ -596,7 +540,7 @@ fn fixed_across_jumps<M: FixedStep, P: Channels<C>, L: Law, const C: usize, cons
 /// An adaptive integration (Dormand–Prince 5(4), DOP853 or RODAS4, started from the
 /// first trial step `step_s`), in segments between the jumps; samples by dense
 /// output.
-fn adaptive<S: Sink, P: Channels<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
+fn adaptive<S: Sink, P: PlantKind<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     scenario: &Scenario,
     lp: &Loop,
@@ -715,7 +659,7 @@ fn over_budget<const N: usize, A: Adaptive<N>>(
 
 /// The divergence for a failed adaptive step.
 #[cold]
-fn step_failure<P: Channels<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
+fn step_failure<P: PlantKind<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     lp: &Loop,
     solver: &A,

@@ -102,10 +102,7 @@ fn conditions(d: &mut Document, s: &Scenario) {
     let names: Vec<String> = (0..s.plant.channels())
         .map(|c| s.plant.channel_name(c))
         .collect();
-    let (unit, rate_unit) = match s.plant {
-        Plant::TwoLinkArm(_) => (" N·m", " N·m/s"),
-        Plant::SecondOrder(_) => ("", " per second"),
-    };
+    let (unit, rate_unit) = s.plant.disturbance_units();
     let delay = match fx.delay_samples {
         0 => "none".to_string(),
         1 => "1 sample".to_string(),
