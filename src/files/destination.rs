@@ -575,6 +575,26 @@ fn inspect_folder(target: &Path, path: &Path) -> Result<Seen, OutputError> {
     let Some(meta) = entry_metadata(target, path)? else {
         return Ok(Seen::Absent);
     };
+    refuse_non_folder(target, &meta)?;
+    #[cfg(unix)]
+    let inode = std::os::unix::fs::MetadataExt::ino(&meta);
+    #[cfg(not(unix))]
+    let inode = 0;
+    let (files, others) =
+        walk(path).map_err(|e| OutputError::refused(target, format!("cannot read: {e}")))?;
+    if files.is_empty() && others.is_empty() {
+        return Ok(Seen::Folder(inode, files));
+    }
+    let manifest = Manifest::read(path).map_err(|e| OutputError::refused(target, e.to_string()))?;
+    let Some(manifest) = manifest else {
+        return Err(unmanaged(target, &files, others));
+    };
+    Contents::sort(&manifest, &files, others).verdict(target)?;
+    Ok(Seen::Folder(inode, files))
+}
+
+/// Refuses a target that is a symbolic link or not a folder.
+fn refuse_non_folder(target: &Path, meta: &std::fs::Metadata) -> Result<(), OutputError> {
     if meta.file_type().is_symlink() {
         return Err(OutputError::refused(
             target,
@@ -588,107 +608,117 @@ fn inspect_folder(target: &Path, path: &Path) -> Result<Seen, OutputError> {
             "exists and is not a folder; esosmc never overwrites it: choose another name",
         ));
     }
-    #[cfg(unix)]
-    let inode = std::os::unix::fs::MetadataExt::ino(&meta);
-    #[cfg(not(unix))]
-    let inode = 0;
-    let (files, others) =
-        walk(path).map_err(|e| OutputError::refused(target, format!("cannot read: {e}")))?;
-    if files.is_empty() && others.is_empty() {
-        return Ok(Seen::Folder(inode, files));
-    }
-    let manifest = Manifest::read(path).map_err(|e| OutputError::refused(target, e.to_string()))?;
-    let Some(manifest) = manifest else {
-        let mut present: Vec<String> = files.iter().map(|(rel, _)| rel.clone()).collect();
-        present.extend(others);
-        present.sort();
-        return Err(OutputError::refused(
-            target,
-            format!(
-                "the folder is not empty ({}) and esosmc did not write it (it has no \
-                 {MANIFEST}); esosmc never replaces a folder holding files it did not \
-                 write: choose a new or empty folder (an output of an esosmc that wrote \
-                 no manifest is yours to delete)",
-                listed(&present)
-            ),
-        ));
-    };
-    let mut foreign: Vec<String> = others;
-    let mut changed = Vec::new();
-    let mut single = Vec::new();
-    let mut nested = Vec::new();
-    for (rel, fp) in &files {
-        if rel == MANIFEST {
-            continue;
-        }
-        if let Some(inner) = rel.strip_suffix(&format!("/{MANIFEST}")) {
-            nested.push(format!("{inner}/"));
-            continue;
-        }
-        if manifest.accepts(rel, *fp) {
-            if manifest.files.iter().any(|e| &e.path == rel && e.single) {
-                single.push(rel.clone());
+    Ok(())
+}
+
+/// The refusal of a non-empty folder without a manifest.
+fn unmanaged(target: &Path, files: &Listing, others: Vec<String>) -> OutputError {
+    let mut present: Vec<String> = files.iter().map(|(rel, _)| rel.clone()).collect();
+    present.extend(others);
+    present.sort();
+    OutputError::refused(
+        target,
+        format!(
+            "the folder is not empty ({}) and esosmc did not write it (it has no \
+             {MANIFEST}); esosmc never replaces a folder holding files it did not \
+             write: choose a new or empty folder (an output of an esosmc that wrote \
+             no manifest is yours to delete)",
+            listed(&present)
+        ),
+    )
+}
+
+/// A folder's entries against its manifest, by what they are.
+#[derive(Default)]
+struct Contents {
+    /// Not listed in the manifest (nor inside a nested output).
+    foreign: Vec<String>,
+    /// Listed, but changed since esosmc wrote them.
+    changed: Vec<String>,
+    /// Listed as written there on their own by another command.
+    single: Vec<String>,
+    /// Folders holding a manifest of their own (`inner/`).
+    nested: Vec<String>,
+}
+
+impl Contents {
+    /// Sorts `files` (and the entries `others` that are not files) by what
+    /// `manifest` says of them.
+    fn sort(manifest: &Manifest, files: &Listing, others: Vec<String>) -> Contents {
+        let mut c = Contents {
+            foreign: others,
+            ..Contents::default()
+        };
+        for (rel, fp) in files {
+            if rel == MANIFEST {
+                continue;
             }
-            continue;
+            if let Some(inner) = rel.strip_suffix(&format!("/{MANIFEST}")) {
+                c.nested.push(format!("{inner}/"));
+            } else if manifest.accepts(rel, *fp) {
+                if manifest.files.iter().any(|e| &e.path == rel && e.single) {
+                    c.single.push(rel.clone());
+                }
+            } else if manifest.files.iter().any(|e| &e.path == rel) {
+                c.changed.push(rel.clone());
+            } else {
+                c.foreign.push(rel.clone());
+            }
         }
-        if manifest.files.iter().any(|e| &e.path == rel) {
-            changed.push(rel.clone());
-        } else {
-            foreign.push(rel.clone());
-        }
+        // The files of a nested esosmc output are that output's, not foreign.
+        let nested = &c.nested;
+        c.foreign
+            .retain(|f| !nested.iter().any(|n| f.starts_with(n.as_str())));
+        c
     }
-    // The files of a nested esosmc output are that output's, not foreign.
-    foreign.retain(|f| !nested.iter().any(|n| f.starts_with(n.as_str())));
-    if !nested.is_empty() || !single.is_empty() {
-        let mut why = Vec::new();
-        if !nested.is_empty() {
-            why.push(format!("holds other esosmc outputs: {}", listed(&nested)));
-        }
-        if !single.is_empty() {
-            why.push(format!(
-                "holds files another esosmc command wrote there on their own: {}",
-                listed(&single)
-            ));
-        }
-        if !foreign.is_empty() {
-            why.push(format!(
-                "holds files esosmc did not write: {}",
-                listed(&foreign)
-            ));
-        }
-        return Err(OutputError::refused(
-            target,
+
+    /// Whether the folder may be replaced: it must be one output of one
+    /// command, holding nothing but its own unchanged files.
+    fn verdict(&self, target: &Path) -> Result<(), OutputError> {
+        let foreign = (!self.foreign.is_empty()).then(|| {
             format!(
-                "the folder {}; esosmc replaces a folder only when it is one output of \
-                 one command: move those, or choose another folder",
-                why.join(" and ")
-            ),
-        ));
-    }
-    if !foreign.is_empty() || !changed.is_empty() {
-        let mut why = Vec::new();
-        if !foreign.is_empty() {
-            why.push(format!(
                 "holds files esosmc did not write: {}",
-                listed(&foreign)
+                listed(&self.foreign)
+            )
+        });
+        if !self.nested.is_empty() || !self.single.is_empty() {
+            let nested = (!self.nested.is_empty())
+                .then(|| format!("holds other esosmc outputs: {}", listed(&self.nested)));
+            let single = (!self.single.is_empty()).then(|| {
+                format!(
+                    "holds files another esosmc command wrote there on their own: {}",
+                    listed(&self.single)
+                )
+            });
+            let why: Vec<String> = [nested, single, foreign].into_iter().flatten().collect();
+            return Err(OutputError::refused(
+                target,
+                format!(
+                    "the folder {}; esosmc replaces a folder only when it is one output of \
+                     one command: move those, or choose another folder",
+                    why.join(" and ")
+                ),
             ));
         }
-        if !changed.is_empty() {
-            why.push(format!(
-                "holds files changed since esosmc wrote them: {}",
-                listed(&changed)
+        if foreign.is_some() || !self.changed.is_empty() {
+            let changed = (!self.changed.is_empty()).then(|| {
+                format!(
+                    "holds files changed since esosmc wrote them: {}",
+                    listed(&self.changed)
+                )
+            });
+            let why: Vec<String> = [foreign, changed].into_iter().flatten().collect();
+            return Err(OutputError::refused(
+                target,
+                format!(
+                    "the folder {}; esosmc replaces a folder only when it holds nothing \
+                     but its own unchanged outputs: move those files, or choose another folder",
+                    why.join(" and ")
+                ),
             ));
         }
-        return Err(OutputError::refused(
-            target,
-            format!(
-                "the folder {}; esosmc replaces a folder only when it holds nothing \
-                 but its own unchanged outputs: move those files, or choose another folder",
-                why.join(" and ")
-            ),
-        ));
+        Ok(())
     }
-    Ok(Seen::Folder(inode, files))
 }
 
 /// A test hook: `ESOSMC_TEST_COMMIT_DELAY_MS` makes a commit pause this long
