@@ -70,6 +70,52 @@ pub trait PlantKind<const C: usize>: Copy + Debug + PartialEq {
 
     /// The known dynamics as a formula, numbers written by `num`.
     fn dynamics_formula(&self, num: &dyn Fn(f64) -> String) -> String;
+
+    /// Its linearisation at rest at `q*`, as `esosmc bode` reports it: in
+    /// words (`at` the operating point as written, numbers written by `num`)
+    /// and as the named entries of its Jacobian.
+    fn jacobian_doc(&self, q: [f64; C], at: &str, num: &dyn Fn(f64) -> String) -> JacobianDoc;
+}
+
+/// A plant's linearisation as reported: [`PlantKind::jacobian_doc`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct JacobianDoc {
+    /// The linearisation in words.
+    pub label: String,
+    /// The Jacobian's entries, named, in the order they are reported.
+    pub jacobian: Jacobian,
+}
+
+/// The named entries of a plant's Jacobian; serialised as a map in their order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Jacobian(pub Vec<(&'static str, JacobianEntry)>);
+
+/// One entry of a [`Jacobian`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(untagged)]
+pub enum JacobianEntry {
+    /// A number.
+    Number(f64),
+    /// A matrix, by rows.
+    Matrix(Vec<Vec<f64>>),
+}
+
+impl JacobianEntry {
+    /// A 2×2 matrix.
+    pub fn matrix2(m: [[f64; 2]; 2]) -> Self {
+        JacobianEntry::Matrix(m.iter().map(|r| r.to_vec()).collect())
+    }
+}
+
+impl serde::Serialize for Jacobian {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = s.serialize_map(Some(self.0.len()))?;
+        for (name, entry) in &self.0 {
+            map.serialize_entry(name, entry)?;
+        }
+        map.end()
+    }
 }
 
 /// The Jacobian of a plant's accelerations at rest at `q*`:
@@ -189,6 +235,26 @@ macro_rules! plants {
             pub fn disturbance_units(&self) -> (&'static str, &'static str) {
                 match self {
                     $(Plant::$variant(p) => p.disturbance_units(),)*
+                }
+            }
+
+            /// The kind's name (`plant.kind`).
+            pub fn kind(&self) -> &'static str {
+                match self {
+                    $(Plant::$variant(_) => <$ty as PlantKind<$channels>>::KIND,)*
+                }
+            }
+
+            /// Its linearisation at rest at `position`, as reported
+            /// ([`PlantKind::jacobian_doc`]).
+            pub fn jacobian_doc(
+                &self,
+                position: &[f64],
+                at: &str,
+                num: &dyn Fn(f64) -> String,
+            ) -> JacobianDoc {
+                match self {
+                    $(Plant::$variant(p) => p.jacobian_doc(array(position), at, num),)*
                 }
             }
 

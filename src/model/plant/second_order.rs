@@ -2,7 +2,7 @@
 //! `x2' = b u + f(x1, x2) + d`, and its `[plant]` keys
 //! (`kind = "second-order"`, `input_gain`, `dynamics`, `unit`).
 
-use super::{Linearisation, PlantKind, ScaleTerms};
+use super::{Jacobian, JacobianDoc, JacobianEntry, Linearisation, PlantKind, ScaleTerms};
 use crate::analysis::metrics::Unit;
 use crate::scenario::keys::{required, unknown_kind, Cx, SNum};
 use crate::scenario::ScenarioError;
@@ -191,6 +191,24 @@ impl PlantKind<1> for SecondOrder {
 
     fn disturbance_units(&self) -> (&'static str, &'static str) {
         ("", " per second")
+    }
+
+    /// `b` and the Jacobian `(∂f/∂x1, ∂f/∂x2)` at `x1 = q*`, `x2 = 0`.
+    fn jacobian_doc(&self, q: [f64; 1], at: &str, num: &dyn Fn(f64) -> String) -> JacobianDoc {
+        let (f1, f2) = self.dynamics.jacobian(q[0], 0.0);
+        JacobianDoc {
+            label: format!(
+                "true plant linearised at x1 = {at}, x2 = 0: b = {}, ∂f/∂x1 = {}, ∂f/∂x2 = {}",
+                num(self.input_gain),
+                num(f1),
+                num(f2)
+            ),
+            jacobian: Jacobian(vec![
+                ("input_gain", JacobianEntry::Number(self.input_gain)),
+                ("df_dx1", JacobianEntry::Number(f1)),
+                ("df_dx2", JacobianEntry::Number(f2)),
+            ]),
+        }
     }
 
     fn dynamics_formula(&self, num: &dyn Fn(f64) -> String) -> String {

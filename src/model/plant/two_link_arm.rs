@@ -3,7 +3,7 @@
 //! `masses_kg`, `lengths_m`, `com_m`, `inertias_kg_m2`, `gravity_m_s2`,
 //! `viscous_friction`, `unit`) and its linearisation.
 
-use super::{Linearisation, PlantKind, ScaleTerms};
+use super::{Jacobian, JacobianDoc, JacobianEntry, Linearisation, PlantKind, ScaleTerms};
 use crate::analysis::metrics::Unit;
 use crate::scenario::keys::{required, Cx, Fixed, SNum};
 use crate::scenario::ScenarioError;
@@ -251,6 +251,36 @@ impl PlantKind<2> for TwoLinkArm {
             kv: j.kv,
             ku: j.m_inv,
             kd: j.m_inv,
+        }
+    }
+
+    /// `M(q*)⁻¹`, `∂G/∂q`, and the Jacobian `Kq = -M⁻¹ ∂G/∂q`, `Kv = -M⁻¹ B`.
+    fn jacobian_doc(&self, q: [f64; 2], at: &str, num: &dyn Fn(f64) -> String) -> JacobianDoc {
+        let j = ArmJacobian::at(self, q);
+        let matrix = |m: &[[f64; 2]; 2]| {
+            format!(
+                "[[{}, {}], [{}, {}]]",
+                num(m[0][0]),
+                num(m[0][1]),
+                num(m[1][0]),
+                num(m[1][1])
+            )
+        };
+        JacobianDoc {
+            label: format!(
+                "true arm linearised at q = ({at}), q' = 0, τ = G(q): M⁻¹ = {}, ∂G/∂q = {}",
+                matrix(&j.m_inv),
+                matrix(&j.gravity_stiffness)
+            ),
+            jacobian: Jacobian(vec![
+                ("m_inv", JacobianEntry::matrix2(j.m_inv)),
+                (
+                    "gravity_stiffness",
+                    JacobianEntry::matrix2(j.gravity_stiffness),
+                ),
+                ("dqdd_dq", JacobianEntry::matrix2(j.kq)),
+                ("dqdd_ddq", JacobianEntry::matrix2(j.kv)),
+            ]),
         }
     }
 
