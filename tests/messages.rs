@@ -141,3 +141,43 @@ fn a_geometric_range_over_many_decades_has_its_middle_at_one() {
     assert_eq!(values[0].parse::<f64>().unwrap(), 1e-170);
     assert_eq!(values[4].parse::<f64>().unwrap(), 1e170);
 }
+
+#[test]
+fn a_channel_key_its_kind_does_not_declare_is_refused_naming_the_kind_and_its_keys() {
+    let check = |controllers: &str, key: &str, message: &str| {
+        let text = scenario(controllers);
+        let e = esosmc::scenario::Scenario::from_toml(&text, "f.toml").expect_err(key);
+        assert_eq!(e.key.as_deref(), Some(key), "{e}");
+        assert_eq!(e.message, message, "{e}");
+    };
+    // A key of another kind, with the kind's hint.
+    check(
+        &format!("{}c2 = 1.0\n", controller()),
+        "controller[0].channel[0].c2",
+        "unknown key `c2`: not a parameter of eso-smc (its surface is PD); its keys are: \
+         b0, observer_bandwidth, l, eps_o, k, eps_c, c1",
+    );
+    // A key of no kind, in the second controller.
+    check(
+        &format!("{}{}gain = 1.0\n", controller(), common::pidsmc("P")),
+        "controller[1].channel[0].gain",
+        "unknown key `gain`: not a parameter of eso-pidsmc; its keys are: \
+         b0, observer_bandwidth, l, eps_o, k, eps_c, c1, c2",
+    );
+    // A sliding-mode key on PID.
+    let pid = "[[controller]]\nname = \"PID\"\nkind = \"pid\"\n[[controller.channel]]\n\
+               kp = 1.0\nki = 0.0\nkd = 0.1\nderivative_filter_s = 0.01\neps_o = 1.0\n";
+    check(
+        pid,
+        "controller[0].channel[0].eps_o",
+        "unknown key `eps_o`: not a parameter of pid; its keys are: \
+         kp, ki, kd, derivative_filter_s, anti_windup_gain, output_limit",
+    );
+    // Anything but a table is refused by the document pass.
+    let e = esosmc::scenario::Scenario::from_toml(
+        &scenario("[[controller]]\nname = \"A\"\nkind = \"pid\"\nchannel = [1]\n"),
+        "f.toml",
+    )
+    .expect_err("a channel that is not a table");
+    assert!(e.message.contains("expected a table"), "{e}");
+}

@@ -28,7 +28,6 @@ pub(crate) enum Step<'a> {
     Key(&'a str),
     /// An item of an array (of tables): the path to a controller's channel
     /// table, `controller[i].channel[j]`.
-    #[allow(dead_code, reason = "the controller channels' path; tested below")]
     Index(usize),
 }
 
@@ -69,6 +68,22 @@ pub(crate) fn table_at<T: DeserializeOwned>(
     path: &[Step],
     what: &str,
 ) -> Result<T, ScenarioError> {
+    read_at(cx, path).map_err(|e| foreign_key(e, |_| what.to_string(), false))
+}
+
+/// As [`table_at`], for a table whose keys some other kind may declare (a
+/// controller's channel): a key `x` that `T` does not declare is refused as
+/// `unknown key `x`: not a parameter of {what(x)}; its keys are: …`.
+pub(crate) fn kind_table_at<T: DeserializeOwned>(
+    cx: &Cx,
+    path: &[Step],
+    what: impl Fn(&str) -> String,
+) -> Result<T, ScenarioError> {
+    read_at(cx, path).map_err(|e| foreign_key(e, what, true))
+}
+
+/// The table reached by `path` as a `T`, errors in serde's words.
+fn read_at<T: DeserializeOwned>(cx: &Cx, path: &[Step]) -> Result<T, ScenarioError> {
     let mut track = serde_path_to_error::Track::new();
     let de = toml::Deserializer::new(cx.text);
     let found =
@@ -79,7 +94,7 @@ pub(crate) fn table_at<T: DeserializeOwned>(
         Ok(None) => Err(cx.err(0..0, dotted(path), "missing table")),
         Err(e) => {
             let e = serde_path_to_error::Error::new(track.path(), e);
-            Err(foreign_key(parse_error(cx.text, cx.file, e), what))
+            Err(parse_error(cx.text, cx.file, e))
         }
     }
 }
@@ -101,20 +116,53 @@ fn dotted(path: &[Step]) -> String {
 }
 
 /// serde's `unknown key `x`, expected one of `a`, `b`` in the words of a
-/// kind: `not a parameter of {what}; its keys are: a, b`.
-fn foreign_key(mut e: ScenarioError, what: &str) -> ScenarioError {
+/// kind: `not a parameter of {what(x)}; its keys are: a, b`, after
+/// `unknown key `x`: ` when `keep_head`.
+fn foreign_key(
+    mut e: ScenarioError,
+    what: impl Fn(&str) -> String,
+    keep_head: bool,
+) -> ScenarioError {
     if let Some(rest) = e.message.strip_prefix("unknown key `") {
-        let keys = rest
+        let (name, tail) = rest.split_once('`').unwrap_or((rest, ""));
+        let keys = tail
             .split_once(", expected one of ")
-            .or_else(|| rest.split_once(", expected "))
+            .or_else(|| tail.split_once(", expected "))
             .map_or(String::new(), |(_, keys)| keys.replace('`', ""));
-        e.message = if keys.is_empty() || keys.starts_with("nothing") {
-            format!("not a parameter of {what}")
+        let what = what(name);
+        let head = if keep_head {
+            format!("unknown key `{name}`: ")
         } else {
-            format!("not a parameter of {what}; its keys are: {keys}")
+            String::new()
+        };
+        e.message = if keys.is_empty() || keys.starts_with("nothing") {
+            format!("{head}not a parameter of {what}")
+        } else {
+            format!("{head}not a parameter of {what}; its keys are: {keys}")
         };
     }
     e
+}
+
+/// Any table, its keys ignored (read by its kind's own struct, [`table_at`]
+/// or [`kind_table_at`]); anything but a table is refused.
+pub(crate) struct AnyTable;
+
+impl<'de> Deserialize<'de> for AnyTable {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> de::Visitor<'de> for V {
+            type Value = AnyTable;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a table")
+            }
+            fn visit_map<M: MapAccess<'de>>(self, mut map: M) -> Result<AnyTable, M::Error> {
+                while map.next_entry::<IgnoredAny, IgnoredAny>()?.is_some() {}
+                Ok(AnyTable)
+            }
+        }
+        d.deserialize_map(V)
+    }
 }
 
 /// A seed that walks `path` down the document and deserializes the value

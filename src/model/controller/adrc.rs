@@ -3,18 +3,64 @@
 //! ([`Zoh`](super::Zoh)). It has no sliding variable (`s_hat` is NaN) and no error
 //! integral (`z` is zero).
 
+use super::channel::{ChannelAt, Kind};
 use super::{
-    euler_or_zoh, largest, observer_rate, read_eso, write_eso, ChannelLaw, Discretisation,
-    KindInfo, KindLaw, Quantity, RecordedTerms, ZohKind, LAW_STATE_LEN,
+    euler_or_zoh, largest, observer_rate, read_eso, write_eso, ChannelLaw, ChannelParams,
+    Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms, ZohKind, LAW_STATE_LEN,
 };
+use crate::scenario::keys::SNum;
+use crate::scenario::ScenarioError;
 use esosmc_core::{AdrcConfig, AdrcTerms, ConfigError, EsoState, Fault, ZohObserver};
+use serde::{Deserialize, Serialize};
 
 /// The `adrc` kind.
-pub const ADRC: KindInfo = KindInfo {
-    name: "adrc",
-    color: [231, 41, 138],
-    linear_region: "the whole law (it has no saturation)",
-};
+pub struct Adrc;
+
+impl Kind for Adrc {
+    const INFO: KindInfo = KindInfo {
+        name: "adrc",
+        color: [231, 41, 138],
+        linear_region: "the whole law (it has no saturation)",
+    };
+    type Keys = AdrcKeys;
+
+    fn channel(
+        keys: &AdrcKeys,
+        at: &ChannelAt,
+    ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+        let b0 = at.need(&keys.b0, "b0")?;
+        let wo = at.positive(&keys.observer_bandwidth, "observer_bandwidth")?;
+        let wc = at.positive(&keys.controller_bandwidth, "controller_bandwidth")?;
+        let cfg = AdrcConfig::from_bandwidths(wo, wc, b0.get_ref().0)
+            .map_err(|e| at.cx.config(e, b0.span(), at.key))?;
+        let params = AdrcParams {
+            b0: b0.get_ref().0,
+            observer_bandwidth: wo,
+            controller_bandwidth: wc,
+        };
+        Ok((cfg.into(), params.into()))
+    }
+}
+
+/// The keys of an `adrc` channel table.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdrcKeys {
+    b0: Option<SNum>,
+    observer_bandwidth: Option<SNum>,
+    controller_bandwidth: Option<SNum>,
+}
+
+/// Parameters of a linear ADRC channel.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AdrcParams {
+    /// Nominal input gain `b0`.
+    pub b0: f64,
+    /// Observer bandwidth `ωo` (rad/s).
+    pub observer_bandwidth: f64,
+    /// Controller bandwidth `ωc` (rad/s).
+    pub controller_bandwidth: f64,
+}
 
 impl KindLaw for AdrcConfig<f64> {
     type Core = AdrcConfig<f64>;

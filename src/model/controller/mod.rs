@@ -15,13 +15,21 @@
 //! list of the registry.
 
 pub mod adrc;
+pub mod channel;
 pub mod pid;
 pub mod sliding_mode;
 
 pub use crate::model::Quantity;
+use crate::scenario::table::Step;
+use crate::scenario::ScenarioError;
+pub use adrc::AdrcParams;
+pub use channel::{ChannelAt, Kind};
 use esosmc_core::{
     ConfigError, ControlLaw, EsoGains, EsoState, Fault, LawTerms, Reference, ZohObserver,
 };
+pub use pid::PidParams;
+use serde::Serialize;
+pub use sliding_mode::SlidingModeParams;
 
 /// Length of every controller's state slice.
 pub const LAW_STATE_LEN: usize = 4;
@@ -385,14 +393,17 @@ pub(crate) fn largest(values: &[f64]) -> f64 {
     values.iter().copied().fold(0.0, f64::max)
 }
 
-/// Declares the controller kinds and the channel laws: `kinds` lists each
-/// kind's variant with its [`KindInfo`]; `laws` each law's variant with its
-/// [`KindLaw`] type. Produces [`ControllerKind`] (with `ALL`, names, colour)
-/// and [`ChannelLaw`] (with the dispatch of every [`KindLaw`] method).
+/// Declares the controller kinds, the channel laws and their parameters:
+/// `kinds` lists each kind's variant with its [`Kind`] type; `laws` each
+/// law's variant with its [`KindLaw`] type; `params` each parameters'
+/// variant with its type. Produces [`ControllerKind`] (with `ALL`, names,
+/// colour, channel tables), [`ChannelLaw`] (with the dispatch of every
+/// [`KindLaw`] method) and [`ChannelParams`].
 macro_rules! registry {
     (
-        kinds { $($(#[$kdoc:meta])* $kind:ident = $info:path,)+ }
+        kinds { $($(#[$kdoc:meta])* $kind:ident($kty:ty),)+ }
         laws { $($(#[$ldoc:meta])* $law:ident($ty:ty),)+ }
+        params { $($(#[$pdoc:meta])* $param:ident($pty:ty),)+ }
     ) => {
         /// Controller kinds, as written in scenario files.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -407,10 +418,36 @@ macro_rules! registry {
             /// The registry's entry of this kind.
             pub fn info(&self) -> &'static KindInfo {
                 match self {
-                    $(ControllerKind::$kind => &$info,)+
+                    $(ControllerKind::$kind => &<$kty as Kind>::INFO,)+
+                }
+            }
+
+            /// The law and parameters of the channel table at `path`
+            /// (placed by `at`), read as this kind's own keys.
+            pub(crate) fn channel(
+                &self,
+                at: &ChannelAt,
+                path: &[Step],
+            ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+                match self {
+                    $(ControllerKind::$kind => channel::read_channel::<$kty>(at, path),)+
                 }
             }
         }
+
+        /// The parameters of one channel of a controller, as given (for
+        /// reports).
+        #[derive(Clone, Debug, PartialEq, Serialize)]
+        #[serde(untagged)]
+        pub enum ChannelParams {
+            $($(#[$pdoc])* $param($pty),)+
+        }
+
+        $(impl From<$pty> for ChannelParams {
+            fn from(p: $pty) -> Self {
+                ChannelParams::$param(p)
+            }
+        })+
 
         /// The control law of one channel.
         #[derive(Clone, Copy, Debug, PartialEq)]
@@ -545,13 +582,13 @@ impl ControllerKind {
 registry! {
     kinds {
         /// ESO-based SMC: PD sliding surface (the paper's baseline).
-        EsoSmc = sliding_mode::ESO_SMC,
+        EsoSmc(sliding_mode::EsoSmc),
         /// ESO-based PIDSMC: PID sliding surface (the paper's proposal).
-        EsoPidSmc = sliding_mode::ESO_PIDSMC,
+        EsoPidSmc(sliding_mode::EsoPidSmc),
         /// PID with filtered derivative and back-calculation anti-windup.
-        Pid = pid::PID,
+        Pid(pid::Pid),
         /// Second-order linear ADRC.
-        Adrc = adrc::ADRC,
+        Adrc(adrc::Adrc),
     }
     laws {
         /// An ESO-based sliding-mode law (SMC or PIDSMC, by its surface).
@@ -564,6 +601,24 @@ registry! {
         Adrc(esosmc_core::AdrcConfig<f64>),
         /// Linear ADRC with its observer discretised by zero-order hold.
         AdrcZoh(Zoh<esosmc_core::AdrcConfig<f64>>),
+    }
+    params {
+        /// `eso-smc` and `eso-pidsmc`.
+        SlidingMode(SlidingModeParams),
+        /// `pid`.
+        Pid(PidParams),
+        /// `adrc`.
+        Adrc(AdrcParams),
+    }
+}
+
+impl ChannelParams {
+    /// The sliding-mode parameters, for the kinds that have them.
+    pub fn sliding_mode(&self) -> Option<&SlidingModeParams> {
+        match self {
+            ChannelParams::SlidingMode(p) => Some(p),
+            _ => None,
+        }
     }
 }
 

@@ -2,17 +2,84 @@
 //! back-calculation anti-windup ([`PidConfig`]), stepped by forward Euler. It
 //! has no observer and no sliding variable: those columns are NaN.
 
+use super::channel::{ChannelAt, Kind};
 use super::{
-    largest, ChannelLaw, Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms, LAW_STATE_LEN,
+    largest, ChannelLaw, ChannelParams, Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms,
+    LAW_STATE_LEN,
 };
+use crate::scenario::keys::SNum;
+use crate::scenario::ScenarioError;
 use esosmc_core::{ConfigError, PidConfig, PidState, PidTerms};
+use serde::{Deserialize, Serialize};
 
 /// The `pid` kind.
-pub const PID: KindInfo = KindInfo {
-    name: "pid",
-    color: [117, 112, 179],
-    linear_region: "inside the output limit, where the anti-windup term is zero",
-};
+pub struct Pid;
+
+impl Kind for Pid {
+    const INFO: KindInfo = KindInfo {
+        name: "pid",
+        color: [117, 112, 179],
+        linear_region: "inside the output limit, where the anti-windup term is zero",
+    };
+    type Keys = PidKeys;
+
+    fn channel(
+        keys: &PidKeys,
+        at: &ChannelAt,
+    ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+        let (kp, ki, kd) = (
+            at.non_negative(&keys.kp, "kp")?,
+            at.non_negative(&keys.ki, "ki")?,
+            at.non_negative(&keys.kd, "kd")?,
+        );
+        let tf = at.positive(&keys.derivative_filter_s, "derivative_filter_s")?;
+        let kt = at
+            .optional_non_negative(&keys.anti_windup_gain, "anti_windup_gain")?
+            .unwrap_or(0.0);
+        let limit = at.optional_positive(&keys.output_limit, "output_limit")?;
+        let lim = limit.unwrap_or(f64::INFINITY);
+        let cfg = PidConfig::new(kp, ki, kd, tf, kt, -lim, lim)
+            .map_err(|e| at.cx.config(e, at.table.clone(), at.key))?;
+        let params = PidParams {
+            kp,
+            ki,
+            kd,
+            derivative_filter_s: tf,
+            anti_windup_gain: kt,
+            output_limit: limit,
+        };
+        Ok((cfg.into(), params.into()))
+    }
+}
+
+/// The keys of a `pid` channel table.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PidKeys {
+    kp: Option<SNum>,
+    ki: Option<SNum>,
+    kd: Option<SNum>,
+    derivative_filter_s: Option<SNum>,
+    anti_windup_gain: Option<SNum>,
+    output_limit: Option<SNum>,
+}
+
+/// Parameters of a PID channel.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PidParams {
+    /// Proportional gain.
+    pub kp: f64,
+    /// Integral gain.
+    pub ki: f64,
+    /// Derivative gain.
+    pub kd: f64,
+    /// Derivative filter time constant (s).
+    pub derivative_filter_s: f64,
+    /// Back-calculation anti-windup gain (1/s).
+    pub anti_windup_gain: f64,
+    /// Output limit `|u| ≤ output_limit`, if any.
+    pub output_limit: Option<f64>,
+}
 
 impl KindLaw for PidConfig<f64> {
     type Core = PidConfig<f64>;

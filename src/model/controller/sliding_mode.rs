@@ -3,30 +3,219 @@
 //! ([`SlidingModeConfig`], eqs 25, 27, 35-37), stepped by forward Euler or,
 //! for the observer, by its exact zero-order hold ([`Zoh`](super::Zoh)).
 
+use super::channel::{ChannelAt, Kind};
 use super::{
-    euler_or_zoh, largest, observer_rate, read_eso, write_eso, ChannelLaw, Discretisation,
-    KindInfo, KindLaw, Quantity, RecordedTerms, ZohKind, LAW_STATE_LEN,
+    euler_or_zoh, largest, observer_rate, read_eso, write_eso, ChannelLaw, ChannelParams,
+    Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms, ZohKind, LAW_STATE_LEN,
 };
+use crate::scenario::keys::{Fixed, SNum};
+use crate::scenario::ScenarioError;
 use esosmc_core::{
-    ConfigError, Fault, SlidingModeConfig, SlidingModeState, SlidingModeTerms, ZohObserver,
+    ConfigError, EsoGains, Fault, SlidingModeConfig, SlidingModeState, SlidingModeTerms, Surface,
+    ZohObserver,
 };
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
+use toml::Spanned;
 
-/// The `eso-smc` kind.
-pub const ESO_SMC: KindInfo = KindInfo {
-    name: "eso-smc",
-    color: [31, 119, 180],
-    linear_region: LINEAR_REGION,
-};
+/// The `eso-smc` kind: PD surface.
+pub struct EsoSmc;
 
-/// The `eso-pidsmc` kind.
-pub const ESO_PIDSMC: KindInfo = KindInfo {
-    name: "eso-pidsmc",
-    color: [217, 95, 2],
-    linear_region: LINEAR_REGION,
-};
+impl Kind for EsoSmc {
+    const INFO: KindInfo = KindInfo {
+        name: "eso-smc",
+        color: [31, 119, 180],
+        linear_region: LINEAR_REGION,
+    };
+    type Keys = SmcKeys;
+
+    fn foreign_hint(key: &str) -> &'static str {
+        if key == "c2" {
+            " (its surface is PD)"
+        } else {
+            ""
+        }
+    }
+
+    fn channel(
+        keys: &SmcKeys,
+        at: &ChannelAt,
+    ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+        keys.law(at, |c1| Ok((Surface::pd(c1), None)))
+    }
+}
+
+/// The `eso-pidsmc` kind: PID surface, its integral weight `c2`.
+pub struct EsoPidSmc;
+
+impl Kind for EsoPidSmc {
+    const INFO: KindInfo = KindInfo {
+        name: "eso-pidsmc",
+        color: [217, 95, 2],
+        linear_region: LINEAR_REGION,
+    };
+    type Keys = PidSmcKeys;
+
+    fn channel(
+        keys: &PidSmcKeys,
+        at: &ChannelAt,
+    ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+        let c2 = &keys.c2;
+        keys.smc().law(at, |c1| {
+            let v = at.non_negative(c2, "c2")?;
+            Ok((Surface::pid(c1, v), Some(v)))
+        })
+    }
+}
 
 const LINEAR_REGION: &str =
     "inside both boundary layers, sat(y - x̂1, εo) = (y - x̂1)/εo and sat(ŝ, εc) = ŝ/εc";
+
+/// The keys of an `eso-smc` channel table.
+#[derive(Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SmcKeys {
+    b0: Option<SNum>,
+    observer_bandwidth: Option<SNum>,
+    l: Option<Spanned<Fixed<3>>>,
+    eps_o: Option<SNum>,
+    k: Option<SNum>,
+    eps_c: Option<SNum>,
+    c1: Option<SNum>,
+}
+
+/// The keys of an `eso-pidsmc` channel table: those of `eso-smc` and `c2`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PidSmcKeys {
+    b0: Option<SNum>,
+    observer_bandwidth: Option<SNum>,
+    l: Option<Spanned<Fixed<3>>>,
+    eps_o: Option<SNum>,
+    k: Option<SNum>,
+    eps_c: Option<SNum>,
+    c1: Option<SNum>,
+    c2: Option<SNum>,
+}
+
+impl PidSmcKeys {
+    /// The keys but `c2`.
+    fn smc(&self) -> SmcKeys {
+        SmcKeys {
+            b0: self.b0.clone(),
+            observer_bandwidth: self.observer_bandwidth.clone(),
+            l: self.l.clone(),
+            eps_o: self.eps_o.clone(),
+            k: self.k.clone(),
+            eps_c: self.eps_c.clone(),
+            c1: self.c1.clone(),
+        }
+    }
+}
+
+/// Parameters of an ESO-based sliding-mode channel.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SlidingModeParams {
+    /// Nominal input gain `b0`.
+    pub b0: f64,
+    /// Observer bandwidth `a` (rad/s), when the gains were given that way.
+    pub observer_bandwidth: Option<f64>,
+    /// Observer gains `l1, l2, l3`.
+    pub l: [f64; 3],
+    /// Observer boundary layer `εo`.
+    pub eps_o: f64,
+    /// Switching gain `K`.
+    pub k: f64,
+    /// Reaching-law boundary layer `εc`.
+    pub eps_c: f64,
+    /// Surface weight `c1`.
+    pub c1: f64,
+    /// Surface integral weight `c2` (PIDSMC only).
+    pub c2: Option<f64>,
+}
+
+/// A sliding surface of weight `c1` and its `c2`, if it has one.
+type SurfaceOf = Result<(Result<Surface<f64>, ConfigError>, Option<f64>), ScenarioError>;
+
+impl SmcKeys {
+    /// The law of these keys with the surface `surface` makes of `c1`.
+    fn law(
+        &self,
+        at: &ChannelAt,
+        surface: impl FnOnce(f64) -> SurfaceOf,
+    ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+        let (cx, key) = (at.cx, at.key);
+        let eps_o_n = at.need(&self.eps_o, "eps_o")?;
+        let eps_o = cx.positive(&eps_o_n, &at.k("eps_o"))?;
+        let (observer, bandwidth) = self.observer(at, &eps_o_n, eps_o)?;
+        let c1_n = at.need(&self.c1, "c1")?;
+        let c1 = cx.positive(&c1_n, &at.k("c1"))?;
+        let (made, c2) = surface(c1)?;
+        let surface = made.map_err(|e| cx.config(e, c1_n.span(), key))?;
+        let kk = at.positive(&self.k, "k")?;
+        let eps_c_n = at.need(&self.eps_c, "eps_c")?;
+        let eps_c = cx.positive(&eps_c_n, &at.k("eps_c"))?;
+        let b0_n = at.need(&self.b0, "b0")?;
+        let b0 = b0_n.get_ref().0;
+        let cfg = SlidingModeConfig::new(observer, surface, kk, eps_c, b0)
+            .map_err(|e| cx.config(e, too_small_at(e, &eps_c_n, &b0_n), key))?;
+        let params = SlidingModeParams {
+            b0,
+            observer_bandwidth: bandwidth,
+            l: [observer.l1(), observer.l2(), observer.l3()],
+            eps_o,
+            k: kk,
+            eps_c,
+            c1,
+            c2,
+        };
+        Ok((cfg.into(), params.into()))
+    }
+
+    /// The observer gains, from `observer_bandwidth` (also returned) or `l`.
+    fn observer(
+        &self,
+        at: &ChannelAt,
+        eps_o_n: &SNum,
+        eps_o: f64,
+    ) -> Result<(EsoGains<f64>, Option<f64>), ScenarioError> {
+        let (cx, key) = (at.cx, at.key);
+        match (&self.observer_bandwidth, &self.l) {
+            (Some(a), None) => {
+                let bw = cx.positive(a, &at.k("observer_bandwidth"))?;
+                let g = EsoGains::from_bandwidth(bw, eps_o)
+                    .map_err(|e| cx.config(e, too_small_at(e, eps_o_n, a), key))?;
+                Ok((g, Some(bw)))
+            }
+            (None, Some(l)) => {
+                let [l1, l2, l3] = l.get_ref().0;
+                let g = EsoGains::new(l1.0, l2.0, l3.0, eps_o)
+                    .map_err(|e| cx.config(e, too_small_at(e, eps_o_n, l), key))?;
+                Ok((g, None))
+            }
+            (Some(a), Some(_)) => Err(cx.err(
+                a.span(),
+                at.k("observer_bandwidth"),
+                "give either observer_bandwidth or l, not both",
+            )),
+            (None, None) => Err(cx.err(
+                at.table.clone(),
+                at.k("observer_bandwidth"),
+                "missing key: give observer_bandwidth (rad/s) or l = [l1, l2, l3]",
+            )),
+        }
+    }
+}
+
+/// Where a constructor's error points: at `width` when it refused that width
+/// as too small to invert, else at `other` (the key the error is about).
+fn too_small_at<A, B>(e: ConfigError, width: &Spanned<A>, other: &Spanned<B>) -> Range<usize> {
+    if e == ConfigError::TooSmall("eps_o") || e == ConfigError::TooSmall("eps_c") {
+        width.span()
+    } else {
+        other.span()
+    }
+}
 
 impl KindLaw for SlidingModeConfig<f64> {
     type Core = SlidingModeConfig<f64>;
