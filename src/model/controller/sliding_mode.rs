@@ -18,6 +18,97 @@ use serde::{Deserialize, Serialize};
 use std::ops::Range;
 use toml::Spanned;
 
+/// Declares the channel table of a sliding-mode kind: the keys every
+/// sliding-mode kind has (`b0`, the observer's, `k`, `eps_c`, `c1`), then
+/// `extra`, and the law they make.
+macro_rules! sliding_mode_keys {
+    ($(#[$doc:meta])* $name:ident { $($extra:ident),* }) => {
+        $(#[$doc])*
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            b0: Option<SNum>,
+            observer_bandwidth: Option<SNum>,
+            l: Option<Spanned<Fixed<3>>>,
+            eps_o: Option<SNum>,
+            k: Option<SNum>,
+            eps_c: Option<SNum>,
+            c1: Option<SNum>,
+            $($extra: Option<SNum>,)*
+        }
+
+        impl $name {
+            /// The law of these keys with the surface `surface` makes of `c1`.
+            fn law(
+                &self,
+                at: &ChannelAt,
+                surface: impl FnOnce(f64) -> SurfaceOf,
+            ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+                let (cx, key) = (at.cx, at.key);
+                let eps_o_n = at.need(&self.eps_o, "eps_o")?;
+                let eps_o = cx.positive(&eps_o_n, &at.k("eps_o"))?;
+                let (observer, bandwidth) = self.observer(at, &eps_o_n, eps_o)?;
+                let c1_n = at.need(&self.c1, "c1")?;
+                let c1 = cx.positive(&c1_n, &at.k("c1"))?;
+                let (made, c2) = surface(c1)?;
+                let surface = made.map_err(|e| cx.config(e, c1_n.span(), key))?;
+                let kk = at.positive(&self.k, "k")?;
+                let eps_c_n = at.need(&self.eps_c, "eps_c")?;
+                let eps_c = cx.positive(&eps_c_n, &at.k("eps_c"))?;
+                let b0_n = at.need(&self.b0, "b0")?;
+                let b0 = b0_n.get_ref().0;
+                let cfg = SlidingModeConfig::new(observer, surface, kk, eps_c, b0)
+                    .map_err(|e| cx.config(e, too_small_at(e, &eps_c_n, &b0_n), key))?;
+                let params = SlidingModeParams {
+                    b0,
+                    observer_bandwidth: bandwidth,
+                    l: [observer.l1(), observer.l2(), observer.l3()],
+                    eps_o,
+                    k: kk,
+                    eps_c,
+                    c1,
+                    c2,
+                };
+                Ok((cfg.into(), params.into()))
+            }
+
+            /// The observer gains, from `observer_bandwidth` (also returned) or `l`.
+            fn observer(
+                &self,
+                at: &ChannelAt,
+                eps_o_n: &SNum,
+                eps_o: f64,
+            ) -> Result<(EsoGains<f64>, Option<f64>), ScenarioError> {
+                let (cx, key) = (at.cx, at.key);
+                match (&self.observer_bandwidth, &self.l) {
+                    (Some(a), None) => {
+                        let bw = cx.positive(a, &at.k("observer_bandwidth"))?;
+                        let g = EsoGains::from_bandwidth(bw, eps_o)
+                            .map_err(|e| cx.config(e, too_small_at(e, eps_o_n, a), key))?;
+                        Ok((g, Some(bw)))
+                    }
+                    (None, Some(l)) => {
+                        let [l1, l2, l3] = l.get_ref().0;
+                        let g = EsoGains::new(l1.0, l2.0, l3.0, eps_o)
+                            .map_err(|e| cx.config(e, too_small_at(e, eps_o_n, l), key))?;
+                        Ok((g, None))
+                    }
+                    (Some(a), Some(_)) => Err(cx.err(
+                        a.span(),
+                        at.k("observer_bandwidth"),
+                        "give either observer_bandwidth or l, not both",
+                    )),
+                    (None, None) => Err(cx.err(
+                        at.table.clone(),
+                        at.k("observer_bandwidth"),
+                        "missing key: give observer_bandwidth (rad/s) or l = [l1, l2, l3]",
+                    )),
+                }
+            }
+        }
+    };
+}
+
 /// The `eso-smc` kind: PD surface.
 pub struct EsoSmc;
 
@@ -61,7 +152,7 @@ impl Kind for EsoPidSmc {
         at: &ChannelAt,
     ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
         let c2 = &keys.c2;
-        keys.smc().law(at, |c1| {
+        keys.law(at, |c1| {
             let v = at.non_negative(c2, "c2")?;
             Ok((Surface::pid(c1, v), Some(v)))
         })
@@ -71,46 +162,14 @@ impl Kind for EsoPidSmc {
 const LINEAR_REGION: &str =
     "inside both boundary layers, sat(y - x̂1, εo) = (y - x̂1)/εo and sat(ŝ, εc) = ŝ/εc";
 
-/// The keys of an `eso-smc` channel table.
-#[derive(Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SmcKeys {
-    b0: Option<SNum>,
-    observer_bandwidth: Option<SNum>,
-    l: Option<Spanned<Fixed<3>>>,
-    eps_o: Option<SNum>,
-    k: Option<SNum>,
-    eps_c: Option<SNum>,
-    c1: Option<SNum>,
+sliding_mode_keys! {
+    /// The keys of an `eso-smc` channel table.
+    SmcKeys {}
 }
 
-/// The keys of an `eso-pidsmc` channel table: those of `eso-smc` and `c2`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct PidSmcKeys {
-    b0: Option<SNum>,
-    observer_bandwidth: Option<SNum>,
-    l: Option<Spanned<Fixed<3>>>,
-    eps_o: Option<SNum>,
-    k: Option<SNum>,
-    eps_c: Option<SNum>,
-    c1: Option<SNum>,
-    c2: Option<SNum>,
-}
-
-impl PidSmcKeys {
-    /// The keys but `c2`.
-    fn smc(&self) -> SmcKeys {
-        SmcKeys {
-            b0: self.b0.clone(),
-            observer_bandwidth: self.observer_bandwidth.clone(),
-            l: self.l.clone(),
-            eps_o: self.eps_o.clone(),
-            k: self.k.clone(),
-            eps_c: self.eps_c.clone(),
-            c1: self.c1.clone(),
-        }
-    }
+sliding_mode_keys! {
+    /// The keys of an `eso-pidsmc` channel table: those of `eso-smc` and `c2`.
+    PidSmcKeys { c2 }
 }
 
 /// Parameters of an ESO-based sliding-mode channel.
@@ -136,76 +195,6 @@ pub struct SlidingModeParams {
 
 /// A sliding surface of weight `c1` and its `c2`, if it has one.
 type SurfaceOf = Result<(Result<Surface<f64>, ConfigError>, Option<f64>), ScenarioError>;
-
-impl SmcKeys {
-    /// The law of these keys with the surface `surface` makes of `c1`.
-    fn law(
-        &self,
-        at: &ChannelAt,
-        surface: impl FnOnce(f64) -> SurfaceOf,
-    ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
-        let (cx, key) = (at.cx, at.key);
-        let eps_o_n = at.need(&self.eps_o, "eps_o")?;
-        let eps_o = cx.positive(&eps_o_n, &at.k("eps_o"))?;
-        let (observer, bandwidth) = self.observer(at, &eps_o_n, eps_o)?;
-        let c1_n = at.need(&self.c1, "c1")?;
-        let c1 = cx.positive(&c1_n, &at.k("c1"))?;
-        let (made, c2) = surface(c1)?;
-        let surface = made.map_err(|e| cx.config(e, c1_n.span(), key))?;
-        let kk = at.positive(&self.k, "k")?;
-        let eps_c_n = at.need(&self.eps_c, "eps_c")?;
-        let eps_c = cx.positive(&eps_c_n, &at.k("eps_c"))?;
-        let b0_n = at.need(&self.b0, "b0")?;
-        let b0 = b0_n.get_ref().0;
-        let cfg = SlidingModeConfig::new(observer, surface, kk, eps_c, b0)
-            .map_err(|e| cx.config(e, too_small_at(e, &eps_c_n, &b0_n), key))?;
-        let params = SlidingModeParams {
-            b0,
-            observer_bandwidth: bandwidth,
-            l: [observer.l1(), observer.l2(), observer.l3()],
-            eps_o,
-            k: kk,
-            eps_c,
-            c1,
-            c2,
-        };
-        Ok((cfg.into(), params.into()))
-    }
-
-    /// The observer gains, from `observer_bandwidth` (also returned) or `l`.
-    fn observer(
-        &self,
-        at: &ChannelAt,
-        eps_o_n: &SNum,
-        eps_o: f64,
-    ) -> Result<(EsoGains<f64>, Option<f64>), ScenarioError> {
-        let (cx, key) = (at.cx, at.key);
-        match (&self.observer_bandwidth, &self.l) {
-            (Some(a), None) => {
-                let bw = cx.positive(a, &at.k("observer_bandwidth"))?;
-                let g = EsoGains::from_bandwidth(bw, eps_o)
-                    .map_err(|e| cx.config(e, too_small_at(e, eps_o_n, a), key))?;
-                Ok((g, Some(bw)))
-            }
-            (None, Some(l)) => {
-                let [l1, l2, l3] = l.get_ref().0;
-                let g = EsoGains::new(l1.0, l2.0, l3.0, eps_o)
-                    .map_err(|e| cx.config(e, too_small_at(e, eps_o_n, l), key))?;
-                Ok((g, None))
-            }
-            (Some(a), Some(_)) => Err(cx.err(
-                a.span(),
-                at.k("observer_bandwidth"),
-                "give either observer_bandwidth or l, not both",
-            )),
-            (None, None) => Err(cx.err(
-                at.table.clone(),
-                at.k("observer_bandwidth"),
-                "missing key: give observer_bandwidth (rad/s) or l = [l1, l2, l3]",
-            )),
-        }
-    }
-}
 
 /// Where a constructor's error points: at `width` when it refused that width
 /// as too small to invert, else at `other` (the key the error is about).
