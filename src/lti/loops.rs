@@ -61,7 +61,7 @@
 //! factor by which the true input gain `b` may be multiplied.
 
 use crate::lti::paper::StateSpace;
-use crate::model::controller::{ChannelLaw, Zoh};
+use crate::model::controller::ChannelLaw;
 pub use crate::model::plant::ArmJacobian;
 use crate::model::plant::{Plant, PlantKind, PlantVisitor};
 use nalgebra::{DMatrix, DVector};
@@ -234,125 +234,19 @@ pub struct ControllerModel {
     pub d: f64,
 }
 
-/// A signal as an affine form `x·xc + y·y` over the controller's states and
-/// its input.
-#[derive(Clone, Debug)]
-struct Affine {
-    x: DVector<f64>,
-    y: f64,
-}
-
-impl Affine {
-    fn state(n: usize, i: usize) -> Self {
-        let mut x = DVector::zeros(n);
-        x[i] = 1.0;
-        Affine { x, y: 0.0 }
-    }
-    fn input(n: usize) -> Self {
-        Affine {
-            x: DVector::zeros(n),
-            y: 1.0,
-        }
-    }
-    fn zero(n: usize) -> Self {
-        Affine {
-            x: DVector::zeros(n),
-            y: 0.0,
-        }
-    }
-}
-
-impl std::ops::Add<&Affine> for Affine {
-    type Output = Affine;
-    fn add(self, o: &Affine) -> Affine {
-        Affine {
-            x: self.x + &o.x,
-            y: self.y + o.y,
-        }
-    }
-}
-
-impl std::ops::Mul<f64> for &Affine {
-    type Output = Affine;
-    fn mul(self, k: f64) -> Affine {
-        Affine {
-            x: &self.x * k,
-            y: self.y * k,
-        }
-    }
-}
-
-fn build(states: Vec<&'static str>, rows: &[Affine], u: &Affine) -> ControllerModel {
-    let n = states.len();
-    let mut a = DMatrix::zeros(n, n);
-    let mut b = DVector::zeros(n);
-    for (i, r) in rows.iter().enumerate() {
-        a.row_mut(i).copy_from(&r.x.transpose());
-        b[i] = r.y;
-    }
-    ControllerModel {
-        states,
-        a,
-        b,
-        c: u.x.clone(),
-        d: u.y,
-    }
-}
-
 impl ControllerModel {
-    /// The linear model of `law` (module documentation). The sampled-data
-    /// variants are modelled by their continuous-time law.
+    /// The linear model of `law` (module documentation), as its kind writes
+    /// it ([`ChannelLaw::linear`]). The sampled-data variants are modelled by
+    /// their continuous-time law.
     pub fn of(law: &ChannelLaw) -> Self {
-        match law {
-            ChannelLaw::SlidingMode(c) | ChannelLaw::SlidingModeZoh(Zoh { config: c, .. }) => {
-                let o = c.observer();
-                let (l1, l2, l3, eps_o) = (o.l1(), o.l2(), o.l3(), o.eps_o());
-                let (c1, c2) = (c.surface().c1(), c.surface().c2());
-                let pid = c.surface().has_integral();
-                let n = if pid { 4 } else { 3 };
-                let x = |i| Affine::state(n, i);
-                let z = if pid { x(3) } else { Affine::zero(n) };
-                let sigma = &(Affine::input(n) + &(&x(0) * -1.0)) * (1.0 / eps_o);
-                let s_hat = x(1) + &(&sigma * l1) + &(&x(0) * c1) + &(&z * c2);
-                let u_bar = (&s_hat * -(c.k() / c.eps_c()))
-                    + &(&sigma * -(l2 + c1 * l1))
-                    + &(&x(1) * -c1)
-                    + &(&x(0) * -c2);
-                let u = &(u_bar + &(&x(2) * -1.0)) * (1.0 / c.b0());
-                let mut rows = vec![
-                    x(1) + &(&sigma * l1),
-                    x(2) + &(&sigma * l2) + &(&u * c.b0()),
-                    &sigma * l3,
-                ];
-                let mut states = vec!["xhat1", "xhat2", "xhat3"];
-                if pid {
-                    rows.push(x(0));
-                    states.push("z");
-                }
-                build(states, &rows, &u)
-            }
-            ChannelLaw::Pid(c) => {
-                let n = 2;
-                let x = |i| Affine::state(n, i);
-                let eps = &Affine::input(n) * -1.0;
-                let rate = &(eps.clone() + &(&x(1) * -1.0)) * (1.0 / c.tf());
-                let u = (&eps * c.kp()) + &x(0) + &(&rate * c.kd());
-                build(vec!["integral", "filter"], &[&eps * c.ki(), rate], &u)
-            }
-            ChannelLaw::Adrc(c) | ChannelLaw::AdrcZoh(Zoh { config: c, .. }) => {
-                let n = 3;
-                let x = |i| Affine::state(n, i);
-                let o = c.observer();
-                let sigma = Affine::input(n) + &(&x(0) * -1.0);
-                let u0 = (&x(0) * -c.kp()) + &(&x(1) * -c.kd());
-                let u = &(u0 + &(&x(2) * -1.0)) * (1.0 / c.b0());
-                let rows = [
-                    x(1) + &(&sigma * o.l1()),
-                    x(2) + &(&sigma * o.l2()) + &(&u * c.b0()),
-                    &sigma * o.l3(),
-                ];
-                build(vec!["xhat1", "xhat2", "xhat3"], &rows, &u)
-            }
+        let l = law.linear();
+        let n = l.states.len();
+        ControllerModel {
+            a: DMatrix::from_fn(n, n, |i, j| l.a[i][j]),
+            b: DVector::from_vec(l.b),
+            c: DVector::from_vec(l.c),
+            d: l.d,
+            states: l.states,
         }
     }
 }

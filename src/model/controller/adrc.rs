@@ -4,6 +4,7 @@
 //! integral (`z` is zero).
 
 use super::channel::{ChannelAt, Kind};
+use super::linear::{Affine, LinearLaw};
 use super::{
     euler_or_zoh, largest, observer_rate, read_eso, write_eso, ChannelLaw, ChannelParams,
     Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms, ZohKind, LAW_STATE_LEN,
@@ -113,6 +114,23 @@ impl KindLaw for AdrcConfig<f64> {
             ]),
             0.0,
         )
+    }
+
+    /// The observer `x̂' = A x̂ + B u + L (y - x̂1)` with
+    /// `u = (-kp x̂1 - kd x̂2 - x̂3)/b0`.
+    fn linear(&self) -> LinearLaw {
+        let n = 3;
+        let x = |i| Affine::state(n, i);
+        let o = self.observer();
+        let sigma = Affine::input(n) + &(&x(0) * -1.0);
+        let u0 = (&x(0) * -self.kp()) + &(&x(1) * -self.kd());
+        let u = &(u0 + &(&x(2) * -1.0)) * (1.0 / AdrcConfig::b0(self));
+        let rows = [
+            x(1) + &(&sigma * o.l1()),
+            x(2) + &(&sigma * o.l2()) + &(&u * AdrcConfig::b0(self)),
+            &sigma * o.l3(),
+        ];
+        LinearLaw::new(vec!["xhat1", "xhat2", "xhat3"], &rows, &u)
     }
 
     /// Forward Euler, or the observer by zero-order hold ([`Zoh`](super::Zoh)).

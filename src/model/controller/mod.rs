@@ -16,6 +16,7 @@
 
 pub mod adrc;
 pub mod channel;
+pub mod linear;
 pub mod pid;
 pub mod sliding_mode;
 
@@ -27,6 +28,7 @@ pub use channel::{ChannelAt, Kind};
 use esosmc_core::{
     ConfigError, ControlLaw, EsoGains, EsoState, Fault, LawTerms, Reference, ZohObserver,
 };
+pub use linear::LinearLaw;
 pub use pid::PidParams;
 use serde::Serialize;
 pub use sliding_mode::SlidingModeParams;
@@ -159,6 +161,10 @@ pub trait KindLaw: Copy {
     fn output_limit(&self) -> f64 {
         0.0
     }
+
+    /// The law as a linear system from `y` to `u`, reference zero, inside
+    /// every saturation (for `crate::lti::loops`).
+    fn linear(&self) -> LinearLaw;
 
     /// This law for sampled-data mode at period `ts` with discretisation
     /// `d` (itself unless it has another one).
@@ -342,6 +348,10 @@ where
     fn output_limit(&self) -> f64 {
         self.config.output_limit()
     }
+    /// The continuous-time law's.
+    fn linear(&self) -> LinearLaw {
+        self.config.linear()
+    }
 
     /// Itself: already discretised.
     fn discretised(self, _d: Discretisation, _ts: f64) -> Result<ChannelLaw, ConfigError> {
@@ -516,6 +526,13 @@ macro_rules! registry {
             pub fn output_limit(&self) -> f64 {
                 match self {
                     $(ChannelLaw::$law(l) => l.output_limit(),)+
+                }
+            }
+
+            /// As [`KindLaw::linear`].
+            pub fn linear(&self) -> LinearLaw {
+                match self {
+                    $(ChannelLaw::$law(l) => l.linear(),)+
                 }
             }
 

@@ -3,6 +3,7 @@
 //! has no observer and no sliding variable: those columns are NaN.
 
 use super::channel::{ChannelAt, Kind};
+use super::linear::{Affine, LinearLaw};
 use super::{
     largest, ChannelLaw, ChannelParams, Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms,
     LAW_STATE_LEN,
@@ -150,6 +151,17 @@ impl KindLaw for PidConfig<f64> {
         } else {
             0.0
         }
+    }
+
+    /// `I' = ki ε`, `f' = (ε - f)/Tf`, `u = kp ε + I + kd (ε - f)/Tf` with
+    /// `ε = -y`.
+    fn linear(&self) -> LinearLaw {
+        let n = 2;
+        let x = |i| Affine::state(n, i);
+        let eps = &Affine::input(n) * -1.0;
+        let rate = &(eps.clone() + &(&x(1) * -1.0)) * (1.0 / self.tf());
+        let u = (&eps * self.kp()) + &x(0) + &(&rate * self.kd());
+        LinearLaw::new(vec!["integral", "filter"], &[&eps * self.ki(), rate], &u)
     }
 
     /// Itself: PID keeps Euler whatever the discretisation.

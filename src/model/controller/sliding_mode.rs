@@ -4,6 +4,7 @@
 //! for the observer, by its exact zero-order hold ([`Zoh`](super::Zoh)).
 
 use super::channel::{ChannelAt, Kind};
+use super::linear::{Affine, LinearLaw};
 use super::{
     euler_or_zoh, largest, observer_rate, read_eso, write_eso, ChannelLaw, ChannelParams,
     Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms, ZohKind, LAW_STATE_LEN,
@@ -269,6 +270,37 @@ impl KindLaw for SlidingModeConfig<f64> {
             ]),
             self.k().abs(),
         )
+    }
+
+    /// Inside both boundary layers (module documentation of
+    /// `crate::lti::loops`): `σ = (y - x̂1)/εo`, `ŝ = x̂2 + l1 σ + c1 x̂1 + c2 z`,
+    /// `u = (-(K/εc) ŝ - (l2 + c1 l1) σ - c1 x̂2 - c2 x̂1 - x̂3)/b0`, the
+    /// observer of eq 25 and `z' = x̂1` for the PID surface.
+    fn linear(&self) -> LinearLaw {
+        let o = self.observer();
+        let (l1, l2, l3, eps_o) = (o.l1(), o.l2(), o.l3(), o.eps_o());
+        let (c1, c2) = (self.surface().c1(), self.surface().c2());
+        let (k, eps_c, b0) = (self.k(), self.eps_c(), SlidingModeConfig::b0(self));
+        let pid = self.surface().has_integral();
+        let n = if pid { 4 } else { 3 };
+        let x = |i| Affine::state(n, i);
+        let z = if pid { x(3) } else { Affine::zero(n) };
+        let sigma = &(Affine::input(n) + &(&x(0) * -1.0)) * (1.0 / eps_o);
+        let s_hat = x(1) + &(&sigma * l1) + &(&x(0) * c1) + &(&z * c2);
+        let u_bar =
+            (&s_hat * -(k / eps_c)) + &(&sigma * -(l2 + c1 * l1)) + &(&x(1) * -c1) + &(&x(0) * -c2);
+        let u = &(u_bar + &(&x(2) * -1.0)) * (1.0 / b0);
+        let mut rows = vec![
+            x(1) + &(&sigma * l1),
+            x(2) + &(&sigma * l2) + &(&u * b0),
+            &sigma * l3,
+        ];
+        let mut states = vec!["xhat1", "xhat2", "xhat3"];
+        if pid {
+            rows.push(x(0));
+            states.push("z");
+        }
+        LinearLaw::new(states, &rows, &u)
     }
 
     /// Forward Euler, or the observer by zero-order hold ([`Zoh`](super::Zoh)).
