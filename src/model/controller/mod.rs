@@ -187,38 +187,24 @@ pub trait KindLaw: Copy {
     }
 }
 
+/// A computation on a law of any kind, monomorphised per kind.
+pub trait KindVisitor {
+    /// What the computation returns.
+    type Output;
+    /// Runs on law `law`.
+    fn visit<K: KindLaw>(self, law: &K) -> Self::Output;
+}
+
 /// A law's two faces on its state slice: any [`KindLaw`], or a
-/// [`ChannelLaw`] dispatching to its variant's.
+/// [`ChannelLaw`] dispatching to its variant's. Each face is written once,
+/// as a [`KindVisitor`] the law runs on its kind.
 pub trait SliceLaw: Copy {
+    /// Runs `v` on the law, monomorphised for its kind.
+    fn visit<V: KindVisitor>(&self, v: V) -> V::Output;
+
     /// Continuous-time face: the terms at state `s` for the measurement `y`
     /// and reference `r`, the input `limit` makes of the law's, and the state
     /// derivative for that input into `ds`.
-    fn evaluate(
-        &self,
-        s: &[f64],
-        y: f64,
-        r: &Reference<f64>,
-        limit: impl FnOnce(f64) -> f64,
-        ds: &mut [f64],
-    ) -> Evaluated;
-
-    /// Discrete-time face: the terms at state `s`, the input `limit` makes of
-    /// the law's, and one [`KindLaw::advance`] of period `dt` with it, in
-    /// place. On a fault the state is unchanged.
-    fn step(
-        &self,
-        s: &mut [f64],
-        y: f64,
-        r: &Reference<f64>,
-        limit: impl FnOnce(f64) -> f64,
-        dt: f64,
-    ) -> (Evaluated, Result<(), Fault>);
-
-    /// As [`KindLaw::b0`].
-    fn b0(&self) -> f64;
-}
-
-impl<K: KindLaw> SliceLaw for K {
     #[inline(always)]
     fn evaluate(
         &self,
@@ -228,17 +214,16 @@ impl<K: KindLaw> SliceLaw for K {
         limit: impl FnOnce(f64) -> f64,
         ds: &mut [f64],
     ) -> Evaluated {
-        let state = K::read(s);
-        let terms = self.core().output(&state, y, r);
-        let u = limit(terms.u());
-        K::write(&self.core().derivative(&state, &terms, u), ds);
-        Evaluated {
-            u,
-            terms: K::record(&terms),
-        }
+        self.visit(Evaluate {
+            at: Sample { s, y, r, limit },
+            ds,
+        })
     }
 
-    #[inline]
+    /// Discrete-time face: the terms at state `s`, the input `limit` makes of
+    /// the law's, and one [`KindLaw::advance`] of period `dt` with it, in
+    /// place. On a fault the state is unchanged.
+    #[inline(always)]
     fn step(
         &self,
         s: &mut [f64],
@@ -247,10 +232,72 @@ impl<K: KindLaw> SliceLaw for K {
         limit: impl FnOnce(f64) -> f64,
         dt: f64,
     ) -> (Evaluated, Result<(), Fault>) {
-        let mut state = K::read(s);
-        let terms = self.core().output(&state, y, r);
+        self.visit(StepOnce {
+            at: Sample { s, y, r, limit },
+            dt,
+        })
+    }
+
+    /// As [`KindLaw::b0`].
+    #[inline(always)]
+    fn b0(&self) -> f64 {
+        self.visit(B0)
+    }
+}
+
+impl<K: KindLaw> SliceLaw for K {
+    #[inline(always)]
+    fn visit<V: KindVisitor>(&self, v: V) -> V::Output {
+        v.visit(self)
+    }
+}
+
+/// Where a law is evaluated: its state slice `s`, the measurement `y`, the
+/// reference `r`, and what the caller's `limit` makes of its input.
+struct Sample<'a, S, F> {
+    s: S,
+    y: f64,
+    r: &'a Reference<f64>,
+    limit: F,
+}
+
+/// [`SliceLaw::evaluate`].
+struct Evaluate<'a, F> {
+    at: Sample<'a, &'a [f64], F>,
+    ds: &'a mut [f64],
+}
+
+impl<F: FnOnce(f64) -> f64> KindVisitor for Evaluate<'_, F> {
+    type Output = Evaluated;
+    #[inline(always)]
+    fn visit<K: KindLaw>(self, law: &K) -> Evaluated {
+        let Sample { s, y, r, limit } = self.at;
+        let state = K::read(s);
+        let terms = law.core().output(&state, y, r);
         let u = limit(terms.u());
-        let stepped = self.advance(&mut state, &terms, y, u, dt);
+        K::write(&law.core().derivative(&state, &terms, u), self.ds);
+        Evaluated {
+            u,
+            terms: K::record(&terms),
+        }
+    }
+}
+
+/// [`SliceLaw::step`].
+struct StepOnce<'a, F> {
+    at: Sample<'a, &'a mut [f64], F>,
+    dt: f64,
+}
+
+impl<F: FnOnce(f64) -> f64> KindVisitor for StepOnce<'_, F> {
+    type Output = (Evaluated, Result<(), Fault>);
+    #[inline(always)]
+    fn visit<K: KindLaw>(self, law: &K) -> (Evaluated, Result<(), Fault>) {
+        let Sample { s, y, r, limit } = self.at;
+        let mut state = K::read(s);
+        let terms = law.core().output(&state, y, r);
+        let u = limit(terms.u());
+        let stepped = law.advance(&mut state, &terms, y, u, self.dt);
         if stepped.is_ok() {
             K::write(&state, s);
         }
@@ -260,10 +307,16 @@ impl<K: KindLaw> SliceLaw for K {
         };
         (evaluated, stepped)
     }
+}
 
+/// [`SliceLaw::b0`].
+struct B0;
+
+impl KindVisitor for B0 {
+    type Output = f64;
     #[inline(always)]
-    fn b0(&self) -> f64 {
-        KindLaw::b0(self)
+    fn visit<K: KindLaw>(self, law: &K) -> f64 {
+        KindLaw::b0(law)
     }
 }
 
@@ -540,35 +593,10 @@ macro_rules! registry {
 
         impl SliceLaw for ChannelLaw {
             #[inline]
-            fn evaluate(
-                &self,
-                s: &[f64],
-                y: f64,
-                r: &Reference<f64>,
-                limit: impl FnOnce(f64) -> f64,
-                ds: &mut [f64],
-            ) -> Evaluated {
+            fn visit<V: KindVisitor>(&self, v: V) -> V::Output {
                 match self {
-                    $(ChannelLaw::$law(l) => l.evaluate(s, y, r, limit, ds),)+
+                    $(ChannelLaw::$law(l) => v.visit(l),)+
                 }
-            }
-
-            #[inline]
-            fn step(
-                &self,
-                s: &mut [f64],
-                y: f64,
-                r: &Reference<f64>,
-                limit: impl FnOnce(f64) -> f64,
-                dt: f64,
-            ) -> (Evaluated, Result<(), Fault>) {
-                match self {
-                    $(ChannelLaw::$law(l) => l.step(s, y, r, limit, dt),)+
-                }
-            }
-
-            fn b0(&self) -> f64 {
-                ChannelLaw::b0(self)
             }
         }
     };
