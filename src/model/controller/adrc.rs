@@ -5,6 +5,7 @@
 
 use super::channel::{ChannelAt, Kind};
 use super::linear::{Affine, LinearLaw};
+use super::KindParams;
 use super::{
     euler_or_zoh, largest, observer_rate, read_eso, write_eso, ChannelLaw, ChannelParams,
     Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms, ZohKind, LAW_STATE_LEN,
@@ -61,6 +62,18 @@ pub struct AdrcParams {
     pub observer_bandwidth: f64,
     /// Controller bandwidth `ωc` (rad/s).
     pub controller_bandwidth: f64,
+}
+
+impl KindParams for AdrcParams {
+    fn text(&self) -> String {
+        format!(
+            "b0 = {}, ωo = {}, ωc = {}",
+            self.b0, self.observer_bandwidth, self.controller_bandwidth
+        )
+    }
+    fn b0(&self) -> Option<f64> {
+        Some(self.b0)
+    }
 }
 
 impl KindLaw for AdrcConfig<f64> {

@@ -3,16 +3,19 @@
 //! runner integrates any of them together with the plant.
 //!
 //! Each kind lives in its own file, holding what belongs to it: its
-//! [`KindInfo`] (name, colour, linear region) and, for its law, the
-//! [`KindLaw`] implementation (state names and quantities, `b0`, observer,
-//! margin terms, scale terms, its terms mapped to the recorded columns
-//! [`RecordedTerms`], its discretisations). The `registry!` invocation at the
-//! end of this file lists them: it produces [`ControllerKind`] with its names,
-//! and [`ChannelLaw`] with the dispatch to each law.
+//! [`Kind`] implementation (its [`KindInfo`]: name, colour, linear region;
+//! its own channel keys, a `#[serde(deny_unknown_fields)]` struct, their
+//! validation and its parameters struct) and, for its law, the [`KindLaw`]
+//! implementation (state names and quantities, `b0`, observer, margin terms,
+//! scale terms, its terms mapped to the recorded columns [`RecordedTerms`],
+//! its linear model [`LinearLaw`], its discretisations). The `registry!`
+//! invocation at the end of this file lists them: it produces
+//! [`ControllerKind`] with its names and channel tables, [`ChannelLaw`] with
+//! the dispatch to each law, and [`ChannelParams`].
 //!
 //! Adding a kind: its law in `esosmc-core` (a [`ControlLaw`]), one file here
-//! (its `KindInfo` constant and its `KindLaw` implementation), one line in each
-//! list of the registry.
+//! (its `Kind` and `KindLaw` implementations), one line in each list of the
+//! registry (`kinds`, `laws`, `params`).
 
 pub mod adrc;
 pub mod channel;
@@ -185,6 +188,14 @@ pub trait KindLaw: Copy {
         let _ = y;
         self.core().advance(state, terms, u_applied, dt)
     }
+}
+
+/// A kind's channel parameters, as given, for reports.
+pub trait KindParams {
+    /// The parameters in one line (`b0 = 1, ωo = 20, ωc = 5`).
+    fn text(&self) -> String;
+    /// The nominal input gain `b0`, for the kinds that have one.
+    fn b0(&self) -> Option<f64>;
 }
 
 /// A computation on a law of any kind, monomorphised per kind.
@@ -511,6 +522,19 @@ macro_rules! registry {
                 ChannelParams::$param(p)
             }
         })+
+
+        impl KindParams for ChannelParams {
+            fn text(&self) -> String {
+                match self {
+                    $(ChannelParams::$param(p) => p.text(),)+
+                }
+            }
+            fn b0(&self) -> Option<f64> {
+                match self {
+                    $(ChannelParams::$param(p) => p.b0(),)+
+                }
+            }
+        }
 
         /// The control law of one channel.
         #[derive(Clone, Copy, Debug, PartialEq)]

@@ -4,6 +4,7 @@
 
 use super::channel::{ChannelAt, Kind};
 use super::linear::{Affine, LinearLaw};
+use super::KindParams;
 use super::{
     largest, ChannelLaw, ChannelParams, Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms,
     LAW_STATE_LEN,
@@ -80,6 +81,24 @@ pub struct PidParams {
     pub anti_windup_gain: f64,
     /// Output limit `|u| ≤ output_limit`, if any.
     pub output_limit: Option<f64>,
+}
+
+impl KindParams for PidParams {
+    fn text(&self) -> String {
+        format!(
+            "kp = {}, ki = {}, kd = {}, Tf = {:.4} s, kt = {}, |u| ≤ {}",
+            self.kp,
+            self.ki,
+            self.kd,
+            self.derivative_filter_s,
+            self.anti_windup_gain,
+            self.output_limit.map_or("∞".into(), |l| l.to_string())
+        )
+    }
+    /// None: PID has no `b0`.
+    fn b0(&self) -> Option<f64> {
+        None
+    }
 }
 
 impl KindLaw for PidConfig<f64> {

@@ -5,6 +5,7 @@
 
 use super::channel::{ChannelAt, Kind};
 use super::linear::{Affine, LinearLaw};
+use super::KindParams;
 use super::{
     euler_or_zoh, largest, observer_rate, read_eso, write_eso, ChannelLaw, ChannelParams,
     Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms, ZohKind, LAW_STATE_LEN,
@@ -192,6 +193,25 @@ pub struct SlidingModeParams {
     pub c1: f64,
     /// Surface integral weight `c2` (PIDSMC only).
     pub c2: Option<f64>,
+}
+
+impl KindParams for SlidingModeParams {
+    fn text(&self) -> String {
+        format!(
+            "b0 = {}, a = {}, εo = {}, K = {}, εc = {}, c1 = {}{}",
+            self.b0,
+            self.observer_bandwidth
+                .map_or("-".into(), |a| a.to_string()),
+            self.eps_o,
+            self.k,
+            self.eps_c,
+            self.c1,
+            self.c2.map_or(String::new(), |c| format!(", c2 = {c}"))
+        )
+    }
+    fn b0(&self) -> Option<f64> {
+        Some(self.b0)
+    }
 }
 
 /// A sliding surface of weight `c1` and its `c2`, if it has one.

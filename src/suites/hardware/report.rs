@@ -5,10 +5,11 @@
 use super::figures::{stem, RUN_FIGURES, STUDY_CONVERGENCE, STUDY_STABILITY};
 use super::tuning::{full_stop, per_channel, sentence, tuning_rule};
 use super::{HardwareRun, HARDWARE_SCENARIOS, STUDY_SCENARIO};
+use crate::model::controller::KindParams;
 use crate::model::plant::Plant;
 use crate::render::report::Document;
 use crate::render::table::channel_rows;
-use crate::scenario::{ChannelParams, Mode, Scenario};
+use crate::scenario::{Mode, Scenario};
 use crate::sim::simulate::ControllerResult;
 use crate::studies::study::{StudyDocument, CONVERGENCE_PERIODS};
 
@@ -21,34 +22,6 @@ fn fmt(v: f64) -> String {
         format!("{v:.3e}")
     } else {
         format!("{v:.4}")
-    }
-}
-
-fn params_text(p: &ChannelParams) -> String {
-    match p {
-        ChannelParams::SlidingMode(s) => format!(
-            "b0 = {}, a = {}, εo = {}, K = {}, εc = {}, c1 = {}{}",
-            s.b0,
-            s.observer_bandwidth.map_or("-".into(), |a| a.to_string()),
-            s.eps_o,
-            s.k,
-            s.eps_c,
-            s.c1,
-            s.c2.map_or(String::new(), |c| format!(", c2 = {c}"))
-        ),
-        ChannelParams::Pid(p) => format!(
-            "kp = {}, ki = {}, kd = {}, Tf = {:.4} s, kt = {}, |u| ≤ {}",
-            p.kp,
-            p.ki,
-            p.kd,
-            p.derivative_filter_s,
-            p.anti_windup_gain,
-            p.output_limit.map_or("∞".into(), |l| l.to_string())
-        ),
-        ChannelParams::Adrc(a) => format!(
-            "b0 = {}, ωo = {}, ωc = {}",
-            a.b0, a.observer_bandwidth, a.controller_bandwidth
-        ),
     }
 }
 
@@ -173,7 +146,7 @@ fn tuning(d: &mut Document, run: &HardwareRun, text: &str) {
             rows.push(vec![
                 r.name.clone(),
                 run.scenario.plant.channel_name(c),
-                params_text(p),
+                p.text(),
             ]);
         }
     }
@@ -256,11 +229,7 @@ fn arm_gain_note(run: &HardwareRun, arm: &crate::model::plant::TwoLinkArm) -> St
     let b0: Vec<String> = run.results[0]
         .params
         .iter()
-        .map(|p| match p {
-            ChannelParams::SlidingMode(x) => x.b0.to_string(),
-            ChannelParams::Adrc(x) => x.b0.to_string(),
-            ChannelParams::Pid(_) => "-".into(),
-        })
+        .map(|p| p.b0().map_or("-".into(), |b0| b0.to_string()))
         .collect();
     let worst_joint = if b_true[1] >= b_true[0] { 1 } else { 0 };
     let worst = run
