@@ -3,25 +3,38 @@
 //! runner integrates any of them together with the plant.
 //!
 //! Each kind lives in its own file, holding what belongs to it: its
-//! [`KindInfo`] (name, colour, linear region) and, for its law, the
-//! [`KindLaw`] implementation (state names and quantities, `b0`, observer,
-//! margin terms, scale terms, its terms mapped to the recorded columns
-//! [`RecordedTerms`], its discretisations). The `registry!` invocation at the
-//! end of this file lists them: it produces [`ControllerKind`] with its names,
-//! and [`ChannelLaw`] with the dispatch to each law.
+//! [`Kind`] implementation (its [`KindInfo`]: name, colour, linear region;
+//! its own channel keys, a `#[serde(deny_unknown_fields)]` struct, their
+//! validation and its parameters struct) and, for its law, the [`KindLaw`]
+//! implementation (state names and quantities, `b0`, observer, margin terms,
+//! scale terms, its terms mapped to the recorded columns [`RecordedTerms`],
+//! its linear model [`LinearLaw`], its discretisations). The `registry!`
+//! invocation at the end of this file lists them: it produces
+//! [`ControllerKind`] with its names and channel tables, [`ChannelLaw`] with
+//! the dispatch to each law, and [`ChannelParams`].
 //!
 //! Adding a kind: its law in `esosmc-core` (a [`ControlLaw`]), one file here
-//! (its `KindInfo` constant and its `KindLaw` implementation), one line in each
-//! list of the registry.
+//! (its `Kind` and `KindLaw` implementations), one line in each list of the
+//! registry (`kinds`, `laws`, `params`).
 
 pub mod adrc;
+pub mod channel;
+pub mod linear;
 pub mod pid;
 pub mod sliding_mode;
 
 pub use crate::model::Quantity;
+use crate::scenario::table::Step;
+use crate::scenario::ScenarioError;
+pub use adrc::AdrcParams;
+pub use channel::{ChannelAt, Kind};
 use esosmc_core::{
     ConfigError, ControlLaw, EsoGains, EsoState, Fault, LawTerms, Reference, ZohObserver,
 };
+pub use linear::LinearLaw;
+pub use pid::PidParams;
+use serde::Serialize;
+pub use sliding_mode::SlidingModeParams;
 
 /// Length of every controller's state slice.
 pub const LAW_STATE_LEN: usize = 4;
@@ -152,6 +165,10 @@ pub trait KindLaw: Copy {
         0.0
     }
 
+    /// The law as a linear system from `y` to `u`, reference zero, inside
+    /// every saturation (for `crate::lti::loops`).
+    fn linear(&self) -> LinearLaw;
+
     /// This law for sampled-data mode at period `ts` with discretisation
     /// `d` (itself unless it has another one).
     fn discretised(self, d: Discretisation, ts: f64) -> Result<ChannelLaw, ConfigError>;
@@ -173,38 +190,32 @@ pub trait KindLaw: Copy {
     }
 }
 
+/// A kind's channel parameters, as given, for reports.
+pub trait KindParams {
+    /// The parameters in one line (`b0 = 1, ωo = 20, ωc = 5`).
+    fn text(&self) -> String;
+    /// The nominal input gain `b0`, for the kinds that have one.
+    fn b0(&self) -> Option<f64>;
+}
+
+/// A computation on a law of any kind, monomorphised per kind.
+pub trait KindVisitor {
+    /// What the computation returns.
+    type Output;
+    /// Runs on law `law`.
+    fn visit<K: KindLaw>(self, law: &K) -> Self::Output;
+}
+
 /// A law's two faces on its state slice: any [`KindLaw`], or a
-/// [`ChannelLaw`] dispatching to its variant's.
+/// [`ChannelLaw`] dispatching to its variant's. Each face is written once,
+/// as a [`KindVisitor`] the law runs on its kind.
 pub trait SliceLaw: Copy {
+    /// Runs `v` on the law, monomorphised for its kind.
+    fn visit<V: KindVisitor>(&self, v: V) -> V::Output;
+
     /// Continuous-time face: the terms at state `s` for the measurement `y`
     /// and reference `r`, the input `limit` makes of the law's, and the state
     /// derivative for that input into `ds`.
-    fn evaluate(
-        &self,
-        s: &[f64],
-        y: f64,
-        r: &Reference<f64>,
-        limit: impl FnOnce(f64) -> f64,
-        ds: &mut [f64],
-    ) -> Evaluated;
-
-    /// Discrete-time face: the terms at state `s`, the input `limit` makes of
-    /// the law's, and one [`KindLaw::advance`] of period `dt` with it, in
-    /// place. On a fault the state is unchanged.
-    fn step(
-        &self,
-        s: &mut [f64],
-        y: f64,
-        r: &Reference<f64>,
-        limit: impl FnOnce(f64) -> f64,
-        dt: f64,
-    ) -> (Evaluated, Result<(), Fault>);
-
-    /// As [`KindLaw::b0`].
-    fn b0(&self) -> f64;
-}
-
-impl<K: KindLaw> SliceLaw for K {
     #[inline(always)]
     fn evaluate(
         &self,
@@ -214,17 +225,16 @@ impl<K: KindLaw> SliceLaw for K {
         limit: impl FnOnce(f64) -> f64,
         ds: &mut [f64],
     ) -> Evaluated {
-        let state = K::read(s);
-        let terms = self.core().output(&state, y, r);
-        let u = limit(terms.u());
-        K::write(&self.core().derivative(&state, &terms, u), ds);
-        Evaluated {
-            u,
-            terms: K::record(&terms),
-        }
+        self.visit(Evaluate {
+            at: Sample { s, y, r, limit },
+            ds,
+        })
     }
 
-    #[inline]
+    /// Discrete-time face: the terms at state `s`, the input `limit` makes of
+    /// the law's, and one [`KindLaw::advance`] of period `dt` with it, in
+    /// place. On a fault the state is unchanged.
+    #[inline(always)]
     fn step(
         &self,
         s: &mut [f64],
@@ -233,10 +243,72 @@ impl<K: KindLaw> SliceLaw for K {
         limit: impl FnOnce(f64) -> f64,
         dt: f64,
     ) -> (Evaluated, Result<(), Fault>) {
-        let mut state = K::read(s);
-        let terms = self.core().output(&state, y, r);
+        self.visit(StepOnce {
+            at: Sample { s, y, r, limit },
+            dt,
+        })
+    }
+
+    /// As [`KindLaw::b0`].
+    #[inline(always)]
+    fn b0(&self) -> f64 {
+        self.visit(B0)
+    }
+}
+
+impl<K: KindLaw> SliceLaw for K {
+    #[inline(always)]
+    fn visit<V: KindVisitor>(&self, v: V) -> V::Output {
+        v.visit(self)
+    }
+}
+
+/// Where a law is evaluated: its state slice `s`, the measurement `y`, the
+/// reference `r`, and what the caller's `limit` makes of its input.
+struct Sample<'a, S, F> {
+    s: S,
+    y: f64,
+    r: &'a Reference<f64>,
+    limit: F,
+}
+
+/// [`SliceLaw::evaluate`].
+struct Evaluate<'a, F> {
+    at: Sample<'a, &'a [f64], F>,
+    ds: &'a mut [f64],
+}
+
+impl<F: FnOnce(f64) -> f64> KindVisitor for Evaluate<'_, F> {
+    type Output = Evaluated;
+    #[inline(always)]
+    fn visit<K: KindLaw>(self, law: &K) -> Evaluated {
+        let Sample { s, y, r, limit } = self.at;
+        let state = K::read(s);
+        let terms = law.core().output(&state, y, r);
         let u = limit(terms.u());
-        let stepped = self.advance(&mut state, &terms, y, u, dt);
+        K::write(&law.core().derivative(&state, &terms, u), self.ds);
+        Evaluated {
+            u,
+            terms: K::record(&terms),
+        }
+    }
+}
+
+/// [`SliceLaw::step`].
+struct StepOnce<'a, F> {
+    at: Sample<'a, &'a mut [f64], F>,
+    dt: f64,
+}
+
+impl<F: FnOnce(f64) -> f64> KindVisitor for StepOnce<'_, F> {
+    type Output = (Evaluated, Result<(), Fault>);
+    #[inline(always)]
+    fn visit<K: KindLaw>(self, law: &K) -> (Evaluated, Result<(), Fault>) {
+        let Sample { s, y, r, limit } = self.at;
+        let mut state = K::read(s);
+        let terms = law.core().output(&state, y, r);
+        let u = limit(terms.u());
+        let stepped = law.advance(&mut state, &terms, y, u, self.dt);
         if stepped.is_ok() {
             K::write(&state, s);
         }
@@ -246,10 +318,16 @@ impl<K: KindLaw> SliceLaw for K {
         };
         (evaluated, stepped)
     }
+}
 
+/// [`SliceLaw::b0`].
+struct B0;
+
+impl KindVisitor for B0 {
+    type Output = f64;
     #[inline(always)]
-    fn b0(&self) -> f64 {
-        KindLaw::b0(self)
+    fn visit<K: KindLaw>(self, law: &K) -> f64 {
+        KindLaw::b0(law)
     }
 }
 
@@ -334,6 +412,10 @@ where
     fn output_limit(&self) -> f64 {
         self.config.output_limit()
     }
+    /// The continuous-time law's.
+    fn linear(&self) -> LinearLaw {
+        self.config.linear()
+    }
 
     /// Itself: already discretised.
     fn discretised(self, _d: Discretisation, _ts: f64) -> Result<ChannelLaw, ConfigError> {
@@ -385,14 +467,17 @@ pub(crate) fn largest(values: &[f64]) -> f64 {
     values.iter().copied().fold(0.0, f64::max)
 }
 
-/// Declares the controller kinds and the channel laws: `kinds` lists each
-/// kind's variant with its [`KindInfo`]; `laws` each law's variant with its
-/// [`KindLaw`] type. Produces [`ControllerKind`] (with `ALL`, names, colour)
-/// and [`ChannelLaw`] (with the dispatch of every [`KindLaw`] method).
+/// Declares the controller kinds, the channel laws and their parameters:
+/// `kinds` lists each kind's variant with its [`Kind`] type; `laws` each
+/// law's variant with its [`KindLaw`] type; `params` each parameters'
+/// variant with its type. Produces [`ControllerKind`] (with `ALL`, names,
+/// colour, channel tables), [`ChannelLaw`] (with the dispatch of every
+/// [`KindLaw`] method) and [`ChannelParams`].
 macro_rules! registry {
     (
-        kinds { $($(#[$kdoc:meta])* $kind:ident = $info:path,)+ }
+        kinds { $($(#[$kdoc:meta])* $kind:ident($kty:ty),)+ }
         laws { $($(#[$ldoc:meta])* $law:ident($ty:ty),)+ }
+        params { $($(#[$pdoc:meta])* $param:ident($pty:ty),)+ }
     ) => {
         /// Controller kinds, as written in scenario files.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -407,7 +492,46 @@ macro_rules! registry {
             /// The registry's entry of this kind.
             pub fn info(&self) -> &'static KindInfo {
                 match self {
-                    $(ControllerKind::$kind => &$info,)+
+                    $(ControllerKind::$kind => &<$kty as Kind>::INFO,)+
+                }
+            }
+
+            /// The law and parameters of the channel table at `path`
+            /// (placed by `at`), read as this kind's own keys.
+            pub(crate) fn channel(
+                &self,
+                at: &ChannelAt,
+                path: &[Step],
+            ) -> Result<(ChannelLaw, ChannelParams), ScenarioError> {
+                match self {
+                    $(ControllerKind::$kind => channel::read_channel::<$kty>(at, path),)+
+                }
+            }
+        }
+
+        /// The parameters of one channel of a controller, as given (for
+        /// reports).
+        #[derive(Clone, Debug, PartialEq, Serialize)]
+        #[serde(untagged)]
+        pub enum ChannelParams {
+            $($(#[$pdoc])* $param($pty),)+
+        }
+
+        $(impl From<$pty> for ChannelParams {
+            fn from(p: $pty) -> Self {
+                ChannelParams::$param(p)
+            }
+        })+
+
+        impl KindParams for ChannelParams {
+            fn text(&self) -> String {
+                match self {
+                    $(ChannelParams::$param(p) => p.text(),)+
+                }
+            }
+            fn b0(&self) -> Option<f64> {
+                match self {
+                    $(ChannelParams::$param(p) => p.b0(),)+
                 }
             }
         }
@@ -482,39 +606,21 @@ macro_rules! registry {
                 }
             }
 
+            /// As [`KindLaw::linear`].
+            pub fn linear(&self) -> LinearLaw {
+                match self {
+                    $(ChannelLaw::$law(l) => l.linear(),)+
+                }
+            }
+
         }
 
         impl SliceLaw for ChannelLaw {
             #[inline]
-            fn evaluate(
-                &self,
-                s: &[f64],
-                y: f64,
-                r: &Reference<f64>,
-                limit: impl FnOnce(f64) -> f64,
-                ds: &mut [f64],
-            ) -> Evaluated {
+            fn visit<V: KindVisitor>(&self, v: V) -> V::Output {
                 match self {
-                    $(ChannelLaw::$law(l) => l.evaluate(s, y, r, limit, ds),)+
+                    $(ChannelLaw::$law(l) => v.visit(l),)+
                 }
-            }
-
-            #[inline]
-            fn step(
-                &self,
-                s: &mut [f64],
-                y: f64,
-                r: &Reference<f64>,
-                limit: impl FnOnce(f64) -> f64,
-                dt: f64,
-            ) -> (Evaluated, Result<(), Fault>) {
-                match self {
-                    $(ChannelLaw::$law(l) => l.step(s, y, r, limit, dt),)+
-                }
-            }
-
-            fn b0(&self) -> f64 {
-                ChannelLaw::b0(self)
             }
         }
     };
@@ -545,13 +651,13 @@ impl ControllerKind {
 registry! {
     kinds {
         /// ESO-based SMC: PD sliding surface (the paper's baseline).
-        EsoSmc = sliding_mode::ESO_SMC,
+        EsoSmc(sliding_mode::EsoSmc),
         /// ESO-based PIDSMC: PID sliding surface (the paper's proposal).
-        EsoPidSmc = sliding_mode::ESO_PIDSMC,
+        EsoPidSmc(sliding_mode::EsoPidSmc),
         /// PID with filtered derivative and back-calculation anti-windup.
-        Pid = pid::PID,
+        Pid(pid::Pid),
         /// Second-order linear ADRC.
-        Adrc = adrc::ADRC,
+        Adrc(adrc::Adrc),
     }
     laws {
         /// An ESO-based sliding-mode law (SMC or PIDSMC, by its surface).
@@ -564,6 +670,24 @@ registry! {
         Adrc(esosmc_core::AdrcConfig<f64>),
         /// Linear ADRC with its observer discretised by zero-order hold.
         AdrcZoh(Zoh<esosmc_core::AdrcConfig<f64>>),
+    }
+    params {
+        /// `eso-smc` and `eso-pidsmc`.
+        SlidingMode(SlidingModeParams),
+        /// `pid`.
+        Pid(PidParams),
+        /// `adrc`.
+        Adrc(AdrcParams),
+    }
+}
+
+impl ChannelParams {
+    /// The sliding-mode parameters, for the kinds that have them.
+    pub fn sliding_mode(&self) -> Option<&SlidingModeParams> {
+        match self {
+            ChannelParams::SlidingMode(p) => Some(p),
+            _ => None,
+        }
     }
 }
 
