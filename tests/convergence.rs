@@ -99,16 +99,8 @@ fn step_scenario(jump_s: f64, integrator: &str) -> Scenario {
 fn step_scenario_at(jump_s: f64, step_s: f64, integrator: &str) -> Scenario {
     let text = format!(
         r#"name = "step"
-[simulation]
-duration_s = 2.0
-step_s = {step_s:e}
-output_step_s = 1e-3
-{integrator}
-[plant]
-kind = "second-order"
-input_gain = 1.0
-dynamics = {{ kind = "velocity-cos", gain = 5.0 }}
-[[reference]]
+{simulation}{integrator}
+{plant}[[reference]]
 kind = "step"
 time_s = {jump_s:?}
 before = 0.0
@@ -121,6 +113,8 @@ pieces = [
   {{ kind = "sine", amplitude = 10.0, omega_rad_s = 24.0 }},
 ]
 {controller}"#,
+        simulation = common::simulation_table(2.0, step_s),
+        plant = common::PAPER_PLANT,
         controller = common::pidsmc("pidsmc")
     );
     Scenario::from_toml(&text, "step").unwrap()

@@ -19,15 +19,7 @@ fn scenarios() -> [(&'static str, String); 3] {
             format!(
                 r#"name = "det-second-order"
 description = "sine disturbance, both laws, continuous"
-[simulation]
-duration_s = 0.2
-step_s = 1e-4
-output_step_s = 1e-3
-[plant]
-kind = "second-order"
-input_gain = 1.0
-dynamics = {{ kind = "velocity-cos", gain = 5.0 }}
-[[reference]]
+{}{}[[reference]]
 kind = "sine"
 amplitude = 1.0
 omega_rad_s = 3.0
@@ -36,6 +28,8 @@ kind = "sine"
 amplitude = 5.0
 omega_rad_s = 9.0
 {}{}"#,
+                common::simulation_table(0.2, 1e-4),
+                common::PAPER_PLANT,
                 common::smc("ESO-based SMC"),
                 common::pidsmc("ESO-based PIDSMC")
             ),
@@ -45,11 +39,7 @@ omega_rad_s = 9.0
             format!(
                 r#"name = "det-sampled-noise"
 description = "sampled mode with seeded measurement noise"
-[simulation]
-duration_s = 0.2
-step_s = 1e-4
-output_step_s = 1e-3
-mode = "sampled"
+{}mode = "sampled"
 sample_period_s = 1e-3
 [plant]
 kind = "second-order"
@@ -74,6 +64,7 @@ eps_c = 1.0
 c1 = 5.0
 c2 = 2.5
 "#,
+                common::simulation_table(0.2, 1e-4),
                 common::smc("SMC"),
                 common::pidsmc("PIDSMC")
             ),
@@ -83,11 +74,7 @@ c2 = 2.5
             format!(
                 r#"name = "det-arm"
 description = "two-link arm, quintic moves"
-[simulation]
-duration_s = 0.1
-step_s = 1e-4
-output_step_s = 1e-3
-{}[[reference]]
+{}{}[[reference]]
 kind = "quintic"
 duration_s = 0.1
 to = 0.5
@@ -96,6 +83,7 @@ kind = "quintic"
 duration_s = 0.1
 to = 0.3
 {}{}"#,
+                common::simulation_table(0.1, 1e-4),
                 common::ARM_PLANT,
                 common::arm_smc("SMC"),
                 common::arm_pidsmc("PIDSMC")

@@ -26,6 +26,13 @@ fn close(got: f64, want: f64, rel: f64, what: &str) {
     );
 }
 
+/// The RMS of `A sin(2π m k / N)`, `k = 0 … N`, over m whole periods:
+/// A √(N / (2 (N + 1))), the N + 1 samples all counted (derived below).
+fn sampled_sine_rms(a: f64, n: usize) -> f64 {
+    let nf = n as f64;
+    a * (nf / (2.0 * (nf + 1.0))).sqrt()
+}
+
 /// e = A sin(ω t) over m whole periods, N samples per run of periods plus the
 /// closing one: Σ_{k=0}^{N} sin²(2π m k / N) = N/2 (the closing sample adds
 /// sin²(2π m) = 0), so RMS = A √(N / (2 (N + 1))), not A/√2: the N + 1
@@ -37,13 +44,7 @@ fn rms_and_max_of_a_sine_over_whole_periods() {
     let h = periods as f64 * 2.0 * PI / omega / n as f64;
     let m = tracking(n, h, |t| a * (omega * t).sin());
     assert_eq!(m.samples, n as u64 + 1);
-    let nf = n as f64;
-    close(
-        m.rms_error,
-        a * (nf / (2.0 * (nf + 1.0))).sqrt(),
-        1e-13,
-        "RMS",
-    );
+    close(m.rms_error, sampled_sine_rms(a, n), 1e-13, "RMS");
     close(
         m.rms_error_deg,
         m.rms_error.to_degrees(),
@@ -157,10 +158,9 @@ fn channel_metrics_of_closed_form_signals() {
     );
     close(m.max_abs_control, t_end, 1e-15, "max |u|");
     close(m.control_tv, t_end, 1e-13, "TV");
-    let nf = n as f64;
     close(
         m.x3_rms_estimation_error,
-        a * (nf / (2.0 * (nf + 1.0))).sqrt(),
+        sampled_sine_rms(a, n),
         1e-13,
         "x3 RMS",
     );

@@ -83,6 +83,18 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// `esosmc run SCENARIO --metrics-only --out OUT` in `dir`.
+fn run_metrics_only(dir: &Path, scenario: &str, out: &str) -> Output {
+    esosmc(dir, &["run", scenario, "--metrics-only", "--out", out])
+}
+
+/// Checks that `o` is a refusal (exit code 2) whose stderr says `why`;
+/// `what` names the case in a failure.
+fn refused_saying(o: &Output, why: &str, what: &str) {
+    assert_eq!(o.status.code(), Some(2), "{what}: {}", stderr(o));
+    assert!(stderr(o).contains(why), "{what}: {}", stderr(o));
+}
+
 /// `esosmc sweep SCENARIO --set controller[*].channel[0].k=VALUES --out OUT`
 /// in `dir`, with `--plot` when asked.
 fn sweep_k(dir: &Path, scenario: &str, values: &str, out: &str, plot: bool) -> Output {
@@ -198,7 +210,7 @@ fn an_own_output_is_replaced_and_a_changed_one_is_refused() {
     assert!(dir.join("res/timeseries.csv").is_file());
     // A second run replaces the folder as a whole: metrics only, so the time
     // series it no longer writes is gone.
-    let o = esosmc(&dir, &["run", short, "--metrics-only", "--out", "res"]);
+    let o = run_metrics_only(&dir, short, "res");
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!dir.join("res/timeseries.csv").exists());
     assert!(dir.join("res/metrics.json").is_file());
@@ -206,11 +218,10 @@ fn an_own_output_is_replaced_and_a_changed_one_is_refused() {
     std::fs::write(dir.join("res/metrics.json"), "{}").unwrap();
     let before = tree(&dir);
     let o = esosmc(&dir, &["run", short, "--out", "res"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("changed since esosmc wrote them: `metrics.json`"),
-        "{}",
-        stderr(&o)
+    refused_saying(
+        &o,
+        "changed since esosmc wrote them: `metrics.json`",
+        "edited",
     );
     assert_eq!(tree(&dir), before);
     // An empty folder the user made is fine.
@@ -253,8 +264,7 @@ fn sweep_files_are_esosmc_s_own_or_refused_before_any_work() {
         ("new/parent/s.csv/x.csv", false, "is a file, not a folder"),
     ] {
         let o = sweep(out, plot);
-        assert_eq!(o.status.code(), Some(2), "{out}: {}", stderr(&o));
-        assert!(stderr(&o).contains(why), "{out}: {}", stderr(&o));
+        refused_saying(&o, why, out);
         assert_eq!(tree(&dir), before, "{out} changed files");
     }
     // The old fixed staging name, planted as a link, is not followed.
@@ -273,16 +283,7 @@ fn a_long_output_name_fits_its_staging_name() {
     let dir = scratch("long");
     let short = short_scenario(&dir, "0.2");
     let name = "r".repeat(245);
-    let o = esosmc(
-        &dir,
-        &[
-            "run",
-            short.to_str().unwrap(),
-            "--metrics-only",
-            "--out",
-            &name,
-        ],
-    );
+    let o = run_metrics_only(&dir, short.to_str().unwrap(), &name);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(dir.join(&name).join("metrics.json").is_file());
     let csv = format!("{}.csv", "s".repeat(240));
@@ -417,10 +418,24 @@ fn kill_9_anywhere_leaves_the_old_or_the_new_sweep_file_whole() {
     assert!(left.is_empty(), "stale staging left: {left:?}");
 }
 
-/// Runs `commands` at once, `trials` times; after each trial the target
-/// holds exactly one writer's complete output, every writer either succeeded
-/// or failed cleanly, and at least one succeeded.
-fn concurrent(dir: &Path, commands: &[Vec<String>], read: impl Fn() -> Vec<u8>, trials: u32) {
+/// The arguments of one command, owned.
+fn owned(args: &[&str]) -> Vec<String> {
+    args.iter().map(|a| a.to_string()).collect()
+}
+
+/// Runs `command(v)` for every `v` of `variants` at once in `dir`, `trials`
+/// times; after each trial `target` holds exactly one writer's complete
+/// output, every writer either succeeded or failed cleanly, and at least one
+/// succeeded.
+fn concurrent(
+    dir: &Path,
+    target: &str,
+    variants: &[&str],
+    command: impl Fn(&str) -> Vec<String>,
+    trials: u32,
+) {
+    let commands: Vec<Vec<String>> = variants.iter().map(|v| command(v)).collect();
+    let read = || std::fs::read(dir.join(target)).unwrap_or_default();
     // Each writer's complete output, written alone.
     let alone: Vec<Vec<u8>> = commands
         .iter()
@@ -470,42 +485,24 @@ fn concurrent(dir: &Path, commands: &[Vec<String>], read: impl Fn() -> Vec<u8>, 
 #[test]
 fn three_concurrent_folder_writers_never_tear_the_output() {
     let dir = scratch("concurrent-folder");
-    let commands: Vec<Vec<String>> = ["0.2", "0.3", "0.4"]
-        .iter()
-        .map(|d| {
-            let s = short_scenario(&dir, d).to_string_lossy().into_owned();
-            vec![
-                "run".into(),
-                s,
-                "--metrics-only".into(),
-                "--out".into(),
-                "res".into(),
-            ]
-        })
-        .collect();
-    let read = || std::fs::read(dir.join("res/metrics.json")).unwrap_or_default();
-    concurrent(&dir, &commands, read, 50);
+    let run = |duration: &str| {
+        let s = short_scenario(&dir, duration)
+            .to_string_lossy()
+            .into_owned();
+        owned(&["run", &s, "--metrics-only", "--out", "res"])
+    };
+    concurrent(&dir, "res/metrics.json", &["0.2", "0.3", "0.4"], run, 50);
 }
 
 #[test]
 fn three_concurrent_sweeps_to_one_file_never_tear_it() {
     let dir = scratch("concurrent-file");
     let short = short_scenario(&dir, "0.2").to_string_lossy().into_owned();
-    let commands: Vec<Vec<String>> = ["20", "20,30", "20,30,40"]
-        .iter()
-        .map(|v| {
-            vec![
-                "sweep".into(),
-                short.clone(),
-                "--set".into(),
-                format!("controller[*].channel[0].k={v}"),
-                "--out".into(),
-                "res.csv".into(),
-            ]
-        })
-        .collect();
-    let read = || std::fs::read(dir.join("res.csv")).unwrap_or_default();
-    concurrent(&dir, &commands, read, 50);
+    let sweep = |values: &str| {
+        let set = format!("controller[*].channel[0].k={values}");
+        owned(&["sweep", &short, "--set", &set, "--out", "res.csv"])
+    };
+    concurrent(&dir, "res.csv", &["20", "20,30", "20,30,40"], sweep, 50);
 }
 
 #[test]
@@ -518,13 +515,8 @@ fn outputs_of_different_commands_do_not_replace_each_other() {
     assert!(sweep("exp/k.csv", true).status.success());
     let before = tree(&dir);
     let o = esosmc(&dir, &["run", short, "--out", "exp"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(
-        stderr(&o)
-            .contains("another esosmc command wrote there on their own: `k.csv`, `k.png`, `k.svg`"),
-        "{}",
-        stderr(&o)
-    );
+    let why = "another esosmc command wrote there on their own: `k.csv`, `k.png`, `k.svg`";
+    refused_saying(&o, why, "run over sweep files");
     assert_eq!(tree(&dir), before);
     // A run's output folder: a sweep does not replace one of its files.
     assert!(esosmc(&dir, &["run", short, "--out", "r1"])
@@ -532,11 +524,10 @@ fn outputs_of_different_commands_do_not_replace_each_other() {
         .success());
     let before = tree(&dir);
     let o = sweep("r1/timeseries.csv", false);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("part of an esosmc output folder"),
-        "{}",
-        stderr(&o)
+    refused_saying(
+        &o,
+        "part of an esosmc output folder",
+        "sweep into a run's folder",
     );
     assert_eq!(tree(&dir), before);
     // An output inside another: the outer one is not replaced, and the
@@ -545,18 +536,13 @@ fn outputs_of_different_commands_do_not_replace_each_other() {
         .status
         .success());
     std::fs::remove_file(dir.join("outer/.esosmc-manifest")).ok();
-    assert!(
-        esosmc(&dir, &["run", short, "--metrics-only", "--out", "solo"])
-            .status
-            .success()
-    );
+    assert!(run_metrics_only(&dir, short, "solo").status.success());
     std::fs::rename(dir.join("outer/inner"), dir.join("solo/inner")).unwrap();
     let o = esosmc(&dir, &["run", short, "--out", "solo"]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("holds other esosmc outputs: `inner/`"),
-        "{}",
-        stderr(&o)
+    refused_saying(
+        &o,
+        "holds other esosmc outputs: `inner/`",
+        "run over nested outputs",
     );
 }
 
@@ -571,19 +557,13 @@ fn names_esosmc_keeps_for_itself_are_refused() {
         "d/.esosmc-manifest",
     ] {
         let o = sweep_k(&dir, short, "20", out, false);
-        assert_eq!(o.status.code(), Some(2), "{out}: {}", stderr(&o));
-        assert!(
-            stderr(&o).contains("keeps for itself"),
-            "{out}: {}",
-            stderr(&o)
-        );
+        refused_saying(&o, "keeps for itself", out);
         let o = esosmc(&dir, &["run", short, "--out", out]);
         assert_eq!(o.status.code(), Some(2), "{out}: {}", stderr(&o));
     }
     // A file output named like a folder.
     let o = sweep_k(&dir, short, "20", "d2/", false);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("names a folder"), "{}", stderr(&o));
+    refused_saying(&o, "names a folder", "d2/");
     assert!(!dir.join("d2").exists());
 }
 
@@ -608,16 +588,7 @@ fn a_replaced_folder_keeps_its_mode() {
     let short = short_scenario(&dir, "0.2");
     std::fs::create_dir(dir.join("out")).unwrap();
     std::fs::set_permissions(dir.join("out"), std::fs::Permissions::from_mode(0o750)).unwrap();
-    let o = esosmc(
-        &dir,
-        &[
-            "run",
-            short.to_str().unwrap(),
-            "--metrics-only",
-            "--out",
-            "out",
-        ],
-    );
+    let o = run_metrics_only(&dir, short.to_str().unwrap(), "out");
     assert!(o.status.success(), "{}", stderr(&o));
     let mode = std::fs::metadata(dir.join("out"))
         .unwrap()

@@ -126,6 +126,20 @@ pub fn second_order(name: &str, simulation: &str, tables: &str) -> String {
     )
 }
 
+/// A `[simulation]` table: `duration_s` s in steps of `step_s` s, sampled
+/// every millisecond.
+pub fn simulation_table(duration_s: f64, step_s: f64) -> String {
+    format!(
+        "[simulation]\nduration_s = {duration_s:?}\nstep_s = {step_s:?}\n\
+         output_step_s = 1e-3\n"
+    )
+}
+
+/// The paper's second-order plant of cases 1 to 4 as a `[plant]` table:
+/// b = 1, f(x, ẋ) = 5 ẋ cos(x) (scenarios/paper/case1.toml).
+pub const PAPER_PLANT: &str = "[plant]\nkind = \"second-order\"\ninput_gain = 1.0\n\
+     dynamics = { kind = \"velocity-cos\", gain = 5.0 }\n";
+
 /// An ESO-based SMC controller `name` for [`second_order`]: b0 = 1,
 /// ω_o = 15, εo = 1, K = 50, εc = 1, c1 = 5.
 pub fn smc(name: &str) -> String {

@@ -363,24 +363,37 @@ fn output_and_derivative_are_total<T: Gen>(
     Ok(())
 }
 
-/// `update` with finite inputs: `Ok` with everything finite, or a fault with
-/// the state unchanged; a bad period is always `InvalidPeriod`.
-fn update_finite<T: Gen>(
-    c: SlidingModeConfig<T>,
-    mut s: SlidingModeState<T>,
+/// Runs `update` and checks the contract every input shares: `Ok` gives
+/// finite terms and a finite state, a fault leaves the state exactly as it
+/// was. Returns what `update` returned, for the caller's own checks.
+fn update_holding_on_fault<T: Gen>(
+    c: &SlidingModeConfig<T>,
+    s: &mut SlidingModeState<T>,
     y: T,
-    r: Reference<T>,
+    r: &Reference<T>,
     dt: T,
-) -> Result<(), TestCaseError> {
-    let before = state_bits(&s);
-    match c.update(&mut s, y, &r, dt) {
+) -> Result<Result<SlidingModeTerms<T>, Fault>, TestCaseError> {
+    let before = state_bits(s);
+    let res = c.update(s, y, r, dt);
+    match res {
         Ok(t) => {
             prop_assert!(terms_finite(&t), "{t:?}");
             prop_assert!(s.is_finite(), "{s:?}");
-            prop_assert!(finite_positive(dt));
         }
+        Err(f) => prop_assert_eq!(state_bits(s), before, "{:?}", f),
+    }
+    Ok(res)
+}
+
+/// `update` with finite inputs: `Ok` only for a valid period, and a fault is
+/// `InvalidPeriod` for a bad period, `Overflow` otherwise.
+fn update_finite<T: Gen>(
+    dt: T,
+    res: Result<SlidingModeTerms<T>, Fault>,
+) -> Result<(), TestCaseError> {
+    match res {
+        Ok(_) => prop_assert!(finite_positive(dt)),
         Err(f) => {
-            prop_assert_eq!(state_bits(&s), before, "{:?}", f);
             prop_assert!(!matches!(
                 f,
                 Fault::NonFiniteMeasurement | Fault::NonFiniteReference | Fault::NonFiniteInput
@@ -396,27 +409,17 @@ fn update_finite<T: Gen>(
 }
 
 /// `update` with a non-finite measurement or reference: the documented fault,
-/// whatever the state and period, and the state unchanged.
+/// whatever the state and period.
 fn update_non_finite<T: Gen>(
-    c: SlidingModeConfig<T>,
-    mut s: SlidingModeState<T>,
     y: T,
-    r: Reference<T>,
-    dt: T,
+    r: &Reference<T>,
+    res: Result<SlidingModeTerms<T>, Fault>,
 ) -> Result<(), TestCaseError> {
-    let before = state_bits(&s);
-    let res = c.update(&mut s, y, &r, dt);
     let ref_ok = r.r.is_finite() && r.dr.is_finite() && r.ddr.is_finite();
     if !y.is_finite() {
         prop_assert_eq!(res, Err(Fault::NonFiniteMeasurement));
     } else if !ref_ok {
         prop_assert_eq!(res, Err(Fault::NonFiniteReference));
-    }
-    match res {
-        Ok(t) => {
-            prop_assert!(terms_finite(&t) && s.is_finite());
-        }
-        Err(_) => prop_assert_eq!(state_bits(&s), before),
     }
     Ok(())
 }
@@ -453,15 +456,10 @@ fn trajectory<T: Gen>(c: SlidingModeConfig<T>, steps: Vec<(T, T, T)>) -> Result<
     let mut s = SlidingModeState::zero();
     let (mut x, mut v) = (T::zero(), T::zero());
     for (noise, r, dt) in steps {
-        let before = state_bits(&s);
         let y = x + noise;
-        match c.update(&mut s, y, &Reference::constant(r), dt) {
-            Ok(t) => {
-                prop_assert!(terms_finite(&t) && s.is_finite());
-                v = v + dt * t.u;
-                x = x + dt * v;
-            }
-            Err(_) => prop_assert_eq!(state_bits(&s), before),
+        if let Ok(t) = update_holding_on_fault(&c, &mut s, y, &Reference::constant(r), dt)? {
+            v = v + dt * t.u;
+            x = x + dt * v;
         }
     }
     Ok(())
@@ -602,19 +600,23 @@ macro_rules! properties {
 
                 #[test]
                 fn update_with_finite_inputs_is_ok_and_finite_or_holds(
-                    g in raw_gains::<$t>(), s in state(<$t>::finite()), y in <$t>::finite(),
+                    g in raw_gains::<$t>(), mut s in state(<$t>::finite()), y in <$t>::finite(),
                     r in reference(<$t>::finite()),
                     dt in prop_oneof![4 => 1e-6 as $t..1e-1 as $t, 1 => <$t>::finite()],
                 ) {
-                    with_config(&g, |c| update_finite(c, s, y, r, dt))?;
+                    with_config(&g, |c| {
+                        update_finite(dt, update_holding_on_fault(&c, &mut s, y, &r, dt)?)
+                    })?;
                 }
 
                 #[test]
                 fn update_with_non_finite_inputs_reports_and_holds(
-                    g in raw_gains::<$t>(), s in state(<$t>::any()), y in <$t>::any(),
+                    g in raw_gains::<$t>(), mut s in state(<$t>::any()), y in <$t>::any(),
                     r in reference(<$t>::any()), dt in <$t>::any(),
                 ) {
-                    with_config(&g, |c| update_non_finite(c, s, y, r, dt))?;
+                    with_config(&g, |c| {
+                        update_non_finite(y, &r, update_holding_on_fault(&c, &mut s, y, &r, dt)?)
+                    })?;
                 }
 
                 #[test]
