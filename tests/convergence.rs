@@ -3,6 +3,7 @@
 //! times and lands on the jumps of the signals; and its streamed metrics equal
 //! the recorded run's, bit for bit, on one thread or many.
 
+use esosmc::analysis::ErrorAccumulator;
 use esosmc::scenario::Scenario;
 use esosmc::sim::simulate::{run_all, run_controller, ControllerResult, Keep};
 use esosmc::solve::Method;

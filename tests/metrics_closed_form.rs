@@ -6,6 +6,7 @@
 use esosmc::analysis::metrics::{
     ChannelAccumulator, MetricSample, TrackingAccumulator, TrackingMetrics,
 };
+use esosmc::analysis::ErrorAccumulator;
 use std::f64::consts::PI;
 
 /// The tracking metrics of `e(t_k)` at `t_k = k h`, `k = 0 … n`.

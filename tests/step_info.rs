@@ -3,6 +3,7 @@
 //! the whole simulator, and the same values whichever way a run is made.
 
 use esosmc::analysis::step::{step_info, ReferenceShape, StepAccumulator, StepNote};
+use esosmc::analysis::ErrorAccumulator;
 use esosmc::render::output::metrics_document;
 use esosmc::scenario::Scenario;
 use esosmc::sim::simulate::{run_all, run_all_tracking, Keep};

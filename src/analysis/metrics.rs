@@ -29,6 +29,7 @@
 use crate::analysis::step::{
     common_length, ReferenceShape, StepAccumulator, StepMetrics, STEP_KEYS,
 };
+use crate::analysis::ErrorAccumulator;
 use serde::ser::SerializeStruct;
 use serde::{Serialize, Serializer};
 
@@ -274,33 +275,6 @@ impl TrackingAccumulator {
         }
     }
 
-    /// Adds the error `e` sampled at `t` (samples in time order).
-    #[inline]
-    pub fn push(&mut self, t: f64, e: f64) {
-        self.push_all(&[t], &[e]);
-    }
-
-    /// Adds the errors `e[j]` sampled at `t[j]` (in time order; the shorter
-    /// slice sets the count): the same arithmetic as [`Self::push`] on each in
-    /// turn, bit for bit, with the running sums held in locals across the
-    /// batch instead of stored and reloaded per sample.
-    #[inline]
-    pub fn push_all(&mut self, t: &[f64], e: &[f64]) {
-        let (t, e) = common_length(t, e);
-        // The step metrics in the same loop: one pass over the samples.
-        match self.step.begin(t, e) {
-            Some((k0, mut run)) => {
-                self.sums(t, e, |k, t, e| {
-                    if k >= k0 {
-                        run.update(t, e)
-                    }
-                });
-                self.step.end(run);
-            }
-            None => self.sums(t, e, |_, _, _| {}),
-        }
-    }
-
     /// The error sums over a batch, calling `each(k, t[k], e[k])` for every
     /// sample in turn.
     #[inline(always)]
@@ -375,6 +349,27 @@ impl TrackingAccumulator {
             itae: self.itae,
             samples: self.n,
             step: self.step.finish(),
+        }
+    }
+}
+
+impl ErrorAccumulator for TrackingAccumulator {
+    #[inline]
+    fn push_all(&mut self, t: &[f64], e: &[f64]) {
+        let (t, e) = common_length(t, e);
+        // The running sums held in locals across the batch (`sums`), not
+        // stored and reloaded per sample; the step metrics in the same loop:
+        // one pass over the samples.
+        match self.step.begin(t, e) {
+            Some((k0, mut run)) => {
+                self.sums(t, e, |k, t, e| {
+                    if k >= k0 {
+                        run.update(t, e)
+                    }
+                });
+                self.step.end(run);
+            }
+            None => self.sums(t, e, |_, _, _| {}),
         }
     }
 }

@@ -56,6 +56,7 @@
 //! (`tests/step_info.rs` checks the agreement to 1e-9 on a committed
 //! fixture).
 
+use crate::analysis::ErrorAccumulator;
 use crate::model::signal::Signal;
 use serde::{Serialize, Serializer};
 use std::fmt;
@@ -434,28 +435,6 @@ impl StepAccumulator {
         self.shape
     }
 
-    /// Adds the tracking error `e = y - r` sampled at `t` (samples in time
-    /// order).
-    #[inline]
-    pub fn push(&mut self, t: f64, e: f64) {
-        self.push_all(&[t], &[e]);
-    }
-
-    /// Adds the errors `e[j]` sampled at `t[j]` (in time order; the shorter
-    /// slice sets the count): the same arithmetic as [`Self::push`] on each in
-    /// turn, bit for bit, with the running values held in locals across the
-    /// batch.
-    #[inline]
-    pub fn push_all(&mut self, t: &[f64], e: &[f64]) {
-        let (t, e) = common_length(t, e);
-        if let Some((k0, mut run)) = self.begin(t, e) {
-            for (&t, &e) in t[k0..].iter().zip(&e[k0..]) {
-                run.update(t, e);
-            }
-            self.end(run);
-        }
-    }
-
     /// Starts a batch of samples (of equal lengths, in time order): records
     /// the last error, and when the batch reaches into the step, returns the
     /// index of its first sample there and the running values to
@@ -532,6 +511,20 @@ impl StepAccumulator {
             peak_time_s: Some(v.peak_tau),
             steady_state_error: self.last_e,
             note: None,
+        }
+    }
+}
+
+impl ErrorAccumulator for StepAccumulator {
+    #[inline]
+    fn push_all(&mut self, t: &[f64], e: &[f64]) {
+        let (t, e) = common_length(t, e);
+        // The running values held in locals across the batch.
+        if let Some((k0, mut run)) = self.begin(t, e) {
+            for (&t, &e) in t[k0..].iter().zip(&e[k0..]) {
+                run.update(t, e);
+            }
+            self.end(run);
         }
     }
 }

@@ -5,6 +5,7 @@ use crate::analysis::metrics::{
     ChannelAccumulator, ChannelMetrics, MetricSample, TrackingAccumulator, TrackingMetrics,
 };
 use crate::analysis::step::ReferenceShape;
+use crate::analysis::ErrorAccumulator;
 use crate::scenario::Scenario;
 use crate::sim::runner::{ChannelSample, Sink};
 
