@@ -116,6 +116,23 @@ impl Walker {
     }
 }
 
+/// `Some(v)` and a newtype struct are transparent: what they hold is
+/// serialised in their place.
+macro_rules! transparent_wrappers {
+    () => {
+        fn serialize_some<T: Serialize + ?Sized>(self, v: &T) -> Result<(), WalkError> {
+            v.serialize(self)
+        }
+        fn serialize_newtype_struct<T: Serialize + ?Sized>(
+            self,
+            _: &'static str,
+            v: &T,
+        ) -> Result<(), WalkError> {
+            v.serialize(self)
+        }
+    };
+}
+
 /// Writes a map key as text (strings, numbers, chars, unit variants).
 struct KeyText<'a>(&'a mut String);
 
@@ -124,6 +141,16 @@ macro_rules! key_display {
         $(fn $f(self, v: $t) -> Result<(), WalkError> {
             self.0.push_str(&v.to_string());
             Ok(())
+        })*
+    };
+}
+
+/// The methods beginning a compound value, which no map key is: each
+/// refuses with "a WHAT as a map key".
+macro_rules! refuse_compounds {
+    ($($f:ident($($arg:ty),*) -> $out:ident: $what:literal),*) => {
+        $(fn $f(self, $(_: $arg),*) -> Result<Self::$out, WalkError> {
+            Err(ser::Error::custom(concat!("a ", $what, " as a map key")))
         })*
     };
 }
@@ -143,6 +170,7 @@ impl ser::Serializer for KeyText<'_> {
         serialize_i64: i64, serialize_u8: u8, serialize_u16: u16, serialize_u32: u32,
         serialize_u64: u64, serialize_f32: f32, serialize_f64: f64, serialize_char: char,
         serialize_str: &str);
+    transparent_wrappers!();
 
     fn serialize_bytes(self, _: &[u8]) -> Result<(), WalkError> {
         self.0.push_str("bytes");
@@ -151,9 +179,6 @@ impl ser::Serializer for KeyText<'_> {
     fn serialize_none(self) -> Result<(), WalkError> {
         self.0.push_str("none");
         Ok(())
-    }
-    fn serialize_some<T: Serialize + ?Sized>(self, v: &T) -> Result<(), WalkError> {
-        v.serialize(self)
     }
     fn serialize_unit(self) -> Result<(), WalkError> {
         Ok(())
@@ -171,13 +196,6 @@ impl ser::Serializer for KeyText<'_> {
         self.0.push_str(variant);
         Ok(())
     }
-    fn serialize_newtype_struct<T: Serialize + ?Sized>(
-        self,
-        _: &'static str,
-        v: &T,
-    ) -> Result<(), WalkError> {
-        v.serialize(self)
-    }
     fn serialize_newtype_variant<T: Serialize + ?Sized>(
         self,
         _: &'static str,
@@ -188,47 +206,18 @@ impl ser::Serializer for KeyText<'_> {
         self.0.push_str(variant);
         Ok(())
     }
-    fn serialize_seq(self, _: Option<usize>) -> Result<Self::SerializeSeq, WalkError> {
-        Err(ser::Error::custom("a sequence as a map key"))
-    }
-    fn serialize_tuple(self, _: usize) -> Result<Self::SerializeTuple, WalkError> {
-        Err(ser::Error::custom("a tuple as a map key"))
-    }
-    fn serialize_tuple_struct(
-        self,
-        _: &'static str,
-        _: usize,
-    ) -> Result<Self::SerializeTupleStruct, WalkError> {
-        Err(ser::Error::custom("a tuple struct as a map key"))
-    }
-    fn serialize_tuple_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: usize,
-    ) -> Result<Self::SerializeTupleVariant, WalkError> {
-        Err(ser::Error::custom("a tuple variant as a map key"))
-    }
-    fn serialize_map(self, _: Option<usize>) -> Result<Self::SerializeMap, WalkError> {
-        Err(ser::Error::custom("a map as a map key"))
-    }
-    fn serialize_struct(
-        self,
-        _: &'static str,
-        _: usize,
-    ) -> Result<Self::SerializeStruct, WalkError> {
-        Err(ser::Error::custom("a struct as a map key"))
-    }
-    fn serialize_struct_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: usize,
-    ) -> Result<Self::SerializeStructVariant, WalkError> {
-        Err(ser::Error::custom("a struct variant as a map key"))
-    }
+
+    refuse_compounds!(
+        serialize_seq(Option<usize>) -> SerializeSeq: "sequence",
+        serialize_tuple(usize) -> SerializeTuple: "tuple",
+        serialize_tuple_struct(&'static str, usize) -> SerializeTupleStruct: "tuple struct",
+        serialize_tuple_variant(&'static str, u32, &'static str, usize)
+            -> SerializeTupleVariant: "tuple variant",
+        serialize_map(Option<usize>) -> SerializeMap: "map",
+        serialize_struct(&'static str, usize) -> SerializeStruct: "struct",
+        serialize_struct_variant(&'static str, u32, &'static str, usize)
+            -> SerializeStructVariant: "struct variant"
+    );
 }
 
 macro_rules! ignore {
@@ -251,6 +240,7 @@ impl ser::Serializer for &mut Walker {
     ignore!(serialize_bool: bool, serialize_i8: i8, serialize_i16: i16, serialize_i32: i32,
         serialize_i64: i64, serialize_u8: u8, serialize_u16: u16, serialize_u32: u32,
         serialize_u64: u64, serialize_char: char, serialize_str: &str, serialize_bytes: &[u8]);
+    transparent_wrappers!();
 
     fn serialize_f32(self, v: f32) -> Result<(), WalkError> {
         self.number(f64::from(v));
@@ -262,9 +252,6 @@ impl ser::Serializer for &mut Walker {
     }
     fn serialize_none(self) -> Result<(), WalkError> {
         Ok(())
-    }
-    fn serialize_some<T: Serialize + ?Sized>(self, v: &T) -> Result<(), WalkError> {
-        v.serialize(self)
     }
     fn serialize_unit(self) -> Result<(), WalkError> {
         Ok(())
@@ -279,13 +266,6 @@ impl ser::Serializer for &mut Walker {
         _: &'static str,
     ) -> Result<(), WalkError> {
         Ok(())
-    }
-    fn serialize_newtype_struct<T: Serialize + ?Sized>(
-        self,
-        _: &'static str,
-        v: &T,
-    ) -> Result<(), WalkError> {
-        v.serialize(self)
     }
     fn serialize_newtype_variant<T: Serialize + ?Sized>(
         self,
@@ -464,6 +444,47 @@ mod tests {
             first_non_finite(&doc).map(|n| n.path),
             Some("inner[1].a".to_string())
         );
+    }
+
+    /// `key` written as a map key, or the refusal's message.
+    fn key_text<T: Serialize>(key: &T) -> Result<String, String> {
+        let mut out = String::new();
+        key.serialize(KeyText(&mut out))
+            .map(|()| out)
+            .map_err(|e| e.to_string())
+    }
+
+    #[derive(Serialize)]
+    struct Pair(i32, i32);
+
+    #[derive(Serialize)]
+    struct Point {
+        x: i32,
+    }
+
+    #[derive(Serialize)]
+    enum Shape {
+        Tuple(i32, i32),
+    }
+
+    #[test]
+    fn map_keys_are_text_and_compound_keys_are_refused() {
+        assert_eq!(key_text(&Kind::Unit), Ok("Unit".to_string()));
+        assert_eq!(key_text(&Kind::Wrapped(1.0)), Ok("Wrapped".to_string()));
+        assert_eq!(key_text(&2.5f64), Ok("2.5".to_string()));
+        assert_eq!(key_text(&Some('c')), Ok("c".to_string()));
+        let refusals = [
+            (key_text(&vec![1]), "sequence"),
+            (key_text(&(1, 2)), "tuple"),
+            (key_text(&Pair(1, 2)), "tuple struct"),
+            (key_text(&Shape::Tuple(1, 2)), "tuple variant"),
+            (key_text(&BTreeMap::from([(1, 2)])), "map"),
+            (key_text(&Point { x: 1 }), "struct"),
+            (key_text(&Kind::Fields { x: 1.0 }), "struct variant"),
+        ];
+        for (got, what) in refusals {
+            assert_eq!(got, Err(format!("a {what} as a map key")));
+        }
     }
 
     #[test]
