@@ -29,9 +29,10 @@ use crate::model::plant::Plant;
 use crate::render::plot::{
     controller_color, lighten, Figure, LineKind, Panel, Series, SIGNAL_COLOR,
 };
-use crate::scenario::{ChannelParams, Mode, Scenario};
+use crate::scenario::{ChannelParams, ControllerSpec, Mode, Scenario};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
+use plotters::style::RGBColor;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -474,114 +475,24 @@ pub fn analyse(
             controllers: models.clone(),
         };
         for ch in 0..channels {
-            let b0 = spec.channels[ch].b0();
-            let nominal = Loop {
-                plant: PlantModel::nominal(b0),
-                controllers: vec![models[ch].clone()],
-            };
-            let plant_label = if arm {
-                let other = names[1 - ch].as_str();
-                format!(
-                    "{}; broken at joint {}'s input, {other} closed",
-                    plant.label, names[ch]
-                )
-            } else {
-                plant.label.clone()
-            };
-            let pid_note = if spec.kind == ControllerKind::Pid {
-                " (PID has no b0: b = 1)"
-            } else {
-                ""
-            };
-            let nominal_label = format!(
-                "nominal model x'' = b0 u + d, b0 = {}, f = 0{pid_note}: the paper's model",
-                num(b0)
-            );
-            let loops = vec![
-                LoopAnalysis::new("plant", plant_label, &true_loop, ch, &names),
-                LoopAnalysis::new("nominal", nominal_label, &nominal, 0, &names[ch..=ch]),
-            ];
+            let loops = channel_loops(spec, &models, &true_loop, ch, &plant, &names, arm);
             let paper = spec.params[ch].sliding_mode().map(LoopParams::from_channel);
-            let sample = |f: &dyn Fn(f64) -> Complex64| -> Vec<Complex64> {
-                omega.iter().map(|&w| f(w)).collect()
-            };
-            let mut responses = BTreeMap::new();
-            for l in &loops {
-                responses.insert(
-                    format!("{}.loop_gain", l.model),
-                    Response::loop_gain(&sample(&|w| l.loop_gain_at(w))),
-                );
-                responses.insert(
-                    format!("{}.e_over_d", l.model),
-                    Response::closed(&sample(&|w| l.e_over_d_at(w))),
-                );
-            }
-            if let Some(p) = paper {
-                let m = PaperModel::new(p);
-                for (key, h) in [
-                    ("nominal.paper_e_over_x3", sample(&|w| m.e_over_x3(w))),
-                    ("nominal.paper_s_over_x3", sample(&|w| m.s_over_x3(w))),
-                    (
-                        "nominal.paper_x3hat_over_x3",
-                        sample(&|w| m.x3hat_over_x3(w)),
-                    ),
-                ] {
-                    responses.insert(key.to_string(), Response::closed(&h));
-                }
-            }
             controllers.push(ControllerBode {
                 name: spec.name.clone(),
                 kind: spec.kind.as_str(),
                 channel: names[ch].clone(),
                 params: spec.params[ch].clone(),
                 linear_region: spec.kind.linear_region(),
-                nominal_b0: b0,
+                nominal_b0: spec.channels[ch].b0(),
+                responses: responses(&loops, paper, omega),
                 loops,
-                responses,
                 paper,
             });
         }
     }
     let crossover = names
         .iter()
-        .map(|name| {
-            let mut m = BTreeMap::new();
-            let pair: Vec<LoopParams> = controllers
-                .iter()
-                .filter(|c| &c.channel == name)
-                .filter_map(|c| c.paper)
-                .take(2)
-                .collect();
-            if let [a, b] = pair[..] {
-                let (pa, pb) = (PaperModel::new(a), PaperModel::new(b));
-                m.insert(
-                    "paper_e_over_x3",
-                    crossover(
-                        |w| pa.e_over_x3(w).norm(),
-                        |w| pb.e_over_x3(w).norm(),
-                        1e-3,
-                        1e3,
-                    ),
-                );
-                let nominal = |p: &LoopParams| {
-                    crate::lti::paper::exact_linearisation(
-                        p,
-                        &crate::lti::paper::LinearPlant::nominal(p.b0),
-                    )
-                };
-                let (sa, sb) = (nominal(&a), nominal(&b));
-                m.insert(
-                    "exact_e_over_d",
-                    crossover(
-                        |w| sa.response(w).norm(),
-                        |w| sb.response(w).norm(),
-                        1e-3,
-                        1e3,
-                    ),
-                );
-            }
-            m
-        })
+        .map(|name| channel_crossover(&controllers, name))
         .collect();
     let from_initial = at.is_none();
     Ok(BodeDocument {
@@ -603,6 +514,128 @@ pub fn analyse(
         controllers,
         crossover,
     })
+}
+
+/// The two loops of controller `spec` on channel `ch`: `plant` (the true
+/// loop, every channel closed) and `nominal` (`x'' = b0 u + d` alone), each
+/// with its label.
+fn channel_loops(
+    spec: &ControllerSpec,
+    models: &[ControllerModel],
+    true_loop: &Loop,
+    ch: usize,
+    plant: &PlantDoc,
+    names: &[String],
+    arm: bool,
+) -> Vec<LoopAnalysis> {
+    let b0 = spec.channels[ch].b0();
+    let nominal = Loop {
+        plant: PlantModel::nominal(b0),
+        controllers: vec![models[ch].clone()],
+    };
+    let plant_label = if arm {
+        let other = names[1 - ch].as_str();
+        format!(
+            "{}; broken at joint {}'s input, {other} closed",
+            plant.label, names[ch]
+        )
+    } else {
+        plant.label.clone()
+    };
+    let pid_note = if spec.kind == ControllerKind::Pid {
+        " (PID has no b0: b = 1)"
+    } else {
+        ""
+    };
+    let nominal_label = format!(
+        "nominal model x'' = b0 u + d, b0 = {}, f = 0{pid_note}: the paper's model",
+        num(b0)
+    );
+    vec![
+        LoopAnalysis::new("plant", plant_label, true_loop, ch, names),
+        LoopAnalysis::new("nominal", nominal_label, &nominal, 0, &names[ch..=ch]),
+    ]
+}
+
+/// The responses of `loops` on the grid `omega` (`MODEL.loop_gain`,
+/// `MODEL.e_over_d`) and, with the sliding-mode parameters `paper`, the
+/// paper's transfer functions of the nominal model.
+fn responses(
+    loops: &[LoopAnalysis],
+    paper: Option<LoopParams>,
+    omega: &[f64],
+) -> BTreeMap<String, Response> {
+    let sample =
+        |f: &dyn Fn(f64) -> Complex64| -> Vec<Complex64> { omega.iter().map(|&w| f(w)).collect() };
+    let mut responses = BTreeMap::new();
+    for l in loops {
+        responses.insert(
+            format!("{}.loop_gain", l.model),
+            Response::loop_gain(&sample(&|w| l.loop_gain_at(w))),
+        );
+        responses.insert(
+            format!("{}.e_over_d", l.model),
+            Response::closed(&sample(&|w| l.e_over_d_at(w))),
+        );
+    }
+    if let Some(p) = paper {
+        let m = PaperModel::new(p);
+        for (key, h) in [
+            ("nominal.paper_e_over_x3", sample(&|w| m.e_over_x3(w))),
+            ("nominal.paper_s_over_x3", sample(&|w| m.s_over_x3(w))),
+            (
+                "nominal.paper_x3hat_over_x3",
+                sample(&|w| m.x3hat_over_x3(w)),
+            ),
+        ] {
+            responses.insert(key.to_string(), Response::closed(&h));
+        }
+    }
+    responses
+}
+
+/// Where the nominal curves of the first two sliding-mode controllers on
+/// channel `name` meet, by response (empty with fewer than two).
+fn channel_crossover(
+    controllers: &[ControllerBode],
+    name: &str,
+) -> BTreeMap<&'static str, Option<f64>> {
+    let mut m = BTreeMap::new();
+    let pair: Vec<LoopParams> = controllers
+        .iter()
+        .filter(|c| c.channel == name)
+        .filter_map(|c| c.paper)
+        .take(2)
+        .collect();
+    if let [a, b] = pair[..] {
+        let (pa, pb) = (PaperModel::new(a), PaperModel::new(b));
+        m.insert(
+            "paper_e_over_x3",
+            crossover(
+                |w| pa.e_over_x3(w).norm(),
+                |w| pb.e_over_x3(w).norm(),
+                1e-3,
+                1e3,
+            ),
+        );
+        let nominal = |p: &LoopParams| {
+            crate::lti::paper::exact_linearisation(
+                p,
+                &crate::lti::paper::LinearPlant::nominal(p.b0),
+            )
+        };
+        let (sa, sb) = (nominal(&a), nominal(&b));
+        m.insert(
+            "exact_e_over_d",
+            crossover(
+                |w| sa.response(w).norm(),
+                |w| sb.response(w).norm(),
+                1e-3,
+                1e3,
+            ),
+        );
+    }
+    m
 }
 
 fn fmt_gm(db: Option<f64>, w: Option<f64>) -> String {
@@ -815,6 +848,29 @@ pub fn figures(doc: &BodeDocument) -> Vec<Figure> {
 }
 
 fn figure(c: &ControllerBode) -> Figure {
+    let (lo, hi) = frequency_window(c);
+    let omega = logspace(lo, hi, 400);
+    let base = controller_color(c.kind);
+    let nominal_color = lighten(base, 0.45);
+    let mut curves = BodeCurves::new(lo, hi);
+    for l in &c.loops {
+        let style = if l.model == "plant" {
+            ("true plant", base, LineKind::Solid)
+        } else {
+            ("nominal model", nominal_color, LineKind::Dashed)
+        };
+        curves.add_loop(l, &omega, style);
+    }
+    curves.place_references_and_markers();
+    if let Some(p) = c.paper {
+        curves.add_paper(p, &omega);
+    }
+    curves.grid(c)
+}
+
+/// The figure's frequency range: 1e-2 to 1e3 rad/s, widened to a decade
+/// either side of every crossover of the loops (within 1e-5 to 1e7 rad/s).
+fn frequency_window(c: &ControllerBode) -> (f64, f64) {
     let crossings: Vec<f64> = c
         .loops
         .iter()
@@ -838,47 +894,103 @@ fn figure(c: &ControllerBode) -> Figure {
         .map(|w| w * 10.0)
         .fold(1e3, f64::max)
         .min(1e7);
-    let omega = logspace(lo, hi, 400);
-    let base = controller_color(c.kind);
-    let nominal_color = lighten(base, 0.45);
-    let finite = |pts: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
-        pts.into_iter().filter(|p| p.1.is_finite()).collect()
-    };
-    let mut l_mag = Vec::new();
-    let mut l_phase = Vec::new();
-    let mut e_mag = Vec::new();
-    let mut e_phase = Vec::new();
-    let reference = |y: f64| vec![(lo, y), (hi, y)];
-    l_mag.push(Series::dashed("0 dB and -180°", SIGNAL_COLOR, reference(0.0)).width(1));
-    let mut phase_refs: Vec<f64> = Vec::new();
-    let mut markers = Vec::new();
-    for l in &c.loops {
-        let (label, color, kind) = if l.model == "plant" {
-            ("true plant", base, LineKind::Solid)
-        } else {
-            ("nominal model", nominal_color, LineKind::Dashed)
+    (lo, hi)
+}
+
+/// The points of `pts` whose value is finite.
+fn finite_points(pts: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    pts.into_iter().filter(|p| p.1.is_finite()).collect()
+}
+
+/// The curves of one controller's Bode figure, panel by panel, in drawing
+/// order.
+struct BodeCurves {
+    /// The frequency range, for the horizontal reference lines.
+    lo: f64,
+    hi: f64,
+    loop_mag: Vec<Series>,
+    loop_phase: Vec<Series>,
+    e_mag: Vec<Series>,
+    e_phase: Vec<Series>,
+    /// Each margin's segment and marker, on the loop's magnitude panel
+    /// (`true`) or its phase panel.
+    markers: Vec<(bool, Series, Series)>,
+    /// The branches of −180° the phase margins are measured from.
+    phase_refs: Vec<f64>,
+}
+
+impl BodeCurves {
+    /// Empty panels, but for the 0 dB line on the loop's magnitude.
+    fn new(lo: f64, hi: f64) -> Self {
+        let mut curves = BodeCurves {
+            lo,
+            hi,
+            loop_mag: Vec::new(),
+            loop_phase: Vec::new(),
+            e_mag: Vec::new(),
+            e_phase: Vec::new(),
+            markers: Vec::new(),
+            phase_refs: Vec::new(),
         };
-        let h: Vec<Complex64> = omega.iter().map(|&w| l.loop_gain_at(w)).collect();
-        let r = Response::loop_gain(&h);
+        let zero_db = curves.reference(0.0);
+        curves.loop_mag.push(zero_db);
+        curves
+    }
+
+    /// The horizontal reference line at `y`.
+    fn reference(&self, y: f64) -> Series {
+        Series::dashed(
+            "0 dB and -180°",
+            SIGNAL_COLOR,
+            vec![(self.lo, y), (self.hi, y)],
+        )
+        .width(1)
+    }
+
+    /// The loop gain and the disturbance response of loop `l` on `omega`,
+    /// drawn with `(label, color, kind)`, and its margins' markers.
+    fn add_loop(
+        &mut self,
+        l: &LoopAnalysis,
+        omega: &[f64],
+        (label, color, kind): (&'static str, RGBColor, LineKind),
+    ) {
         let line = |pts| Series {
             kind,
             ..Series::line(label, color, pts)
         };
-        l_mag.push(line(finite(omega.iter().copied().zip(r.mag_db).collect())));
+        let h: Vec<Complex64> = omega.iter().map(|&w| l.loop_gain_at(w)).collect();
+        let r = Response::loop_gain(&h);
+        self.loop_mag.push(line(finite_points(
+            omega.iter().copied().zip(r.mag_db).collect(),
+        )));
         let phase: Vec<(f64, f64)> = omega.iter().copied().zip(r.phase_deg.clone()).collect();
-        let near = |w: f64| -> f64 {
-            // The branch of the drawn curve nearest ω.
-            let i = omega
-                .iter()
-                .position(|&x| x >= w)
-                .unwrap_or(omega.len() - 1);
-            r.phase_deg[i]
-        };
-        l_phase.push(line(finite(phase)));
+        self.loop_phase.push(line(finite_points(phase)));
+        self.add_margins(l, omega, &r.phase_deg, (label, color));
+        let h: Vec<Complex64> = omega.iter().map(|&w| l.e_over_d_at(w)).collect();
+        let r = Response::closed(&h);
+        self.e_mag.push(line(finite_points(
+            omega.iter().copied().zip(r.mag_db).collect(),
+        )));
+        self.e_phase.push(line(finite_points(
+            omega.iter().copied().zip(r.phase_deg).collect(),
+        )));
+    }
+
+    /// The gain margin (a segment up to 0 dB) and the phase margin (a
+    /// segment up from the branch of −180° nearest the drawn phase
+    /// `phase_deg` on `omega`) of loop `l`.
+    fn add_margins(
+        &mut self,
+        l: &LoopAnalysis,
+        omega: &[f64],
+        phase_deg: &[f64],
+        (label, color): (&'static str, RGBColor),
+    ) {
         let m = &l.margins;
         if let (Some(gm), Some(w)) = (m.gain_margin_db, m.phase_crossover_rad_s) {
             if w > 0.0 {
-                markers.push((
+                self.markers.push((
                     true,
                     Series::line(String::new(), color, vec![(w, -gm), (w, 0.0)]).width(2),
                     Series::markers(
@@ -890,10 +1002,15 @@ fn figure(c: &ControllerBode) -> Figure {
             }
         }
         if let (Some(pm), Some(w)) = (m.phase_margin_deg, m.gain_crossover_rad_s) {
-            let ph = near(w);
+            // The branch of the drawn curve nearest ω.
+            let i = omega
+                .iter()
+                .position(|&x| x >= w)
+                .unwrap_or(omega.len() - 1);
+            let ph = phase_deg[i];
             let minus180 = -180.0 + 360.0 * ((ph + 180.0) / 360.0).round();
-            phase_refs.push(minus180);
-            markers.push((
+            self.phase_refs.push(minus180);
+            self.markers.push((
                 false,
                 Series::line(
                     String::new(),
@@ -908,86 +1025,96 @@ fn figure(c: &ControllerBode) -> Figure {
                 ),
             ));
         }
-        let h: Vec<Complex64> = omega.iter().map(|&w| l.e_over_d_at(w)).collect();
-        let r = Response::closed(&h);
-        e_mag.push(line(finite(omega.iter().copied().zip(r.mag_db).collect())));
-        e_phase.push(line(finite(
-            omega.iter().copied().zip(r.phase_deg).collect(),
-        )));
     }
-    phase_refs.sort_by(f64::total_cmp);
-    phase_refs.dedup();
-    if phase_refs.is_empty() {
-        phase_refs.push(-180.0);
+
+    /// Puts the −180° lines under the loop's phase curves (−180° itself when
+    /// no phase margin named a branch), and the margins' markers over them.
+    fn place_references_and_markers(&mut self) {
+        let mut phase_refs = std::mem::take(&mut self.phase_refs);
+        phase_refs.sort_by(f64::total_cmp);
+        phase_refs.dedup();
+        if phase_refs.is_empty() {
+            phase_refs.push(-180.0);
+        }
+        for y in phase_refs {
+            let line = self.reference(y);
+            self.loop_phase.insert(0, line);
+        }
+        for (is_mag, mut seg, marker) in std::mem::take(&mut self.markers) {
+            seg.label = None;
+            let target = if is_mag {
+                &mut self.loop_mag
+            } else {
+                &mut self.loop_phase
+            };
+            target.push(seg);
+            target.push(marker);
+        }
     }
-    for y in phase_refs {
-        l_phase.insert(
-            0,
-            Series::dashed("0 dB and -180°", SIGNAL_COLOR, reference(y)).width(1),
-        );
-    }
-    for (is_mag, mut seg, marker) in markers {
-        seg.label = None;
-        let target = if is_mag { &mut l_mag } else { &mut l_phase };
-        target.push(seg);
-        target.push(marker);
-    }
-    if let Some(p) = c.paper {
+
+    /// The paper's `e/x₃` (eq 60 for PIDSMC, 61 for SMC) on the nominal
+    /// model, over the disturbance responses.
+    fn add_paper(&mut self, p: LoopParams, omega: &[f64]) {
         let m = PaperModel::new(p);
         let eq = if p.c2.is_some() { "eq 60" } else { "eq 61" };
         let h: Vec<Complex64> = omega.iter().map(|&w| m.e_over_x3(w)).collect();
         let b = Bode::from_response(&h);
         let label = format!("paper's e/x₃ ({eq}, nominal)");
-        e_mag.push(
+        self.e_mag.push(
             Series::dashed(
                 label.clone(),
                 SIGNAL_COLOR,
-                finite(omega.iter().map(|&w| (w, db(m.e_over_x3(w)))).collect()),
+                finite_points(omega.iter().map(|&w| (w, db(m.e_over_x3(w)))).collect()),
             )
             .width(2),
         );
-        e_phase.push(
+        self.e_phase.push(
             Series::dashed(
                 label,
                 SIGNAL_COLOR,
-                finite(omega.iter().copied().zip(b.phase_deg).collect()),
+                finite_points(omega.iter().copied().zip(b.phase_deg).collect()),
             )
             .width(2),
         );
     }
-    let panel = |title: String, y: &str, series| Panel::lines(title, W_LABEL, y, series).log_x();
-    // An unstable loop has no steady-state response to a sinusoid.
-    let unstable = match c.loops.iter().find(|l| !l.stable) {
-        Some(l) if l.model == "plant" => " (true-plant loop UNSTABLE)",
-        Some(_) => " (nominal loop UNSTABLE)",
-        None => "",
-    };
-    Figure::grid(
-        figure_name(c),
-        format!(
-            "{} ({}), channel {}: loop gain and disturbance response",
-            c.name, c.kind, c.channel
-        ),
-        vec![
-            panel(
-                "Loop gain L = −C·P (broken at the plant input): magnitude".into(),
-                "magnitude (dB)",
-                l_mag,
+
+    /// The four panels of controller `c`'s figure, two by two.
+    fn grid(self, c: &ControllerBode) -> Figure {
+        let panel =
+            |title: String, y: &str, series| Panel::lines(title, W_LABEL, y, series).log_x();
+        // An unstable loop has no steady-state response to a sinusoid.
+        let unstable = match c.loops.iter().find(|l| !l.stable) {
+            Some(l) if l.model == "plant" => " (true-plant loop UNSTABLE)",
+            Some(_) => " (nominal loop UNSTABLE)",
+            None => "",
+        };
+        Figure::grid(
+            figure_name(c),
+            format!(
+                "{} ({}), channel {}: loop gain and disturbance response",
+                c.name, c.kind, c.channel
             ),
-            panel(
-                format!("Disturbance to error e/d: magnitude{unstable}"),
-                "magnitude (dB)",
-                e_mag,
-            ),
-            panel("Loop gain L: phase".into(), "phase (deg)", l_phase),
-            panel(
-                "Disturbance to error e/d: phase".into(),
-                "phase (deg)",
-                e_phase,
-            ),
-        ],
-        2,
-    )
+            vec![
+                panel(
+                    "Loop gain L = −C·P (broken at the plant input): magnitude".into(),
+                    "magnitude (dB)",
+                    self.loop_mag,
+                ),
+                panel(
+                    format!("Disturbance to error e/d: magnitude{unstable}"),
+                    "magnitude (dB)",
+                    self.e_mag,
+                ),
+                panel("Loop gain L: phase".into(), "phase (deg)", self.loop_phase),
+                panel(
+                    "Disturbance to error e/d: phase".into(),
+                    "phase (deg)",
+                    self.e_phase,
+                ),
+            ],
+            2,
+        )
+    }
 }
 
 #[cfg(test)]
