@@ -17,7 +17,7 @@
 //! The step loop uses only stack arrays.
 
 use crate::model::controller::{ChannelLaw, RecordedTerms, SliceLaw, LAW_STATE_LEN};
-use crate::model::effects::{DelayLine, Gaussian};
+use crate::model::effects::{DelayLine, Effects, Gaussian};
 use crate::model::signal::Signal;
 use crate::scenario::{ControllerSpec, Mode, Scenario};
 use crate::sim::scale::{Bounds, Quantity};
@@ -419,6 +419,22 @@ pub fn run_counted<S: Sink>(
 ) -> Result<RunStats, Divergence> {
     let spec = &scenario.controllers[controller];
     let lp = Loop::new(scenario, spec);
+    match scenario.mode {
+        Mode::Continuous => continuous::run(scenario, &spec.channels, &lp, &spec.name, sink),
+        Mode::Sampled { period, .. } => run_sampled(&lp, &spec.name, period, sink),
+    }
+}
+
+/// The sampled mode: every `period` the controllers update on the measured
+/// positions, their inputs are held, and RK4 integrates the plant alone in
+/// between.
+fn run_sampled<S: Sink>(
+    lp: &Loop,
+    name: &str,
+    period: f64,
+    sink: &mut S,
+) -> Result<RunStats, Divergence> {
+    let scenario = lp.scenario;
     let n = lp.n;
     let mut x = [0.0; MAX_STATE];
     x[..n].copy_from_slice(&scenario.initial_position);
@@ -426,68 +442,29 @@ pub fn run_counted<S: Sink>(
     let dt = scenario.step;
     let steps = scenario.steps();
     let per_output = scenario.steps_per_output();
-    match scenario.mode {
-        Mode::Continuous => {
-            return continuous::run(scenario, &spec.channels, &lp, &spec.name, sink);
+    let per_control = scenario.steps_per_control(period);
+    let mut control = SampledControl::new(scenario, period);
+    for step in 0..=steps {
+        let t = step as f64 * dt;
+        if step % per_control == 0 {
+            control.update(lp, t, &mut x, name)?;
         }
-        Mode::Sampled { period, .. } => {
-            let per_control = scenario.steps_per_control(period);
-            let fx = &scenario.effects;
-            let mut noise = Gaussian::new(fx.noise_seed);
-            let mut delay = [DelayLine::new(fx.delay_samples); MAX_CHANNELS];
-            // The input the controller last applied (after limits), per channel.
-            let mut applied = [0.0; MAX_CHANNELS];
-            let mut held = Evaluation {
-                terms: [RecordedTerms::default(); MAX_CHANNELS],
-                u: [0.0; MAX_CHANNELS],
-                acc: [0.0; MAX_CHANNELS],
-            };
-            for step in 0..=steps {
-                let t = step as f64 * dt;
-                if step % per_control == 0 {
-                    for ch in 0..n {
-                        let r = scenario.references[ch].reference(t);
-                        let range = lp.ctrl_range(ch);
-                        let n_k = if fx.noise_std > 0.0 {
-                            noise.sample()
-                        } else {
-                            0.0
-                        };
-                        let y = fx.measure(x[ch], n_k);
-                        let last = applied[ch];
-                        let limit = |u| fx.limit(ch, u, last, period);
-                        let (ev, stepped) = lp.law(ch).step(&mut x[range], y, &r, limit, period);
-                        match stepped {
-                            Ok(()) => {
-                                applied[ch] = ev.u;
-                                held.terms[ch] = ev.terms;
-                            }
-                            // A refused step leaves the controller state as it
-                            // was and the last input is held; the divergence
-                            // check names the offending value if it persists.
-                            Err(_) => lp.check(t, &x, &spec.name)?,
-                        }
-                        held.u[ch] = delay[ch].push(applied[ch]);
-                    }
-                }
-                if step % per_output == 0 {
-                    held.acc = lp.plant_acc(t, &x, &held.u);
-                    let s = lp.samples(t, &x, &held);
-                    sink.sample(t, &s[..n]);
-                }
-                if step == steps {
-                    break;
-                }
-                let u = held.u;
-                let mut f = |t: f64, x: &[f64; MAX_STATE], dx: &mut [f64; MAX_STATE]| {
-                    let acc = lp.plant_acc(t, x, &u);
-                    dx[..n].copy_from_slice(&x[n..2 * n]);
-                    dx[n..2 * n].copy_from_slice(&acc[..n]);
-                };
-                rk4_step(&mut f, t, dt, &mut x);
-                lp.check((step + 1) as f64 * dt, &x, &spec.name)?;
-            }
+        if step % per_output == 0 {
+            control.held.acc = lp.plant_acc(t, &x, &control.held.u);
+            let s = lp.samples(t, &x, &control.held);
+            sink.sample(t, &s[..n]);
         }
+        if step == steps {
+            break;
+        }
+        let u = control.held.u;
+        let mut f = |t: f64, x: &[f64; MAX_STATE], dx: &mut [f64; MAX_STATE]| {
+            let acc = lp.plant_acc(t, x, &u);
+            dx[..n].copy_from_slice(&x[n..2 * n]);
+            dx[n..2 * n].copy_from_slice(&acc[..n]);
+        };
+        rk4_step(&mut f, t, dt, &mut x);
+        lp.check((step + 1) as f64 * dt, &x, name)?;
     }
     Ok(RunStats {
         steps: steps as u64,
@@ -495,4 +472,72 @@ pub fn run_counted<S: Sink>(
         evaluations: 4 * steps as u64,
         samples: scenario.output_samples() as u64,
     })
+}
+
+/// What the sampled mode keeps between control instants: the measurement
+/// noise, the input delay lines, the inputs last applied and the held
+/// evaluation.
+struct SampledControl<'a> {
+    effects: &'a Effects,
+    period: f64,
+    noise: Gaussian,
+    delay: [DelayLine; MAX_CHANNELS],
+    /// The input the controller last applied (after limits), per channel.
+    applied: [f64; MAX_CHANNELS],
+    held: Evaluation,
+}
+
+impl<'a> SampledControl<'a> {
+    fn new(scenario: &'a Scenario, period: f64) -> Self {
+        let fx = &scenario.effects;
+        SampledControl {
+            effects: fx,
+            period,
+            noise: Gaussian::new(fx.noise_seed),
+            delay: [DelayLine::new(fx.delay_samples); MAX_CHANNELS],
+            applied: [0.0; MAX_CHANNELS],
+            held: Evaluation {
+                terms: [RecordedTerms::default(); MAX_CHANNELS],
+                u: [0.0; MAX_CHANNELS],
+                acc: [0.0; MAX_CHANNELS],
+            },
+        }
+    }
+
+    /// One control instant at `t`: each channel measures its position (with
+    /// noise), steps its law and sends the limited input through its delay.
+    fn update(
+        &mut self,
+        lp: &Loop,
+        t: f64,
+        x: &mut [f64; MAX_STATE],
+        name: &str,
+    ) -> Result<(), Divergence> {
+        let (fx, period) = (self.effects, self.period);
+        for ch in 0..lp.n {
+            let r = lp.scenario.references[ch].reference(t);
+            let range = lp.ctrl_range(ch);
+            let n_k = if fx.noise_std > 0.0 {
+                self.noise.sample()
+            } else {
+                0.0
+            };
+            let y = fx.measure(x[ch], n_k);
+            let last = self.applied[ch];
+            let limit = |u| fx.limit(ch, u, last, period);
+            let (ev, stepped) = lp.law(ch).step(&mut x[range], y, &r, limit, period);
+            match stepped {
+                Ok(()) => {
+                    self.applied[ch] = ev.u;
+                    self.held.terms[ch] = ev.terms;
+                }
+                // A refused step leaves the controller state as it was and
+                // the last input is held; the divergence check names the
+                // offending value if it persists.
+                Err(_) => lp.check(t, x, name)?,
+            }
+            self.held.u[ch] = self.delay[ch].push(self.applied[ch]);
+        }
+        Ok(())
+    }
 }

@@ -688,52 +688,63 @@ pub fn to_text(doc: &BodeDocument) -> String {
             c.name, c.kind, c.channel, c.linear_region
         );
         for l in &c.loops {
-            let m = &l.margins;
-            let _ = writeln!(s, "  [{}] {}", l.model, l.label);
-            let _ = writeln!(
-                s,
-                "    stable: {} (max Re(pole) = {:.4}); poles of L: {} in the RHP, {} at 0",
-                if l.stable { "yes" } else { "NO" },
-                l.max_real_part,
-                l.open_loop_unstable_poles,
-                l.open_loop_poles_at_origin
-            );
-            let _ = writeln!(
-                s,
-                "    poles: {}",
-                l.poles.iter().map(fmt_pole).collect::<Vec<_>>().join(", ")
-            );
-            let _ = writeln!(
-                s,
-                "    {}, {}",
-                fmt_gm(m.gain_margin_db, m.phase_crossover_rad_s),
-                fmt_pm(m.phase_margin_deg, m.gain_crossover_rad_s)
-            );
-            let lo = m
-                .lower_gain_margin_db
-                .map_or("-inf".to_string(), |v| format!("{v:.2}"));
-            let hi = m
-                .upper_gain_margin_db
-                .map_or("+inf".to_string(), |v| format!("{v:+.2}"));
-            let _ = writeln!(
-                s,
-                "    no closed-loop pole crosses the imaginary axis while the loop gain changes within {lo} … {hi} dB"
-            );
+            loop_text(&mut s, l);
         }
     }
-    for (name, m) in doc
-        .controllers
-        .iter()
-        .map(|c| c.channel.clone())
-        .fold(Vec::<String>::new(), |mut v, n| {
-            if !v.contains(&n) {
-                v.push(n);
-            }
-            v
-        })
-        .iter()
-        .zip(&doc.crossover)
-    {
+    crossover_text(&mut s, doc);
+    s
+}
+
+/// One loop's lines of [`to_text`]: its label, stability, poles, margins and
+/// the range of gain it tolerates.
+fn loop_text(s: &mut String, l: &LoopAnalysis) {
+    let m = &l.margins;
+    let _ = writeln!(s, "  [{}] {}", l.model, l.label);
+    let _ = writeln!(
+        s,
+        "    stable: {} (max Re(pole) = {:.4}); poles of L: {} in the RHP, {} at 0",
+        if l.stable { "yes" } else { "NO" },
+        l.max_real_part,
+        l.open_loop_unstable_poles,
+        l.open_loop_poles_at_origin
+    );
+    let _ = writeln!(
+        s,
+        "    poles: {}",
+        l.poles.iter().map(fmt_pole).collect::<Vec<_>>().join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "    {}, {}",
+        fmt_gm(m.gain_margin_db, m.phase_crossover_rad_s),
+        fmt_pm(m.phase_margin_deg, m.gain_crossover_rad_s)
+    );
+    let lo = m
+        .lower_gain_margin_db
+        .map_or("-inf".to_string(), |v| format!("{v:.2}"));
+    let hi = m
+        .upper_gain_margin_db
+        .map_or("+inf".to_string(), |v| format!("{v:+.2}"));
+    let _ = writeln!(
+        s,
+        "    no closed-loop pole crosses the imaginary axis while the loop gain changes within {lo} … {hi} dB"
+    );
+}
+
+/// The crossover lines of [`to_text`]: per channel (in the order the
+/// controllers first name them), where the nominal curves meet.
+fn crossover_text(s: &mut String, doc: &BodeDocument) {
+    let channels =
+        doc.controllers
+            .iter()
+            .map(|c| c.channel.clone())
+            .fold(Vec::<String>::new(), |mut v, n| {
+                if !v.contains(&n) {
+                    v.push(n);
+                }
+                v
+            });
+    for (name, m) in channels.iter().zip(&doc.crossover) {
         for (k, v) in m {
             let v = v.map_or("none in 1e-3..1e3 rad/s".to_string(), |w| {
                 format!("{w:.4} rad/s")
@@ -744,7 +755,6 @@ pub fn to_text(doc: &BodeDocument) -> String {
             );
         }
     }
-    s
 }
 
 /// The responses as CSV: `omega`, then per controller, channel and response
