@@ -608,16 +608,11 @@ fn channel_crossover(
         .take(2)
         .collect();
     if let [a, b] = pair[..] {
+        // The band the crossovers are searched in, rad/s.
+        let meet = |h1: &dyn Fn(f64) -> f64, h2: &dyn Fn(f64) -> f64| crossover(h1, h2, 1e-3, 1e3);
         let (pa, pb) = (PaperModel::new(a), PaperModel::new(b));
-        m.insert(
-            "paper_e_over_x3",
-            crossover(
-                |w| pa.e_over_x3(w).norm(),
-                |w| pb.e_over_x3(w).norm(),
-                1e-3,
-                1e3,
-            ),
-        );
+        let paper = meet(&|w| pa.e_over_x3(w).norm(), &|w| pb.e_over_x3(w).norm());
+        m.insert("paper_e_over_x3", paper);
         let nominal = |p: &LoopParams| {
             crate::lti::paper::exact_linearisation(
                 p,
@@ -625,15 +620,8 @@ fn channel_crossover(
             )
         };
         let (sa, sb) = (nominal(&a), nominal(&b));
-        m.insert(
-            "exact_e_over_d",
-            crossover(
-                |w| sa.response(w).norm(),
-                |w| sb.response(w).norm(),
-                1e-3,
-                1e3,
-            ),
-        );
+        let exact = meet(&|w| sa.response(w).norm(), &|w| sb.response(w).norm());
+        m.insert("exact_e_over_d", exact);
     }
     m
 }
