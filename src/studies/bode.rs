@@ -19,13 +19,11 @@
 //! sliding-mode laws are linearised inside both boundary layers, PID inside
 //! its output limit.
 
-use crate::lti::loops::{
-    ArmJacobian, ControllerModel, LinearisationError, Loop, OperatingPoint, PlantModel,
-};
+use crate::lti::loops::{ControllerModel, LinearisationError, Loop, OperatingPoint, PlantModel};
 use crate::lti::margins::{classify_poles, loop_margins, Margins};
 use crate::lti::paper::{crossover, logspace, Bode, LoopParams, PaperModel, StateSpace};
 use crate::model::controller::ControllerKind;
-use crate::model::plant::Plant;
+use crate::model::plant::{Jacobian, JacobianDoc, Plant};
 use crate::render::plot::{
     controller_color, lighten, Figure, LineKind, Panel, Series, SIGNAL_COLOR,
 };
@@ -230,32 +228,6 @@ pub struct OperatingPointDoc {
     pub holding_input: Vec<f64>,
 }
 
-/// The plant's linearisation.
-#[derive(Clone, Debug, Serialize)]
-#[serde(untagged)]
-pub enum PlantJacobian {
-    /// `x2' = b u + f1 x1 + f2 x2 + d`.
-    SecondOrder {
-        /// True input gain `b`.
-        input_gain: f64,
-        /// `∂f/∂x1`.
-        df_dx1: f64,
-        /// `∂f/∂x2`.
-        df_dx2: f64,
-    },
-    /// `q̈ = M⁻¹ (τ + d) + Kq q + Kv q̇`.
-    TwoLinkArm {
-        /// `M(q*)⁻¹`.
-        m_inv: [[f64; 2]; 2],
-        /// `∂G/∂q` at `q*`.
-        gravity_stiffness: [[f64; 2]; 2],
-        /// `Kq = -M⁻¹ ∂G/∂q`.
-        dqdd_dq: [[f64; 2]; 2],
-        /// `Kv = -M⁻¹ B`.
-        dqdd_ddq: [[f64; 2]; 2],
-    },
-}
-
 /// The plant as linearised.
 #[derive(Clone, Debug, Serialize)]
 pub struct PlantDoc {
@@ -264,7 +236,7 @@ pub struct PlantDoc {
     /// The linearisation in words.
     pub label: String,
     /// The Jacobian.
-    pub jacobian: PlantJacobian,
+    pub jacobian: Jacobian,
     /// `x' = A x + Bu u + Bd d`, `y = C x`.
     pub states: Vec<String>,
     /// `A`.
@@ -320,16 +292,6 @@ fn num(v: f64) -> String {
     }
 }
 
-fn matrix2(m: &[[f64; 2]; 2]) -> String {
-    format!(
-        "[[{}, {}], [{}, {}]]",
-        num(m[0][0]),
-        num(m[0][1]),
-        num(m[1][0]),
-        num(m[1][1])
-    )
-}
-
 fn plant_doc(plant: &Plant, op: &OperatingPoint, model: &PlantModel) -> PlantDoc {
     let at = op
         .position
@@ -337,44 +299,9 @@ fn plant_doc(plant: &Plant, op: &OperatingPoint, model: &PlantModel) -> PlantDoc
         .map(|q| num(*q))
         .collect::<Vec<_>>()
         .join(", ");
-    let (kind, label, jacobian) = match plant {
-        Plant::SecondOrder(p) => {
-            let (f1, f2) = p.dynamics.jacobian(op.position[0], 0.0);
-            (
-                "second-order",
-                format!(
-                    "true plant linearised at x1 = {at}, x2 = 0: b = {}, ∂f/∂x1 = {}, ∂f/∂x2 = {}",
-                    num(p.input_gain),
-                    num(f1),
-                    num(f2)
-                ),
-                PlantJacobian::SecondOrder {
-                    input_gain: p.input_gain,
-                    df_dx1: f1,
-                    df_dx2: f2,
-                },
-            )
-        }
-        Plant::TwoLinkArm(arm) => {
-            let j = ArmJacobian::at(arm, [op.position[0], op.position[1]]);
-            (
-                "two-link-arm",
-                format!(
-                    "true arm linearised at q = ({at}), q' = 0, τ = G(q): M⁻¹ = {}, ∂G/∂q = {}",
-                    matrix2(&j.m_inv),
-                    matrix2(&j.gravity_stiffness)
-                ),
-                PlantJacobian::TwoLinkArm {
-                    m_inv: j.m_inv,
-                    gravity_stiffness: j.gravity_stiffness,
-                    dqdd_dq: j.kq,
-                    dqdd_ddq: j.kv,
-                },
-            )
-        }
-    };
+    let JacobianDoc { label, jacobian } = plant.jacobian_doc(&op.position, &at, &num);
     PlantDoc {
-        kind,
+        kind: plant.kind(),
         label,
         jacobian,
         states: model.states.clone(),
@@ -466,7 +393,6 @@ pub fn analyse(
     let names: Vec<String> = (0..channels)
         .map(|c| scenario.plant.channel_name(c))
         .collect();
-    let arm = matches!(scenario.plant, Plant::TwoLinkArm(_));
     let mut controllers = Vec::new();
     for spec in &scenario.controllers {
         let models: Vec<ControllerModel> = spec.channels.iter().map(ControllerModel::of).collect();
@@ -475,7 +401,7 @@ pub fn analyse(
             controllers: models.clone(),
         };
         for ch in 0..channels {
-            let loops = channel_loops(spec, &models, &true_loop, ch, &plant, &names, arm);
+            let loops = channel_loops(spec, &models, &true_loop, ch, &plant, &names);
             let paper = spec.params[ch].sliding_mode().map(LoopParams::from_channel);
             controllers.push(ControllerBode {
                 name: spec.name.clone(),
@@ -526,18 +452,22 @@ fn channel_loops(
     ch: usize,
     plant: &PlantDoc,
     names: &[String],
-    arm: bool,
 ) -> Vec<LoopAnalysis> {
     let b0 = spec.channels[ch].b0();
     let nominal = Loop {
         plant: PlantModel::nominal(b0),
         controllers: vec![models[ch].clone()],
     };
-    let plant_label = if arm {
-        let other = names[1 - ch].as_str();
+    let plant_label = if names.len() > 1 {
+        let others: Vec<&str> = (0..names.len())
+            .filter(|&c| c != ch)
+            .map(|c| names[c].as_str())
+            .collect();
         format!(
-            "{}; broken at joint {}'s input, {other} closed",
-            plant.label, names[ch]
+            "{}; broken at joint {}'s input, {} closed",
+            plant.label,
+            names[ch],
+            others.join(", ")
         )
     } else {
         plant.label.clone()
