@@ -22,7 +22,7 @@ fn scenario(path: &str) -> Scenario {
 fn with_input_gain(mut s: Scenario, b: f64) -> Scenario {
     match &mut s.plant {
         Plant::SecondOrder(p) => p.input_gain = b,
-        Plant::TwoLinkArm(_) => panic!("not a second-order plant"),
+        _ => panic!("not a second-order plant"),
     }
     s
 }

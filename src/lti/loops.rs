@@ -63,7 +63,7 @@
 use crate::lti::paper::StateSpace;
 use crate::model::controller::ChannelLaw;
 pub use crate::model::plant::ArmJacobian;
-use crate::model::plant::{Plant, PlantKind, PlantVisitor};
+use crate::model::plant::{Plant, Rest};
 use nalgebra::{DMatrix, DVector};
 use std::fmt;
 
@@ -118,6 +118,8 @@ pub struct OperatingPoint {
     pub position: Vec<f64>,
     /// `u*`, one per channel.
     pub holding_input: Vec<f64>,
+    /// `z*`, the plant's internal states at rest (none for most kinds).
+    pub internal: Vec<f64>,
 }
 
 impl OperatingPoint {
@@ -133,12 +135,13 @@ impl OperatingPoint {
         if let Some(channel) = position.iter().position(|q| !q.is_finite()) {
             return Err(LinearisationError::NotFinite { channel });
         }
-        let holding_input = plant
-            .holding_input(position)
+        let rest = plant
+            .rest(position)
             .ok_or(LinearisationError::NoHoldingInput)?;
         Ok(OperatingPoint {
             position: position.to_vec(),
-            holding_input,
+            holding_input: rest.input,
+            internal: rest.internal,
         })
     }
 }
@@ -159,51 +162,33 @@ pub struct PlantModel {
     pub c: DMatrix<f64>,
 }
 
-/// [`PlantModel::linearise`] for a plant of any kind.
-struct Linearise<'a> {
-    op: &'a OperatingPoint,
-}
-
-impl PlantVisitor for Linearise<'_> {
-    type Output = PlantModel;
-    fn visit<const C: usize, const N: usize, P: PlantKind<C>>(self, p: &P) -> PlantModel {
-        let q: [f64; C] = std::array::from_fn(|i| self.op.position[i]);
-        let j = p.linearisation(q);
-        let mut a = DMatrix::zeros(2 * C, 2 * C);
-        let mut b_u = DMatrix::zeros(2 * C, C);
-        let mut b_d = DMatrix::zeros(2 * C, C);
-        let mut c = DMatrix::zeros(C, 2 * C);
-        for i in 0..C {
-            a[(i, i + C)] = 1.0;
-            c[(i, i)] = 1.0;
-            for k in 0..C {
-                a[(i + C, k)] = j.kq[i][k];
-                a[(i + C, k + C)] = j.kv[i][k];
-                b_u[(i + C, k)] = j.ku[i][k];
-                b_d[(i + C, k)] = j.kd[i][k];
-            }
-        }
-        PlantModel {
-            states: p.state_names().iter().map(|s| s.to_string()).collect(),
-            a,
-            b_u,
-            b_d,
-            c,
-        }
-    }
-}
-
 impl PlantModel {
     /// Number of channels.
     pub fn channels(&self) -> usize {
         self.c.nrows()
     }
 
-    /// `plant` linearised at `op` (module documentation): `x = [q, q̇]`,
-    /// `A = [[0, I], [kq, kv]]`, `Bu = [0; ku]`, `Bd = [0; kd]`, `C = [I, 0]`
-    /// with the plant's Jacobian ([`PlantKind::linearisation`]).
+    /// `plant` linearised at `op` (module documentation): `x = [q, q̇, z]`,
+    /// `A`, `Bu`, `Bd` the plant's Jacobian at the rest point
+    /// ([`crate::model::plant::PlantKind::linearisation`]), `C = [I, 0, 0]`.
     pub fn linearise(plant: &Plant, op: &OperatingPoint) -> Self {
-        plant.with(Linearise { op })
+        let rest = Rest {
+            input: op.holding_input.clone(),
+            internal: op.internal.clone(),
+        };
+        let j = plant.linearisation(&op.position, &rest);
+        let (n, len) = (plant.channels(), plant.state_len());
+        let mut c = DMatrix::zeros(n, len);
+        for i in 0..n {
+            c[(i, i)] = 1.0;
+        }
+        PlantModel {
+            states: plant.state_names(),
+            a: j.a,
+            b_u: j.b_u,
+            b_d: j.b_d,
+            c,
+        }
     }
 
     /// The nominal channel `x'' = b0 u + d` (`f = 0`).

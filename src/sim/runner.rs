@@ -18,6 +18,7 @@
 
 use crate::model::controller::{ChannelLaw, RecordedTerms, SliceLaw, LAW_STATE_LEN};
 use crate::model::effects::{DelayLine, Effects, Gaussian};
+use crate::model::plant::{PlantKind, PlantVisitor};
 use crate::model::signal::Signal;
 use crate::scenario::{ControllerSpec, Mode, Scenario};
 use crate::sim::scale::{Bounds, Quantity};
@@ -26,10 +27,7 @@ use std::fmt;
 
 mod continuous;
 
-/// Most channels a plant has.
-pub const MAX_CHANNELS: usize = 2;
-/// Length of the combined state `[plant (2n) | controller (4 per channel)]`.
-pub const MAX_STATE: usize = 2 * MAX_CHANNELS + LAW_STATE_LEN * MAX_CHANNELS;
+pub use crate::model::plant::{MAX_CHANNELS, MAX_STATE};
 
 /// One channel at one output sample.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -222,6 +220,8 @@ struct Loop<'a> {
     scenario: &'a Scenario,
     laws: [Option<ChannelLaw>; MAX_CHANNELS],
     n: usize,
+    /// Length of the plant's state `[q (n), q̇ (n), z (k)]`.
+    plant_len: usize,
     /// The divergence bound of each state of `[plant | controller]`.
     bounds: [f64; MAX_STATE],
     /// How they were made, for messages.
@@ -241,58 +241,75 @@ impl<'a> Loop<'a> {
         for (slot, law) in laws.iter_mut().zip(&controller.channels) {
             *slot = Some(*law);
         }
-        let n = scenario.plant.channels();
+        let layout = scenario.plant.layout();
+        let n = layout.channels;
         let limits = Bounds::new(scenario, controller);
         let mut lp = Loop {
             scenario,
             laws,
             n,
+            plant_len: layout.state_len(),
             bounds: [f64::INFINITY; MAX_STATE],
             limits,
         };
-        for i in 0..2 * n + LAW_STATE_LEN * n {
-            let (ch, q) = lp.quantity(i);
-            lp.bounds[i] = lp.limits.of(ch, q);
+        for i in 0..layout.loop_len().min(MAX_STATE) {
+            // An internal state has no scale: it is bounded by finiteness.
+            if let Some((ch, q)) = lp.quantity(i) {
+                lp.bounds[i] = lp.limits.of(ch, q);
+            }
         }
         lp
     }
 
-    /// Channel and quantity of entry `i` of the combined state.
-    fn quantity(&self, i: usize) -> (usize, Quantity) {
-        let n = self.n;
+    /// Channel and quantity of entry `i` of the combined state; `None` for
+    /// an internal state of the plant.
+    fn quantity(&self, i: usize) -> Option<(usize, Quantity)> {
+        let (n, p) = (self.n, self.plant_len);
         if i < n {
-            (i, Quantity::Position)
+            Some((i, Quantity::Position))
         } else if i < 2 * n {
-            (i - n, Quantity::Velocity)
+            Some((i - n, Quantity::Velocity))
+        } else if i < p {
+            None
         } else {
-            let ch = (i - 2 * n) / LAW_STATE_LEN;
-            let k = (i - 2 * n) % LAW_STATE_LEN;
+            let ch = (i - p) / LAW_STATE_LEN;
+            let k = (i - p) % LAW_STATE_LEN;
             let q = self
                 .laws
                 .get(ch)
                 .copied()
                 .flatten()
                 .map(|l| l.quantities()[k]);
-            (ch, q.unwrap_or(Quantity::Position))
+            Some((ch, q.unwrap_or(Quantity::Position)))
         }
     }
 
-    /// Channel, name and quantity of entry `i` of the combined state.
-    fn state(&self, i: usize) -> (usize, String, Quantity) {
-        let (ch, q) = self.quantity(i);
-        let n = self.n;
+    /// Channel (`None` for an internal state of the plant), name and bound
+    /// with how it was made, of entry `i` of the combined state.
+    fn state(&self, i: usize) -> (Option<usize>, String, f64, String) {
+        let (n, p) = (self.n, self.plant_len);
+        let Some((ch, q)) = self.quantity(i) else {
+            let name = self.scenario.plant.state_names().get(i).cloned();
+            let name = name.unwrap_or_else(|| format!("state {i}"));
+            return (None, name, f64::INFINITY, "finite".to_string());
+        };
         let name = if i < n {
             "position".to_string()
         } else if i < 2 * n {
             "velocity".to_string()
         } else {
-            let k = (i - 2 * n) % LAW_STATE_LEN;
+            let k = (i - p) % LAW_STATE_LEN;
             match self.laws.get(ch).copied().flatten() {
                 Some(law) => law.state_names()[k].to_string(),
                 None => format!("state {i}"),
             }
         };
-        (ch, name, q)
+        (
+            Some(ch),
+            name,
+            self.limits.of(ch, q),
+            self.limits.describe(ch, q),
+        )
     }
 
     #[inline]
@@ -303,7 +320,7 @@ impl<'a> Loop<'a> {
 
     #[inline]
     fn ctrl_range(&self, ch: usize) -> std::ops::Range<usize> {
-        let base = 2 * self.n + LAW_STATE_LEN * ch;
+        let base = self.plant_len + LAW_STATE_LEN * ch;
         base..base + LAW_STATE_LEN
     }
 
@@ -312,34 +329,29 @@ impl<'a> Loop<'a> {
         signals[ch].value(t)
     }
 
-    /// Plant accelerations for inputs `u` at time `t`.
+    /// The plant's derivative `[q̈, ż]` for inputs `u` at time `t` into
+    /// `out` (length `n + k`).
     #[inline]
-    fn plant_acc(
-        &self,
-        t: f64,
-        x: &[f64; MAX_STATE],
-        u: &[f64; MAX_CHANNELS],
-    ) -> [f64; MAX_CHANNELS] {
+    fn plant_derivative(&self, t: f64, x: &[f64], u: &[f64; MAX_CHANNELS], out: &mut [f64]) {
         let mut d = [0.0; MAX_CHANNELS];
         for (ch, dv) in d.iter_mut().enumerate().take(self.n) {
             *dv = Self::disturbance(&self.scenario.disturbances, ch, t);
         }
+        self.scenario
+            .plant
+            .derivative(t, &x[..self.plant_len], &u[..self.n], &d[..self.n], out);
+    }
+
+    /// Plant accelerations for inputs `u` at time `t`.
+    fn plant_acc(&self, t: f64, x: &[f64], u: &[f64; MAX_CHANNELS]) -> [f64; MAX_CHANNELS] {
+        let mut out = [0.0; MAX_STATE];
+        self.plant_derivative(t, x, u, &mut out[..self.plant_len - self.n]);
         let mut acc = [0.0; MAX_CHANNELS];
-        self.scenario.plant.acceleration(
-            &x[..2 * self.n],
-            &u[..self.n],
-            &d[..self.n],
-            &mut acc[..self.n],
-        );
+        acc[..self.n].copy_from_slice(&out[..self.n]);
         acc
     }
 
-    fn samples(
-        &self,
-        t: f64,
-        x: &[f64; MAX_STATE],
-        ev: &Evaluation,
-    ) -> [ChannelSample; MAX_CHANNELS] {
+    fn samples(&self, t: f64, x: &[f64], ev: &Evaluation) -> [ChannelSample; MAX_CHANNELS] {
         let mut out = [ChannelSample::default(); MAX_CHANNELS];
         for (ch, s) in out.iter_mut().enumerate().take(self.n) {
             let r = self.scenario.references[ch].value(t);
@@ -357,15 +369,14 @@ impl<'a> Loop<'a> {
     }
 
     /// First state that is non-finite or beyond its bound, as a [`Divergence`].
-    fn check(&self, t: f64, x: &[f64; MAX_STATE], name: &str) -> Result<(), Divergence> {
-        let len = 2 * self.n + LAW_STATE_LEN * self.n;
+    fn check(&self, t: f64, x: &[f64], name: &str) -> Result<(), Divergence> {
+        let len = self.plant_len + LAW_STATE_LEN * self.n;
         // NaN is not within any bound.
         let within = |i: usize| x[i].abs() <= self.bounds[i];
         match (0..len).find(|&i| !within(i)) {
             None => Ok(()),
             Some(i) => {
-                let (ch, state, q) = self.state(i);
-                let (bound, basis) = (self.limits.of(ch, q), self.limits.describe(ch, q));
+                let (ch, state, bound, basis) = self.state(i);
                 Err(Divergence {
                     cause: if x[i].is_finite() {
                         Cause::Bound
@@ -374,7 +385,7 @@ impl<'a> Loop<'a> {
                     },
                     time: t,
                     controller: name.to_string(),
-                    channel: self.scenario.plant.channel_name(ch),
+                    channel: ch.map_or_else(String::new, |ch| self.scenario.plant.channel_name(ch)),
                     state,
                     value: x[i],
                     bound,
@@ -427,18 +438,50 @@ pub fn run_counted<S: Sink>(
 
 /// The sampled mode: every `period` the controllers update on the measured
 /// positions, their inputs are held, and RK4 integrates the plant alone in
-/// between.
+/// between. Runs on the loop's state length `N` of the plant's layout
+/// ([`crate::model::plant::PlantVisitor`]).
 fn run_sampled<S: Sink>(
     lp: &Loop,
     name: &str,
     period: f64,
     sink: &mut S,
 ) -> Result<RunStats, Divergence> {
+    lp.scenario.plant.with(Sampled {
+        lp,
+        name,
+        period,
+        sink,
+    })
+}
+
+/// [`sampled`] for the scenario's plant layout.
+struct Sampled<'a, S> {
+    lp: &'a Loop<'a>,
+    name: &'a str,
+    period: f64,
+    sink: &'a mut S,
+}
+
+impl<S: Sink> PlantVisitor for Sampled<'_, S> {
+    type Output = Result<RunStats, Divergence>;
+    fn visit<const C: usize, const N: usize, P: PlantKind>(self, p: &P) -> Self::Output {
+        sampled::<S, N>(self.lp, p, self.name, self.period, self.sink)
+    }
+}
+
+fn sampled<S: Sink, const N: usize>(
+    lp: &Loop,
+    plant: &impl PlantKind,
+    name: &str,
+    period: f64,
+    sink: &mut S,
+) -> Result<RunStats, Divergence> {
     let scenario = lp.scenario;
-    let n = lp.n;
-    let mut x = [0.0; MAX_STATE];
+    let (n, p) = (lp.n, lp.plant_len);
+    let mut x = [0.0; N];
     x[..n].copy_from_slice(&scenario.initial_position);
     x[n..2 * n].copy_from_slice(&scenario.initial_velocity);
+    plant.initial_internal(&mut x[2 * n..p]);
     let dt = scenario.step;
     let steps = scenario.steps();
     let per_output = scenario.steps_per_output();
@@ -458,10 +501,9 @@ fn run_sampled<S: Sink>(
             break;
         }
         let u = control.held.u;
-        let mut f = |t: f64, x: &[f64; MAX_STATE], dx: &mut [f64; MAX_STATE]| {
-            let acc = lp.plant_acc(t, x, &u);
+        let mut f = |t: f64, x: &[f64; N], dx: &mut [f64; N]| {
             dx[..n].copy_from_slice(&x[n..2 * n]);
-            dx[n..2 * n].copy_from_slice(&acc[..n]);
+            lp.plant_derivative(t, x, &u, &mut dx[n..p]);
         };
         rk4_step(&mut f, t, dt, &mut x);
         lp.check((step + 1) as f64 * dt, &x, name)?;
@@ -506,13 +548,7 @@ impl<'a> SampledControl<'a> {
 
     /// One control instant at `t`: each channel measures its position (with
     /// noise), steps its law and sends the limited input through its delay.
-    fn update(
-        &mut self,
-        lp: &Loop,
-        t: f64,
-        x: &mut [f64; MAX_STATE],
-        name: &str,
-    ) -> Result<(), Divergence> {
+    fn update(&mut self, lp: &Loop, t: f64, x: &mut [f64], name: &str) -> Result<(), Divergence> {
         let (fx, period) = (self.effects, self.period);
         for ch in 0..lp.n {
             let r = lp.scenario.references[ch].reference(t);

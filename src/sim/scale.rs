@@ -160,6 +160,8 @@ pub fn channel_scales(
 
 /// Whether the bounds come from the scale or from `simulation.divergence_bound`.
 #[derive(Clone, Debug, PartialEq)]
+// (One per run, on the stack: the size difference costs nothing.)
+#[allow(clippy::large_enum_variant)]
 pub enum Bounds {
     /// Derived from the scale of each channel.
     Scale([ChannelScale; MAX_CHANNELS]),

@@ -2,7 +2,9 @@
 //! `x2' = b u + f(x1, x2) + d`, and its `[plant]` keys
 //! (`kind = "second-order"`, `input_gain`, `dynamics`, `unit`).
 
-use super::{Jacobian, JacobianDoc, JacobianEntry, Linearisation, PlantKind, ScaleTerms};
+use super::{
+    Jacobian, JacobianDoc, JacobianEntry, Layout, Linearisation, PlantKind, Rest, ScaleTerms,
+};
 use crate::analysis::metrics::Unit;
 use crate::scenario::keys::{required, unknown_kind, Cx, SNum};
 use crate::scenario::ScenarioError;
@@ -103,7 +105,7 @@ struct RawDynamics {
 
 const WHAT: &str = "a second-order plant";
 
-impl PlantKind<1> for SecondOrder {
+impl PlantKind for SecondOrder {
     const KIND: &'static str = "second-order";
     const WHAT: &'static str = WHAT;
     type Keys = Keys;
@@ -142,40 +144,46 @@ impl PlantKind<1> for SecondOrder {
         }
     }
 
+    fn layout(&self) -> Layout {
+        Layout {
+            channels: 1,
+            internal: 0,
+        }
+    }
+
     #[inline(always)]
-    fn acceleration(&self, x: &[f64], u: &[f64; 1], d: &[f64; 1]) -> [f64; 1] {
-        [self.input_gain * u[0] + self.dynamics.eval(x[0], x[1]) + d[0]]
+    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], d: &[f64], out: &mut [f64]) {
+        out[0] = self.input_gain * u[0] + self.dynamics.eval(x[0], x[1]) + d[0];
     }
 
     fn channel_name(&self, _ch: usize) -> String {
         "x".to_string()
     }
 
-    fn state_names(&self) -> &'static [&'static str] {
-        &["x1", "x2"]
+    fn state_names(&self) -> Vec<String> {
+        vec!["x1".into(), "x2".into()]
     }
 
     /// `u* = -f(q*, 0) / b` (zero when `f(q*, 0) = 0`).
-    fn holding_input(&self, q: [f64; 1]) -> Option<[f64; 1]> {
+    fn rest(&self, q: &[f64]) -> Option<Rest> {
         let f = self.dynamics.eval(q[0], 0.0);
-        if f == 0.0 {
-            Some([0.0])
+        let u = if f == 0.0 {
+            0.0
         } else if self.input_gain == 0.0 {
-            None
+            return None;
         } else {
-            Some([-f / self.input_gain])
-        }
+            -f / self.input_gain
+        };
+        Some(Rest {
+            input: vec![u],
+            internal: Vec::new(),
+        })
     }
 
     /// `x2' ≈ f1 x1 + f2 x2 + b u + d` with `(f1, f2)` the Jacobian of `f`.
-    fn linearisation(&self, q: [f64; 1]) -> Linearisation<1> {
+    fn linearisation(&self, q: &[f64], _rest: &Rest) -> Linearisation {
         let (f1, f2) = self.dynamics.jacobian(q[0], 0.0);
-        Linearisation {
-            kq: [[f1]],
-            kv: [[f2]],
-            ku: [[self.input_gain]],
-            kd: [[1.0]],
-        }
+        Linearisation::second_order([[f1]], [[f2]], [[self.input_gain]], [[1.0]])
     }
 
     fn scale(&self) -> ScaleTerms {
@@ -194,7 +202,7 @@ impl PlantKind<1> for SecondOrder {
     }
 
     /// `b` and the Jacobian `(∂f/∂x1, ∂f/∂x2)` at `x1 = q*`, `x2 = 0`.
-    fn jacobian_doc(&self, q: [f64; 1], at: &str, num: &dyn Fn(f64) -> String) -> JacobianDoc {
+    fn jacobian_doc(&self, q: &[f64], at: &str, num: &dyn Fn(f64) -> String) -> JacobianDoc {
         let (f1, f2) = self.dynamics.jacobian(q[0], 0.0);
         JacobianDoc {
             label: format!(

@@ -3,7 +3,9 @@
 //! `masses_kg`, `lengths_m`, `com_m`, `inertias_kg_m2`, `gravity_m_s2`,
 //! `viscous_friction`, `unit`) and its linearisation.
 
-use super::{Jacobian, JacobianDoc, JacobianEntry, Linearisation, PlantKind, ScaleTerms};
+use super::{
+    Jacobian, JacobianDoc, JacobianEntry, Layout, Linearisation, PlantKind, Rest, ScaleTerms,
+};
 use crate::analysis::metrics::Unit;
 use crate::scenario::keys::{required, Cx, Fixed, SNum};
 use crate::scenario::ScenarioError;
@@ -175,7 +177,7 @@ fn pair(
     }
 }
 
-impl PlantKind<2> for TwoLinkArm {
+impl PlantKind for TwoLinkArm {
     const KIND: &'static str = "two-link-arm";
     const WHAT: &'static str = WHAT;
     type Keys = Keys;
@@ -224,39 +226,46 @@ impl PlantKind<2> for TwoLinkArm {
 
     /// `q̈ = M⁻¹ (u + d - C q̇ - G - B q̇)`: the disturbance is a torque added
     /// to the joint's input torque.
+    fn layout(&self) -> Layout {
+        Layout {
+            channels: 2,
+            internal: 0,
+        }
+    }
+
     #[inline(always)]
-    fn acceleration(&self, x: &[f64], u: &[f64; 2], d: &[f64; 2]) -> [f64; 2] {
-        TwoLinkArm::acceleration(self, [x[0], x[1]], [x[2], x[3]], [u[0] + d[0], u[1] + d[1]])
+    fn derivative(&self, _t: f64, x: &[f64], u: &[f64], d: &[f64], out: &mut [f64]) {
+        let a =
+            TwoLinkArm::acceleration(self, [x[0], x[1]], [x[2], x[3]], [u[0] + d[0], u[1] + d[1]]);
+        out[..2].copy_from_slice(&a);
     }
 
     fn channel_name(&self, ch: usize) -> String {
         format!("q{}", ch + 1)
     }
 
-    fn state_names(&self) -> &'static [&'static str] {
-        &["q1", "q2", "dq1", "dq2"]
+    fn state_names(&self) -> Vec<String> {
+        ["q1", "q2", "dq1", "dq2"].map(String::from).to_vec()
     }
 
     /// `τ* = G(q*)`.
-    fn holding_input(&self, q: [f64; 2]) -> Option<[f64; 2]> {
-        Some(self.gravity_torque(q))
+    fn rest(&self, q: &[f64]) -> Option<Rest> {
+        Some(Rest {
+            input: self.gravity_torque([q[0], q[1]]).to_vec(),
+            internal: Vec::new(),
+        })
     }
 
     /// [`ArmJacobian`] at `q*`: `kq`, `kv`, and `M(q*)⁻¹` for both the input
     /// and the disturbance (both torques).
-    fn linearisation(&self, q: [f64; 2]) -> Linearisation<2> {
-        let j = ArmJacobian::at(self, q);
-        Linearisation {
-            kq: j.kq,
-            kv: j.kv,
-            ku: j.m_inv,
-            kd: j.m_inv,
-        }
+    fn linearisation(&self, q: &[f64], _rest: &Rest) -> Linearisation {
+        let j = ArmJacobian::at(self, [q[0], q[1]]);
+        Linearisation::second_order(j.kq, j.kv, j.m_inv, j.m_inv)
     }
 
     /// `M(q*)⁻¹`, `∂G/∂q`, and the Jacobian `Kq = -M⁻¹ ∂G/∂q`, `Kv = -M⁻¹ B`.
-    fn jacobian_doc(&self, q: [f64; 2], at: &str, num: &dyn Fn(f64) -> String) -> JacobianDoc {
-        let j = ArmJacobian::at(self, q);
+    fn jacobian_doc(&self, q: &[f64], at: &str, num: &dyn Fn(f64) -> String) -> JacobianDoc {
+        let j = ArmJacobian::at(self, [q[0], q[1]]);
         let matrix = |m: &[[f64; 2]; 2]| {
             format!(
                 "[[{}, {}], [{}, {}]]",

@@ -27,7 +27,7 @@
 
 use super::{Cause, ChannelSample, Divergence, Loop, RunStats, Sink, MAX_STATE};
 use crate::model::controller::{ChannelLaw, RecordedTerms, SliceLaw as Law, LAW_STATE_LEN};
-use crate::model::plant::{PlantKind, PlantVisitor};
+use crate::model::plant::{is_exact, Layout, PlantKind, PlantVisitor};
 use crate::model::signal::Signal;
 use crate::scenario::Scenario;
 use crate::solve::{Adaptive, FixedStep, Integration, Rhs, StepError, Stepper, Tolerances};
@@ -115,25 +115,71 @@ struct Kernel<'a, P, L, const C: usize, const N: usize> {
     input_limit: Option<[f64; C]>,
     /// The divergence bound of each state.
     bounds: [f64; N],
+    /// The plant's channels and internal states (`C` and none for a fixed
+    /// kind's exact layout, [`is_exact`]).
+    layout: Layout,
 }
 
-impl<'a, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, L, C, N> {
-    const LAYOUT: () = assert!(N == 2 * C + LAW_STATE_LEN * C);
+impl<'a, P: PlantKind, L: Law, const C: usize, const N: usize> Kernel<'a, P, L, C, N> {
+    /// True for a fixed kind's exact layout: `n = C`, `k = 0`, known at
+    /// compile time.
+    const EXACT: bool = is_exact(C, N);
 
     fn new(scenario: &'a Scenario, plant: P, laws: [L; C], bounds: [f64; N]) -> Self {
-        #[allow(clippy::let_unit_value)]
-        let () = Self::LAYOUT;
+        let layout = plant.layout();
+        // Channels past the plant's (a runtime kind's padding) are never read.
+        let source = |signals: &'a [Signal], ch: usize| match signals.get(ch) {
+            Some(s) => Source::new(s),
+            None => Source::Constant([0.0; 3]),
+        };
         Kernel {
             plant,
             laws,
-            references: std::array::from_fn(|ch| Source::new(&scenario.references[ch])),
-            disturbances: std::array::from_fn(|ch| Source::new(&scenario.disturbances[ch])),
+            references: std::array::from_fn(|ch| source(&scenario.references, ch)),
+            disturbances: std::array::from_fn(|ch| source(&scenario.disturbances, ch)),
             input_limit: scenario
                 .effects
                 .input_limit
                 .as_ref()
-                .map(|l| std::array::from_fn(|ch| l[ch])),
+                .map(|l| std::array::from_fn(|ch| l.get(ch).copied().unwrap_or(f64::INFINITY))),
             bounds,
+            layout,
+        }
+    }
+
+    /// The tolerances for a method's RMS error norm over all `N` entries,
+    /// `sqrt(Σ (e_i / sc_i)² / N)`: on a runtime kind's bucket the padding
+    /// entries have no error, so both tolerances scale by `sqrt(len / N)`
+    /// (`len` = [`Layout::loop_len`]) to give the norm over the loop's own
+    /// states, as on an exact layout.
+    fn padded(&self, tol: Tolerances) -> Tolerances {
+        if Self::EXACT {
+            return tol;
+        }
+        let f = (self.layout.loop_len() as f64 / N as f64).sqrt();
+        Tolerances {
+            rtol: tol.rtol * f,
+            atol: tol.atol * f,
+        }
+    }
+
+    /// The plant's channels `n`.
+    #[inline(always)]
+    fn n(&self) -> usize {
+        if Self::EXACT {
+            C
+        } else {
+            self.layout.channels
+        }
+    }
+
+    /// Length of the plant's state `2 n + k`: where the laws' states start.
+    #[inline(always)]
+    fn plant_len(&self) -> usize {
+        if Self::EXACT {
+            2 * C
+        } else {
+            self.layout.state_len()
         }
     }
 
@@ -143,9 +189,10 @@ impl<'a, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, 
         let mut terms = [RecordedTerms::default(); C];
         let mut u = [0.0; C];
         let mut d = [0.0; C];
-        for ch in 0..C {
+        let (n, plant_len) = (self.n(), self.plant_len());
+        for ch in 0..n {
             let [r, dr, ddr] = self.references[ch].eval(t);
-            let s = 2 * C + LAW_STATE_LEN * ch;
+            let s = plant_len + LAW_STATE_LEN * ch;
             let limit = |u: f64| match &self.input_limit {
                 Some(l) => u.clamp(-l[ch], l[ch]),
                 None => u,
@@ -160,9 +207,11 @@ impl<'a, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, 
             (terms[ch], u[ch]) = (ev.terms, ev.u);
             d[ch] = self.disturbances[ch].value(t);
         }
-        let acc = self.plant.acceleration(&x[..2 * C], &u, &d);
-        dx[..C].copy_from_slice(&x[C..2 * C]);
-        dx[C..2 * C].copy_from_slice(&acc);
+        dx[..n].copy_from_slice(&x[n..2 * n]);
+        self.plant
+            .derivative(t, &x[..plant_len], &u[..n], &d[..n], &mut dx[n..plant_len]);
+        let mut acc = [0.0; C];
+        acc[..n].copy_from_slice(&dx[n..2 * n]);
         Evaluation { terms, u, acc }
     }
 
@@ -180,12 +229,16 @@ impl<'a, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, 
     fn sample(&self, t: f64, x: &[f64; N]) -> [ChannelSample; C] {
         let mut scratch = [0.0; N];
         let ev = self.evaluate(t, x, &mut scratch);
+        let n = self.n();
         std::array::from_fn(|ch| {
+            if ch >= n {
+                return ChannelSample::NAN;
+            }
             let r = self.references[ch].eval(t)[0];
             ChannelSample {
                 r,
                 y: x[ch],
-                velocity: x[C + ch],
+                velocity: x[n + ch],
                 e: x[ch] - r,
                 terms: ev.terms[ch],
                 u: ev.u[ch],
@@ -199,12 +252,16 @@ impl<'a, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, 
     /// law or plant evaluation; `terms`, `u` and `x3` are NaN.
     #[inline]
     fn tracking_sample(&self, t: f64, plant_state: &[f64]) -> [ChannelSample; C] {
+        let n = self.n();
         std::array::from_fn(|ch| {
+            if ch >= n {
+                return ChannelSample::NAN;
+            }
             let r = self.references[ch].value(t);
             ChannelSample {
                 r,
                 y: plant_state[ch],
-                velocity: plant_state[C + ch],
+                velocity: plant_state[n + ch],
                 e: plant_state[ch] - r,
                 ..ChannelSample::NAN
             }
@@ -236,7 +293,7 @@ impl<'a, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, 
                 next += 1;
                 t_next = time(next);
             }
-            for (ch, e) in es.iter_mut().enumerate() {
+            for (ch, e) in es.iter_mut().enumerate().take(self.n()) {
                 let e = &mut e[..m];
                 solver.dense_batch(&ts[..m], ch, e);
                 match self.references[ch] {
@@ -249,7 +306,7 @@ impl<'a, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, 
                 }
             }
             let series: [&[f64]; C] = std::array::from_fn(|ch| &es[ch][..m]);
-            sink.tracking_errors(&ts[..m], &series);
+            sink.tracking_errors(&ts[..m], &series[..self.n()]);
         }
         next
     }
@@ -258,7 +315,7 @@ impl<'a, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Kernel<'a, P, 
     #[inline]
     fn sample_for<S: Sink>(&self, t: f64, x: &[f64; N]) -> [ChannelSample; C] {
         if S::TRACKING_ONLY {
-            self.tracking_sample(t, &x[..2 * C])
+            self.tracking_sample(t, x)
         } else {
             self.sample(t, x)
         }
@@ -295,7 +352,7 @@ struct Derivative<'k, K> {
     cap: f64,
 }
 
-impl<P: PlantKind<C>, L: Law, const C: usize, const N: usize> Rhs<N>
+impl<P: PlantKind, L: Law, const C: usize, const N: usize> Rhs<N>
     for Derivative<'_, Kernel<'_, P, L, C, N>>
 {
     #[inline(always)]
@@ -352,12 +409,19 @@ struct RunWith<'a, S> {
 
 impl<S: Sink> PlantVisitor for RunWith<'_, S> {
     type Output = Result<RunStats, Divergence>;
-    fn visit<const C: usize, const N: usize, P: PlantKind<C>>(self, p: &P) -> Self::Output {
-        run_with::<S, P, C, N>(self.scenario, *p, self.laws, self.lp, self.name, self.sink)
+    fn visit<const C: usize, const N: usize, P: PlantKind>(self, p: &P) -> Self::Output {
+        run_with::<S, P, C, N>(
+            self.scenario,
+            p.clone(),
+            self.laws,
+            self.lp,
+            self.name,
+            self.sink,
+        )
     }
 }
 
-fn run_with<S: Sink, P: PlantKind<C>, const C: usize, const N: usize>(
+fn run_with<S: Sink, P: PlantKind, const C: usize, const N: usize>(
     scenario: &Scenario,
     plant: P,
     laws: &[ChannelLaw],
@@ -365,9 +429,12 @@ fn run_with<S: Sink, P: PlantKind<C>, const C: usize, const N: usize>(
     name: &str,
     sink: &mut S,
 ) -> Result<RunStats, Divergence> {
+    let layout = plant.layout();
+    let n = layout.channels;
     let mut x = [0.0; N];
-    x[..C].copy_from_slice(&scenario.initial_position);
-    x[C..2 * C].copy_from_slice(&scenario.initial_velocity);
+    x[..n].copy_from_slice(&scenario.initial_position);
+    x[n..2 * n].copy_from_slice(&scenario.initial_velocity);
+    plant.initial_internal(&mut x[2 * n..layout.state_len()]);
     let bounds: [f64; N] = std::array::from_fn(|i| lp.bounds[i]);
     match sliding_modes::<C>(laws) {
         Some(sm) => {
@@ -375,14 +442,16 @@ fn run_with<S: Sink, P: PlantKind<C>, const C: usize, const N: usize>(
             integrate(&k, scenario, lp, name, x, sink)
         }
         None => {
-            let any: [ChannelLaw; C] = std::array::from_fn(|ch| laws[ch]);
+            // A runtime kind's padding channels repeat the last law (never run).
+            let any: [ChannelLaw; C] =
+                std::array::from_fn(|ch| laws[ch.min(laws.len().saturating_sub(1))]);
             let k = Kernel::<_, _, C, N>::new(scenario, plant, any, bounds);
             integrate(&k, scenario, lp, name, x, sink)
         }
     }
 }
 
-fn integrate<S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N: usize>(
+fn integrate<S: Sink, P: PlantKind, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     scenario: &Scenario,
     lp: &Loop,
@@ -410,7 +479,7 @@ struct Run<'a, 'k, S, P, L, const C: usize, const N: usize> {
     sink: &'a mut S,
 }
 
-impl<S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Integration<N>
+impl<S: Sink, P: PlantKind, L: Law, const C: usize, const N: usize> Integration<N>
     for Run<'_, '_, S, P, L, C, N>
 {
     type Output = Result<RunStats, Divergence>;
@@ -432,7 +501,7 @@ impl<S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Integrati
             kernel: k,
             cap: f64::INFINITY,
         };
-        let mut stepper = Stepper::new(0.0, self.x, tol, self.scenario.step);
+        let mut stepper = Stepper::new(0.0, self.x, k.padded(tol), self.scenario.step);
         stepper.min_step = min_step(self.scenario);
         let solver = A::start(&mut f, stepper, k.time_dependent());
         adaptive(k, self.scenario, self.lp, self.name, solver, self.sink)
@@ -441,7 +510,7 @@ impl<S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N: usize> Integrati
 
 /// A fixed-step method `M` (RK4): step `n` starts at `n · dt` (computed, not
 /// accumulated).
-fn fixed<M: FixedStep, S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N: usize>(
+fn fixed<M: FixedStep, S: Sink, P: PlantKind, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     scenario: &Scenario,
     lp: &Loop,
@@ -461,7 +530,7 @@ fn fixed<M: FixedStep, S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N
         kernel: k,
         cap: f64::INFINITY,
     };
-    sink.sample(0.0, &k.sample_for::<S>(0.0, &x));
+    sink.sample(0.0, &k.sample_for::<S>(0.0, &x)[..k.n()]);
     let mut n = 0usize;
     for _ in 1..samples {
         for _ in 0..per_output {
@@ -484,7 +553,7 @@ fn fixed<M: FixedStep, S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N
             k.check(lp, t1, &x, name)?;
         }
         let t = n as f64 * dt;
-        sink.sample(t, &k.sample_for::<S>(t, &x));
+        sink.sample(t, &k.sample_for::<S>(t, &x)[..k.n()]);
     }
     stats.steps += n as u64;
     stats.evaluations += M::EVALUATIONS * n as u64;
@@ -499,7 +568,7 @@ fn fixed<M: FixedStep, S: Sink, P: PlantKind<C>, L: Law, const C: usize, const N
 /// `t1`. Off the hot path.
 #[cold]
 #[inline(never)]
-fn fixed_across_jumps<M: FixedStep, P: PlantKind<C>, L: Law, const C: usize, const N: usize>(
+fn fixed_across_jumps<M: FixedStep, P: PlantKind, L: Law, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     jumps: &[f64],
     cursor: &mut usize,
@@ -540,7 +609,7 @@ fn fixed_across_jumps<M: FixedStep, P: PlantKind<C>, L: Law, const C: usize, con
 /// An adaptive integration (Dormand–Prince 5(4), DOP853 or RODAS4, started from the
 /// first trial step `step_s`), in segments between the jumps; samples by dense
 /// output.
-fn adaptive<S: Sink, P: PlantKind<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
+fn adaptive<S: Sink, P: PlantKind, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     scenario: &Scenario,
     lp: &Loop,
@@ -559,7 +628,7 @@ fn adaptive<S: Sink, P: PlantKind<C>, L: Law, A: Adaptive<N>, const C: usize, co
         kernel: k,
         cap: f64::INFINITY,
     };
-    sink.sample(0.0, &k.sample_for::<S>(0.0, solver.x()));
+    sink.sample(0.0, &k.sample_for::<S>(0.0, solver.x())[..k.n()]);
     let mut next = 1usize;
     let mut t_next = time(1);
     let mut batch: TrackingBatch<C> = ([0.0; TRACKING_BATCH], [[0.0; TRACKING_BATCH]; C]);
@@ -588,7 +657,7 @@ fn adaptive<S: Sink, P: PlantKind<C>, L: Law, A: Adaptive<N>, const C: usize, co
                 t_next = time(next);
             }
             while next < samples && t_next <= solver.t() {
-                sink.sample(t_next, &k.sample(t_next, &solver.dense(t_next)));
+                sink.sample(t_next, &k.sample(t_next, &solver.dense(t_next))[..k.n()]);
                 next += 1;
                 t_next = time(next);
             }
@@ -659,7 +728,7 @@ fn over_budget<const N: usize, A: Adaptive<N>>(
 
 /// The divergence for a failed adaptive step.
 #[cold]
-fn step_failure<P: PlantKind<C>, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
+fn step_failure<P: PlantKind, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
     k: &Kernel<P, L, C, N>,
     lp: &Loop,
     solver: &A,
