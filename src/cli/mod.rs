@@ -8,6 +8,7 @@
 mod bode;
 mod common;
 mod docs;
+mod montecarlo;
 mod reproduce;
 mod run;
 mod study;
@@ -45,6 +46,13 @@ enum Command {
     /// in the binary), write every figure (PNG and SVG), report.md,
     /// report.html and metrics.json to DIR (replaced as a whole).
     Reproduce(reproduce::ReproduceArgs),
+    /// Monte Carlo: every controller on N scenarios drawn from the file's
+    /// [uncertainty] table; percentiles of every metric, probability of
+    /// failure, histograms and ECDFs. --shard I/K runs one part.
+    Montecarlo(montecarlo::MonteCarloArgs),
+    /// Merge the parts of a sharded Monte Carlo into the files of the
+    /// unsharded run, byte for byte.
+    Merge(montecarlo::MergeArgs),
     /// Print a shell completion script: `esosmc completions bash >
     /// ~/.local/share/bash-completion/completions/esosmc`.
     Completions(docs::CompletionsArgs),
@@ -69,6 +77,8 @@ pub fn main() -> ExitCode {
         Command::Bode(args) => bode::bode(args),
         Command::Study(args) => study::study(args),
         Command::Reproduce(args) => reproduce::reproduce(args),
+        Command::Montecarlo(args) => montecarlo::montecarlo(args),
+        Command::Merge(args) => montecarlo::merge(args),
         Command::Completions(args) => docs::completions(args),
         Command::Man(args) => docs::man(args),
     };

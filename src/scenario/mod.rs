@@ -161,6 +161,24 @@ struct RawScenario {
     disturbance: Option<Spanned<Vec<Spanned<RawSignal>>>>,
     controller: Spanned<Vec<RawController>>,
     effects: Option<RawEffects>,
+    /// `[tune]`, read by `esosmc tune` ([`crate::studies::tables`]).
+    #[serde(rename = "tune")]
+    _tune: Option<serde::de::IgnoredAny>,
+    /// `[uncertainty]`, read by `esosmc montecarlo` ([`crate::studies::tables`]).
+    #[serde(rename = "uncertainty")]
+    _uncertainty: Option<serde::de::IgnoredAny>,
+}
+
+/// Reads `T` from scenario text (a struct naming the tables it reads; the
+/// others are ignored), with the errors of [`Scenario::from_toml`]:
+/// `FILE:LINE: key `KEY`: message`.
+pub fn parse_tables<T: serde::de::DeserializeOwned>(
+    text: &str,
+    file: &str,
+) -> Result<T, ScenarioError> {
+    bare_carriage_return(text, file)?;
+    let de = toml::Deserializer::new(text);
+    serde_path_to_error::deserialize(de).map_err(|e| parse_error(text, file, e))
 }
 
 #[derive(Deserialize)]

@@ -358,6 +358,41 @@ fn parse_literal(text: &str) -> Result<toml::Value, SpecError> {
     }
 }
 
+/// A key of a scenario file as `--set`, `[tune]` and `[uncertainty]` name
+/// it (`controller[1].channel[*].k`), parsed once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeyPath {
+    /// The key as written.
+    pub key: String,
+    path: Vec<Segment>,
+}
+
+impl KeyPath {
+    /// Parses `name(.name | [index] | [*])*`.
+    pub fn parse(key: &str) -> Result<KeyPath, SpecError> {
+        Ok(KeyPath {
+            key: key.to_string(),
+            path: parse_path(key)?,
+        })
+    }
+
+    /// Sets `value` at this key of `doc` (every element for `[*]`), in the
+    /// number type of the value it replaces; the last key may be new.
+    pub fn set(&self, doc: &mut toml::Value, value: &toml::Value) -> Result<(), KeyError> {
+        set(doc, &self.path, value, "")
+    }
+
+    /// Replaces the value at this key of `doc` (each element for `[*]`) by
+    /// `f(old)`, `old` being `None` for a new last key.
+    pub fn update(
+        &self,
+        doc: &mut toml::Value,
+        f: &mut dyn FnMut(Option<&toml::Value>) -> toml::Value,
+    ) -> Result<(), KeyError> {
+        set_by(doc, &self.path, f, "")
+    }
+}
+
 /// Sets `value` at `path` in `v` (every element for `[*]`); `at` names the
 /// path walked so far, for errors.
 fn set(
@@ -366,11 +401,29 @@ fn set(
     value: &toml::Value,
     at: &str,
 ) -> Result<(), KeyError> {
+    set_by(
+        v,
+        path,
+        &mut |old| old.map_or_else(|| value.clone(), |old| like(value, old)),
+        at,
+    )
+}
+
+/// Replaces the value at `path` in `v` by `f(old)` (every element for
+/// `[*]`; `old` is `None` for a new last key); `at` names the path walked so
+/// far, for errors.
+fn set_by(
+    v: &mut toml::Value,
+    path: &[Segment],
+    f: &mut dyn FnMut(Option<&toml::Value>) -> toml::Value,
+    at: &str,
+) -> Result<(), KeyError> {
     let Some((first, rest)) = path.split_first() else {
-        if v.is_array() && !value.is_array() {
+        let new = f(Some(v));
+        if v.is_array() && !new.is_array() {
             return Err(KeyError::WholeArray(at.to_string()));
         }
-        *v = like(value, v);
+        *v = new;
         return Ok(());
     };
     match first {
@@ -384,9 +437,9 @@ fn set(
                 format!("{at}.{k}")
             };
             match t.get_mut(k.as_str()) {
-                Some(child) => set(child, rest, value, &here),
+                Some(child) => set_by(child, rest, f, &here),
                 None if rest.is_empty() => {
-                    t.insert(k.clone(), value.clone());
+                    t.insert(k.clone(), f(None));
                     Ok(())
                 }
                 None => Err(KeyError::NotInFile(here)),
@@ -402,7 +455,7 @@ fn set(
                 len,
                 index: *i,
             })?;
-            set(child, rest, value, &format!("{at}[{i}]"))
+            set_by(child, rest, f, &format!("{at}[{i}]"))
         }
         Segment::Every => {
             let toml::Value::Array(a) = v else {
@@ -412,7 +465,7 @@ fn set(
                 return Err(KeyError::EmptyArray(at.to_string()));
             }
             for (i, child) in a.iter_mut().enumerate() {
-                set(child, rest, value, &format!("{at}[{i}]"))?;
+                set_by(child, rest, f, &format!("{at}[{i}]"))?;
             }
             Ok(())
         }
@@ -920,7 +973,7 @@ fn number(v: &toml::Value) -> Option<f64> {
 }
 
 /// Colours of the series of a sweep's figure (one per value of the series axis).
-const PALETTE: [plotters::style::RGBColor; 8] = [
+pub(crate) const PALETTE: [plotters::style::RGBColor; 8] = [
     plotters::style::RGBColor(31, 119, 180),
     plotters::style::RGBColor(217, 95, 2),
     plotters::style::RGBColor(27, 158, 119),
