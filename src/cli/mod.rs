@@ -13,6 +13,7 @@ mod reproduce;
 mod run;
 mod study;
 mod sweep;
+mod tune;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -46,6 +47,10 @@ enum Command {
     /// in the binary), write every figure (PNG and SVG), report.md,
     /// report.html and metrics.json to DIR (replaced as a whole).
     Reproduce(reproduce::ReproduceArgs),
+    /// Tune the keys of each controller of the file's [tune] table by CMA-ES:
+    /// a weighted sum of metrics under hard constraints, optionally robust
+    /// over [uncertainty]; writes the tuned scenario file (comments kept).
+    Tune(tune::TuneArgs),
     /// Monte Carlo: every controller on N scenarios drawn from the file's
     /// [uncertainty] table; percentiles of every metric, probability of
     /// failure, histograms and ECDFs. --shard I/K runs one part.
@@ -77,6 +82,7 @@ pub fn main() -> ExitCode {
         Command::Bode(args) => bode::bode(args),
         Command::Study(args) => study::study(args),
         Command::Reproduce(args) => reproduce::reproduce(args),
+        Command::Tune(args) => tune::tune(args),
         Command::Montecarlo(args) => montecarlo::montecarlo(args),
         Command::Merge(args) => montecarlo::merge(args),
         Command::Completions(args) => docs::completions(args),

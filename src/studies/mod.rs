@@ -14,3 +14,5 @@ pub mod sine_probe;
 pub mod study;
 pub mod sweep;
 pub mod tables;
+pub mod tune;
+pub mod tune_files;

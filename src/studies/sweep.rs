@@ -393,6 +393,103 @@ impl KeyPath {
     }
 }
 
+/// A key with no `[*]`: one place in a file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConcreteKey(Vec<Segment>);
+
+impl std::fmt::Display for ConcreteKey {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&path_text(&self.0))
+    }
+}
+
+impl KeyPath {
+    /// The places this key names in `doc` (each `[*]` for every element).
+    pub fn concrete(&self, doc: &toml::Value) -> Vec<ConcreteKey> {
+        let mut out = Vec::new();
+        concrete(Some(doc), &self.path, Vec::new(), &mut out);
+        out.into_iter().map(ConcreteKey).collect()
+    }
+}
+
+/// A place of a `toml_edit` document on the way down a key.
+enum Node<'a> {
+    Item(&'a mut toml_edit::Item),
+    Value(&'a mut toml_edit::Value),
+    Table(&'a mut dyn toml_edit::TableLike),
+}
+
+/// Sets the number `v` at `key` of an editable document, keeping its
+/// comments and layout (a whole `v` stays an integer where the file has
+/// one, as [`KeyPath::set`] does); the last key may be new.
+pub fn set_in_document(
+    doc: &mut toml_edit::DocumentMut,
+    key: &ConcreteKey,
+    v: f64,
+) -> Result<(), KeyError> {
+    let missing = || KeyError::NotInFile(key.to_string());
+    let mut node = Node::Table(doc.as_table_mut());
+    for (i, seg) in key.0.iter().enumerate() {
+        let last = i + 1 == key.0.len();
+        node = match (node, seg) {
+            (Node::Item(toml_edit::Item::ArrayOfTables(a)), Segment::Index(j)) => {
+                a.get_mut(*j).map(|t| Node::Table(t))
+            }
+            (Node::Item(toml_edit::Item::Value(v)), seg) => descend(Node::Value(v), seg, last)?,
+            (Node::Item(item), seg) => match item.as_table_like_mut() {
+                Some(t) => descend(Node::Table(t), seg, last)?,
+                None => return Err(missing()),
+            },
+            (n, seg) => descend(n, seg, last)?,
+        }
+        .ok_or_else(missing)?;
+    }
+    let number = |old: Option<&toml_edit::Value>| match old {
+        Some(toml_edit::Value::Integer(_)) if v.fract() == 0.0 && v.abs() <= 2f64.powi(53) => {
+            toml_edit::Value::from(v as i64)
+        }
+        _ => toml_edit::Value::from(v),
+    };
+    let place = match node {
+        Node::Item(toml_edit::Item::Value(x)) | Node::Value(x) => x,
+        Node::Item(item @ toml_edit::Item::None) => {
+            *item = toml_edit::Item::Value(number(None));
+            return Ok(());
+        }
+        _ => return Err(missing()),
+    };
+    let decor = place.decor().clone();
+    *place = number(Some(place));
+    *place.decor_mut() = decor;
+    Ok(())
+}
+
+/// One step down from `node` by `seg`; a missing last key is created empty.
+fn descend<'a>(
+    node: Node<'a>,
+    seg: &Segment,
+    last: bool,
+) -> Result<Option<Node<'a>>, KeyError> {
+    Ok(match (node, seg) {
+        (Node::Table(t), Segment::Key(k)) => {
+            if last && t.get(k).is_none() {
+                t.insert(k, toml_edit::Item::None);
+            }
+            t.get_mut(k).map(Node::Item)
+        }
+        (Node::Value(toml_edit::Value::InlineTable(t)), Segment::Key(k)) => {
+            if last && t.get(k).is_none() {
+                t.insert(k, toml_edit::Value::from(0.0));
+            }
+            t.get_mut(k).map(Node::Value)
+        }
+        (Node::Value(toml_edit::Value::Array(a)), Segment::Index(j)) => {
+            a.get_mut(*j).map(Node::Value)
+        }
+        _ => None,
+    })
+}
+
 /// Sets `value` at `path` in `v` (every element for `[*]`); `at` names the
 /// path walked so far, for errors.
 fn set(
