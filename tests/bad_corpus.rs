@@ -83,6 +83,50 @@ fn every_bad_scenario_is_refused_with_file_line_and_key() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// The bad `[uncertainty]` and `[tune]` tables (`tests/bad/studies/`, the
+/// same three header lines): each refused by `montecarlo` and by `tune`
+/// before any work, while `run`, which reads neither table, runs the file.
+#[test]
+fn every_bad_study_table_is_refused_with_file_line_and_key() {
+    let dir = corpus_dir().join("studies");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tests/bad/studies exists")
+        .map(|e| e.expect("readable entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 15, "tests/bad/studies holds {}", files.len());
+    let mut failures = Vec::new();
+    for path in &files {
+        let want = expected(path);
+        let name = path.display().to_string();
+        let prefix = format!("{name}:{}: key `{}`: ", want.line, want.key);
+        for args in [
+            vec![
+                "montecarlo".as_ref(),
+                path.as_os_str(),
+                "--samples".as_ref(),
+                "2".as_ref(),
+            ],
+            vec!["tune".as_ref(), path.as_os_str()],
+        ] {
+            let out = esosmc(&args);
+            let msg = refused(&out, &name);
+            if !msg.starts_with(&prefix) || !msg.contains(&want.text) {
+                failures.push(format!(
+                    "{name} ({:?})\n  want: {prefix}…{}…\n  got:  {msg}",
+                    args[0], want.text
+                ));
+            }
+        }
+        assert!(
+            Scenario::from_file(path).is_ok(),
+            "{name}: run reads no study table"
+        );
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
 #[test]
 fn library_errors_carry_the_same_line_and_key() {
     for path in corpus() {

@@ -84,16 +84,47 @@ pub(crate) fn montecarlo(args: MonteCarloArgs) -> Result<(), Failure> {
 // The command's doc comment, its help text, is on [`super::Command`].
 #[derive(clap::Args)]
 pub struct MergeArgs {
-    /// The parts: folders written by `montecarlo --shard`.
+    /// The parts: folders written by `montecarlo --shard`, or CSV files
+    /// written by `sweep --shard`.
     #[arg(required = true, value_name = "PART")]
     pub parts: Vec<PathBuf>,
-    /// The output folder, as the unsharded `montecarlo --out` writes it.
-    #[arg(long, value_name = "DIR")]
+    /// The output: a folder as the unsharded `montecarlo --out` writes it,
+    /// or the CSV file of the unsharded sweep.
+    #[arg(long, value_name = "DIR|FILE")]
     pub out: PathBuf,
+}
+
+/// Merges the CSVs of a sharded sweep into `out`.
+fn merge_sweep(args: &MergeArgs) -> Result<(), Failure> {
+    let parts = args
+        .parts
+        .iter()
+        .map(|p| {
+            std::fs::read(p)
+                .map(|b| (p.display().to_string(), b))
+                .map_err(|e| input_error(format!("{}: {e}", p.display())))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let csv = esosmc::studies::sweep::merge_csv(&parts).map_err(input_error)?;
+    let staged = esosmc::render::output::StagedFiles::new(std::slice::from_ref(&args.out))
+        .map_err(output_error)?;
+    let path = staged
+        .path(0)
+        .ok_or_else(|| run_error("the staged file is missing"))?;
+    std::fs::write(path, csv).map_err(|e| run_error(format!("{}: {e}", args.out.display())))?;
+    staged.commit().map_err(output_error)?;
+    emit(&format!(
+        "merged {} sweep part(s) to {}\n",
+        parts.len(),
+        args.out.display()
+    ))
 }
 
 /// `esosmc merge PART… --out DIR`.
 pub(crate) fn merge(args: MergeArgs) -> Result<(), Failure> {
+    if args.parts.iter().all(|p| p.is_file()) {
+        return merge_sweep(&args);
+    }
     let parts = args
         .parts
         .iter()

@@ -30,6 +30,10 @@ pub struct SweepArgs {
     /// line per value of the second such axis (log x for a `:log` range).
     #[arg(long, requires = "out")]
     pub plot: bool,
+    /// Run part I of K of the grid's points (I from 0; needs --out): the
+    /// CSV of those points, for `esosmc merge`.
+    #[arg(long, value_name = "I/K", requires = "out", conflicts_with = "plot")]
+    pub shard: Option<String>,
 }
 
 /// `FILE`'s stem with the extension `ext`, beside it: `a/exp.v1.csv` →
@@ -48,8 +52,15 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<(), Failure> {
         out,
         full,
         plot,
+        shard,
     } = args;
+    let shard = shard
+        .as_deref()
+        .map(esosmc::studies::shard::Shard::parse)
+        .transpose()
+        .map_err(input_error)?;
     let grid = Grid::new(&file, &set).map_err(input_error)?;
+    let points = shard.map_or(0..grid.len(), |s| s.range(grid.len()));
     if plot {
         sweep::plot_axes(&grid).map_err(input_error)?;
         esosmc::render::plot::register_fonts().map_err(run_error)?;
@@ -63,13 +74,12 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<(), Failure> {
         .map(StagedFiles::new)
         .transpose()
         .map_err(output_error)?;
-    let runs: u64 = grid
-        .scenarios
+    let runs: u64 = grid.scenarios[points.clone()]
         .iter()
         .map(|s| s.controllers.len() as u64)
         .sum();
     let bar = progress_bar(runs, "sweep {bar:30} {pos}/{len} runs, {eta} left");
-    let outcomes = sweep::run(&grid, full, || bar.inc(1));
+    let outcomes = sweep::run_points(&grid, full, points.clone(), || bar.inc(1));
     bar.finish_and_clear();
     let (Some(staged), Some(targets)) = (staged, targets) else {
         let mut buf = Vec::new();
@@ -91,7 +101,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<(), Failure> {
     emit(&format!(
         "{}wrote {} points, {runs} runs ({}) to {}{also}\n",
         sweep::summary(&grid, &outcomes),
-        grid.len(),
+        points.len(),
         if full {
             "every metric"
         } else {

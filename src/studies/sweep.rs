@@ -190,6 +190,9 @@ pub enum SweepError {
     /// The CSV cannot be flushed.
     #[error(transparent)]
     Io(#[from] std::io::Error),
+    /// Parts of a sharded sweep that do not merge.
+    #[error("{0}")]
+    Merge(String),
 }
 
 /// The largest grid a sweep accepts (every point's scenario is built before
@@ -465,11 +468,7 @@ pub fn set_in_document(
 }
 
 /// One step down from `node` by `seg`; a missing last key is created empty.
-fn descend<'a>(
-    node: Node<'a>,
-    seg: &Segment,
-    last: bool,
-) -> Result<Option<Node<'a>>, KeyError> {
+fn descend<'a>(node: Node<'a>, seg: &Segment, last: bool) -> Result<Option<Node<'a>>, KeyError> {
     Ok(match (node, seg) {
         (Node::Table(t), Segment::Key(k)) => {
             if last && t.get(k).is_none() {
@@ -799,11 +798,19 @@ pub struct Outcome {
 /// each run (for a progress bar). The outcomes are in grid order, then the
 /// scenario's controller order.
 pub fn run(grid: &Grid, full: bool, done: impl Fn() + Sync) -> Vec<Outcome> {
-    let pairs: Vec<(usize, usize)> = grid
-        .scenarios
-        .iter()
-        .enumerate()
-        .flat_map(|(p, s)| (0..s.controllers.len()).map(move |c| (p, c)))
+    run_points(grid, full, 0..grid.len(), done)
+}
+
+/// [`run`] for the points in `points` only (a shard of the grid:
+/// [`crate::studies::shard::Shard::range`]).
+pub fn run_points(
+    grid: &Grid,
+    full: bool,
+    points: std::ops::Range<usize>,
+    done: impl Fn() + Sync,
+) -> Vec<Outcome> {
+    let pairs: Vec<(usize, usize)> = points
+        .flat_map(|p| (0..grid.scenarios[p].controllers.len()).map(move |c| (p, c)))
         .collect();
     pairs
         .into_par_iter()
@@ -967,6 +974,56 @@ pub fn write_csv<W: std::io::Write>(
         }
     }
     Ok(out.flush()?)
+}
+
+/// Merges the CSVs of a sharded sweep (`(name, bytes)` of each part, written
+/// by `sweep --shard`) into the CSV of the unsharded sweep: the same header,
+/// the rows in point order. Refused: differing headers, a point in two
+/// parts, and points missing between 0 and the last.
+pub fn merge_csv(parts: &[(String, Vec<u8>)]) -> Result<Vec<u8>, SweepError> {
+    let fail = |m: String| SweepError::Merge(m);
+    let mut header: Option<(String, csv::StringRecord)> = None;
+    let mut rows: Vec<(usize, usize, csv::StringRecord)> = Vec::new();
+    let mut owner: std::collections::BTreeMap<usize, &str> = Default::default();
+    for (k, (name, bytes)) in parts.iter().enumerate() {
+        let mut r = csv::Reader::from_reader(bytes.as_slice());
+        let h = r.headers()?.clone();
+        match &header {
+            Some((first, h0)) if h0 != &h => {
+                return Err(fail(format!("{name}: its columns differ from {first}'s")))
+            }
+            Some(_) => {}
+            None => header = Some((name.clone(), h)),
+        }
+        for rec in r.records() {
+            let rec = rec?;
+            let point: usize = rec
+                .get(0)
+                .and_then(|p| p.parse().ok())
+                .ok_or_else(|| fail(format!("{name}: a row without a point")))?;
+            match owner.get(&point) {
+                Some(other) if *other != name.as_str() => {
+                    return Err(fail(format!("{name} and {other} both hold point {point}")))
+                }
+                _ => {
+                    owner.insert(point, name);
+                }
+            }
+            rows.push((point, k, rec));
+        }
+    }
+    if let Some(missing) = (0..owner.len()).find(|p| !owner.contains_key(p)) {
+        return Err(fail(format!("no part holds point {missing}")));
+    }
+    rows.sort_by_key(|(p, k, _)| (*p, *k));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    if let Some((_, h)) = header {
+        w.write_record(&h)?;
+    }
+    for (_, _, rec) in rows {
+        w.write_record(&rec)?;
+    }
+    w.into_inner().map_err(|e| SweepError::Io(e.into_error()))
 }
 
 /// Per controller: the point with the smallest mean |e| (averaged over the

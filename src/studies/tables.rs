@@ -509,8 +509,10 @@ impl RawDraw {
             (false, Some(_)) => probe.clone(),
             (false, None) => probe.clone(),
         };
-        check_key(cx, doc, &key, &mut f, self.key.span(), &format!("{at}.key"))?;
-        if missing {
+        let checked = check_key(cx, doc, &key, &mut f, self.key.span(), &format!("{at}.key"));
+        if !missing {
+            checked?;
+        } else {
             return Err(cx.err(
                 self.key.span(),
                 format!("{at}.key"),

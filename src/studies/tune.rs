@@ -181,8 +181,7 @@ impl Tuning {
             .zip(file)
             .map(|(k, v)| {
                 let name = k.key.key.rsplit('.').next().unwrap_or_default();
-                bandwidth_rule(kind, name, omega_c, ratio)
-                    .map_or(v, |r| r.clamp(k.low, k.high))
+                bandwidth_rule(kind, name, omega_c, ratio).map_or(v, |r| r.clamp(k.low, k.high))
             })
             .collect()
     }
@@ -332,7 +331,9 @@ fn reflect(z: f64) -> f64 {
 /// The key's value at `z` in [0, 1].
 fn from_unit(low: f64, high: f64, log: bool, z: f64) -> f64 {
     if log {
-        (low.ln() + (high.ln() - low.ln()) * z).exp().clamp(low, high)
+        (low.ln() + (high.ln() - low.ln()) * z)
+            .exp()
+            .clamp(low, high)
     } else {
         (low + (high - low) * z).clamp(low, high)
     }
@@ -349,7 +350,10 @@ fn to_unit(low: f64, high: f64, log: bool, v: f64) -> f64 {
 
 /// The tuned file: the scenario text with every tuned key set in place
 /// (comments and layout kept), for each controller's best values.
-pub fn tuned_text(t: &Tuning, results: &[(&TunedController, &TuneResult)]) -> Result<String, TuneError> {
+pub fn tuned_text(
+    t: &Tuning,
+    results: &[(&TunedController, &TuneResult)],
+) -> Result<String, TuneError> {
     let mut doc: toml_edit::DocumentMut = t
         .text
         .parse()
@@ -417,7 +421,10 @@ mod tests {
     fn the_bandwidth_rule_places_the_poles() {
         assert_eq!(bandwidth_rule("pid", "kp", 5.0, 3.0), Some(75.0));
         assert_eq!(bandwidth_rule("pid", "ki", 5.0, 3.0), Some(125.0));
-        assert_eq!(bandwidth_rule("eso-smc", "observer_bandwidth", 5.0, 3.0), Some(15.0));
+        assert_eq!(
+            bandwidth_rule("eso-smc", "observer_bandwidth", 5.0, 3.0),
+            Some(15.0)
+        );
         assert_eq!(bandwidth_rule("eso-pidsmc", "c2", 4.0, 3.0), Some(16.0));
         assert_eq!(bandwidth_rule("eso-smc", "k", 4.0, 3.0), None);
     }

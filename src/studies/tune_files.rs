@@ -29,7 +29,9 @@ pub fn write_tune(staged: &StagedDir, t: &Tuning, results: &[TuneResult]) -> Res
     staged
         .write("tune.json", format!("{json}\n").as_bytes())
         .map_err(failed)?;
-    staged.write("gains.csv", &gains_csv(results)?).map_err(failed)?;
+    staged
+        .write("gains.csv", &gains_csv(results)?)
+        .map_err(failed)?;
     staged
         .write("report.md", report(t, results).as_bytes())
         .map_err(failed)?;
@@ -40,11 +42,17 @@ pub fn write_tune(staged: &StagedDir, t: &Tuning, results: &[TuneResult]) -> Res
 /// `gains.csv`: controller, key, start, tuned.
 fn gains_csv(results: &[TuneResult]) -> Result<Vec<u8>, TuneError> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(["controller", "key", "start", "tuned"]).map_err(failed)?;
+    w.write_record(["controller", "key", "start", "tuned"])
+        .map_err(failed)?;
     for r in results {
         for ((k, s), b) in r.keys.iter().zip(&r.start).zip(&r.best) {
-            w.write_record([r.controller.clone(), k.clone(), s.to_string(), b.to_string()])
-                .map_err(failed)?;
+            w.write_record([
+                r.controller.clone(),
+                k.clone(),
+                s.to_string(),
+                b.to_string(),
+            ])
+            .map_err(failed)?;
         }
     }
     w.into_inner().map_err(failed)
@@ -93,7 +101,10 @@ fn report(t: &Tuning, results: &[TuneResult]) -> String {
         t.scenario.name,
         objective.join(" + "),
         match &t.tune.robust {
-            Some(r) => format!(", robust over {} plants of [uncertainty] ({:?})", r.samples, r.form),
+            Some(r) => format!(
+                ", robust over {} plants of [uncertainty] ({:?})",
+                r.samples, r.form
+            ),
             None => String::new(),
         },
         t.tune.budget,

@@ -1,0 +1,191 @@
+//! `esosmc tune`: a known optimum found, the tuned file reproduces the
+//! reported objective, the same seed gives the same bytes on any thread
+//! count.
+
+mod common;
+
+use common::{esosmc_within, scratch};
+use std::path::Path;
+use std::time::Duration;
+
+/// PID on the double integrator x'' = u + d under a unit step of d from
+/// rest (no derivative kick: the error and its rate start at zero), kp = 4
+/// and kd = 3 fixed, ki tuned for the smallest RMS error. The error's
+/// transform is E(s) = −1/(s³ + kd s² + kp s + ki), whose integral of e² is
+/// kd / (2 ki (kp kd − ki)) (the table of integrals for a third-order
+/// denominator): least where ki (kp kd − ki) is largest, ki* = kp kd / 2 = 6.
+const QUADRATIC: &str = r#"
+# A known optimum: ki* = 6.
+name = "pd-optimum"
+
+[simulation]
+duration_s = 40.0
+step_s = 1e-3
+output_step_s = 1e-3
+mode = "continuous"
+integrator = "dopri5"
+rtol = 1e-10
+atol = 1e-12
+
+[plant]
+kind = "second-order"
+input_gain = 1.0
+dynamics = { kind = "none" }
+
+[[reference]]
+kind = "constant"
+value = 0.0
+
+[[disturbance]]
+kind = "constant"
+value = 1.0
+
+[[controller]]
+name = "PID"
+kind = "pid"
+[[controller.channel]]
+kp = 4.0
+ki = 1.0                         # the start, far from the optimum
+kd = 3.0
+derivative_filter_s = 1e-3
+anti_windup_gain = 0.0
+
+[tune]
+budget = 120
+seed = 3
+objective = { rms_error = 1.0 }
+
+[[tune.controller]]
+name = "PID"
+key = [{ key = "channel[0].ki", low = 0.5, high = 11.0 }]
+"#;
+
+fn run(args: &[&str], threads: &str) -> std::process::Output {
+    let out = esosmc_within(
+        args,
+        &[("RAYON_NUM_THREADS", threads)],
+        Duration::from_secs(300),
+    );
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+fn tune_json(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("tune.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn tune_finds_the_known_optimum_and_its_file_reproduces_the_objective() {
+    let dir = scratch("optimum");
+    let file = dir.join("pd.toml");
+    std::fs::write(&file, QUADRATIC).unwrap();
+    let f = file.to_str().unwrap();
+    let one = dir.join("one");
+    let two = dir.join("two");
+    run(&["tune", f, "--out", one.to_str().unwrap()], "1");
+    run(&["tune", f, "--out", two.to_str().unwrap()], "2");
+    let doc = tune_json(&one);
+    let c = &doc["controllers"][0];
+    let ki = c["best"][0].as_f64().unwrap();
+    // Within 1 % of the closed form (the derivative filter at 1 ms and the
+    // sampled mean over 40 s move it by less).
+    assert!((ki - 6.0).abs() < 0.06, "ki = {ki}");
+    let objective = c["objective"].as_f64().unwrap();
+    // And its RMS error is the closed form's, sqrt(ISE / T), ISE = 1/24.
+    let closed = (1.0f64 / 24.0 / 40.0).sqrt();
+    assert!(
+        (objective / closed - 1.0).abs() < 5e-3,
+        "{objective} vs {closed}"
+    );
+    assert!(objective < c["start_objective"].as_f64().unwrap());
+    // The tuned file runs and gives the reported objective, bit for bit.
+    let tuned = one.join("tuned.toml");
+    let text = std::fs::read_to_string(&tuned).unwrap();
+    assert!(
+        text.contains("# A known optimum: ki* = 6."),
+        "comments kept"
+    );
+    assert!(
+        text.contains("# the start, far from the optimum"),
+        "comments kept"
+    );
+    let out = run(
+        &["run", tuned.to_str().unwrap(), "--json", "--tracking-only"],
+        "1",
+    );
+    let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rms = m["results"][0]["channels"][0]["rms_error"]
+        .as_f64()
+        .unwrap();
+    assert_eq!(rms, objective);
+    // The same seed, the same bytes, on one thread or two.
+    for name in [
+        "tuned.toml",
+        "tune.json",
+        "gains.csv",
+        "report.md",
+        "convergence.svg",
+    ] {
+        assert_eq!(
+            std::fs::read(one.join(name)).unwrap(),
+            std::fs::read(two.join(name)).unwrap(),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn the_bandwidth_rule_is_the_start_and_a_robust_tune_runs() {
+    let dir = scratch("rule");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/studies/case2_tune.toml");
+    let out = dir.join("out");
+    let text = std::fs::read_to_string(&file).unwrap();
+    // A robust form over three drawn plants.
+    let robust = text.replace(
+        "[tune.constraints]",
+        "[tune.robust]\nform = \"worst\"\nsamples = 3\n\n[tune.constraints]",
+    ) + &std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/studies/case2_uncertain.toml"),
+    )
+    .unwrap()
+    .split_once("[[uncertainty.parameter]]")
+    .map(|(_, u)| format!("[[uncertainty.parameter]]{u}"))
+    .unwrap();
+    let robust_file = dir.join("robust.toml");
+    std::fs::write(&robust_file, robust).unwrap();
+    run(
+        &[
+            "tune",
+            robust_file.to_str().unwrap(),
+            "--budget",
+            "16",
+            "--rule",
+            "bandwidth",
+            "--omega-c",
+            "4",
+            "--ratio",
+            "5",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        "2",
+    );
+    let doc = tune_json(&out);
+    let c = &doc["controllers"][0];
+    // ESO-based SMC: k (no rule: the file's 50), eps_c (file), c1 = ωc,
+    // observer bandwidth = 5 ωc.
+    let start: Vec<f64> = c["start"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(start, [50.0, 1.0, 4.0, 20.0]);
+    let pidsmc = &doc["controllers"][1]["start"];
+    assert_eq!(pidsmc[2].as_f64(), Some(8.0));
+    assert_eq!(pidsmc[3].as_f64(), Some(16.0));
+}
