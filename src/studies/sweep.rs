@@ -190,6 +190,9 @@ pub enum SweepError {
     /// The CSV cannot be flushed.
     #[error(transparent)]
     Io(#[from] std::io::Error),
+    /// Parts of a sharded sweep that do not merge.
+    #[error("{0}")]
+    Merge(String),
 }
 
 /// The largest grid a sweep accepts (every point's scenario is built before
@@ -358,6 +361,134 @@ fn parse_literal(text: &str) -> Result<toml::Value, SpecError> {
     }
 }
 
+/// A key of a scenario file as `--set`, `[tune]` and `[uncertainty]` name
+/// it (`controller[1].channel[*].k`), parsed once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeyPath {
+    /// The key as written.
+    pub key: String,
+    path: Vec<Segment>,
+}
+
+impl KeyPath {
+    /// Parses `name(.name | [index] | [*])*`.
+    pub fn parse(key: &str) -> Result<KeyPath, SpecError> {
+        Ok(KeyPath {
+            key: key.to_string(),
+            path: parse_path(key)?,
+        })
+    }
+
+    /// Sets `value` at this key of `doc` (every element for `[*]`), in the
+    /// number type of the value it replaces; the last key may be new.
+    pub fn set(&self, doc: &mut toml::Value, value: &toml::Value) -> Result<(), KeyError> {
+        set(doc, &self.path, value, "")
+    }
+
+    /// Replaces the value at this key of `doc` (each element for `[*]`) by
+    /// `f(old)`, `old` being `None` for a new last key.
+    pub fn update(
+        &self,
+        doc: &mut toml::Value,
+        f: &mut dyn FnMut(Option<&toml::Value>) -> toml::Value,
+    ) -> Result<(), KeyError> {
+        set_by(doc, &self.path, f, "")
+    }
+}
+
+/// A key with no `[*]`: one place in a file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConcreteKey(Vec<Segment>);
+
+impl std::fmt::Display for ConcreteKey {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&path_text(&self.0))
+    }
+}
+
+impl KeyPath {
+    /// The places this key names in `doc` (each `[*]` for every element).
+    pub fn concrete(&self, doc: &toml::Value) -> Vec<ConcreteKey> {
+        let mut out = Vec::new();
+        concrete(Some(doc), &self.path, Vec::new(), &mut out);
+        out.into_iter().map(ConcreteKey).collect()
+    }
+}
+
+/// A place of a `toml_edit` document on the way down a key.
+enum Node<'a> {
+    Item(&'a mut toml_edit::Item),
+    Value(&'a mut toml_edit::Value),
+    Table(&'a mut dyn toml_edit::TableLike),
+}
+
+/// Sets the number `v` at `key` of an editable document, keeping its
+/// comments and layout (a whole `v` stays an integer where the file has
+/// one, as [`KeyPath::set`] does); the last key may be new.
+pub fn set_in_document(
+    doc: &mut toml_edit::DocumentMut,
+    key: &ConcreteKey,
+    v: f64,
+) -> Result<(), KeyError> {
+    let missing = || KeyError::NotInFile(key.to_string());
+    let mut node = Node::Table(doc.as_table_mut());
+    for (i, seg) in key.0.iter().enumerate() {
+        let last = i + 1 == key.0.len();
+        node = match (node, seg) {
+            (Node::Item(toml_edit::Item::ArrayOfTables(a)), Segment::Index(j)) => {
+                a.get_mut(*j).map(|t| Node::Table(t))
+            }
+            (Node::Item(toml_edit::Item::Value(v)), seg) => descend(Node::Value(v), seg, last)?,
+            (Node::Item(item), seg) => match item.as_table_like_mut() {
+                Some(t) => descend(Node::Table(t), seg, last)?,
+                None => return Err(missing()),
+            },
+            (n, seg) => descend(n, seg, last)?,
+        }
+        .ok_or_else(missing)?;
+    }
+    let number = |old: Option<&toml_edit::Value>| match old {
+        Some(toml_edit::Value::Integer(_)) if v.fract() == 0.0 && v.abs() <= 2f64.powi(53) => {
+            toml_edit::Value::from(v as i64)
+        }
+        _ => toml_edit::Value::from(v),
+    };
+    let place = match node {
+        Node::Item(toml_edit::Item::Value(x)) | Node::Value(x) => x,
+        Node::Item(item @ toml_edit::Item::None) => {
+            *item = toml_edit::Item::Value(number(None));
+            return Ok(());
+        }
+        _ => return Err(missing()),
+    };
+    let decor = place.decor().clone();
+    *place = number(Some(place));
+    *place.decor_mut() = decor;
+    Ok(())
+}
+
+/// One step down from `node` by `seg`; a missing last key is created empty.
+fn descend<'a>(node: Node<'a>, seg: &Segment, last: bool) -> Result<Option<Node<'a>>, KeyError> {
+    Ok(match (node, seg) {
+        (Node::Table(t), Segment::Key(k)) => {
+            if last && t.get(k).is_none() {
+                t.insert(k, toml_edit::Item::None);
+            }
+            t.get_mut(k).map(Node::Item)
+        }
+        (Node::Value(toml_edit::Value::InlineTable(t)), Segment::Key(k)) => {
+            if last && t.get(k).is_none() {
+                t.insert(k, toml_edit::Value::from(0.0));
+            }
+            t.get_mut(k).map(Node::Value)
+        }
+        (Node::Value(toml_edit::Value::Array(a)), Segment::Index(j)) => {
+            a.get_mut(*j).map(Node::Value)
+        }
+        _ => None,
+    })
+}
+
 /// Sets `value` at `path` in `v` (every element for `[*]`); `at` names the
 /// path walked so far, for errors.
 fn set(
@@ -366,11 +497,29 @@ fn set(
     value: &toml::Value,
     at: &str,
 ) -> Result<(), KeyError> {
+    set_by(
+        v,
+        path,
+        &mut |old| old.map_or_else(|| value.clone(), |old| like(value, old)),
+        at,
+    )
+}
+
+/// Replaces the value at `path` in `v` by `f(old)` (every element for
+/// `[*]`; `old` is `None` for a new last key); `at` names the path walked so
+/// far, for errors.
+fn set_by(
+    v: &mut toml::Value,
+    path: &[Segment],
+    f: &mut dyn FnMut(Option<&toml::Value>) -> toml::Value,
+    at: &str,
+) -> Result<(), KeyError> {
     let Some((first, rest)) = path.split_first() else {
-        if v.is_array() && !value.is_array() {
+        let new = f(Some(v));
+        if v.is_array() && !new.is_array() {
             return Err(KeyError::WholeArray(at.to_string()));
         }
-        *v = like(value, v);
+        *v = new;
         return Ok(());
     };
     match first {
@@ -384,9 +533,9 @@ fn set(
                 format!("{at}.{k}")
             };
             match t.get_mut(k.as_str()) {
-                Some(child) => set(child, rest, value, &here),
+                Some(child) => set_by(child, rest, f, &here),
                 None if rest.is_empty() => {
-                    t.insert(k.clone(), value.clone());
+                    t.insert(k.clone(), f(None));
                     Ok(())
                 }
                 None => Err(KeyError::NotInFile(here)),
@@ -402,7 +551,7 @@ fn set(
                 len,
                 index: *i,
             })?;
-            set(child, rest, value, &format!("{at}[{i}]"))
+            set_by(child, rest, f, &format!("{at}[{i}]"))
         }
         Segment::Every => {
             let toml::Value::Array(a) = v else {
@@ -412,7 +561,7 @@ fn set(
                 return Err(KeyError::EmptyArray(at.to_string()));
             }
             for (i, child) in a.iter_mut().enumerate() {
-                set(child, rest, value, &format!("{at}[{i}]"))?;
+                set_by(child, rest, f, &format!("{at}[{i}]"))?;
             }
             Ok(())
         }
@@ -649,11 +798,19 @@ pub struct Outcome {
 /// each run (for a progress bar). The outcomes are in grid order, then the
 /// scenario's controller order.
 pub fn run(grid: &Grid, full: bool, done: impl Fn() + Sync) -> Vec<Outcome> {
-    let pairs: Vec<(usize, usize)> = grid
-        .scenarios
-        .iter()
-        .enumerate()
-        .flat_map(|(p, s)| (0..s.controllers.len()).map(move |c| (p, c)))
+    run_points(grid, full, 0..grid.len(), done)
+}
+
+/// [`run`] for the points in `points` only (a shard of the grid:
+/// [`crate::studies::shard::Shard::range`]).
+pub fn run_points(
+    grid: &Grid,
+    full: bool,
+    points: std::ops::Range<usize>,
+    done: impl Fn() + Sync,
+) -> Vec<Outcome> {
+    let pairs: Vec<(usize, usize)> = points
+        .flat_map(|p| (0..grid.scenarios[p].controllers.len()).map(move |c| (p, c)))
         .collect();
     pairs
         .into_par_iter()
@@ -819,6 +976,56 @@ pub fn write_csv<W: std::io::Write>(
     Ok(out.flush()?)
 }
 
+/// Merges the CSVs of a sharded sweep (`(name, bytes)` of each part, written
+/// by `sweep --shard`) into the CSV of the unsharded sweep: the same header,
+/// the rows in point order. Refused: differing headers, a point in two
+/// parts, and points missing between 0 and the last.
+pub fn merge_csv(parts: &[(String, Vec<u8>)]) -> Result<Vec<u8>, SweepError> {
+    let fail = |m: String| SweepError::Merge(m);
+    let mut header: Option<(String, csv::StringRecord)> = None;
+    let mut rows: Vec<(usize, usize, csv::StringRecord)> = Vec::new();
+    let mut owner: std::collections::BTreeMap<usize, &str> = Default::default();
+    for (k, (name, bytes)) in parts.iter().enumerate() {
+        let mut r = csv::Reader::from_reader(bytes.as_slice());
+        let h = r.headers()?.clone();
+        match &header {
+            Some((first, h0)) if h0 != &h => {
+                return Err(fail(format!("{name}: its columns differ from {first}'s")))
+            }
+            Some(_) => {}
+            None => header = Some((name.clone(), h)),
+        }
+        for rec in r.records() {
+            let rec = rec?;
+            let point: usize = rec
+                .get(0)
+                .and_then(|p| p.parse().ok())
+                .ok_or_else(|| fail(format!("{name}: a row without a point")))?;
+            match owner.get(&point) {
+                Some(other) if *other != name.as_str() => {
+                    return Err(fail(format!("{name} and {other} both hold point {point}")))
+                }
+                _ => {
+                    owner.insert(point, name);
+                }
+            }
+            rows.push((point, k, rec));
+        }
+    }
+    if let Some(missing) = (0..owner.len()).find(|p| !owner.contains_key(p)) {
+        return Err(fail(format!("no part holds point {missing}")));
+    }
+    rows.sort_by_key(|(p, k, _)| (*p, *k));
+    let mut w = csv::Writer::from_writer(Vec::new());
+    if let Some((_, h)) = header {
+        w.write_record(&h)?;
+    }
+    for (_, _, rec) in rows {
+        w.write_record(&rec)?;
+    }
+    w.into_inner().map_err(|e| SweepError::Io(e.into_error()))
+}
+
 /// Per controller: the point with the smallest mean |e| (averaged over the
 /// channels) among the runs with a result, and how many runs have none, by
 /// status ([`crate::sim::runner::Cause::status`]). One line each.
@@ -920,7 +1127,7 @@ fn number(v: &toml::Value) -> Option<f64> {
 }
 
 /// Colours of the series of a sweep's figure (one per value of the series axis).
-const PALETTE: [plotters::style::RGBColor; 8] = [
+pub(crate) const PALETTE: [plotters::style::RGBColor; 8] = [
     plotters::style::RGBColor(31, 119, 180),
     plotters::style::RGBColor(217, 95, 2),
     plotters::style::RGBColor(27, 158, 119),
