@@ -32,6 +32,7 @@ pub mod analysis;
 pub mod files;
 pub mod lti;
 pub mod model;
+pub mod pil;
 pub mod render;
 pub mod scenario;
 pub mod sim;

@@ -8,6 +8,7 @@
 mod bode;
 mod common;
 mod docs;
+mod pil;
 mod reproduce;
 mod run;
 mod study;
@@ -41,6 +42,11 @@ enum Command {
     /// its continuous-time law as Ts → 0, and the largest Ts at which it still
     /// works, with forward Euler and with the exact zero-order hold.
     Study(study::StudyArgs),
+    /// Processor in the loop: run every controller of a scenario as f32
+    /// firmware on an emulated Cortex-M4F (QEMU), closed around the plant
+    /// simulated here, and report its metrics, its deviation from the host's
+    /// f32 and f64 loops, instructions per update, flash, RAM and stack.
+    Pil(pil::PilArgs),
     /// Reproduce the paper end to end: run the five paper scenarios (embedded
     /// in the binary), write every figure (PNG and SVG), report.md,
     /// report.html and metrics.json to DIR (replaced as a whole).
@@ -68,6 +74,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(args) => sweep::sweep(args),
         Command::Bode(args) => bode::bode(args),
         Command::Study(args) => study::study(args),
+        Command::Pil(args) => pil::pil(args),
         Command::Reproduce(args) => reproduce::reproduce(args),
         Command::Completions(args) => docs::completions(args),
         Command::Man(args) => docs::man(args),

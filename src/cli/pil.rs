@@ -1,0 +1,96 @@
+//! `esosmc pil`.
+
+use super::common::{emit, input_error, output_error, run_error, stage, Failure};
+use esosmc::pil::qemu::{find_qemu, Qemu, DEFAULT_FIRMWARE, DEFAULT_MACHINE};
+use esosmc::pil::report::{controller, text, PilReport};
+use esosmc::pil::session::Session;
+use esosmc::pil::{elf, host_f32, host_f64, run_all, PilError, Setup, ANSWER_TIMEOUT};
+use esosmc::scenario::Scenario;
+use std::path::PathBuf;
+use std::time::Instant;
+
+// The command's doc comment, its help text, is on [`super::Command`].
+#[derive(clap::Args)]
+pub struct PilArgs {
+    /// The scenario file (TOML).
+    pub file: PathBuf,
+    /// The QEMU machine (a Cortex-M4F STM32F4 board).
+    #[arg(long, value_name = "NAME", default_value = DEFAULT_MACHINE)]
+    pub machine: String,
+    /// The firmware ELF (default: ESOSMC_FIRMWARE, else the release build
+    /// in firmware/).
+    #[arg(long, value_name = "ELF")]
+    pub firmware: Option<PathBuf>,
+    /// Print the report as JSON instead of the text.
+    #[arg(long)]
+    pub json: bool,
+    /// Write DIR/pil.json and DIR/pil.txt. DIR must be new, empty or an
+    /// earlier esosmc output (it is then replaced as a whole).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// `esosmc pil FILE`: every controller of the scenario on the emulated
+/// microcontroller, closed around the plant simulated here.
+pub(crate) fn pil(args: PilArgs) -> Result<(), Failure> {
+    let scenario = Scenario::from_file(&args.file).map_err(input_error)?;
+    let qemu = find_qemu().map_err(input_error)?;
+    let firmware = args
+        .firmware
+        .or_else(|| std::env::var_os("ESOSMC_FIRMWARE").map(PathBuf::from))
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_FIRMWARE));
+    if !firmware.is_file() {
+        let e = esosmc::pil::qemu::StartError::NoFirmware(firmware);
+        return Err(input_error(e));
+    }
+    let sizes = elf::sizes(&firmware).map_err(input_error)?;
+    let staged = stage(args.out.as_deref())?;
+    let setup = Setup::of(&scenario);
+    let f64_runs = host_f64(&scenario, &setup).map_err(run_error)?;
+    let f32_runs = host_f32(&scenario, &setup).map_err(run_error)?;
+    let start = Instant::now();
+    let link = Qemu::start(&qemu, &args.machine, &firmware).map_err(input_error)?;
+    let (mut session, hello) =
+        Session::open(link, ANSWER_TIMEOUT).map_err(|e| run_error(PilError::Start(e)))?;
+    if hello.nops != 100 {
+        return Err(run_error(PilError::Uncalibrated(hello.nops)));
+    }
+    let mcu =
+        run_all(&mut session, &scenario, &setup).map_err(|e| run_error(PilError::Firmware(e)))?;
+    let stack = session
+        .report()
+        .map_err(|e| run_error(PilError::Start(e)))?
+        .stack_bytes;
+    let wall_s = start.elapsed().as_secs_f64();
+    let controllers = mcu
+        .iter()
+        .zip(&f32_runs)
+        .zip(&f64_runs)
+        .map(|((m, a), b)| controller(m, a, b))
+        .collect();
+    let report = PilReport {
+        scenario: scenario.name.clone(),
+        machine: args.machine,
+        firmware: firmware.display().to_string(),
+        sample_period_s: setup.period,
+        discretisation: setup.discretisation.as_str(),
+        controllers,
+        sizes,
+        worst_stack_bytes: stack,
+        wall_s,
+    };
+    let json = serde_json::to_string_pretty(&report).map_err(run_error)?;
+    let table = text(&report);
+    if let Some(dir) = staged {
+        dir.write("pil.json", format!("{json}\n").as_bytes())
+            .map_err(output_error)?;
+        dir.write("pil.txt", table.as_bytes())
+            .map_err(output_error)?;
+        dir.commit().map_err(output_error)?;
+    }
+    emit(&if args.json {
+        format!("{json}\n")
+    } else {
+        table
+    })
+}
