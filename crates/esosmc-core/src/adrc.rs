@@ -54,7 +54,7 @@ impl<T: Float> LawTerms<T> for AdrcTerms<T> {
     /// makes `u` non-finite).
     #[inline]
     fn is_finite(&self) -> bool {
-        self.u.is_finite() && self.innovation.is_finite()
+        crate::all_finite([self.u, self.innovation])
     }
 }
 

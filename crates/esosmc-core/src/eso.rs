@@ -68,7 +68,7 @@ impl<T: Float> EsoState<T> {
 
     /// True when all three estimates are finite.
     pub fn is_finite(&self) -> bool {
-        self.x1.is_finite() && self.x2.is_finite() && self.x3.is_finite()
+        crate::all_finite([self.x1, self.x2, self.x3])
     }
 }
 

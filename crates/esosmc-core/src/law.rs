@@ -53,7 +53,7 @@ impl<T: Float> Reference<T> {
 
     /// True when `r`, `ṙ` and `r̈` are all finite.
     pub fn is_finite(&self) -> bool {
-        self.r.is_finite() && self.dr.is_finite() && self.ddr.is_finite()
+        crate::all_finite([self.r, self.dr, self.ddr])
     }
 }
 

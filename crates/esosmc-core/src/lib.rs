@@ -249,6 +249,22 @@ impl core::fmt::Display for Fault {
 
 impl core::error::Error for Fault {}
 
+/// True when every value is finite, tested branch-free in one sum:
+///
+/// ```text
+/// all_finite(v) ⇔ Σ 0·vᵢ = 0
+/// ```
+///
+/// `0·v` is `±0` for a finite `v` and NaN for `±∞` or NaN, and a NaN makes
+/// the sum NaN, which equals nothing: the same answer as testing each value,
+/// in one multiply-accumulate per value instead of a compare and a branch
+/// (a third of the instructions of a discrete update on a Cortex-M4F).
+#[inline(always)]
+pub fn all_finite<T: Float, const N: usize>(values: [T; N]) -> bool {
+    let zero = T::zero();
+    values.iter().fold(zero, |acc, &v| acc + v * zero) == zero
+}
+
 /// Checks that `v` is finite and strictly positive.
 pub(crate) fn positive<T: Float>(v: T, name: &'static str) -> Result<T, ConfigError> {
     if !v.is_finite() {

@@ -61,7 +61,7 @@ impl<T: Float> StateVector<T> for PidState<T> {
 
     #[inline]
     fn is_finite(&self) -> bool {
-        self.integral.is_finite() && self.filter.is_finite()
+        crate::all_finite([self.integral, self.filter])
     }
 }
 
@@ -91,7 +91,7 @@ impl<T: Float> LawTerms<T> for PidTerms<T> {
     /// `u`, `v` and `ε` (the terms the step uses; `P`, `I`, `D` sum to `v`).
     #[inline]
     fn is_finite(&self) -> bool {
-        self.u.is_finite() && self.unlimited.is_finite() && self.error.is_finite()
+        crate::all_finite([self.u, self.unlimited, self.error])
     }
 }
 

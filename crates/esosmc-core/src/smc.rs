@@ -66,7 +66,8 @@ impl<T: Float> SlidingModeState<T> {
 
     /// True when every state is finite.
     pub fn is_finite(&self) -> bool {
-        self.xhat.is_finite() && self.z.is_finite()
+        let x = &self.xhat;
+        crate::all_finite([x.x1, x.x2, x.x3, self.z])
     }
 }
 
@@ -114,11 +115,7 @@ impl<T: Float> LawTerms<T> for SlidingModeTerms<T> {
     /// state the terms were computed from).
     #[inline]
     fn is_finite(&self) -> bool {
-        self.u.is_finite()
-            && self.u_bar.is_finite()
-            && self.s_hat.is_finite()
-            && self.sigma.is_finite()
-            && self.e_hat.is_finite()
+        crate::all_finite([self.u, self.u_bar, self.s_hat, self.sigma, self.e_hat])
     }
 }
 

@@ -59,6 +59,9 @@ impl Actuator {
     /// can panic).
     #[inline]
     pub fn apply(&self, u: f32, previous: f32, ts: f32) -> f32 {
+        if self.limit == f32::INFINITY && self.rate == f32::INFINITY {
+            return u;
+        }
         let u = clamp(u, -self.limit, self.limit);
         if self.rate == f32::INFINITY {
             return u;
@@ -390,11 +393,14 @@ fn timed<L: ControlLaw<f32>>(
     record: impl FnOnce(&L::Terms, f32) -> Terms,
 ) -> (Result<Terms, Fault>, Split) {
     let start = clock();
-    if !y.is_finite() {
-        return (Err(Fault::NonFiniteMeasurement), Split::default());
-    }
-    if !r.is_finite() {
-        return (Err(Fault::NonFiniteReference), Split::default());
+    // The checks of `update`, in its order, with one test on the way through.
+    if !esosmc_core::all_finite([y, r.r, r.dr, r.ddr]) {
+        let fault = if y.is_finite() {
+            Fault::NonFiniteReference
+        } else {
+            Fault::NonFiniteMeasurement
+        };
+        return (Err(fault), Split::default());
     }
     let terms = law.output(state, y, r);
     let output_done = clock();

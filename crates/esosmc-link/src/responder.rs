@@ -197,8 +197,13 @@ impl<P: Probe> Responder<P> {
             return out(Status::Unconfigured, 0, Terms::NAN, [0, 0]);
         };
         let (last, actuator, dt) = (c.last_u, c.actuator, c.dt);
-        let limit = |u| actuator.apply(u, last, dt);
-        let (result, split) = c.law.step(&mut c.state, y, &r, dt, limit, &clock);
+        // Without limits the update is compiled without the actuator's tests.
+        let (result, split) = if actuator == Actuator::NONE {
+            c.law.step(&mut c.state, y, &r, dt, |u| u, &clock)
+        } else {
+            let limit = |u| actuator.apply(u, last, dt);
+            c.law.step(&mut c.state, y, &r, dt, limit, &clock)
+        };
         let counts = halves(&split, self.clock_cost);
         self.updates = self.updates.wrapping_add(1);
         match result {
