@@ -2,8 +2,6 @@
 
 use super::common::{emit, input_error, output_error, run_error, stage, Failure};
 use esosmc::scenario::Scenario;
-use esosmc::sim::finite::{first_non_finite, NonFinite};
-use esosmc::studies::bode::BodeDocument;
 use std::path::PathBuf;
 
 // The command's doc comment, its help text, is on [`super::Command`].
@@ -66,7 +64,7 @@ pub(crate) fn bode(args: BodeArgs) -> Result<(), Failure> {
         };
         input_error(format!("{source}: {e}"))
     })?;
-    non_finite_analysis(&doc).map_err(run_error)?;
+    esosmc::studies::bode::check_finite(&doc).map_err(run_error)?;
     let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
     if let Some(staged) = staged {
         staged
@@ -99,42 +97,4 @@ pub(crate) fn bode(args: BodeArgs) -> Result<(), Failure> {
         emit(&esosmc::studies::bode::to_text(&doc))?;
     }
     Ok(())
-}
-
-/// A number of the analysis that is not finite: `what` names the controller
-/// and channel (or the scenario), `at` the frequency of a response's value
-/// (empty for another).
-#[derive(Debug, thiserror::Error)]
-#[error(
-    "the analysis of {what} is not finite: {value}{at} (a frequency in --omega, or a \
-     gain, beyond what the analysis can evaluate)"
-)]
-struct NonFiniteAnalysis {
-    what: String,
-    value: NonFinite,
-    at: String,
-}
-
-/// The first number of the analysis that is not finite, as an error naming
-/// the controller, the value and, for a response, its frequency.
-fn non_finite_analysis(doc: &BodeDocument) -> Result<(), NonFiniteAnalysis> {
-    let bad = |what: String, value: NonFinite| {
-        // A response's values are indexed by frequency: `…[j]` at the end.
-        let at = value
-            .path
-            .rsplit_once('[')
-            .and_then(|(_, j)| j.strip_suffix(']')?.parse::<usize>().ok())
-            .and_then(|j| doc.omega.get(j))
-            .map_or(String::new(), |w| format!(" at omega = {w:e} rad/s"));
-        Err(NonFiniteAnalysis { what, value, at })
-    };
-    for c in &doc.controllers {
-        if let Some(n) = first_non_finite(c) {
-            return bad(format!("'{}', channel {}", c.name, c.channel), n);
-        }
-    }
-    match first_non_finite(doc) {
-        Some(n) => bad(format!("scenario {}", doc.scenario), n),
-        None => Ok(()),
-    }
 }

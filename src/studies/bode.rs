@@ -1045,6 +1045,44 @@ impl BodeCurves {
     }
 }
 
+/// A number of the analysis that is not finite: `what` names the controller
+/// and channel (or the scenario), `at` the frequency of a response's value
+/// (empty for another).
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "the analysis of {what} is not finite: {value}{at} (a frequency in --omega, or a \
+     gain, beyond what the analysis can evaluate)"
+)]
+pub struct NonFiniteAnalysis {
+    what: String,
+    value: crate::sim::finite::NonFinite,
+    at: String,
+}
+
+/// The first number of the analysis that is not finite, as an error naming
+/// the controller, the value and, for a response, its frequency.
+pub fn check_finite(doc: &BodeDocument) -> Result<(), NonFiniteAnalysis> {
+    let bad = |what: String, value: crate::sim::finite::NonFinite| {
+        // A response's values are indexed by frequency: `…[j]` at the end.
+        let at = value
+            .path
+            .rsplit_once('[')
+            .and_then(|(_, j)| j.strip_suffix(']')?.parse::<usize>().ok())
+            .and_then(|j| doc.omega.get(j))
+            .map_or(String::new(), |w| format!(" at omega = {w:e} rad/s"));
+        Err(NonFiniteAnalysis { what, value, at })
+    };
+    for c in &doc.controllers {
+        if let Some(n) = crate::sim::finite::first_non_finite(c) {
+            return bad(format!("'{}', channel {}", c.name, c.channel), n);
+        }
+    }
+    match crate::sim::finite::first_non_finite(doc) {
+        Some(n) => bad(format!("scenario {}", doc.scenario), n),
+        None => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

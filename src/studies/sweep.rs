@@ -243,6 +243,26 @@ impl Axis {
     }
 }
 
+/// Sets `key` (a path as for `--set`, `[*]` for every element) to `value` in
+/// the scenario table `doc`, as one point of a sweep would; `name` names the
+/// file in errors.
+pub fn set_key(
+    doc: &mut toml::Value,
+    key: &str,
+    value: &toml::Value,
+    name: &str,
+) -> Result<(), SweepError> {
+    let path = parse_path(key.trim()).map_err(|why| SweepError::Spec {
+        spec: key.to_string(),
+        why,
+    })?;
+    set(doc, &path, value, "").map_err(|error| SweepError::Key {
+        name: name.to_string(),
+        key: key.to_string(),
+        error,
+    })
+}
+
 /// `name(.name | [index] | [*])*`.
 fn parse_path(key: &str) -> Result<Vec<Segment>, SpecError> {
     let mut path = Vec::new();
@@ -544,11 +564,16 @@ impl Grid {
     /// scenario of every point. Errors are one line naming the file, the spec
     /// or the point and key.
     pub fn new(file: &Path, specs: &[String]) -> Result<Grid, SweepError> {
-        // The file itself first, with its own line and key on error.
         let text = crate::scenario::read_input(file)?;
-        let name = file.display().to_string();
-        Scenario::from_toml(&text, &name)?;
-        let base: toml::Value = toml::from_str::<toml::Table>(&text)
+        Self::from_text(&text, &file.display().to_string(), specs)
+    }
+
+    /// [`Self::new`] for scenario text `text`, named `name` in errors.
+    pub fn from_text(text: &str, name: &str, specs: &[String]) -> Result<Grid, SweepError> {
+        // The file itself first, with its own line and key on error.
+        let name = name.to_string();
+        Scenario::from_toml(text, &name)?;
+        let base: toml::Value = toml::from_str::<toml::Table>(text)
             .map(toml::Value::Table)
             .map_err(|error| SweepError::Toml {
                 name: name.clone(),
@@ -649,10 +674,37 @@ pub struct Outcome {
 /// each run (for a progress bar). The outcomes are in grid order, then the
 /// scenario's controller order.
 pub fn run(grid: &Grid, full: bool, done: impl Fn() + Sync) -> Vec<Outcome> {
+    run_points(grid, 0..grid.len(), full, done)
+}
+
+/// Shard `index` of `count` of a grid of `points` points: the contiguous
+/// block of point indices `⌊index·points/count⌋ .. ⌊(index+1)·points/count⌋`.
+/// The shards `0..count` partition `0..points` in order, so the outcomes of
+/// the shards, concatenated in shard order, are the outcomes of [`run`].
+/// `None` when `count` is zero or `index ≥ count`.
+pub fn shard(points: usize, index: usize, count: usize) -> Option<std::ops::Range<usize>> {
+    if index >= count {
+        return None;
+    }
+    // In u128: `index · points` cannot overflow.
+    let at = |i: usize| (i as u128 * points as u128 / count as u128) as usize;
+    Some(at(index)..at(index + 1))
+}
+
+/// [`run`] for the grid points `points` only (a shard, [`shard`]); the
+/// outcomes are in grid order.
+pub fn run_points(
+    grid: &Grid,
+    points: std::ops::Range<usize>,
+    full: bool,
+    done: impl Fn() + Sync,
+) -> Vec<Outcome> {
     let pairs: Vec<(usize, usize)> = grid
         .scenarios
         .iter()
         .enumerate()
+        .skip(points.start)
+        .take(points.len())
         .flat_map(|(p, s)| (0..s.controllers.len()).map(move |c| (p, c)))
         .collect();
     pairs
@@ -1005,6 +1057,39 @@ pub fn figure(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shards_partition_the_points_in_order_into_near_equal_blocks() {
+        for points in 0..40 {
+            for count in 1..12 {
+                let blocks: Vec<_> = (0..count)
+                    .map(|i| shard(points, i, count).unwrap())
+                    .collect();
+                let all: Vec<usize> = blocks.iter().flat_map(|b| b.clone()).collect();
+                assert_eq!(all, (0..points).collect::<Vec<_>>(), "{points} in {count}");
+                let (lo, hi) = (points / count, points.div_ceil(count));
+                assert!(blocks.iter().all(|b| b.len() == lo || b.len() == hi));
+            }
+        }
+        assert_eq!(shard(10, 3, 3), None);
+        assert_eq!(shard(10, 0, 0), None);
+        assert_eq!(shard(12, 1, 5), Some(2..4));
+    }
+
+    #[test]
+    fn set_key_sets_every_element_and_refuses_a_missing_table() {
+        let mut doc: toml::Value = toml::from_str("[[c]]\nk = 1.0\n[[c]]\nk = 2.0\n").unwrap();
+        set_key(&mut doc, "c[*].k", &toml::Value::Integer(3), "f").unwrap();
+        let ks: Vec<_> = doc["c"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["k"].clone())
+            .collect();
+        assert_eq!(ks, vec![toml::Value::Float(3.0); 2]);
+        let e = set_key(&mut doc, "d[0].k", &toml::Value::Integer(3), "f").unwrap_err();
+        assert_eq!(e.to_string(), "f: --set `d[0].k`: `d` is not in the file");
+    }
 
     #[test]
     fn paths_parse_with_indices_and_wildcards() {
