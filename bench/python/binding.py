@@ -13,14 +13,16 @@
    alternating, wall clock (the CLI's includes its process start). Target:
    Python within 10 % of the CLI.
 
-Every figure is a minimum over repeats, the runs of the pair interleaved, so a
-loaded machine shifts both sides alike; quote ratios, not absolute times.
+Parts 1 and 2 count the process's CPU time (time.process_time), which a machine
+loaded by other processes disturbs far less than the wall clock; part 3 gives
+both. Every figure is a minimum over repeats, the runs of a pair interleaved.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -45,10 +47,10 @@ def per_call(obj, calls: int) -> float:
     """Seconds per `obj.update(y, r)` over `calls` calls."""
     update = obj.update
     y = 0.1
-    start = time.perf_counter()
+    start = time.process_time()
     for _ in range(calls):
         update(y, 1.0)
-    return (time.perf_counter() - start) / calls
+    return (time.process_time() - start) / calls
 
 
 def bench_update(repeats: int) -> dict:
@@ -72,25 +74,35 @@ def bench_many(repeats: int, channels: int) -> float:
     best = float("inf")
     for _ in range(repeats):
         law.reset()
-        start = time.perf_counter()
+        start = time.process_time()
         for _ in range(calls):
             law.update_many(y, r)
-        best = min(best, (time.perf_counter() - start) / calls)
+        best = min(best, (time.process_time() - start) / calls)
     return channels / best
 
 
+def child_cpu() -> float:
+    """CPU seconds of the finished child processes so far."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def bench_run(repeats: int, cli: Path) -> dict:
-    best_py = best_cli = float("inf")
-    env = {k: v for k, v in os.environ.items()}
+    """Best of `repeats` of each side, interleaved: wall clock and CPU time
+    (every thread of the run; the CLI's from the kernel's child accounting)."""
+    best = {"py_wall": float("inf"), "py_cpu": float("inf"),
+            "cli_wall": float("inf"), "cli_cpu": float("inf")}
+    args = [str(cli), "run", CASE1, "--metrics-only", "--json"]
     for _ in range(repeats):
-        start = time.perf_counter()
+        wall, cpu = time.perf_counter(), time.process_time()
         esosmc.Scenario.load(CASE1).run(metrics_only=True)
-        best_py = min(best_py, time.perf_counter() - start)
-        start = time.perf_counter()
-        subprocess.run([str(cli), "run", CASE1, "--metrics-only", "--json"], cwd=ROOT,
-                       check=True, capture_output=True, env=env)
-        best_cli = min(best_cli, time.perf_counter() - start)
-    return {"python_s": best_py, "cli_s": best_cli, "ratio": best_py / best_cli}
+        best["py_wall"] = min(best["py_wall"], time.perf_counter() - wall)
+        best["py_cpu"] = min(best["py_cpu"], time.process_time() - cpu)
+        wall, cpu = time.perf_counter(), child_cpu()
+        subprocess.run(args, cwd=ROOT, check=True, capture_output=True)
+        best["cli_wall"] = min(best["cli_wall"], time.perf_counter() - wall)
+        best["cli_cpu"] = min(best["cli_cpu"], child_cpu() - cpu)
+    return best
 
 
 def main() -> int:
@@ -109,9 +121,11 @@ def main() -> int:
     if not args.cli.exists():
         print(f"{args.cli}: missing: build it with `cargo build --release` for the run comparison")
         return 1
-    run = bench_run(args.repeats, args.cli)
-    print(f"case 1 run, metrics only: Python {run['python_s'] * 1e3:.1f} ms, "
-          f"CLI {run['cli_s'] * 1e3:.1f} ms, ratio {run['ratio']:.3f} (target <= 1.10)")
+    b = bench_run(args.repeats, args.cli)
+    for what in ("wall", "cpu"):
+        py, cl = b[f"py_{what}"], b[f"cli_{what}"]
+        print(f"case 1 run, metrics only, {what}: Python {py * 1e3:.1f} ms, CLI {cl * 1e3:.1f} ms, "
+              f"ratio {py / cl:.3f} (target <= 1.10)")
     return 0
 
 

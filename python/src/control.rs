@@ -68,7 +68,13 @@ pub struct Bank<T: Float, L: ControlLaw<T>> {
     law: L,
     states: Vec<L::State>,
     initial: L::State,
-    last: Vec<Option<L::Terms>>,
+    /// The terms of the last update of each channel, valid when `updated`.
+    last: Vec<L::Terms>,
+    updated: bool,
+    /// Room for the next states and terms of `update_many` (swapped in when
+    /// every channel succeeded), kept so that a call allocates nothing.
+    next_states: Vec<L::State>,
+    next_terms: Vec<L::Terms>,
     dt: T,
 }
 
@@ -101,7 +107,7 @@ fn fault(f: Fault, channel: usize, channels: usize) -> PyErr {
 
 impl<T: Float, L: ControlLaw<T>> Bank<T, L>
 where
-    L::Terms: NamedTerms<T>,
+    L::Terms: NamedTerms<T> + Default,
 {
     /// `channels` channels of `law`, each starting from `initial`, sampled
     /// every `dt` seconds.
@@ -114,7 +120,10 @@ where
             law,
             states: vec![initial; channels],
             initial,
-            last: vec![None; channels],
+            last: vec![L::Terms::default(); channels],
+            updated: false,
+            next_states: vec![initial; channels],
+            next_terms: vec![L::Terms::default(); channels],
             dt: cast(dt),
         })
     }
@@ -147,7 +156,8 @@ where
             .law
             .update(&mut self.states[0], cast(y), &reference, dt)
             .map_err(|f| fault(f, 0, 1))?;
-        self.last[0] = Some(terms);
+        self.last[0] = terms;
+        self.updated = true;
         Ok(terms.u().to_f64().unwrap_or(f64::NAN))
     }
 
@@ -167,24 +177,25 @@ where
             )));
         }
         let dt = self.period(dt)?;
-        let mut states = self.states.clone();
-        let mut terms = Vec::with_capacity(n);
         let mut u = Vec::with_capacity(n);
-        for (ch, state) in states.iter_mut().enumerate() {
+        let next = self.next_states.iter_mut().zip(self.next_terms.iter_mut());
+        for (ch, (state, next)) in self.states.iter().zip(next).enumerate() {
             let reference = Reference {
                 r: cast(input.r[ch]),
                 dr: input.dr.map_or(T::zero(), |d| cast(d[ch])),
                 ddr: input.ddr.map_or(T::zero(), |d| cast(d[ch])),
             };
+            let mut s = *state;
             let t = self
                 .law
-                .update(state, cast(input.y[ch]), &reference, dt)
+                .update(&mut s, cast(input.y[ch]), &reference, dt)
                 .map_err(|f| fault(f, ch, n))?;
+            (*next.0, *next.1) = (s, t);
             u.push(t.u().to_f64().unwrap_or(f64::NAN));
-            terms.push(Some(t));
         }
-        self.states = states;
-        self.last = terms;
+        std::mem::swap(&mut self.states, &mut self.next_states);
+        std::mem::swap(&mut self.last, &mut self.next_terms);
+        self.updated = true;
         Ok(u)
     }
 
@@ -198,8 +209,8 @@ where
                 self.last.len()
             ))
         })?;
-        if let Some(t) = last {
-            for (name, v) in t.named() {
+        if self.updated {
+            for (name, v) in last.named() {
                 dict.set_item(name, v.to_f64().unwrap_or(f64::NAN))?;
             }
         }
@@ -209,7 +220,7 @@ where
     /// Every channel back to its initial state, no terms.
     pub fn reset(&mut self) {
         self.states.fill(self.initial);
-        self.last.fill(None);
+        self.updated = false;
     }
 
     /// The number of channels.

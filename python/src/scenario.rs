@@ -184,11 +184,7 @@ impl NativeScenario {
         use esosmc::studies::bode;
         let omega = match omega {
             Some(list) => {
-                if let Some(bad) = list.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
-                    return Err(input(format!(
-                        "omega: every frequency must be a finite number greater than zero, found {bad}"
-                    )));
-                }
+                bode::check_omega(&list).map_err(|e| input(format!("omega: {e}")))?;
                 list
             }
             None => bode::default_omega(),

@@ -46,11 +46,8 @@ pub(crate) fn bode(args: BodeArgs) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&file).map_err(input_error)?;
     let omega = match omega {
         Some(list) => {
-            if let Some(bad) = list.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
-                return Err(input_error(format!(
-                    "--omega: every frequency must be a finite number greater than zero, found {bad}"
-                )));
-            }
+            esosmc::studies::bode::check_omega(&list)
+                .map_err(|e| input_error(format!("--omega: {e}")))?;
             list
         }
         None => esosmc::studies::bode::default_omega(),

@@ -1045,6 +1045,19 @@ impl BodeCurves {
     }
 }
 
+/// A frequency of a list that is not a finite number greater than zero.
+#[derive(Debug, thiserror::Error)]
+#[error("every frequency must be a finite number greater than zero, found {0}")]
+pub struct BadFrequency(pub f64);
+
+/// Checks that every frequency of `omega` is finite and greater than zero.
+pub fn check_omega(omega: &[f64]) -> Result<(), BadFrequency> {
+    match omega.iter().find(|w| !(w.is_finite() && **w > 0.0)) {
+        Some(&bad) => Err(BadFrequency(bad)),
+        None => Ok(()),
+    }
+}
+
 /// A number of the analysis that is not finite: `what` names the controller
 /// and channel (or the scenario), `at` the frequency of a response's value
 /// (empty for another).
