@@ -246,6 +246,26 @@ impl Axis {
     }
 }
 
+/// Sets `key` (a path as for `--set`, `[*]` for every element) to `value` in
+/// the scenario table `doc`, as one point of a sweep would; `name` names the
+/// file in errors.
+pub fn set_key(
+    doc: &mut toml::Value,
+    key: &str,
+    value: &toml::Value,
+    name: &str,
+) -> Result<(), SweepError> {
+    let path = parse_path(key.trim()).map_err(|why| SweepError::Spec {
+        spec: key.to_string(),
+        why,
+    })?;
+    set(doc, &path, value, "").map_err(|error| SweepError::Key {
+        name: name.to_string(),
+        key: key.to_string(),
+        error,
+    })
+}
+
 /// `name(.name | [index] | [*])*`.
 fn parse_path(key: &str) -> Result<Vec<Segment>, SpecError> {
     let mut path = Vec::new();
@@ -693,11 +713,16 @@ impl Grid {
     /// scenario of every point. Errors are one line naming the file, the spec
     /// or the point and key.
     pub fn new(file: &Path, specs: &[String]) -> Result<Grid, SweepError> {
-        // The file itself first, with its own line and key on error.
         let text = crate::scenario::read_input(file)?;
-        let name = file.display().to_string();
-        Scenario::from_toml(&text, &name)?;
-        let base: toml::Value = toml::from_str::<toml::Table>(&text)
+        Self::from_text(&text, &file.display().to_string(), specs)
+    }
+
+    /// [`Self::new`] for scenario text `text`, named `name` in errors.
+    pub fn from_text(text: &str, name: &str, specs: &[String]) -> Result<Grid, SweepError> {
+        // The file itself first, with its own line and key on error.
+        let name = name.to_string();
+        Scenario::from_toml(text, &name)?;
+        let base: toml::Value = toml::from_str::<toml::Table>(text)
             .map(toml::Value::Table)
             .map_err(|error| SweepError::Toml {
                 name: name.clone(),
@@ -1212,6 +1237,38 @@ pub fn figure(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shards_partition_the_points_in_order_into_near_equal_blocks() {
+        use crate::studies::shard::Shard;
+        for points in 0..40 {
+            for count in 1..12 {
+                let blocks: Vec<_> = (0..count)
+                    .map(|index| Shard { index, count }.range(points))
+                    .collect();
+                let all: Vec<usize> = blocks.iter().flat_map(|b| b.clone()).collect();
+                assert_eq!(all, (0..points).collect::<Vec<_>>(), "{points} in {count}");
+                let (lo, hi) = (points / count, points.div_ceil(count));
+                assert!(blocks.iter().all(|b| b.len() == lo || b.len() == hi));
+            }
+        }
+        assert_eq!(Shard { index: 1, count: 5 }.range(12), 2..4);
+    }
+
+    #[test]
+    fn set_key_sets_every_element_and_refuses_a_missing_table() {
+        let mut doc: toml::Value = toml::from_str("[[c]]\nk = 1.0\n[[c]]\nk = 2.0\n").unwrap();
+        set_key(&mut doc, "c[*].k", &toml::Value::Integer(3), "f").unwrap();
+        let ks: Vec<_> = doc["c"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c["k"].clone())
+            .collect();
+        assert_eq!(ks, vec![toml::Value::Float(3.0); 2]);
+        let e = set_key(&mut doc, "d[0].k", &toml::Value::Integer(3), "f").unwrap_err();
+        assert_eq!(e.to_string(), "f: --set `d[0].k`: `d` is not in the file");
+    }
 
     #[test]
     fn paths_parse_with_indices_and_wildcards() {
