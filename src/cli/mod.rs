@@ -8,6 +8,7 @@
 mod bode;
 mod common;
 mod docs;
+mod model;
 mod reproduce;
 mod run;
 mod study;
@@ -45,6 +46,11 @@ enum Command {
     /// in the binary), write every figure (PNG and SVG), report.md,
     /// report.html and metrics.json to DIR (replaced as a whole).
     Reproduce(reproduce::ReproduceArgs),
+    /// A plant's model at one state: a URDF robot's movable joints (tree
+    /// order, limits, damping, friction) and its rigid-body terms M(q),
+    /// C(q, dq) dq + g(q), g(q) and the acceleration for --tau; or a
+    /// scenario plant's channels and accelerations.
+    Model(model::ModelArgs),
     /// Print a shell completion script: `esosmc completions bash >
     /// ~/.local/share/bash-completion/completions/esosmc`.
     Completions(docs::CompletionsArgs),
@@ -69,6 +75,7 @@ pub fn main() -> ExitCode {
         Command::Bode(args) => bode::bode(args),
         Command::Study(args) => study::study(args),
         Command::Reproduce(args) => reproduce::reproduce(args),
+        Command::Model(args) => model::model(args),
         Command::Completions(args) => docs::completions(args),
         Command::Man(args) => docs::man(args),
     };

@@ -4,6 +4,7 @@
 pub mod controller;
 pub mod effects;
 pub mod plant;
+pub mod rigid_body;
 pub mod signal;
 
 /// What a state measures, for its scale ([`crate::sim::scale`]).

@@ -1,0 +1,222 @@
+//! Rigid-body dynamics of a fixed-base kinematic tree in joint space:
+//! inverse dynamics (RNEA, [`rnea`]), the joint-space mass matrix (CRBA,
+//! [`crba`]) and forward dynamics (ABA, [`aba`]), after Featherstone (*Rigid
+//! Body Dynamics Algorithms*, 2008), with the model of a URDF file
+//! ([`urdf`]).
+//!
+//! The equation of motion is `M(q) q̈ + C(q, q̇) q̇ + g(q) = τ − τ_p(q̇)`, with
+//! the passive joint torque `τ_p = b q̇ + f_c sgn(q̇)` (damping and Coulomb
+//! friction of `<dynamics>`, [`RigidBodyModel::passive_torque`]) kept apart
+//! so it can be switched off.
+//!
+//! Written here rather than taken from a crate: the Rust crates that offer
+//! these algorithms are young, single-author and broader than needed (contact
+//! solvers, their own model formats), or lack forward dynamics; none is both
+//! allocation-free in the loop and checked against Pinocchio. These files are
+//! short, and `tests/rigid_body.rs` checks them against Pinocchio to 1e-10.
+//!
+//! Every algorithm works in a [`Workspace`] made once per model, so a call
+//! allocates nothing; slices of the wrong length are an error, never a panic.
+
+pub mod aba;
+pub mod crba;
+pub mod rnea;
+pub mod spatial;
+pub mod terms;
+pub mod urdf;
+
+use nalgebra::{Matrix6, Vector3};
+use spatial::{axis_angle, join, Inertia, Spatial, Transform};
+
+/// The kind of a movable joint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointKind {
+    /// A rotation about the axis within limits.
+    Revolute,
+    /// A rotation about the axis without limits (its coordinate is an angle).
+    Continuous,
+    /// A translation along the axis.
+    Prismatic,
+}
+
+impl JointKind {
+    /// The URDF name of the kind.
+    pub fn name(self) -> &'static str {
+        match self {
+            JointKind::Revolute => "revolute",
+            JointKind::Continuous => "continuous",
+            JointKind::Prismatic => "prismatic",
+        }
+    }
+}
+
+/// What a URDF file states of a joint's limits.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct JointLimits {
+    /// Lowest position (rad or m), `None` for a continuous joint.
+    pub lower: Option<f64>,
+    /// Highest position (rad or m), `None` for a continuous joint.
+    pub upper: Option<f64>,
+    /// Largest torque or force (N·m or N): the input's saturation; `None`
+    /// when the file states none (or zero).
+    pub effort: Option<f64>,
+    /// Largest speed (rad/s or m/s), reported only; `None` when none is stated.
+    pub velocity: Option<f64>,
+}
+
+/// A movable joint and the body it carries (fixed joints below it merged in).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// The joint's name in the file.
+    pub name: String,
+    /// Its kind.
+    pub kind: JointKind,
+    /// Index of the parent joint, `None` when the parent is the fixed base.
+    pub parent: Option<usize>,
+    /// The joint frame at `q = 0`, from the parent body's frame.
+    pub tree: Transform,
+    /// Its unit axis in its own frame.
+    pub axis: Vector3<f64>,
+    /// The inertia of its body in the joint frame.
+    pub inertia: Inertia,
+    /// Its limits.
+    pub limits: JointLimits,
+    /// Viscous damping `b` (N·m·s/rad or N·s/m).
+    pub damping: f64,
+    /// Coulomb friction `f_c` (N·m or N).
+    pub friction: f64,
+}
+
+impl Joint {
+    /// Its motion subspace `S`: `[a; 0]` for a rotation, `[0; a]` for a translation.
+    #[inline(always)]
+    pub fn subspace(&self) -> Spatial {
+        let zero = Vector3::zeros();
+        match self.kind {
+            JointKind::Prismatic => join(&zero, &self.axis),
+            _ => join(&self.axis, &zero),
+        }
+    }
+
+    /// The transform from the parent body's frame to this body's at position
+    /// `q`: `X = X_J(q) X_T` (Featherstone eq 4.x, the joint after the tree).
+    #[inline(always)]
+    pub fn transform(&self, q: f64) -> Transform {
+        match self.kind {
+            JointKind::Prismatic => Transform {
+                rot: self.tree.rot,
+                pos: self.tree.pos + self.tree.rot.tr_mul(&(self.axis * q)),
+            },
+            _ => Transform {
+                rot: axis_angle(&self.axis, q).transpose() * self.tree.rot,
+                pos: self.tree.pos,
+            },
+        }
+    }
+}
+
+/// A fixed-base tree of movable joints in tree order (every joint after its
+/// parent), and the gravity acting on it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RigidBodyModel {
+    /// The robot's name in the file.
+    pub name: String,
+    /// The movable joints, parents first.
+    pub joints: Vec<Joint>,
+    /// Gravity in the base frame (m/s²), `[0, 0, −9.81]` unless set.
+    pub gravity: Vector3<f64>,
+}
+
+/// A wrong length of a slice given to an algorithm.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{what} has {found} entries, the model has {expected} joints")]
+pub struct LengthError {
+    /// Which argument.
+    pub what: &'static str,
+    /// Its length.
+    pub found: usize,
+    /// The number of joints.
+    pub expected: usize,
+}
+
+/// The scratch space of the algorithms for one model: allocated once, reused
+/// by every call.
+#[derive(Clone, Debug)]
+pub struct Workspace {
+    pub(crate) transforms: Vec<Transform>,
+    pub(crate) velocities: Vec<Spatial>,
+    pub(crate) accelerations: Vec<Spatial>,
+    pub(crate) forces: Vec<Spatial>,
+    pub(crate) inertias: Vec<Matrix6<f64>>,
+    pub(crate) u_vectors: Vec<Spatial>,
+    pub(crate) d_inverse: Vec<f64>,
+    pub(crate) u_scalars: Vec<f64>,
+}
+
+impl RigidBodyModel {
+    /// Number of movable joints.
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// The scratch space for this model's algorithms.
+    pub fn workspace(&self) -> Workspace {
+        let n = self.dof();
+        Workspace {
+            transforms: vec![Transform::identity(); n],
+            velocities: vec![Spatial::zeros(); n],
+            accelerations: vec![Spatial::zeros(); n],
+            forces: vec![Spatial::zeros(); n],
+            inertias: vec![Matrix6::zeros(); n],
+            u_vectors: vec![Spatial::zeros(); n],
+            d_inverse: vec![0.0; n],
+            u_scalars: vec![0.0; n],
+        }
+    }
+
+    /// The joints' names in tree order.
+    pub fn joint_names(&self) -> Vec<String> {
+        self.joints.iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// `Err` unless every slice has one entry per joint.
+    pub(crate) fn check(&self, slices: &[(&'static str, usize)]) -> Result<(), LengthError> {
+        let expected = self.dof();
+        match slices.iter().find(|(_, len)| *len != expected) {
+            Some(&(what, found)) => Err(LengthError {
+                what,
+                found,
+                expected,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// The passive joint torque `τ_p = b q̇ + f_c sgn(q̇)` into `out`
+    /// (`sgn 0 = 0`): the damping and Coulomb friction of `<dynamics>`.
+    pub fn passive_torque(&self, dq: &[f64], out: &mut [f64]) -> Result<(), LengthError> {
+        self.check(&[("dq", dq.len()), ("the output", out.len())])?;
+        for ((j, &v), o) in self.joints.iter().zip(dq).zip(out.iter_mut()) {
+            let sign = if v > 0.0 {
+                1.0
+            } else if v < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+            *o = j.damping * v + j.friction * sign;
+        }
+        Ok(())
+    }
+
+    /// The base's spatial acceleration that stands for gravity, `[0; −g]`.
+    pub(crate) fn base_acceleration(&self) -> Spatial {
+        join(&Vector3::zeros(), &(-self.gravity))
+    }
+}
+
+/// The standard gravity, `[0, 0, −9.81]` m/s² (Pinocchio's default).
+pub fn standard_gravity() -> Vector3<f64> {
+    Vector3::new(0.0, 0.0, -9.81)
+}
