@@ -10,6 +10,7 @@ mod common;
 mod docs;
 mod montecarlo;
 mod pil;
+mod model;
 mod reproduce;
 mod run;
 mod study;
@@ -64,6 +65,11 @@ enum Command {
     /// Merge the parts of a sharded Monte Carlo into the files of the
     /// unsharded run, byte for byte.
     Merge(montecarlo::MergeArgs),
+    /// A plant's model at one state: a URDF robot's movable joints (tree
+    /// order, limits, damping, friction) and its rigid-body terms M(q),
+    /// C(q, dq) dq + g(q), g(q) and the acceleration for --tau; or a
+    /// scenario plant's channels and accelerations.
+    Model(model::ModelArgs),
     /// Print a shell completion script: `esosmc completions bash >
     /// ~/.local/share/bash-completion/completions/esosmc`.
     Completions(docs::CompletionsArgs),
@@ -92,6 +98,7 @@ pub fn main() -> ExitCode {
         Command::Tune(args) => tune::tune(args),
         Command::Montecarlo(args) => montecarlo::montecarlo(args),
         Command::Merge(args) => montecarlo::merge(args),
+        Command::Model(args) => model::model(args),
         Command::Completions(args) => docs::completions(args),
         Command::Man(args) => docs::man(args),
     };
