@@ -218,6 +218,8 @@ struct Plant<'a> {
     scenario: &'a Scenario,
     x: [f64; MAX_STATE],
     n: usize,
+    /// Length of the plant's state `[q, q̇, z]` (`z` its internal states).
+    len: usize,
     bounds: Bounds,
     b0: [f64; MAX_CHANNELS],
 }
@@ -228,6 +230,8 @@ impl<'a> Plant<'a> {
         let mut x = [0.0; MAX_STATE];
         x[..n].copy_from_slice(&scenario.initial_position);
         x[n..2 * n].copy_from_slice(&scenario.initial_velocity);
+        let len = scenario.plant.state_len();
+        scenario.plant.initial_internal(&mut x[2 * n..len]);
         let spec = &scenario.controllers[index];
         let mut b0 = [1.0; MAX_CHANNELS];
         for (b, law) in b0.iter_mut().zip(&spec.channels) {
@@ -237,31 +241,39 @@ impl<'a> Plant<'a> {
             scenario,
             x,
             n,
+            len,
             bounds: Bounds::new(scenario, spec),
             b0,
         }
     }
 
-    /// The accelerations at time `t`, state `x` and inputs `u`.
-    fn acc(&self, t: f64, x: &[f64], u: &[f64; MAX_CHANNELS]) -> [f64; MAX_CHANNELS] {
+    /// The plant's derivative `[q̈, ż]` at time `t`, state `x` and inputs
+    /// `u` into `out` (length `n + k`).
+    fn derivative(&self, t: f64, x: &[f64], u: &[f64; MAX_CHANNELS], out: &mut [f64]) {
         let n = self.n;
         let mut d = [0.0; MAX_CHANNELS];
         for (ch, dv) in d.iter_mut().enumerate().take(n) {
             *dv = self.scenario.disturbances[ch].value(t);
         }
+        let plant = &self.scenario.plant;
+        plant.derivative(t, &x[..self.len], &u[..n], &d[..n], out);
+    }
+
+    /// The accelerations at time `t`, state `x` and inputs `u`.
+    fn acc(&self, t: f64, x: &[f64], u: &[f64; MAX_CHANNELS]) -> [f64; MAX_CHANNELS] {
+        let mut out = [0.0; MAX_STATE];
+        self.derivative(t, x, u, &mut out[..self.len - self.n]);
         let mut acc = [0.0; MAX_CHANNELS];
-        let (x, u, d) = (&x[..2 * n], &u[..n], &d[..n]);
-        self.scenario.plant.acceleration(x, u, d, &mut acc[..n]);
+        acc[..self.n].copy_from_slice(&out[..self.n]);
         acc
     }
 
     /// One RK4 step of `dt` from `t` with the inputs `u` held.
     fn step(&mut self, t: f64, dt: f64, u: &[f64; MAX_CHANNELS]) {
-        let n = self.n;
+        let (n, len) = (self.n, self.len);
         let mut f = |t: f64, x: &[f64; MAX_STATE], dx: &mut [f64; MAX_STATE]| {
-            let acc = self.acc(t, x, u);
             dx[..n].copy_from_slice(&x[n..2 * n]);
-            dx[n..2 * n].copy_from_slice(&acc[..n]);
+            self.derivative(t, x, u, &mut dx[n..len]);
         };
         let mut x = self.x;
         rk4_step(&mut f, t, dt, &mut x);

@@ -339,6 +339,14 @@ macro_rules! plants {
                 }
             }
 
+            /// The internal states' initial values `z(0)` into `out`
+            /// ([`PlantKind::initial_internal`]).
+            pub fn initial_internal(&self, out: &mut [f64]) {
+                match self {
+                    $(Plant::$variant(p) => p.initial_internal(out),)*
+                }
+            }
+
             /// The rest point at `position`, `None` when no input holds it.
             pub fn rest(&self, position: &[f64]) -> Option<Rest> {
                 match self {
