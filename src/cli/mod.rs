@@ -8,9 +8,9 @@
 mod bode;
 mod common;
 mod docs;
+mod model;
 mod montecarlo;
 mod pil;
-mod model;
 mod reproduce;
 mod run;
 mod study;
