@@ -1,8 +1,8 @@
 //! `esosmc._native`: the Python extension module of the `esosmc` package.
 //!
 //! Thin over the `esosmc` library: scenarios, runs, sweeps (by shard) and Bode
-//! analyses ([`scenario`]), the controllers for a user's own loop
-//! ([`control`]), and the exceptions ([`errors`]). The Python package
+//! analyses (`scenario.rs`), the controllers for a user's own loop
+//! (`control.rs`), and the exceptions (`errors.rs`). The Python package
 //! (`python/esosmc/`) adds the Pythonic layer: results as numpy arrays and
 //! DataFrames, and the executors.
 
