@@ -1,10 +1,12 @@
 //! `esosmc pil`.
 
 use super::common::{emit, input_error, output_error, run_error, stage, Failure};
+use esosmc::pil::link::{Faulty, Injected, Link};
 use esosmc::pil::qemu::{find_qemu, Qemu, DEFAULT_FIRMWARE, DEFAULT_MACHINE};
 use esosmc::pil::report::{controller, text, PilReport};
 use esosmc::pil::session::Session;
-use esosmc::pil::{elf, host_f32, host_f64, run_all, PilError, Setup, ANSWER_TIMEOUT};
+use esosmc::pil::ANSWER_TIMEOUT;
+use esosmc::pil::{elf, host_f32, host_f64, run_all, ControllerRun, PilError, Setup};
 use esosmc::scenario::Scenario;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -28,6 +30,35 @@ pub struct PilArgs {
     /// earlier esosmc output (it is then replaced as a whole).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// For the link's tests: inject one fault at sample N of the first
+    /// controller's first channel (`corrupt:N`, `drop:N` or `stall:N`).
+    #[arg(long, value_name = "FAULT:N", hide = true, value_parser = parse_injected)]
+    pub inject: Option<Injected>,
+}
+
+/// `corrupt:N`, `drop:N` or `stall:N` as the fault at sample `N`, its
+/// sequence number known once the channels are (see [`injected_at`]).
+fn parse_injected(s: &str) -> Result<Injected, String> {
+    let (kind, n) = s.split_once(':').ok_or("expected FAULT:N")?;
+    let n: u16 = n.parse().map_err(|e| format!("N: {e}"))?;
+    match kind {
+        "corrupt" => Ok(Injected::Corrupt(n)),
+        "drop" => Ok(Injected::Drop(n)),
+        "stall" => Ok(Injected::Stall(n)),
+        _ => Err(format!("unknown fault `{kind}`: corrupt, drop or stall")),
+    }
+}
+
+/// The fault `f` at sample `N` as the fault at its frame's sequence number,
+/// `n` channels (one configure frame each, then one frame per channel and
+/// sample).
+fn injected_at(f: Injected, n: usize) -> Injected {
+    let seq = |k: u16| (n as u16).wrapping_add(k.wrapping_mul(n as u16));
+    match f {
+        Injected::Corrupt(k) => Injected::Corrupt(seq(k)),
+        Injected::Drop(k) => Injected::Drop(seq(k)),
+        Injected::Stall(k) => Injected::Stall(seq(k)),
+    }
 }
 
 /// `esosmc pil FILE`: every controller of the scenario on the emulated
@@ -50,17 +81,14 @@ pub(crate) fn pil(args: PilArgs) -> Result<(), Failure> {
     let f32_runs = host_f32(&scenario, &setup).map_err(run_error)?;
     let start = Instant::now();
     let link = Qemu::start(&qemu, &args.machine, &firmware).map_err(input_error)?;
-    let (mut session, hello) =
-        Session::open(link, ANSWER_TIMEOUT).map_err(|e| run_error(PilError::Start(e)))?;
-    if hello.nops != 100 {
-        return Err(run_error(PilError::Uncalibrated(hello.nops)));
+    let (mcu, stack) = match args.inject {
+        None => on_firmware(link, &scenario, &setup),
+        Some(f) => {
+            let fault = injected_at(f, scenario.plant.channels());
+            on_firmware(Faulty { inner: link, fault }, &scenario, &setup)
+        }
     }
-    let mcu =
-        run_all(&mut session, &scenario, &setup).map_err(|e| run_error(PilError::Firmware(e)))?;
-    let stack = session
-        .report()
-        .map_err(|e| run_error(PilError::Start(e)))?
-        .stack_bytes;
+    .map_err(run_error)?;
     let wall_s = start.elapsed().as_secs_f64();
     let controllers = mcu
         .iter()
@@ -93,4 +121,19 @@ pub(crate) fn pil(args: PilArgs) -> Result<(), Failure> {
     } else {
         table
     })
+}
+
+/// Every controller on the firmware behind `link`, and its deepest stack.
+fn on_firmware<L: Link>(
+    link: L,
+    scenario: &Scenario,
+    setup: &Setup,
+) -> Result<(Vec<ControllerRun>, u32), PilError> {
+    let (mut session, hello) = Session::open(link, ANSWER_TIMEOUT).map_err(PilError::Start)?;
+    if hello.nops != 100 {
+        return Err(PilError::Uncalibrated(hello.nops));
+    }
+    let runs = run_all(&mut session, scenario, setup).map_err(PilError::Firmware)?;
+    let stack = session.report().map_err(PilError::Start)?.stack_bytes;
+    Ok((runs, stack))
 }
