@@ -129,11 +129,16 @@ fn on_firmware<L: Link>(
     scenario: &Scenario,
     setup: &Setup,
 ) -> Result<(Vec<ControllerRun>, u32), PilError> {
-    let (mut session, hello) = Session::open(link, ANSWER_TIMEOUT).map_err(PilError::Start)?;
+    let (mut session, hello) =
+        Session::open(link, ANSWER_TIMEOUT).map_err(|e| PilError::Start(Box::new(e)))?;
     if hello.nops != 100 {
         return Err(PilError::Uncalibrated(hello.nops));
     }
-    let runs = run_all(&mut session, scenario, setup).map_err(PilError::Firmware)?;
-    let stack = session.report().map_err(PilError::Start)?.stack_bytes;
+    let runs =
+        run_all(&mut session, scenario, setup).map_err(|e| PilError::Firmware(Box::new(e)))?;
+    let stack = session
+        .report()
+        .map_err(|e| PilError::Start(Box::new(e)))?
+        .stack_bytes;
     Ok((runs, stack))
 }

@@ -28,6 +28,29 @@ pub enum Suite {
     Paper,
     /// The hardware comparison and discretisation study.
     Hardware,
+    /// The f32 law against the f64 law: the paper's cases and the arm, a
+    /// long run, the sample period.
+    Embedded,
+}
+
+/// `esosmc reproduce --suite embedded`.
+fn embedded(out: PathBuf, json: bool) -> Result<(), Failure> {
+    use esosmc::suites::paper::ReproduceError;
+    let (study, files) = esosmc::suites::embedded::embedded(&out).map_err(|e| match e {
+        ReproduceError::Output(m) => input_error(m),
+        ReproduceError::Failed(m) => run_error(m),
+    })?;
+    if json {
+        let text = serde_json::to_string_pretty(&study).map_err(run_error)?;
+        return emit(&format!("{text}\n"));
+    }
+    let mut lines = String::new();
+    for (c, p) in &study.smallest_period_within_tolerance {
+        let p = p.map_or("none".to_string(), |p| format!("{p} s"));
+        lines += &format!("case2, {c}: smallest Ts holding f64 within 1 %: {p}\n");
+    }
+    lines += &format!("wrote {} files to {}\n", files.len(), out.display());
+    emit(&lines)
 }
 
 /// `esosmc reproduce --suite hardware`.
@@ -60,6 +83,12 @@ fn hardware(out: PathBuf, json: bool) -> Result<(), Failure> {
 pub(crate) fn reproduce(args: ReproduceArgs) -> Result<(), Failure> {
     use esosmc::suites::paper::{self, Options, ReproduceError};
     let ReproduceArgs { suite, out, json } = args;
+    if suite == Suite::Embedded {
+        return embedded(
+            out.unwrap_or_else(|| PathBuf::from("results/embedded")),
+            json,
+        );
+    }
     if suite == Suite::Hardware {
         return hardware(
             out.unwrap_or_else(|| PathBuf::from("results/hardware")),

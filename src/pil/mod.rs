@@ -43,16 +43,16 @@ pub const ANSWER_TIMEOUT: Duration = Duration::from_secs(2);
 pub enum PilError {
     /// The firmware never said hello.
     #[error("starting the firmware: {0}")]
-    Start(LinkFault),
+    Start(Box<LinkFault>),
     /// The loop around the firmware failed.
     #[error("on the firmware: {0}")]
-    Firmware(LoopError),
+    Firmware(Box<LoopError>),
     /// The host's own `f32` loop failed.
     #[error("in the host's f32 loop: {0}")]
-    HostF32(LoopError),
+    HostF32(Box<LoopError>),
     /// The host's `f64` loop failed.
     #[error("in the host's f64 loop: {0}")]
-    HostF64(Divergence),
+    HostF64(Box<Divergence>),
     /// The laws could not be discretised for the sample period.
     #[error("discretising the laws for Ts = {period} s: {error}")]
     Discretise {
@@ -165,9 +165,9 @@ pub fn run_all<L: Link>(
 
 /// The host's `f32` loop: the firmware's code run in this process.
 pub fn host_f32(scenario: &Scenario, setup: &Setup) -> Result<Vec<ControllerRun>, PilError> {
-    let (mut session, _) =
-        Session::open(InProcess::new(), ANSWER_TIMEOUT).map_err(PilError::Start)?;
-    run_all(&mut session, scenario, setup).map_err(PilError::HostF32)
+    let (mut session, _) = Session::open(InProcess::new(), ANSWER_TIMEOUT)
+        .map_err(|e| PilError::Start(Box::new(e)))?;
+    run_all(&mut session, scenario, setup).map_err(|e| PilError::HostF32(Box::new(e)))
 }
 
 /// The host's `f64` sampled loop, one recording per controller.
@@ -177,7 +177,8 @@ pub fn host_f64(scenario: &Scenario, setup: &Setup) -> Result<Vec<Recording>, Pi
     (0..sampled.controllers.len())
         .map(|i| {
             let mut rec = Recording::with_capacity(n, sampled.output_samples());
-            crate::sim::runner::run(&sampled, i, &mut rec).map_err(PilError::HostF64)?;
+            crate::sim::runner::run(&sampled, i, &mut rec)
+                .map_err(|e| PilError::HostF64(Box::new(e)))?;
             Ok(rec)
         })
         .collect()

@@ -2,6 +2,7 @@
 //! hardware suite ([`hardware`]), each writing one output [`bundle`].
 
 pub mod bundle;
+pub mod embedded;
 pub mod figure;
 pub mod hardware;
 pub mod paper;
