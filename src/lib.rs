@@ -24,6 +24,8 @@
 //!   scenario's loop linearised at an operating point, stability margins.
 //! * [`studies`]: sweeps over keys, the sampling study, Bode documents.
 //! * [`render`]: CSV, JSON, text tables, figures.
+//! * [`pil`]: processor in the loop: the `f32` laws as firmware on an
+//!   emulated Cortex-M4F, closed around the simulated plant.
 //! * [`files`]: output folders and files, staged and committed atomically.
 //! * [`suites`]: `esosmc reproduce`: the paper's suite and the hardware suite.
 #![deny(missing_docs)]

@@ -98,6 +98,13 @@ fn the_f32_loop_stays_near_the_f64_loop_and_is_not_it() {
 fn emulator() -> Option<PathBuf> {
     let fw = Path::new(env!("CARGO_MANIFEST_DIR")).join(esosmc::pil::qemu::DEFAULT_FIRMWARE);
     let found = esosmc::pil::qemu::find_qemu().is_ok() && fw.is_file();
+    // CI sets ESOSMC_REQUIRE_QEMU: there, a missing emulator is a failure.
+    if !found && std::env::var_os("ESOSMC_REQUIRE_QEMU").is_some() {
+        panic!(
+            "ESOSMC_REQUIRE_QEMU is set but qemu-system-arm or {} is missing",
+            fw.display()
+        );
+    }
     if !found {
         eprintln!("SKIPPED: qemu-system-arm or the firmware (cargo build --release in firmware/) is missing");
     }
