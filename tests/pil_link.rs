@@ -185,3 +185,16 @@ fn tempdir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+#[test]
+fn without_the_emulator_pil_refuses_before_any_work_naming_the_package() {
+    let out = Command::new(env!("CARGO_BIN_EXE_esosmc"))
+        .args(["pil", "scenarios/paper/case2.toml"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("ESOSMC_QEMU", "/nonexistent/qemu-system-arm")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("apt-get install qemu-system-arm"), "{err}");
+}
