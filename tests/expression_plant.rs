@@ -70,6 +70,33 @@ fn case1_as_an_equation_gives_the_built_in_metrics() {
     assert!(count > 20, "only {count} numbers compared");
 }
 
+/// The sampled-data path (hardware effects, zero-order hold) on an equation
+/// plant: the hardware scenario with its plant written as an equation gives
+/// the same metrics.
+#[test]
+fn the_sampled_hardware_loop_on_an_equation_gives_the_built_in_metrics() {
+    let original = "scenarios/hardware/second_order.toml";
+    let text = std::fs::read_to_string(Path::new(ROOT).join(original)).expect("readable");
+    let built_in = "kind = \"second-order\"\ninput_gain = 1.0\n\
+                    dynamics = { kind = \"velocity-cos\", gain = 5.0 }";
+    assert!(
+        text.contains(built_in),
+        "the hardware scenario's plant changed"
+    );
+    let equation = "kind = \"expression\"\nacceleration = [\"5*dq1*cos(q1) + u1 + d1\"]";
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join("hardware_expression.toml");
+    std::fs::write(&path, text.replace(built_in, equation)).expect("writable");
+    let mut count = 0;
+    close(
+        &metrics_json(original),
+        &metrics_json(path.to_str().expect("a UTF-8 path")),
+        1e-12,
+        "",
+        &mut count,
+    );
+    assert!(count > 20, "only {count} numbers compared");
+}
+
 /// The steady-state error fitted against `sin` and `cos` over the last
 /// `periods` periods.
 struct Fit {

@@ -368,15 +368,7 @@ impl PlantKind for Expression {
 
     /// `plant.unit`: `rad` (the default) or `m`.
     fn unit(keys: &Keys, cx: &Cx) -> Result<Unit, ScenarioError> {
-        match keys.unit.as_ref().map(|u| (u.get_ref().as_str(), u.span())) {
-            None | Some(("rad", _)) => Ok(Unit::Rad),
-            Some(("m", _)) => Ok(Unit::M),
-            Some((other, span)) => Err(cx.err(
-                span,
-                "plant.unit",
-                format!("expected `rad` (angles) or `m` (linear axes), found `{other}`"),
-            )),
-        }
+        super::rad_or_m(&keys.unit, cx)
     }
 
     fn layout(&self) -> Layout {

@@ -122,6 +122,20 @@ pub trait PlantKind: Clone + Debug + PartialEq {
     fn jacobian_doc(&self, q: &[f64], at: &str, num: &dyn Fn(f64) -> String) -> JacobianDoc;
 }
 
+/// `plant.unit` of a kind whose channels may be angles or linear axes: `rad`
+/// (the default) or `m`.
+pub(crate) fn rad_or_m(unit: &Option<Spanned<String>>, cx: &Cx) -> Result<Unit, ScenarioError> {
+    match unit.as_ref().map(|u| (u.get_ref().as_str(), u.span())) {
+        None | Some(("rad", _)) => Ok(Unit::Rad),
+        Some(("m", _)) => Ok(Unit::M),
+        Some((other, span)) => Err(cx.err(
+            span,
+            "plant.unit",
+            format!("expected `rad` (an angle) or `m` (a linear axis), found `{other}`"),
+        )),
+    }
+}
+
 /// A rest point of a plant: [`PlantKind::rest`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rest {

@@ -133,15 +133,7 @@ impl PlantKind for SecondOrder {
 
     /// `plant.unit`: `rad` (the default) or `m` (a linear axis).
     fn unit(keys: &Keys, cx: &Cx) -> Result<Unit, ScenarioError> {
-        match keys.unit.as_ref().map(|u| (u.get_ref().as_str(), u.span())) {
-            None | Some(("rad", _)) => Ok(Unit::Rad),
-            Some(("m", _)) => Ok(Unit::M),
-            Some((other, span)) => Err(cx.err(
-                span,
-                "plant.unit",
-                format!("expected `rad` (an angle) or `m` (a linear axis), found `{other}`"),
-            )),
-        }
+        super::rad_or_m(&keys.unit, cx)
     }
 
     fn layout(&self) -> Layout {
