@@ -260,3 +260,43 @@ fn the_slurm_and_kubernetes_templates_shard_and_merge() {
     sh(&block(&k8s.join("merge-job.yaml"), "merge"), &common(&out));
     assert_eq!(files(&out.join("merged")), files(&whole), "kubernetes");
 }
+
+#[test]
+fn sweep_shards_merge_into_the_unsharded_csv() {
+    let dir = scratch("sweep");
+    let f = root().join("scenarios/paper/case1.toml");
+    let f = f.to_str().unwrap();
+    let sets = [
+        "--set",
+        "simulation.integrator=dopri5",
+        "--set",
+        "controller[*].channel[0].k=20:100:5",
+    ];
+    let whole = dir.join("whole.csv");
+    let mut args = vec!["sweep", f];
+    args.extend(sets);
+    args.extend(["--out", whole.to_str().unwrap()]);
+    run(&args, "2");
+    for k in [1, 2, 3] {
+        let mut parts = Vec::new();
+        for i in 0..k {
+            let part = dir.join(format!("k{k}-{i}.csv"));
+            let shard = format!("{i}/{k}");
+            let mut args = vec!["sweep", f];
+            args.extend(sets);
+            args.extend(["--shard", &shard, "--out", part.to_str().unwrap()]);
+            run(&args, "1");
+            parts.push(part.to_str().unwrap().to_string());
+        }
+        let merged = dir.join(format!("k{k}-merged.csv"));
+        let mut args = vec!["merge"];
+        args.extend(parts.iter().map(String::as_str));
+        args.extend(["--out", merged.to_str().unwrap()]);
+        run(&args, "1");
+        assert_eq!(
+            std::fs::read(&merged).unwrap(),
+            std::fs::read(&whole).unwrap(),
+            "K = {k}"
+        );
+    }
+}

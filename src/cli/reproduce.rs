@@ -28,6 +28,10 @@ pub enum Suite {
     Paper,
     /// The hardware comparison and discretisation study.
     Hardware,
+    /// ESO-based SMC, PIDSMC, PID and linear ADRC each tuned by the same optimiser,
+    /// budget and constraints on cases 1-4 and the arm, then a Monte Carlo of each
+    /// under ±30 % plant uncertainty.
+    Fair,
 }
 
 /// `esosmc reproduce --suite hardware`.
@@ -60,6 +64,19 @@ fn hardware(out: PathBuf, json: bool) -> Result<(), Failure> {
 pub(crate) fn reproduce(args: ReproduceArgs) -> Result<(), Failure> {
     use esosmc::suites::paper::{self, Options, ReproduceError};
     let ReproduceArgs { suite, out, json } = args;
+    if suite == Suite::Fair {
+        let out = out.unwrap_or_else(|| PathBuf::from("results/fair"));
+        let rows = esosmc::suites::fair::fair(&out, Default::default()).map_err(|e| match e {
+            ReproduceError::Output(m) => input_error(m),
+            ReproduceError::Failed(m) => run_error(m),
+        })?;
+        let text = std::fs::read_to_string(out.join("report.md")).map_err(run_error)?;
+        if json {
+            let doc = serde_json::to_string_pretty(&rows).map_err(run_error)?;
+            return emit(&format!("{doc}\n"));
+        }
+        return emit(&format!("{text}wrote {}\n", out.display()));
+    }
     if suite == Suite::Hardware {
         return hardware(
             out.unwrap_or_else(|| PathBuf::from("results/hardware")),

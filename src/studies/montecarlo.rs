@@ -205,7 +205,18 @@ impl MonteCarlo {
         full: bool,
     ) -> Result<MonteCarlo, MonteCarloError> {
         let text = crate::scenario::read_input(file)?;
-        let name = file.display().to_string();
+        Self::from_text(&text, &file.display().to_string(), samples, seed, full)
+    }
+
+    /// [`MonteCarlo::new`] of scenario text; `name` names it in errors.
+    pub fn from_text(
+        text: &str,
+        name: &str,
+        samples: usize,
+        seed: u64,
+        full: bool,
+    ) -> Result<MonteCarlo, MonteCarloError> {
+        let (text, name) = (text.to_string(), name.to_string());
         let scenario = Scenario::from_toml(&text, &name)?;
         let tables = StudyTables::from_toml(&text, &name, &scenario)?;
         let uncertainty = tables
@@ -233,8 +244,8 @@ impl MonteCarlo {
                 .collect(),
         };
         Ok(MonteCarlo {
+            base: document(&text, &meta.file)?,
             meta,
-            base: document(&text, file.to_string_lossy().as_ref())?,
             uncertainty,
             constraints,
             scenario,
@@ -540,4 +551,58 @@ pub fn merge(
     parts.sort_by_key(|p| p.2.index);
     let rows: Vec<Row> = parts.into_iter().flat_map(|p| p.3).collect();
     Ok((meta, rows))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_interpolate_as_numpy_does() {
+        // numpy.percentile([1, 2, 3, 4], [0, 25, 50, 90, 100]) =
+        // [1, 1.75, 2.5, 3.7, 4].
+        let x = [1.0, 2.0, 3.0, 4.0];
+        for (p, want) in [
+            (0.0, 1.0),
+            (25.0, 1.75),
+            (50.0, 2.5),
+            (90.0, 3.7),
+            (100.0, 4.0),
+        ] {
+            approx::assert_relative_eq!(percentile(&x, p), want, max_relative = 1e-15);
+        }
+        assert_eq!(percentile(&[7.0], 99.0), 7.0);
+    }
+
+    #[test]
+    fn draws_stay_in_their_truncation_and_have_their_moments() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let normal = Distribution::Normal {
+            mean: 1.0,
+            std: 0.5,
+            low: 0.8,
+            high: 2.0,
+        };
+        let uniform = Distribution::Uniform {
+            low: 2.0,
+            high: 4.0,
+        };
+        let n = 20_000;
+        let (mut sum_u, mut sum_n) = (0.0, 0.0);
+        for _ in 0..n {
+            let v = number(&normal.draw(&mut rng)).unwrap();
+            assert!((0.8..=2.0).contains(&v), "{v}");
+            sum_n += v;
+            sum_u += number(&uniform.draw(&mut rng)).unwrap();
+        }
+        // Uniform mean 3, σ/√n ≈ 0.004.
+        assert!((sum_u / n as f64 - 3.0).abs() < 0.02);
+        // The truncated normal's mean, μ + σ (φ(α) − φ(β)) / (Φ(β) − Φ(α)) with
+        // α = −0.4, β = 2: 1 + 0.5 (0.36827 − 0.05399) / (0.97725 − 0.34458) = 1.24838.
+        assert!(
+            (sum_n / n as f64 - 1.24838).abs() < 0.01,
+            "{}",
+            sum_n / n as f64
+        );
+    }
 }

@@ -135,7 +135,16 @@ impl Tuning {
     /// override the table's.
     pub fn new(file: &Path, budget: Option<usize>, seed: Option<u64>) -> Result<Tuning, TuneError> {
         let text = crate::scenario::read_input(file)?;
-        let name = file.display().to_string();
+        Self::from_text(text, file.display().to_string(), budget, seed)
+    }
+
+    /// [`Tuning::new`] of scenario `text`; `name` names it in errors.
+    pub fn from_text(
+        text: String,
+        name: String,
+        budget: Option<usize>,
+        seed: Option<u64>,
+    ) -> Result<Tuning, TuneError> {
         let scenario = Scenario::from_toml(&text, &name)?;
         let tables = StudyTables::from_toml(&text, &name, &scenario)?;
         let mut tune = tables.tune.ok_or_else(|| TuneError::NoTune(name.clone()))?;

@@ -2,6 +2,7 @@
 //! hardware suite ([`hardware`]), each writing one output [`bundle`].
 
 pub mod bundle;
+pub mod fair;
 pub mod figure;
 pub mod hardware;
 pub mod paper;
