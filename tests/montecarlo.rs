@@ -16,16 +16,7 @@ fn scenario() -> PathBuf {
 }
 
 fn run(args: &[&str], threads: &str) {
-    let out = esosmc_within(
-        args,
-        &[("RAYON_NUM_THREADS", threads)],
-        Duration::from_secs(300),
-    );
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    common::esosmc_ok(args, threads);
 }
 
 /// Every file of an output folder but its manifest (which holds times and

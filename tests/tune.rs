@@ -4,9 +4,8 @@
 
 mod common;
 
-use common::{esosmc_within, scratch};
+use common::scratch;
 use std::path::Path;
-use std::time::Duration;
 
 /// PID on the double integrator x'' = u + d under a unit step of d from
 /// rest (no derivative kick: the error and its rate start at zero), kp = 4
@@ -61,17 +60,7 @@ key = [{ key = "channel[0].ki", low = 0.5, high = 11.0 }]
 "#;
 
 fn run(args: &[&str], threads: &str) -> std::process::Output {
-    let out = esosmc_within(
-        args,
-        &[("RAYON_NUM_THREADS", threads)],
-        Duration::from_secs(300),
-    );
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
+    common::esosmc_ok(args, threads)
 }
 
 fn tune_json(dir: &Path) -> serde_json::Value {

@@ -202,3 +202,19 @@ pub const STEP_NUMBER_KEYS: [&str; 6] = [
     "peak_time_s",
     "steady_state_error",
 ];
+
+/// Runs the binary on `threads` threads (`RAYON_NUM_THREADS`) and requires
+/// it to succeed within five minutes; its output.
+pub fn esosmc_ok(args: &[&str], threads: &str) -> Output {
+    let out = esosmc_within(
+        args,
+        &[("RAYON_NUM_THREADS", threads)],
+        Duration::from_secs(300),
+    );
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
