@@ -31,6 +31,10 @@ pub enum Suite {
     /// The f32 law against the f64 law: the paper's cases and the arm, a
     /// long run, the sample period.
     Embedded,
+    /// ESO-based SMC, PIDSMC, PID and linear ADRC each tuned by the same optimiser,
+    /// budget and constraints on cases 1-4 and the arm, then a Monte Carlo of each
+    /// under ±30 % plant uncertainty.
+    Fair,
 }
 
 /// `esosmc reproduce --suite embedded`.
@@ -51,6 +55,21 @@ fn embedded(out: PathBuf, json: bool) -> Result<(), Failure> {
     }
     lines += &format!("wrote {} files to {}\n", files.len(), out.display());
     emit(&lines)
+}
+
+/// `esosmc reproduce --suite fair`.
+fn fair(out: PathBuf, json: bool) -> Result<(), Failure> {
+    use esosmc::suites::paper::ReproduceError;
+    let rows = esosmc::suites::fair::fair(&out, Default::default()).map_err(|e| match e {
+        ReproduceError::Output(m) => input_error(m),
+        ReproduceError::Failed(m) => run_error(m),
+    })?;
+    if json {
+        let doc = serde_json::to_string_pretty(&rows).map_err(run_error)?;
+        return emit(&format!("{doc}\n"));
+    }
+    let text = std::fs::read_to_string(out.join("report.md")).map_err(run_error)?;
+    emit(&format!("{text}wrote {}\n", out.display()))
 }
 
 /// `esosmc reproduce --suite hardware`.
@@ -88,6 +107,9 @@ pub(crate) fn reproduce(args: ReproduceArgs) -> Result<(), Failure> {
             out.unwrap_or_else(|| PathBuf::from("results/embedded")),
             json,
         );
+    }
+    if suite == Suite::Fair {
+        return fair(out.unwrap_or_else(|| PathBuf::from("results/fair")), json);
     }
     if suite == Suite::Hardware {
         return hardware(

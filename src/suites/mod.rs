@@ -3,6 +3,7 @@
 
 pub mod bundle;
 pub mod embedded;
+pub mod fair;
 pub mod figure;
 pub mod hardware;
 pub mod paper;
