@@ -26,7 +26,7 @@ best() { # best of three: wall and CPU seconds of "$@"
     echo "$wall $cpu"
 }
 
-read -r wall cpu < <(best "$bin" montecarlo scenarios/studies/case2_uncertain.toml --samples 10000)
+read -r wall cpu < <(best "$bin" montecarlo scenarios/study/case2_uncertain.toml --samples 10000)
 echo "montecarlo: 10000 samples × 2 controllers of case 2: ${wall} s wall, ${cpu} s CPU on ${cores} cores"
 echo "  $(echo "10000 / $wall" | bc -l | xargs printf '%.0f') samples/s, \
 $(echo "10000 / $cpu" | bc -l | xargs printf '%.0f') samples/s per core (CPU time)"
@@ -34,7 +34,7 @@ $(echo "10000 / $cpu" | bc -l | xargs printf '%.0f') samples/s per core (CPU tim
 # One controller (ESO-based SMC) of the case 2 tune, 2000 evaluations.
 python3 - "$tmp/one.toml" <<'PY'
 import sys
-text = open("scenarios/studies/case2_tune.toml").read()
+text = open("scenarios/study/case2_tune.toml").read()
 head, tail = text.split('[[tune.controller]]\nname = "ESO-based PIDSMC"')
 open(sys.argv[1], "w").write(head)
 PY

@@ -1,5 +1,5 @@
 //! The optimiser comparison behind `esosmc tune`'s choice of CMA-ES: on the
-//! paper's cases 1-3 (case 2's `[tune]` table, scenarios/studies/
+//! paper's cases 1-3 (case 2's `[tune]` table, scenarios/study/
 //! case2_tune.toml, on each case's reference, disturbance and initial
 //! state), the best objective CMA-ES reaches against a random search with
 //! the same budget and seed, per controller. Run by `bench/studies.sh`
@@ -10,7 +10,7 @@ use esosmc::studies::tune::{random_search, Start, Tuning};
 const BUDGET: usize = 300;
 
 fn case_text(case: &str) -> String {
-    let tune = std::fs::read_to_string("scenarios/studies/case2_tune.toml").unwrap();
+    let tune = std::fs::read_to_string("scenarios/study/case2_tune.toml").unwrap();
     let paper = std::fs::read_to_string(format!("scenarios/paper/{case}.toml")).unwrap();
     let mut doc: toml::Table = toml::from_str(&tune).unwrap();
     let p: toml::Table = toml::from_str(&paper).unwrap();

@@ -12,7 +12,7 @@ use std::time::Duration;
 const SAMPLES: &str = "9";
 
 fn scenario() -> PathBuf {
-    root().join("scenarios/studies/case2_uncertain.toml")
+    root().join("scenarios/study/case2_uncertain.toml")
 }
 
 fn run(args: &[&str], threads: &str) {

@@ -130,7 +130,7 @@ fn tune_finds_the_known_optimum_and_its_file_reproduces_the_objective() {
 #[test]
 fn the_bandwidth_rule_is_the_start_and_a_robust_tune_runs() {
     let dir = scratch("rule");
-    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/studies/case2_tune.toml");
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/study/case2_tune.toml");
     let out = dir.join("out");
     let text = std::fs::read_to_string(&file).unwrap();
     // A robust form over three drawn plants.
@@ -138,7 +138,7 @@ fn the_bandwidth_rule_is_the_start_and_a_robust_tune_runs() {
         "[tune.constraints]",
         "[tune.robust]\nform = \"worst\"\nsamples = 3\n\n[tune.constraints]",
     ) + &std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/studies/case2_uncertain.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/study/case2_uncertain.toml"),
     )
     .unwrap()
     .split_once("[[uncertainty.parameter]]")

@@ -23,7 +23,7 @@ spec:
             requests: { cpu: "2" }
           env:
             - { name: SHARDS, value: "8" }
-            - { name: SCENARIO, value: scenarios/studies/case2_uncertain.toml }
+            - { name: SCENARIO, value: scenarios/study/case2_uncertain.toml }
             - { name: SAMPLES, value: "100000" }
             - { name: SEED, value: "1" }
             - { name: OUT, value: /results/montecarlo }

@@ -15,7 +15,7 @@
 #SBATCH --output=esosmc-montecarlo-%A_%a.log
 set -euo pipefail
 # >>> esosmc shard
-SCENARIO="${SCENARIO:-scenarios/studies/case2_uncertain.toml}"
+SCENARIO="${SCENARIO:-scenarios/study/case2_uncertain.toml}"
 SAMPLES="${SAMPLES:-100000}"
 SEED="${SEED:-1}"
 OUT="${OUT:-results/montecarlo}"
