@@ -53,7 +53,7 @@ fn check(name: &str, got: &[u8]) -> Result<(), String> {
 
 fn shipped_scenarios() -> Vec<PathBuf> {
     let mut files = Vec::new();
-    for group in ["paper", "hardware", "study"] {
+    for group in ["paper", "hardware", "study", "plants"] {
         let dir = Path::new(ROOT).join("scenarios").join(group);
         for e in std::fs::read_dir(&dir).unwrap() {
             let p = e.unwrap().path();
