@@ -227,3 +227,43 @@ fn failed_run_leaves_the_output_folder_untouched() {
     refused(&out, "k-zero with --out");
     assert!(names_in(&target).is_empty());
 }
+
+/// The bad URDF files (`tests/bad/urdf/*.urdf`), each starting with
+/// `<!-- expect-line: N -->` (0: no line) and `<!-- expect: TEXT -->`, refused
+/// by `esosmc model` with exit code 2 and one line `FILE:N: …TEXT…`.
+#[test]
+fn every_bad_urdf_is_refused_with_file_line_and_reason() {
+    let dir = corpus_dir().join("urdf");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tests/bad/urdf exists")
+        .map(|e| e.expect("readable entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "urdf"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 10, "tests/bad/urdf holds {}", files.len());
+    let mut failures = Vec::new();
+    for path in files {
+        let text = std::fs::read_to_string(&path).expect("readable corpus file");
+        let mut lines = text.lines();
+        let mut field = |name: &str| -> String {
+            let l = lines.next().unwrap_or_default();
+            l.strip_prefix(&format!("<!-- {name}: "))
+                .and_then(|l| l.strip_suffix(" -->"))
+                .unwrap_or_else(|| panic!("{}: `<!-- {name}: … -->` first", path.display()))
+                .to_string()
+        };
+        let line: usize = field("expect-line").parse().expect("a line number");
+        let want = field("expect");
+        let name = path.display().to_string();
+        let out = esosmc(&["model".as_ref(), path.as_os_str()]);
+        let msg = refused(&out, &name);
+        let prefix = match line {
+            0 => format!("{name}: "),
+            n => format!("{name}:{n}: "),
+        };
+        if !msg.starts_with(&prefix) || !msg.contains(&want) {
+            failures.push(format!("{name}\n  want: {prefix}…{want}…\n  got:  {msg}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

@@ -27,7 +27,6 @@ impl RigidBodyModel {
             ("dq", dq.len()),
             ("tau", tau.len()),
             ("ddq", ddq.len()),
-            ("the workspace", ws.inertias.len()),
         ])?;
         self.articulate_outward(ws, q, dq);
         self.articulate_inward(ws, tau);

@@ -11,7 +11,7 @@ impl RigidBodyModel {
     /// `M_ij = M_ji = S_jᵀ F`.
     pub fn crba(&self, ws: &mut Workspace, q: &[f64], m: &mut [f64]) -> Result<(), LengthError> {
         let n = self.dof();
-        self.check(&[("q", q.len()), ("the workspace", ws.inertias.len())])?;
+        self.check(&[("q", q.len())])?;
         if m.len() != n * n {
             return Err(LengthError {
                 what: "the mass matrix",

@@ -140,18 +140,37 @@ pub struct LengthError {
     pub expected: usize,
 }
 
-/// The scratch space of the algorithms for one model: allocated once, reused
+/// The most movable joints a model may have: the capacity of a [`Workspace`].
+pub const MAX_JOINTS: usize = 12;
+
+/// The scratch space of the algorithms for one model: fixed capacity
+/// ([`MAX_JOINTS`]), no heap, so it can live on the stack of a call; reused
 /// by every call.
 #[derive(Clone, Debug)]
 pub struct Workspace {
-    pub(crate) transforms: Vec<Transform>,
-    pub(crate) velocities: Vec<Spatial>,
-    pub(crate) accelerations: Vec<Spatial>,
-    pub(crate) forces: Vec<Spatial>,
-    pub(crate) inertias: Vec<Matrix6<f64>>,
-    pub(crate) u_vectors: Vec<Spatial>,
-    pub(crate) d_inverse: Vec<f64>,
-    pub(crate) u_scalars: Vec<f64>,
+    pub(crate) transforms: [Transform; MAX_JOINTS],
+    pub(crate) velocities: [Spatial; MAX_JOINTS],
+    pub(crate) accelerations: [Spatial; MAX_JOINTS],
+    pub(crate) forces: [Spatial; MAX_JOINTS],
+    pub(crate) inertias: [Matrix6<f64>; MAX_JOINTS],
+    pub(crate) u_vectors: [Spatial; MAX_JOINTS],
+    pub(crate) d_inverse: [f64; MAX_JOINTS],
+    pub(crate) u_scalars: [f64; MAX_JOINTS],
+}
+
+impl Default for Workspace {
+    fn default() -> Self {
+        Workspace {
+            transforms: [Transform::identity(); MAX_JOINTS],
+            velocities: [Spatial::zeros(); MAX_JOINTS],
+            accelerations: [Spatial::zeros(); MAX_JOINTS],
+            forces: [Spatial::zeros(); MAX_JOINTS],
+            inertias: [Matrix6::zeros(); MAX_JOINTS],
+            u_vectors: [Spatial::zeros(); MAX_JOINTS],
+            d_inverse: [0.0; MAX_JOINTS],
+            u_scalars: [0.0; MAX_JOINTS],
+        }
+    }
 }
 
 impl RigidBodyModel {
@@ -162,17 +181,7 @@ impl RigidBodyModel {
 
     /// The scratch space for this model's algorithms.
     pub fn workspace(&self) -> Workspace {
-        let n = self.dof();
-        Workspace {
-            transforms: vec![Transform::identity(); n],
-            velocities: vec![Spatial::zeros(); n],
-            accelerations: vec![Spatial::zeros(); n],
-            forces: vec![Spatial::zeros(); n],
-            inertias: vec![Matrix6::zeros(); n],
-            u_vectors: vec![Spatial::zeros(); n],
-            d_inverse: vec![0.0; n],
-            u_scalars: vec![0.0; n],
-        }
+        Workspace::default()
     }
 
     /// The joints' names in tree order.
@@ -183,6 +192,13 @@ impl RigidBodyModel {
     /// `Err` unless every slice has one entry per joint.
     pub(crate) fn check(&self, slices: &[(&'static str, usize)]) -> Result<(), LengthError> {
         let expected = self.dof();
+        if expected > MAX_JOINTS {
+            return Err(LengthError {
+                what: "the workspace",
+                found: MAX_JOINTS,
+                expected,
+            });
+        }
         match slices.iter().find(|(_, len)| *len != expected) {
             Some(&(what, found)) => Err(LengthError {
                 what,

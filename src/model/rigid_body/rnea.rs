@@ -54,11 +54,7 @@ impl RigidBodyModel {
         ddq: Option<&[f64]>,
         tau: &mut [f64],
     ) -> Result<(), LengthError> {
-        self.check(&[
-            ("q", q.len()),
-            ("tau", tau.len()),
-            ("the workspace", ws.forces.len()),
-        ])?;
+        self.check(&[("q", q.len()), ("tau", tau.len())])?;
         let base = self.base_acceleration();
         for (i, joint) in self.joints.iter().enumerate() {
             let x = joint.transform(q[i]);

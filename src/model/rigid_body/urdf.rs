@@ -8,7 +8,7 @@
 //! visual or collision element are ignored.
 
 use super::spatial::{rpy, Inertia, Transform};
-use super::{standard_gravity, Joint, JointKind, JointLimits, RigidBodyModel};
+use super::{standard_gravity, Joint, JointKind, JointLimits, RigidBodyModel, MAX_JOINTS};
 use nalgebra::{Matrix3, Vector3};
 use std::collections::HashMap;
 use std::path::Path;
@@ -115,6 +115,9 @@ pub enum UrdfProblem {
         /// `finite` or `finite and not negative`.
         rule: &'static str,
     },
+    /// More movable joints than a model holds.
+    #[error("the robot has {0} movable joints; esosmc models at most {MAX_JOINTS}")]
+    TooManyJoints(usize),
     /// A joint that moves no mass: its mass matrix is singular.
     #[error(
         "joint `{0}` moves no mass (the links it carries have no mass or no inertia about \
@@ -138,7 +141,7 @@ impl RigidBodyModel {
     pub fn from_urdf_str(text: &str, file: &str) -> Result<RigidBodyModel, UrdfError> {
         let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError {
             at: file.to_string(),
-            problem: UrdfProblem::Parse(e.to_string()),
+            problem: UrdfProblem::Parse(one_line(&e.to_string())),
         })?;
         let at = |element: &str, name: &str| match line_of(text, element, name) {
             Some(line) => format!("{file}:{line}"),
@@ -176,13 +179,25 @@ impl RigidBodyModel {
     }
 }
 
-/// The 1-based line of the `<element … name="NAME"` tag in `text`.
+/// `text` on one line: its lines joined by spaces.
+fn one_line(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// The 1-based line of the `<element … name="NAME"` tag in `text` (the
+/// name on the tag's line or up to three lines below it).
 fn line_of(text: &str, element: &str, name: &str) -> Option<usize> {
     let open = format!("<{element}");
     let quoted = [format!("name=\"{name}\""), format!("name='{name}'")];
-    text.lines()
-        .position(|l| l.contains(&open) && quoted.iter().any(|q| l.contains(q.as_str())))
-        .map(|i| i + 1)
+    let lines: Vec<&str> = text.lines().collect();
+    let named = |l: &str| quoted.iter().any(|q| l.contains(q.as_str()));
+    lines.iter().enumerate().find_map(|(i, l)| {
+        let tag = l.contains(&open) && !l.contains(&format!("{open}_"));
+        let within = lines.get(i..(i + 4).min(lines.len()))?;
+        let closes = |k: usize| within[..k].iter().all(|w| !w.contains('>'));
+        let found = (0..within.len()).find(|&k| named(within[k]) && closes(k));
+        (tag && found.is_some()).then_some(i + 1)
+    })
 }
 
 /// A problem of the element (`link`/`joint`) named.
@@ -243,6 +258,10 @@ impl<'a> Builder<'a> {
         }
         if self.joints.is_empty() {
             return Err(("robot", String::new(), UrdfProblem::NoJoint));
+        }
+        if self.joints.len() > MAX_JOINTS {
+            let problem = UrdfProblem::TooManyJoints(self.joints.len());
+            return Err(("robot", String::new(), problem));
         }
         Ok(RigidBodyModel {
             name: self.robot.name.clone(),

@@ -1,0 +1,17 @@
+<!-- expect-line: 12 -->
+<!-- expect: joint `j1`: axis [0.0, 0.0, 0.0] has no direction -->
+<robot name="bad">
+  <link name="base" />
+  <link name="arm">
+    <inertial>
+      <origin xyz="0.2 0 0" />
+      <mass value="1.0" />
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01" />
+    </inertial>
+  </link>
+  <joint name="j1" type="continuous">
+    <parent link="base" />
+    <child link="arm" />
+    <axis xyz="0 0 0" />
+  </joint>
+</robot>

@@ -1,0 +1,20 @@
+<!-- expect-line: 16 -->
+<!-- expect: link `arm` is the child of two joints, `j1` and `j2`: not a tree -->
+<robot name="bad">
+  <link name="base" />
+  <link name="arm">
+    <inertial>
+      <origin xyz="0.2 0 0" />
+      <mass value="1.0" />
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01" />
+    </inertial>
+  </link>
+  <joint name="j1" type="continuous">
+    <parent link="base" />
+    <child link="arm" />
+  </joint>
+  <joint name="j2" type="continuous">
+    <parent link="base" />
+    <child link="arm" />
+  </joint>
+</robot>
