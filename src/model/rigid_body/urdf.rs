@@ -348,8 +348,8 @@ impl<'a> Builder<'a> {
                 UrdfProblem::Unreached(link.to_string()),
             ));
         }
-        if let Some(body) = owner {
-            let inertia = link_inertia(self.link(link))?;
+        if let (Some(body), Some(l)) = (owner, self.link(link)) {
+            let inertia = link_inertia(l)?;
             let moved = inertia.moved(&at.rot, &at.pos);
             self.joints[body].inertia = self.joints[body].inertia.plus(&moved);
         }
@@ -377,14 +377,10 @@ impl<'a> Builder<'a> {
         Ok(())
     }
 
-    fn link(&self, name: &str) -> &'a urdf_rs::Link {
+    /// The link named `name` (every joint's links were checked by `root`).
+    fn link(&self, name: &str) -> Option<&'a urdf_rs::Link> {
         let robot: &'a urdf_rs::Robot = self.robot;
-        // Every joint's links were checked by `root`, and `walk` starts at a link.
-        robot
-            .links
-            .iter()
-            .find(|l| l.name == name)
-            .unwrap_or(&robot.links[0])
+        robot.links.iter().find(|l| l.name == name)
     }
 }
 
