@@ -74,9 +74,13 @@ pub(crate) fn model(args: ModelArgs) -> Result<(), Failure> {
         .map(|c| plant.channel_name(c))
         .collect();
     let state = state(&args, &names, "channels")?;
-    let x: Vec<f64> = state.q.iter().chain(&state.dq).copied().collect();
-    let mut acc = vec![0.0; names.len()];
-    plant.acceleration(&x, &state.tau, &vec![0.0; names.len()], &mut acc);
+    let layout = plant.layout();
+    let mut x: Vec<f64> = state.q.iter().chain(&state.dq).copied().collect();
+    x.resize(layout.state_len(), 0.0);
+    plant.initial_internal(&mut x[2 * names.len()..]);
+    let mut derivative = vec![0.0; layout.state_len() - names.len()];
+    plant.derivative(0.0, &x, &state.tau, &vec![0.0; names.len()], &mut derivative);
+    let acc = derivative[..names.len()].to_vec();
     finite(&acc)?;
     let rigid = rigid_terms(&plant, &state);
     let mut doc = json!({
