@@ -19,10 +19,12 @@
 pub mod expression;
 mod second_order;
 mod two_link_arm;
+pub mod urdf;
 
 pub use expression::Expression;
 pub use second_order::{Dynamics, SecondOrder};
 pub use two_link_arm::{ArmJacobian, TwoLinkArm};
+pub use urdf::Urdf;
 
 use crate::analysis::metrics::Unit;
 use crate::model::controller::LAW_STATE_LEN;
@@ -437,6 +439,8 @@ plants! {
     /// A plant written as equations, its channels as many as its
     /// accelerations.
     Expression(Expression, runtime);
+    /// A robot of a URDF file, one channel per movable joint.
+    Urdf(Urdf, runtime);
 }
 
 impl Plant {

@@ -1,0 +1,160 @@
+//! The `urdf` plant kind: the paper's two-link arm written as a URDF
+//! (`robots/two_link_arm.urdf`) gives the built-in `two-link-arm` plant's
+//! accelerations, linearisation and run metrics.
+
+use esosmc::model::plant::Plant;
+use esosmc::scenario::Scenario;
+use std::path::Path;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// `scenarios/paper/manipulator.toml` with its `[plant]` table replaced by
+/// the two-link arm's URDF (`file` relative to that scenario's folder).
+fn manipulator_as_urdf() -> String {
+    let text = std::fs::read_to_string(Path::new(ROOT).join("scenarios/paper/manipulator.toml"))
+        .expect("the manipulator scenario");
+    let start = text.find("[plant]").expect("a [plant] table");
+    let end = start
+        + text[start..]
+            .find("\n[initial]")
+            .expect("an [initial] table");
+    format!(
+        "{}[plant]\nkind = \"urdf\"\nfile = \"../../robots/two_link_arm.urdf\"\n{}",
+        &text[..start],
+        &text[end..]
+    )
+}
+
+/// Both plants: the built-in arm and the URDF arm.
+fn plants() -> (Plant, Plant) {
+    let dir = Path::new(ROOT).join("scenarios/paper");
+    let built_in = Scenario::from_file(&dir.join("manipulator.toml")).expect("valid");
+    let label = dir.join("manipulator_urdf.toml").display().to_string();
+    let urdf = Scenario::from_toml(&manipulator_as_urdf(), &label).expect("valid");
+    (built_in.plant, urdf.plant)
+}
+
+#[test]
+fn the_urdf_arm_has_the_built_in_accelerations() {
+    let (arm, urdf) = plants();
+    assert_eq!(urdf.kind(), "urdf");
+    assert_eq!(urdf.channels(), 2);
+    for (k, x) in [
+        [0.0, 0.0, 0.0, 0.0],
+        [0.4, -1.1, 2.0, -3.0],
+        [-2.5, 0.7, -0.3, 5.0],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let u = [1.5 + k as f64, -0.5];
+        let d = [0.2, -0.1 * k as f64];
+        let (mut a, mut b) = ([0.0; 2], [0.0; 2]);
+        arm.derivative(0.0, x, &u, &d, &mut a);
+        urdf.derivative(0.0, x, &u, &d, &mut b);
+        for i in 0..2 {
+            assert!(
+                (a[i] - b[i]).abs() <= 1e-12 * a[i].abs().max(1.0),
+                "{a:?} vs {b:?}"
+            );
+        }
+    }
+}
+
+/// The URDF plant's `∂q̈/∂q` (central differences of `g(q)` through the
+/// RNEA) against the built-in arm's analytic Jacobian.
+#[test]
+fn the_urdf_arm_has_the_built_in_linearisation() {
+    let (arm, urdf) = plants();
+    for q in [[0.0, 0.0], [0.3, -0.8], [1.2, 2.0]] {
+        let rest_arm = arm.rest(&q).expect("a rest point");
+        let rest_urdf = urdf.rest(&q).expect("a rest point");
+        for i in 0..2 {
+            assert!((rest_arm.input[i] - rest_urdf.input[i]).abs() < 1e-12);
+        }
+        let (a, b) = (
+            arm.linearisation(&q, &rest_arm),
+            urdf.linearisation(&q, &rest_urdf),
+        );
+        let scale = a.a.amax().max(1.0);
+        assert!((&a.a - &b.a).amax() <= 1e-8 * scale, "{} vs {}", a.a, b.a);
+        assert!(
+            (&a.b_u - &b.b_u).amax() <= 1e-12 * a.b_u.amax(),
+            "{} vs {}",
+            a.b_u,
+            b.b_u
+        );
+        assert!((&a.b_d - &b.b_d).amax() <= 1e-12 * a.b_d.amax());
+    }
+}
+
+/// The JSON metrics of `esosmc run FILE --json`.
+fn metrics_json(path: &Path) -> serde_json::Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_esosmc"))
+        .current_dir(ROOT)
+        .arg("run")
+        .arg(path)
+        .arg("--json")
+        .output()
+        .expect("esosmc runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("JSON")
+}
+
+/// Every number of `a` within `tol` (relative, at least absolute) of `b`'s,
+/// but for the plant's description; returns how many were compared.
+fn close(a: &serde_json::Value, b: &serde_json::Value, tol: f64, path: &str) -> usize {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => x
+            .iter()
+            .filter(|(k, _)| !matches!(k.as_str(), "scenario" | "plant" | "dynamics"))
+            .map(|(k, v)| {
+                let w = y.get(k).unwrap_or_else(|| panic!("{path}.{k} missing"));
+                close(v, w, tol, &format!("{path}.{k}"))
+            })
+            .sum(),
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{path}");
+            x.iter()
+                .zip(y)
+                .enumerate()
+                .map(|(i, (v, w))| close(v, w, tol, &format!("{path}[{i}]")))
+                .sum()
+        }
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (
+                x.as_f64().unwrap_or(f64::NAN),
+                y.as_f64().unwrap_or(f64::NAN),
+            );
+            assert!(
+                (x - y).abs() <= tol * x.abs().max(1.0),
+                "{path}: {x} vs {y}"
+            );
+            1
+        }
+        _ => 0,
+    }
+}
+
+#[test]
+fn the_urdf_arm_gives_the_built_in_metrics() {
+    let dir = Path::new(ROOT).join("scenarios/paper");
+    let built_in = metrics_json(&dir.join("manipulator.toml"));
+    let swapped = Path::new(env!("CARGO_TARGET_TMPDIR")).join("manipulator_urdf.toml");
+    let text = manipulator_as_urdf().replace(
+        "../../robots/two_link_arm.urdf",
+        &Path::new(ROOT)
+            .join("robots/two_link_arm.urdf")
+            .display()
+            .to_string(),
+    );
+    std::fs::write(&swapped, text).expect("a scratch scenario");
+    let urdf = metrics_json(&swapped);
+    let count = close(&built_in, &urdf, 1e-9, "");
+    assert!(count > 20, "only {count} numbers compared");
+}
