@@ -158,3 +158,20 @@ fn the_urdf_arm_gives_the_built_in_metrics() {
     let count = close(&built_in, &urdf, 1e-9, "");
     assert!(count > 20, "only {count} numbers compared");
 }
+
+/// The shipped UR5 scenario runs under its hardware effects and tracks every
+/// joint's move to within 2 degrees.
+#[test]
+fn the_ur5_scenario_tracks_its_moves() {
+    let doc = metrics_json(&Path::new(ROOT).join("scenarios/robots/ur5.toml"));
+    let text = doc.to_string();
+    let mut count = 0;
+    for (i, _) in text.match_indices("\"max_abs_error\":") {
+        let rest = &text[i + "\"max_abs_error\":".len()..];
+        let end = rest.find([',', '}']).unwrap_or(rest.len());
+        let v: f64 = rest[..end].trim().parse().unwrap_or(f64::NAN);
+        assert!(v.abs() < 2.0_f64.to_radians(), "max |e| = {v}");
+        count += 1;
+    }
+    assert_eq!(count, 12, "{text}");
+}
