@@ -232,7 +232,7 @@ impl PlantKind for Urdf {
         })
     }
 
-    /// At `q̇ = 0`: `∂q̈/∂q = −M⁻¹ ∂g/∂q` ([`Urdf::gravity_stiffness`]),
+    /// At `q̇ = 0`: `∂q̈/∂q = −M⁻¹ ∂g/∂q` (central differences of the RNEA `g(q)`),
     /// `∂q̈/∂q̇ = −M⁻¹ B` (the viscous damping; the Coulomb term has no
     /// derivative at rest and is left out), `∂q̈/∂u = ∂q̈/∂d = M⁻¹`
     /// (inside the effort limits).
