@@ -79,7 +79,13 @@ pub(crate) fn model(args: ModelArgs) -> Result<(), Failure> {
     x.resize(layout.state_len(), 0.0);
     plant.initial_internal(&mut x[2 * names.len()..]);
     let mut derivative = vec![0.0; layout.state_len() - names.len()];
-    plant.derivative(0.0, &x, &state.tau, &vec![0.0; names.len()], &mut derivative);
+    plant.derivative(
+        0.0,
+        &x,
+        &state.tau,
+        &vec![0.0; names.len()],
+        &mut derivative,
+    );
     let acc = derivative[..names.len()].to_vec();
     finite(&acc)?;
     let rigid = rigid_terms(&plant, &state);
