@@ -19,10 +19,12 @@
 pub mod expression;
 mod second_order;
 mod two_link_arm;
+pub mod urdf;
 
 pub use expression::Expression;
 pub use second_order::{Dynamics, SecondOrder};
 pub use two_link_arm::{ArmJacobian, TwoLinkArm};
+pub use urdf::Urdf;
 
 use crate::analysis::metrics::Unit;
 use crate::model::controller::LAW_STATE_LEN;
@@ -319,6 +321,13 @@ macro_rules! plants {
         }
 
         impl Plant {
+            /// The internal states at the start, `z(0)`, into `out` (length `k`).
+            pub fn initial_internal(&self, out: &mut [f64]) {
+                match self {
+                    $(Plant::$variant(p) => p.initial_internal(out),)*
+                }
+            }
+
             /// Every kind's name (`plant.kind`).
             pub const KINDS: &'static [&'static str] = &[$(<$ty as PlantKind>::KIND),*];
 
@@ -452,6 +461,8 @@ plants! {
     /// A plant written as equations, its channels as many as its
     /// accelerations.
     Expression(Expression, runtime);
+    /// A robot of a URDF file, one channel per movable joint.
+    Urdf(Urdf, runtime);
 }
 
 impl Plant {
