@@ -1,4 +1,5 @@
-"""esosmc from Python: scenarios, runs, sweeps, Bode analyses, and the
+"""esosmc from Python: scenarios, runs, sweeps, Bode analyses, tunes, Monte
+Carlo studies, models (URDF robots and scenario plants), and the
 ESO-based sliding-mode controllers for your own simulation loop.
 
 Thin over the Rust library: the same scenario files, the same key paths as
@@ -30,6 +31,9 @@ from ._native import Adrc, ControlFault, InputError, Pid, RunError, SlidingMode
 __all__ = [
     "Adrc",
     "BodeResult",
+    "ModelResult",
+    "MonteCarloResult",
+    "TuneResult",
     "ControlFault",
     "InputError",
     "Pid",
@@ -39,7 +43,10 @@ __all__ = [
     "SlidingMode",
     "SweepResult",
     "bode",
+    "model",
+    "montecarlo",
     "sweep",
+    "tune",
 ]
 __version__: str = _native.__version__
 
@@ -328,3 +335,236 @@ def bode(
     omega_list = None if omega is None else [float(w) for w in omega]
     at_list = None if at is None else [float(a) for a in at]
     return BodeResult(s._native.bode(omega_list, at_list))
+
+
+class TuneResult:
+    """What :func:`tune` returns: the document of ``tune.json``
+    (:attr:`document`, :meth:`to_json`), one entry per tuned controller in
+    :attr:`controllers`, and the tuned values as a dict or DataFrame."""
+
+    __slots__ = ("_json", "document")
+
+    def __init__(self, text: str) -> None:
+        """Wraps the document's JSON text; built by :func:`tune`."""
+        self._json = text
+        self.document: Dict[str, Any] = json.loads(text)
+
+    def to_json(self) -> str:
+        """The document as ``esosmc tune --out DIR`` writes ``tune.json``
+        (without the final newline)."""
+        return self._json
+
+    @property
+    def controllers(self) -> List[Dict[str, Any]]:
+        """Per controller: ``controller``, ``keys``, ``start``,
+        ``start_objective``, ``best``, ``objective``, ``feasible``,
+        ``evaluations`` and ``history`` (``[evaluations, best score]`` after
+        each generation)."""
+        return list(self.document["controllers"])
+
+    @property
+    def best(self) -> Dict[str, Dict[str, float]]:
+        """The tuned values: controller name -> key path -> value."""
+        return {c["controller"]: dict(zip(c["keys"], c["best"])) for c in self.controllers}
+
+    def history(self, controller: int = 0) -> np.ndarray:
+        """Controller ``controller``'s convergence, an ``(n, 2)`` array of
+        evaluations and best score so far."""
+        return np.asarray(self.controllers[controller]["history"], dtype=float).reshape(-1, 2)
+
+    def to_pandas(self) -> Any:
+        """The rows of ``gains.csv`` (controller, key, start, tuned) as a
+        DataFrame (needs pandas)."""
+        rows = [
+            {"controller": c["controller"], "key": k, "start": s, "tuned": b}
+            for c in self.controllers
+            for k, s, b in zip(c["keys"], c["start"], c["best"])
+        ]
+        return _pandas().DataFrame(rows, columns=["controller", "key", "start", "tuned"])
+
+
+def tune(
+    scenario: Union[Scenario, str, "os.PathLike[str]"],
+    budget: Optional[int] = None,
+    seed: Optional[int] = None,
+    omega_c: Optional[float] = None,
+    ratio: float = 5.0,
+) -> TuneResult:
+    """Tunes every controller the scenario's ``[tune]`` table names
+    (``esosmc tune``): CMA-ES over the table's keys, ``budget`` evaluations
+    per controller (default: the table's, or 400) from ``seed`` (default: the
+    table's, or 1). ``omega_c`` starts from Gao's bandwidth rule
+    (``--rule bandwidth --omega-c``, with ``ratio`` = ωo/ωc) instead of the
+    file's values. The same seed gives the same result on any thread count.
+
+    Raises :class:`InputError` for a bad file or table (before any work) and
+    :class:`RunError` when a controller's best candidate still violates a
+    constraint, with the command's messages.
+    """
+    s = _scenario(scenario)
+    return TuneResult(_native.tune_document(s.to_toml(), s.name, budget, seed, omega_c, ratio))
+
+
+class MonteCarloResult:
+    """What :func:`montecarlo` returns: the study's ``samples.csv``
+    (:attr:`samples_csv`, its rows as a DataFrame through :meth:`to_pandas`)
+    and the document of its ``summary.json`` (:attr:`summary`,
+    :meth:`to_json`), the bytes ``esosmc montecarlo --out DIR`` writes."""
+
+    __slots__ = ("_json", "samples_csv", "summary")
+
+    def __init__(self, samples_csv: str, summary_json: str) -> None:
+        """Wraps the two files' text; built by :func:`montecarlo`."""
+        self.samples_csv: str = samples_csv
+        self._json = summary_json
+        self.summary: Dict[str, Any] = json.loads(summary_json)
+
+    def to_json(self) -> str:
+        """``summary.json`` (without the final newline)."""
+        return self._json
+
+    @property
+    def controllers(self) -> List[Dict[str, Any]]:
+        """Per controller: ``samples``, ``failures``,
+        ``probability_of_failure`` and per channel the percentiles
+        (:attr:`percentiles`) of each metric."""
+        return list(self.summary["controllers"])
+
+    @property
+    def percentiles(self) -> List[float]:
+        """The percentiles the summary holds (5, 50, 95, 99)."""
+        return list(self.summary["percentiles"])
+
+    @property
+    def rows(self) -> List[Dict[str, str]]:
+        """One dict per sample, controller and channel (values as in the CSV)."""
+        return list(csv.DictReader(io.StringIO(self.samples_csv)))
+
+    def to_pandas(self) -> Any:
+        """``samples.csv`` as a DataFrame (numbers parsed; needs pandas)."""
+        return _pandas().read_csv(io.StringIO(self.samples_csv))
+
+
+def _montecarlo_shard(
+    text: str, name: str, samples: int, seed: int, full: bool, index: int, count: int
+) -> str:
+    """One shard of a Monte Carlo study (a module-level function, so any
+    executor can pickle it): its ``samples.csv``, header included."""
+    return _native.montecarlo_shard(text, name, samples, seed, full, index, count)
+
+
+def montecarlo(
+    scenario: Union[Scenario, str, "os.PathLike[str]"],
+    samples: int,
+    seed: int = 1,
+    full: bool = False,
+    executor: Optional[concurrent.futures.Executor] = None,
+    shards: Optional[int] = None,
+) -> MonteCarloResult:
+    """Runs the scenario ``samples`` times with the keys of its
+    ``[uncertainty]`` table drawn (``esosmc montecarlo --samples N --seed
+    S``); sample ``i`` draws from the stream ``(seed, i)`` alone. ``full``
+    adds every metric (``--full``). A failed sample is a row with its status,
+    counted in the summary's probability of failure, not an error.
+
+    With ``executor`` (any :class:`concurrent.futures.Executor`, such as a
+    ``dask.distributed.Client``'s ``get_executor()``), the samples are split
+    into ``shards`` shards (default: one per sample, at most 64) by the rule
+    of ``--shard I/K``: shard ``i`` of ``K`` runs the contiguous block of
+    samples ``floor(i*n/K) .. floor((i+1)*n/K)``; the shards are merged as
+    ``esosmc merge`` merges them, into the same bytes as the run in one
+    process. The study is validated here first, so bad input raises
+    :class:`InputError` (the command's message) before any work is sent.
+    """
+    s = _scenario(scenario)
+    text, name = s.to_toml(), s.name
+    _native.montecarlo_runs(text, name, samples, seed, full)
+    if executor is None:
+        count = 1 if shards is None else shards
+    else:
+        count = min(samples, 64) if shards is None else shards
+    if count < 1:
+        raise InputError(f"shards must be at least 1, found {count}")
+    args = (text, name, samples, seed, full)
+    if executor is None:
+        parts = [_montecarlo_shard(*args, i, count) for i in range(count)]
+    else:
+        futures = [executor.submit(_montecarlo_shard, *args, i, count) for i in range(count)]
+        parts = [f.result() for f in futures]
+    return MonteCarloResult(*_native.montecarlo_merge(*args, parts))
+
+
+class ModelResult:
+    """What :func:`model` returns: the document of ``esosmc model --json``
+    (:attr:`document`, :meth:`to_json`) with its terms as numpy arrays."""
+
+    __slots__ = ("_json", "document")
+
+    def __init__(self, text: str) -> None:
+        """Wraps the document's JSON text; built by :func:`model`."""
+        self._json = text
+        self.document: Dict[str, Any] = json.loads(text)
+
+    def to_json(self) -> str:
+        """The document as ``esosmc model --json`` prints it (without the
+        final newline)."""
+        return self._json
+
+    @property
+    def names(self) -> List[str]:
+        """The joints (a URDF robot, in tree order) or channels (a plant)."""
+        return list(self.document.get("joints", self.document.get("channels", [])))
+
+    def _array(self, key: str) -> Optional[np.ndarray]:
+        value = self.document.get(key)
+        return None if value is None else np.asarray(value, dtype=float)
+
+    @property
+    def acceleration(self) -> np.ndarray:
+        """The accelerations q̈ at the state (for a URDF robot
+        ``M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q))``, without damping or friction)."""
+        return np.asarray(self.document["acceleration"], dtype=float)
+
+    @property
+    def mass_matrix(self) -> Optional[np.ndarray]:
+        """``M(q)`` (n × n), ``None`` for a plant without rigid-body terms."""
+        return self._array("mass_matrix")
+
+    @property
+    def bias(self) -> Optional[np.ndarray]:
+        """``C(q, q̇) q̇ + g(q)``, ``None`` for a plant without rigid-body terms."""
+        return self._array("bias")
+
+    @property
+    def gravity(self) -> Optional[np.ndarray]:
+        """``g(q)``, ``None`` for a plant without rigid-body terms."""
+        return self._array("gravity")
+
+
+def _floats(v: Optional[Sequence[float]]) -> Optional[List[float]]:
+    """A sequence (or array) of numbers as a list of floats."""
+    return None if v is None else [float(x) for x in np.asarray(v, dtype=float).ravel()]
+
+
+def model(
+    path_or_scenario: Union[Scenario, str, "os.PathLike[str]"],
+    q: Optional[Sequence[float]] = None,
+    dq: Optional[Sequence[float]] = None,
+    tau: Optional[Sequence[float]] = None,
+) -> ModelResult:
+    """A model at one state (``esosmc model FILE --q … --dq … --tau …
+    --json``): a URDF robot (a file named ``.urdf`` or whose text starts with
+    ``<``): its joints and rigid-body terms ``M(q)``, ``C(q, q̇) q̇ + g(q)``,
+    ``g(q)`` and ``q̈``; or a scenario's plant (a scenario file or
+    :class:`Scenario`): its channels, dynamics and ``q̈`` (and the two-link
+    arm's rigid-body terms). ``q``, ``dq``, ``tau`` hold one value per joint
+    or channel (default zeros).
+
+    Raises :class:`InputError` for a bad file or state and :class:`RunError`
+    for an acceleration that is not finite, with the command's messages.
+    """
+    lists = (_floats(q), _floats(dq), _floats(tau))
+    if isinstance(path_or_scenario, Scenario):
+        s = path_or_scenario
+        return ModelResult(_native.model_scenario(s.to_toml(), s.name, *lists))
+    return ModelResult(_native.model_file(os.fspath(path_or_scenario), *lists))

@@ -56,6 +56,46 @@ def sweep_points(text: str, name: str, specs: List[str]) -> int:
 def sweep_shard(text: str, name: str, specs: List[str], full: bool, index: int, count: int) -> str:
     """Shard ``index`` of ``count`` of a sweep, as CSV (header included)."""
 
+def tune_document(
+    text: str,
+    name: str,
+    budget: Optional[int] = None,
+    seed: Optional[int] = None,
+    omega_c: Optional[float] = None,
+    ratio: float = 5.0,
+) -> str:
+    """``esosmc tune``: the document of ``tune.json`` as JSON text."""
+
+def montecarlo_runs(text: str, name: str, samples: int, seed: int, full: bool) -> int:
+    """Validates a Monte Carlo study: its number of runs."""
+
+def montecarlo_shard(
+    text: str, name: str, samples: int, seed: int, full: bool, index: int, count: int
+) -> str:
+    """Shard ``index`` of ``count`` of a Monte Carlo study: its ``samples.csv``."""
+
+def montecarlo_merge(
+    text: str, name: str, samples: int, seed: int, full: bool, parts: List[str]
+) -> Tuple[str, str]:
+    """The shards merged: the study's ``samples.csv`` and ``summary.json`` text."""
+
+def model_file(
+    path: str,
+    q: Optional[List[float]] = None,
+    dq: Optional[List[float]] = None,
+    tau: Optional[List[float]] = None,
+) -> str:
+    """``esosmc model FILE --json`` of a URDF or scenario file, as JSON text."""
+
+def model_scenario(
+    text: str,
+    name: str,
+    q: Optional[List[float]] = None,
+    dq: Optional[List[float]] = None,
+    tau: Optional[List[float]] = None,
+) -> str:
+    """``esosmc model --json`` of a scenario's plant, as JSON text."""
+
 def core_sequence(
     kind: str,
     params: List[float],

@@ -1,7 +1,8 @@
 //! `esosmc._native`: the Python extension module of the `esosmc` package.
 //!
 //! Thin over the `esosmc` library: scenarios, runs, sweeps (by shard) and Bode
-//! analyses (`scenario.rs`), the controllers for a user's own loop
+//! analyses (`scenario.rs`), tunes, Monte Carlo studies (by shard) and models
+//! (`studies.rs`), the controllers for a user's own loop
 //! (`control.rs`), and the exceptions (`errors.rs`). The Python package
 //! (`python/esosmc/`) adds the Pythonic layer: results as numpy arrays and
 //! DataFrames, and the executors.
@@ -10,6 +11,7 @@ mod control;
 mod errors;
 mod reference;
 mod scenario;
+mod studies;
 
 use pyo3::prelude::*;
 
@@ -26,6 +28,12 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::Adrc>()?;
     m.add_function(wrap_pyfunction!(scenario::sweep_points, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::sweep_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(studies::tune_document, m)?)?;
+    m.add_function(wrap_pyfunction!(studies::montecarlo_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(studies::montecarlo_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(studies::montecarlo_merge, m)?)?;
+    m.add_function(wrap_pyfunction!(studies::model_file, m)?)?;
+    m.add_function(wrap_pyfunction!(studies::model_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(reference::core_sequence, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
