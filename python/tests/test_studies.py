@@ -45,7 +45,7 @@ def test_montecarlo_equals_the_cli_files(mc_files: Path, mc_local: esosmc.MonteC
     assert mc_local.percentiles == [5.0, 50.0, 95.0, 99.0]
 
 
-@pytest.mark.parametrize("shards", [1, 2, 3, 7])
+@pytest.mark.parametrize("shards", [1, 2, 3, 7, 10])
 def test_montecarlo_on_a_thread_pool_equals_the_local_run(
     mc_local: esosmc.MonteCarloResult, shards: int
 ) -> None:
@@ -172,4 +172,15 @@ def test_model_bad_state_raises_with_the_cli_message() -> None:
     assert code == 2
     with pytest.raises(esosmc.InputError) as e:
         esosmc.model("robots/no_such.urdf")
+    assert str(e.value) == message
+
+
+def test_an_infeasible_tune_is_a_run_error_with_the_cli_message(tmp_path: Path) -> None:
+    text = Path(TUNE).read_text().replace("max_abs_control = 30.0", "max_abs_control = 1e-6")
+    path = tmp_path / "infeasible.toml"
+    path.write_text(text)
+    code, message = cli_error(["tune", str(path), "--budget", "3"])
+    assert code == 1
+    with pytest.raises(esosmc.RunError) as e:
+        esosmc.tune(str(path), budget=3)
     assert str(e.value) == message
