@@ -294,22 +294,29 @@ def sweep(
     return SweepResult(_merge_csv(f.result() for f in futures))
 
 
-class BodeResult:
-    """What :func:`bode` returns: the document of ``esosmc bode --json``
-    (:attr:`document`, :meth:`to_json`), with each controller's responses as
-    numpy arrays through :meth:`response`."""
+class _Document:
+    """A command's JSON document: :attr:`document` (parsed) and
+    :meth:`to_json` (its text)."""
 
     __slots__ = ("_json", "document")
 
     def __init__(self, text: str) -> None:
-        """Wraps the analysis's JSON text; built by :func:`bode`."""
+        """Wraps the document's JSON text."""
         self._json = text
         self.document: Dict[str, Any] = json.loads(text)
 
     def to_json(self) -> str:
-        """The document as ``esosmc bode --json`` prints it (without the
+        """The document as the command prints or writes it (without the
         final newline)."""
         return self._json
+
+
+class BodeResult(_Document):
+    """What :func:`bode` returns: the document of ``esosmc bode --json``
+    (:attr:`document`, :meth:`to_json`), with each controller's responses as
+    numpy arrays through :meth:`response`."""
+
+    __slots__ = ()
 
     @property
     def omega(self) -> np.ndarray:
@@ -337,22 +344,12 @@ def bode(
     return BodeResult(s._native.bode(omega_list, at_list))
 
 
-class TuneResult:
+class TuneResult(_Document):
     """What :func:`tune` returns: the document of ``tune.json``
     (:attr:`document`, :meth:`to_json`), one entry per tuned controller in
     :attr:`controllers`, and the tuned values as a dict or DataFrame."""
 
-    __slots__ = ("_json", "document")
-
-    def __init__(self, text: str) -> None:
-        """Wraps the document's JSON text; built by :func:`tune`."""
-        self._json = text
-        self.document: Dict[str, Any] = json.loads(text)
-
-    def to_json(self) -> str:
-        """The document as ``esosmc tune --out DIR`` writes ``tune.json``
-        (without the final newline)."""
-        return self._json
+    __slots__ = ()
 
     @property
     def controllers(self) -> List[Dict[str, Any]]:
@@ -494,21 +491,11 @@ def montecarlo(
     return MonteCarloResult(*_native.montecarlo_merge(*args, parts))
 
 
-class ModelResult:
+class ModelResult(_Document):
     """What :func:`model` returns: the document of ``esosmc model --json``
     (:attr:`document`, :meth:`to_json`) with its terms as numpy arrays."""
 
-    __slots__ = ("_json", "document")
-
-    def __init__(self, text: str) -> None:
-        """Wraps the document's JSON text; built by :func:`model`."""
-        self._json = text
-        self.document: Dict[str, Any] = json.loads(text)
-
-    def to_json(self) -> str:
-        """The document as ``esosmc model --json`` prints it (without the
-        final newline)."""
-        return self._json
+    __slots__ = ()
 
     @property
     def names(self) -> List[str]:
