@@ -53,8 +53,9 @@ fn check(name: &str, got: &[u8]) -> Result<(), String> {
 
 fn shipped_scenarios() -> Vec<PathBuf> {
     let mut files = Vec::new();
-    for group in ["paper", "hardware", "study", "plants"] {
-        let dir = Path::new(ROOT).join("scenarios").join(group);
+    // Every folder of scenarios/: a scenario shipped is a scenario pinned.
+    for group in std::fs::read_dir(Path::new(ROOT).join("scenarios")).unwrap() {
+        let dir = group.unwrap().path();
         for e in std::fs::read_dir(&dir).unwrap() {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "toml") {

@@ -48,13 +48,13 @@ fn edit(text: &str, prefix: &str, n: usize, line: &str) -> String {
 fn a_key_set_to_its_own_value_gives_the_file_itself() {
     // Every scenario shipped: the file read back through the sweep's edit is
     // the same scenario, to the last bit of every number.
-    let mut files: Vec<PathBuf> = ["paper", "hardware", "study"]
-        .iter()
-        .flat_map(|d| std::fs::read_dir(root().join("scenarios").join(d)).unwrap())
+    let mut files: Vec<PathBuf> = std::fs::read_dir(root().join("scenarios"))
+        .unwrap()
+        .flat_map(|d| std::fs::read_dir(d.unwrap().path()).unwrap())
         .map(|e| e.unwrap().path())
         .collect();
     files.sort();
-    assert_eq!(files.len(), 8);
+    assert_eq!(files.len(), 14);
     for f in files {
         let s = Scenario::from_file(&f).unwrap();
         let grid = Grid::new(&f, &[format!("name={}", s.name)]).unwrap();

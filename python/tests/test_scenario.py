@@ -16,9 +16,6 @@ SCENARIOS = sorted(
     str(p.relative_to(ROOT)) for p in (ROOT / "scenarios").glob("*/*.toml")
 )
 
-# The folders whose scenarios tests/golden.rs pins (the others, such as
-# scenarios/plants/, are compared with the command line only).
-GOLDEN_GROUPS = ("paper", "hardware", "study")
 
 
 def test_there_are_scenarios() -> None:
@@ -31,11 +28,10 @@ def test_metrics_equal_the_cli_json(path: str) -> None:
     assert out.returncode == 0, out.stderr
     got = esosmc.Scenario.load(path).run(metrics_only=True)
     assert (got.to_json() + "\n").encode() == out.stdout
-    group, _, _ = path.removeprefix("scenarios/").partition("/")
-    if group in GOLDEN_GROUPS:
-        name = path.removeprefix("scenarios/").removesuffix(".toml").replace("/", "-")
-        golden = (ROOT / "tests" / "golden" / f"run-{name}.json").read_bytes()
-        assert out.stdout == golden
+    # tests/golden.rs pins every shipped scenario.
+    name = path.removeprefix("scenarios/").removesuffix(".toml").replace("/", "-")
+    golden = (ROOT / "tests" / "golden" / f"run-{name}.json").read_bytes()
+    assert out.stdout == golden
 
 
 def test_tracking_only_equals_the_cli() -> None:

@@ -321,13 +321,6 @@ macro_rules! plants {
         }
 
         impl Plant {
-            /// The internal states at the start, `z(0)`, into `out` (length `k`).
-            pub fn initial_internal(&self, out: &mut [f64]) {
-                match self {
-                    $(Plant::$variant(p) => p.initial_internal(out),)*
-                }
-            }
-
             /// Every kind's name (`plant.kind`).
             pub const KINDS: &'static [&'static str] = &[$(<$ty as PlantKind>::KIND),*];
 
