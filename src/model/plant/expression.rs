@@ -544,11 +544,6 @@ impl PlantKind for Expression {
             internal: self.internal_initial.clone(),
         });
         let lin = self.linearisation(q, &rest);
-        let rows = |m: &DMatrix<f64>| -> Vec<Vec<f64>> {
-            (0..m.nrows())
-                .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
-                .collect()
-        };
         let inputs: Vec<String> = rest.input.iter().map(|u| num(*u)).collect();
         JacobianDoc {
             label: format!(
@@ -556,9 +551,9 @@ impl PlantKind for Expression {
                 inputs.join(", ")
             ),
             jacobian: Jacobian(vec![
-                ("a", JacobianEntry::Matrix(rows(&lin.a))),
-                ("b_u", JacobianEntry::Matrix(rows(&lin.b_u))),
-                ("b_d", JacobianEntry::Matrix(rows(&lin.b_d))),
+                ("a", JacobianEntry::of_matrix(&lin.a)),
+                ("b_u", JacobianEntry::of_matrix(&lin.b_u)),
+                ("b_d", JacobianEntry::of_matrix(&lin.b_d)),
             ]),
         }
     }

@@ -175,6 +175,15 @@ impl JacobianEntry {
     pub fn matrix2(m: [[f64; 2]; 2]) -> Self {
         JacobianEntry::Matrix(m.iter().map(|r| r.to_vec()).collect())
     }
+
+    /// A matrix of any size, by rows.
+    pub fn of_matrix(m: &DMatrix<f64>) -> Self {
+        JacobianEntry::Matrix(
+            (0..m.nrows())
+                .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
+                .collect(),
+        )
+    }
 }
 
 impl serde::Serialize for Jacobian {

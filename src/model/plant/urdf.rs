@@ -170,15 +170,7 @@ impl PlantKind for Urdf {
 
     /// `plant.unit`: `rad` (the default) or `m` (a robot of linear axes).
     fn unit(keys: &Keys, cx: &Cx) -> Result<Unit, ScenarioError> {
-        match keys.unit.as_ref().map(|u| (u.get_ref().as_str(), u.span())) {
-            None | Some(("rad", _)) => Ok(Unit::Rad),
-            Some(("m", _)) => Ok(Unit::M),
-            Some((other, span)) => Err(cx.err(
-                span,
-                "plant.unit",
-                format!("expected `rad` (angles) or `m` (linear axes), found `{other}`"),
-            )),
-        }
+        super::rad_or_m(&keys.unit, cx)
     }
 
     fn layout(&self) -> Layout {
@@ -337,11 +329,6 @@ impl PlantKind for Urdf {
             internal: Vec::new(),
         });
         let lin = self.linearisation(q, &rest);
-        let rows = |m: &DMatrix<f64>| -> Vec<Vec<f64>> {
-            (0..m.nrows())
-                .map(|r| (0..m.ncols()).map(|c| m[(r, c)]).collect())
-                .collect()
-        };
         let inputs: Vec<String> = rest.input.iter().map(|u| num(*u)).collect();
         JacobianDoc {
             label: format!(
@@ -349,8 +336,8 @@ impl PlantKind for Urdf {
                 inputs.join(", ")
             ),
             jacobian: Jacobian(vec![
-                ("a", JacobianEntry::Matrix(rows(&lin.a))),
-                ("b_u", JacobianEntry::Matrix(rows(&lin.b_u))),
+                ("a", JacobianEntry::of_matrix(&lin.a)),
+                ("b_u", JacobianEntry::of_matrix(&lin.b_u)),
             ]),
         }
     }
