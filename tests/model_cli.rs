@@ -88,3 +88,16 @@ fn a_list_of_the_wrong_length_is_refused() {
         "{msg}"
     );
 }
+
+#[test]
+fn a_urdf_scenario_gives_the_rigid_body_terms_of_its_file() {
+    let (q, dq) = ("0.1,-0.4,0.7,0.2,-0.3,0.5", "0.3,0.1,-0.2,0.4,0.0,-0.1");
+    let scenario = model_json(&["scenarios/robots/ur5.toml", "--q", q, "--dq", dq]);
+    let robot = model_json(&["robots/ur5.urdf", "--q", q, "--dq", dq]);
+    for key in ["mass_matrix", "bias", "gravity"] {
+        let (a, b) = (numbers(&scenario[key]), numbers(&robot[key]));
+        assert_eq!(a.len(), b.len(), "{key}");
+        assert!(!a.is_empty(), "{key} missing for a urdf scenario");
+        assert_eq!(a, b, "{key}: the scenario's plant is the file's robot");
+    }
+}

@@ -3,9 +3,11 @@
 //! `esosmc model`, each returning the command's JSON document as text.
 
 use crate::errors::{InputError, RunError};
-use esosmc::model::plant::Plant;
-use esosmc::model::rigid_body::terms::RigidBodyTerms;
-use esosmc::model::rigid_body::{Joint, RigidBodyModel};
+use esosmc::model::inspect::{
+    channel_names, is_urdf, plant_document, plant_report, robot_document, robot_terms,
+    InspectError, ModelState,
+};
+use esosmc::model::rigid_body::RigidBodyModel;
 use esosmc::scenario::Scenario;
 use esosmc::studies::montecarlo::{
     read_samples_csv, samples_csv, summarise, MonteCarlo, MonteCarloError, PERCENTILES,
@@ -152,136 +154,15 @@ pub fn montecarlo_merge(
     Ok((String::from_utf8(csv).map_err(failed)?, pretty(&doc)?))
 }
 
-/// A model's state: one position, velocity and input per joint or channel.
-struct State {
-    q: Vec<f64>,
-    dq: Vec<f64>,
-    tau: Vec<f64>,
-}
-
-/// The lists `q`, `dq`, `tau` (zeros when `None`) for the joints or channels
-/// `names`, refused as `esosmc model --q …` refuses them.
-fn state(lists: Lists, names: &[String], what: &str) -> PyResult<State> {
-    let take = |(flag, list): (&str, Option<Vec<f64>>)| -> PyResult<Vec<f64>> {
-        let Some(v) = list else {
-            return Ok(vec![0.0; names.len()]);
-        };
-        if v.len() != names.len() {
-            return Err(input(format!(
-                "--{flag}: {} values given, the model has {} {what} ({})",
-                v.len(),
-                names.len(),
-                names.join(", ")
-            )));
-        }
-        match v.iter().find(|x| !x.is_finite()) {
-            Some(bad) => Err(input(format!("--{flag}: {bad} is not a finite number"))),
-            None => Ok(v),
-        }
-    };
-    let [q, dq, tau] = lists;
-    Ok(State {
-        q: take(q)?,
-        dq: take(dq)?,
-        tau: take(tau)?,
-    })
-}
-
-/// A failed evaluation unless every acceleration is finite.
-fn finite(acc: &[f64]) -> PyResult<()> {
-    match acc.iter().position(|a| !a.is_finite()) {
-        Some(i) => Err(failed(format!(
-            "the acceleration of joint {} is {} at this state",
-            i + 1,
-            acc[i]
-        ))),
-        None => Ok(()),
+/// An inspection error as a Python exception: [`InputError`] for the
+/// input's, [`RunError`] for the evaluation's (the command's exit 2 and 1).
+fn inspect_error(e: InspectError) -> PyErr {
+    if e.is_input() {
+        input(e)
+    } else {
+        failed(e)
     }
 }
-
-/// One joint of a URDF robot, as `esosmc model --json` lists it.
-fn joint_json(j: &Joint) -> serde_json::Value {
-    json!({
-        "name": j.name,
-        "type": j.kind,
-        "parent": j.parent,
-        "axis": j.axis.as_slice(),
-        "limits": j.limits,
-        "damping": j.damping,
-        "friction": j.friction,
-    })
-}
-
-/// The document of a URDF robot at a state: its joints and the rigid-body
-/// terms `M(q)`, `C(q, q̇)q̇ + g(q)`, `g(q)` and `q̈ = M⁻¹(τ − C q̇ − g)`.
-fn urdf_document(robot: &RigidBodyModel, s: Lists) -> PyResult<String> {
-    let st = state(s, &robot.joint_names(), "joints")?;
-    let terms = robot.terms(&st.q, &st.dq, &st.tau).map_err(failed)?;
-    finite(&terms.acceleration)?;
-    let details: Vec<_> = robot.joints.iter().map(joint_json).collect();
-    pretty(&json!({
-        "robot": robot.name,
-        "joints": robot.joint_names(),
-        "joint_details": details,
-        "gravity_vector": robot.gravity.as_slice(),
-        "mass_matrix": terms.mass_matrix,
-        "bias": terms.bias,
-        "gravity": terms.gravity,
-        "acceleration": terms.acceleration,
-    }))
-}
-
-/// The rigid-body terms of a plant that has them (the two-link arm).
-fn rigid_terms(plant: &Plant, st: &State) -> Option<RigidBodyTerms> {
-    let Plant::TwoLinkArm(arm) = plant else {
-        return None;
-    };
-    let q = [st.q[0], st.q[1]];
-    let dq = [st.dq[0], st.dq[1]];
-    let [m11, m12, m22] = arm.mass_matrix(q);
-    let c = arm.coriolis(q, dq);
-    let g = arm.gravity_torque(q);
-    Some(RigidBodyTerms {
-        mass_matrix: vec![vec![m11, m12], vec![m12, m22]],
-        bias: vec![c[0] + g[0], c[1] + g[1]],
-        gravity: g.to_vec(),
-        acceleration: Vec::new(),
-    })
-}
-
-/// The document of a scenario's plant at a state: its channels, its
-/// accelerations `q̈ = f(q, q̇, z, u, d = 0)` and, for the two-link arm, its
-/// rigid-body terms.
-fn plant_document(scenario: Scenario, s: Lists) -> PyResult<String> {
-    let plant = scenario.plant;
-    let names: Vec<String> = (0..plant.channels())
-        .map(|c| plant.channel_name(c))
-        .collect();
-    let st = state(s, &names, "channels")?;
-    let mut x: Vec<f64> = st.q.iter().chain(&st.dq).copied().collect();
-    x.resize(plant.state_len(), 0.0);
-    plant.initial_internal(&mut x[2 * names.len()..]);
-    let mut derivative = vec![0.0; plant.state_len() - names.len()];
-    let zeros = vec![0.0; names.len()];
-    plant.derivative(0.0, &x, &st.tau, &zeros, &mut derivative);
-    let acc = derivative[..names.len()].to_vec();
-    finite(&acc)?;
-    let mut doc = json!({
-        "kind": plant.kind(),
-        "channels": names,
-        "acceleration": acc,
-        "dynamics": plant.dynamics_formula(&|v| format!("{v}")),
-    });
-    if let (Some(t), Some(map)) = (rigid_terms(&plant, &st), doc.as_object_mut()) {
-        map.insert("mass_matrix".into(), json!(t.mass_matrix));
-        map.insert("bias".into(), json!(t.bias));
-        map.insert("gravity".into(), json!(t.gravity));
-    }
-    pretty(&doc)
-}
-
-/// The state lists as `(flag, list)` pairs.
-type Lists = [(&'static str, Option<Vec<f64>>); 3];
 
 /// `esosmc model FILE --json`: the document of the URDF robot (a file named
 /// `.urdf` or whose text starts with `<`) or of the scenario's plant in the
@@ -294,12 +175,14 @@ pub fn model_file(
     dq: Option<Vec<f64>>,
     tau: Option<Vec<f64>>,
 ) -> PyResult<String> {
-    let lists: Lists = [("q", q), ("dq", dq), ("tau", tau)];
     if is_urdf(&path) {
         let robot = RigidBodyModel::from_urdf_file(&path).map_err(input)?;
-        return urdf_document(&robot, lists);
+        let state = ModelState::from_lists(q, dq, tau, &robot.joint_names(), "joints")
+            .map_err(inspect_error)?;
+        let terms = robot_terms(&robot, &state).map_err(inspect_error)?;
+        return pretty(&robot_document(&robot, &terms));
     }
-    plant_document(Scenario::from_file(&path).map_err(input)?, lists)
+    plant_json(Scenario::from_file(&path).map_err(input)?, q, dq, tau)
 }
 
 /// `esosmc model --json` of the scenario `text` (named `name` in errors).
@@ -312,18 +195,19 @@ pub fn model_scenario(
     dq: Option<Vec<f64>>,
     tau: Option<Vec<f64>>,
 ) -> PyResult<String> {
-    let scenario = Scenario::from_toml(text, name).map_err(input)?;
-    plant_document(scenario, [("q", q), ("dq", dq), ("tau", tau)])
+    plant_json(Scenario::from_toml(text, name).map_err(input)?, q, dq, tau)
 }
 
-/// A file is read as URDF when its name ends `.urdf` or its text starts
-/// with `<` (the command's rule).
-fn is_urdf(path: &std::path::Path) -> bool {
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
-    {
-        return true;
-    }
-    std::fs::read_to_string(path).is_ok_and(|t| t.trim_start().starts_with('<'))
+/// The document of a scenario's plant at the state of the lists.
+fn plant_json(
+    scenario: Scenario,
+    q: Option<Vec<f64>>,
+    dq: Option<Vec<f64>>,
+    tau: Option<Vec<f64>>,
+) -> PyResult<String> {
+    let plant = scenario.plant;
+    let state = ModelState::from_lists(q, dq, tau, &channel_names(&plant), "channels")
+        .map_err(inspect_error)?;
+    let report = plant_report(&plant, &state).map_err(inspect_error)?;
+    pretty(&plant_document(&plant, &report))
 }

@@ -1,12 +1,15 @@
 //! `esosmc model`.
 
 use super::common::{emit, input_error, run_error, Failure};
+use esosmc::model::inspect::{
+    channel_names, is_urdf, plant_document, plant_report, robot_document, robot_terms,
+    InspectError, ModelState, PlantReport,
+};
 use esosmc::model::plant::Plant;
 use esosmc::model::rigid_body::terms::RigidBodyTerms;
-use esosmc::model::rigid_body::{Joint, RigidBodyModel};
+use esosmc::model::rigid_body::RigidBodyModel;
 use esosmc::scenario::Scenario;
-use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 // The command's doc comment, its help text, is on [`super::Command`].
 #[derive(clap::Args)]
@@ -45,130 +48,13 @@ pub struct ModelArgs {
     pub json: bool,
 }
 
-/// The state `--q`, `--dq`, `--tau` for `n` joints named `names`.
-struct State {
-    q: Vec<f64>,
-    dq: Vec<f64>,
-    tau: Vec<f64>,
-}
-
-/// `esosmc model FILE`: a URDF robot's joints and rigid-body terms, or a
-/// scenario plant's channels and accelerations, at one state.
-pub(crate) fn model(args: ModelArgs) -> Result<(), Failure> {
-    if is_urdf(&args.file) {
-        let robot = RigidBodyModel::from_urdf_file(&args.file).map_err(input_error)?;
-        let state = state(&args, &robot.joint_names(), "joints")?;
-        let terms = robot
-            .terms(&state.q, &state.dq, &state.tau)
-            .map_err(run_error)?;
-        finite(&terms.acceleration)?;
-        return emit(&if args.json {
-            urdf_json(&robot, &terms)?
-        } else {
-            urdf_text(&robot, &state, &terms)
-        });
-    }
-    let scenario = Scenario::from_file(&args.file).map_err(input_error)?;
-    let plant = scenario.plant;
-    let names: Vec<String> = (0..plant.channels())
-        .map(|c| plant.channel_name(c))
-        .collect();
-    let state = state(&args, &names, "channels")?;
-    let mut x: Vec<f64> = state.q.iter().chain(&state.dq).copied().collect();
-    x.resize(plant.state_len(), 0.0);
-    plant.initial_internal(&mut x[2 * names.len()..]);
-    let mut derivative = vec![0.0; plant.state_len() - names.len()];
-    let zeros = vec![0.0; names.len()];
-    plant.derivative(0.0, &x, &state.tau, &zeros, &mut derivative);
-    let acc = derivative[..names.len()].to_vec();
-    finite(&acc)?;
-    let rigid = rigid_terms(&plant, &state);
-    let mut doc = json!({
-        "kind": plant.kind(),
-        "channels": names,
-        "acceleration": acc,
-        "dynamics": plant.dynamics_formula(&|v| format!("{v}")),
-    });
-    if let (Some(t), Some(map)) = (&rigid, doc.as_object_mut()) {
-        map.insert("mass_matrix".into(), json!(t.mass_matrix));
-        map.insert("bias".into(), json!(t.bias));
-        map.insert("gravity".into(), json!(t.gravity));
-    }
-    emit(&if args.json {
-        pretty(&doc)?
+/// An inspection error as the command reports it: exit 2 for the input's,
+/// 1 for the evaluation's.
+fn failure(e: InspectError) -> Failure {
+    if e.is_input() {
+        input_error(e)
     } else {
-        scenario_text(&plant, &names, &state, &acc, rigid.as_ref())
-    })
-}
-
-/// The rigid-body terms of a plant that has them (the two-link arm), its
-/// acceleration with them including its viscous friction.
-fn rigid_terms(plant: &Plant, state: &State) -> Option<RigidBodyTerms> {
-    let Plant::TwoLinkArm(arm) = plant else {
-        return None;
-    };
-    let q = [state.q[0], state.q[1]];
-    let dq = [state.dq[0], state.dq[1]];
-    let [m11, m12, m22] = arm.mass_matrix(q);
-    let c = arm.coriolis(q, dq);
-    let g = arm.gravity_torque(q);
-    Some(RigidBodyTerms {
-        mass_matrix: vec![vec![m11, m12], vec![m12, m22]],
-        bias: vec![c[0] + g[0], c[1] + g[1]],
-        gravity: g.to_vec(),
-        acceleration: Vec::new(),
-    })
-}
-
-/// A file is read as URDF when its name ends `.urdf` or its text starts with `<`.
-fn is_urdf(path: &Path) -> bool {
-    if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
-    {
-        return true;
-    }
-    std::fs::read_to_string(path).is_ok_and(|t| t.trim_start().starts_with('<'))
-}
-
-/// The state of the arguments: each list of one entry per name (zeros when
-/// absent), every value finite.
-fn state(args: &ModelArgs, names: &[String], what: &str) -> Result<State, Failure> {
-    let take = |flag: &str, list: &Option<Vec<f64>>| -> Result<Vec<f64>, Failure> {
-        let Some(v) = list else {
-            return Ok(vec![0.0; names.len()]);
-        };
-        if v.len() != names.len() {
-            return Err(input_error(format!(
-                "--{flag}: {} values given, the model has {} {what} ({})",
-                v.len(),
-                names.len(),
-                names.join(", ")
-            )));
-        }
-        if let Some(bad) = v.iter().find(|x| !x.is_finite()) {
-            return Err(input_error(format!(
-                "--{flag}: {bad} is not a finite number"
-            )));
-        }
-        Ok(v.clone())
-    };
-    Ok(State {
-        q: take("q", &args.q)?,
-        dq: take("dq", &args.dq)?,
-        tau: take("tau", &args.tau)?,
-    })
-}
-
-/// A failed evaluation unless every acceleration is finite.
-fn finite(acc: &[f64]) -> Result<(), Failure> {
-    match acc.iter().position(|a| !a.is_finite()) {
-        Some(i) => Err(run_error(format!(
-            "the acceleration of joint {} is {} at this state",
-            i + 1,
-            acc[i]
-        ))),
-        None => Ok(()),
+        run_error(e)
     }
 }
 
@@ -178,31 +64,35 @@ fn pretty(doc: &serde_json::Value) -> Result<String, Failure> {
         .map_err(run_error)
 }
 
-/// The JSON document of a URDF robot.
-fn urdf_json(robot: &RigidBodyModel, terms: &RigidBodyTerms) -> Result<String, Failure> {
-    let details: Vec<_> = robot.joints.iter().map(joint_json).collect();
-    let doc = json!({
-        "robot": robot.name,
-        "joints": robot.joint_names(),
-        "joint_details": details,
-        "gravity_vector": robot.gravity.as_slice(),
-        "mass_matrix": terms.mass_matrix,
-        "bias": terms.bias,
-        "gravity": terms.gravity,
-        "acceleration": terms.acceleration,
-    });
-    pretty(&doc)
-}
-
-fn joint_json(j: &Joint) -> serde_json::Value {
-    json!({
-        "name": j.name,
-        "type": j.kind,
-        "parent": j.parent,
-        "axis": j.axis.as_slice(),
-        "limits": j.limits,
-        "damping": j.damping,
-        "friction": j.friction,
+/// `esosmc model FILE`: a URDF robot's joints and rigid-body terms, or a
+/// scenario plant's channels and accelerations, at one state.
+pub(crate) fn model(args: ModelArgs) -> Result<(), Failure> {
+    let ModelArgs {
+        file,
+        q,
+        dq,
+        tau,
+        json,
+    } = args;
+    if is_urdf(&file) {
+        let robot = RigidBodyModel::from_urdf_file(&file).map_err(input_error)?;
+        let state =
+            ModelState::from_lists(q, dq, tau, &robot.joint_names(), "joints").map_err(failure)?;
+        let terms = robot_terms(&robot, &state).map_err(failure)?;
+        return emit(&if json {
+            pretty(&robot_document(&robot, &terms))?
+        } else {
+            urdf_text(&robot, &state, &terms)
+        });
+    }
+    let plant = Scenario::from_file(&file).map_err(input_error)?.plant;
+    let state =
+        ModelState::from_lists(q, dq, tau, &channel_names(&plant), "channels").map_err(failure)?;
+    let report = plant_report(&plant, &state).map_err(failure)?;
+    emit(&if json {
+        pretty(&plant_document(&plant, &report))?
+    } else {
+        scenario_text(&plant, &state, &report)
     })
 }
 
@@ -219,7 +109,7 @@ fn row(v: &[f64]) -> String {
 }
 
 /// The text report of a URDF robot.
-fn urdf_text(robot: &RigidBodyModel, state: &State, terms: &RigidBodyTerms) -> String {
+fn urdf_text(robot: &RigidBodyModel, state: &ModelState, terms: &RigidBodyTerms) -> String {
     let mut out = format!(
         "robot `{}`: {} movable joints (tree order), gravity {:?} m/s²\n",
         robot.name,
@@ -259,13 +149,8 @@ fn urdf_text(robot: &RigidBodyModel, state: &State, terms: &RigidBodyTerms) -> S
 }
 
 /// The text report of a scenario's plant.
-fn scenario_text(
-    plant: &Plant,
-    names: &[String],
-    state: &State,
-    acc: &[f64],
-    rigid: Option<&RigidBodyTerms>,
-) -> String {
+fn scenario_text(plant: &Plant, state: &ModelState, report: &PlantReport) -> String {
+    let names = &report.channels;
     let mut out = format!(
         "plant `{}`: {} channels ({})\n{}\n",
         plant.kind(),
@@ -278,9 +163,9 @@ fn scenario_text(
         state.q,
         state.dq,
         state.tau,
-        row(acc)
+        row(&report.acceleration)
     );
-    if let Some(t) = rigid {
+    if let Some(t) = &report.rigid {
         out += "mass matrix M(q):\n";
         for r in &t.mass_matrix {
             out += &format!("  {}\n", row(r));

@@ -3,6 +3,7 @@
 
 pub mod controller;
 pub mod effects;
+pub mod inspect;
 pub mod plant;
 pub mod rigid_body;
 pub mod signal;

@@ -28,6 +28,7 @@ pub use urdf::Urdf;
 
 use crate::analysis::metrics::Unit;
 use crate::model::controller::LAW_STATE_LEN;
+use crate::model::rigid_body::terms::RigidBodyTerms;
 use crate::scenario::keys::{unknown_kind, Cx};
 use crate::scenario::table::{table_at, Step};
 use crate::scenario::ScenarioError;
@@ -122,6 +123,14 @@ pub trait PlantKind: Clone + Debug + PartialEq {
     /// words (`at` the operating point as written, numbers written by `num`)
     /// and as the named entries of its Jacobian.
     fn jacobian_doc(&self, q: &[f64], at: &str, num: &dyn Fn(f64) -> String) -> JacobianDoc;
+
+    /// Its rigid-body terms `M(q)`, `C(q, q̇) q̇ + g(q)` and `g(q)` at the
+    /// positions `q` and velocities `q̇` (one per channel), without friction or
+    /// damping, for a kind that is a rigid-body model (`esosmc model`); `None`
+    /// for any other. The terms' `acceleration` is left empty.
+    fn rigid_body_terms(&self, _q: &[f64], _dq: &[f64]) -> Option<RigidBodyTerms> {
+        None
+    }
 }
 
 /// `plant.unit` of a kind whose channels may be angles or linear axes: `rad`
@@ -404,6 +413,14 @@ macro_rules! plants {
             pub fn disturbance_units(&self) -> (&'static str, &'static str) {
                 match self {
                     $(Plant::$variant(p) => p.disturbance_units(),)*
+                }
+            }
+
+            /// Its rigid-body terms, for a kind that has them
+            /// ([`PlantKind::rigid_body_terms`]).
+            pub fn rigid_body_terms(&self, q: &[f64], dq: &[f64]) -> Option<RigidBodyTerms> {
+                match self {
+                    $(Plant::$variant(p) => p.rigid_body_terms(q, dq),)*
                 }
             }
 

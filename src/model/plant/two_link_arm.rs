@@ -7,6 +7,7 @@ use super::{
     Jacobian, JacobianDoc, JacobianEntry, Layout, Linearisation, PlantKind, Rest, ScaleTerms,
 };
 use crate::analysis::metrics::Unit;
+use crate::model::rigid_body::terms::RigidBodyTerms;
 use crate::scenario::keys::{required, Cx, Fixed, SNum};
 use crate::scenario::ScenarioError;
 use serde::Deserialize;
@@ -181,6 +182,23 @@ impl PlantKind for TwoLinkArm {
     const KIND: &'static str = "two-link-arm";
     const WHAT: &'static str = WHAT;
     type Keys = Keys;
+
+    /// Eq 45's `M(q)`, `C(q, q̇) q̇ + g(q)` and `g(q)` (without the viscous
+    /// friction).
+    fn rigid_body_terms(&self, q: &[f64], dq: &[f64]) -> Option<RigidBodyTerms> {
+        let (&[q1, q2], &[dq1, dq2]) = (q, dq) else {
+            return None;
+        };
+        let [m11, m12, m22] = self.mass_matrix([q1, q2]);
+        let c = self.coriolis([q1, q2], [dq1, dq2]);
+        let g = self.gravity_torque([q1, q2]);
+        Some(RigidBodyTerms {
+            mass_matrix: vec![vec![m11, m12], vec![m12, m22]],
+            bias: vec![c[0] + g[0], c[1] + g[1]],
+            gravity: g.to_vec(),
+            acceleration: Vec::new(),
+        })
+    }
 
     fn from_keys(keys: &Keys, cx: &Cx) -> Result<Self, ScenarioError> {
         let table = keys.kind.span();

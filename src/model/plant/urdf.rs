@@ -22,6 +22,7 @@ use super::{
     MAX_CHANNELS, MAX_STATE,
 };
 use crate::analysis::metrics::Unit;
+use crate::model::rigid_body::terms::RigidBodyTerms;
 use crate::model::rigid_body::{RigidBodyModel, Workspace};
 use crate::scenario::keys::{required, Cx, Fixed};
 use crate::scenario::ScenarioError;
@@ -148,6 +149,15 @@ impl PlantKind for Urdf {
     const KIND: &'static str = "urdf";
     const WHAT: &'static str = WHAT;
     type Keys = Keys;
+
+    /// The robot's `M(q)`, `C(q, q̇) q̇ + g(q)` and `g(q)` (without the
+    /// `<dynamics>` damping and friction).
+    fn rigid_body_terms(&self, q: &[f64], dq: &[f64]) -> Option<RigidBodyTerms> {
+        let zeros = vec![0.0; q.len()];
+        let mut terms = self.model.terms(q, dq, &zeros).ok()?;
+        terms.acceleration.clear();
+        Some(terms)
+    }
 
     fn from_keys(keys: &Keys, cx: &Cx) -> Result<Self, ScenarioError> {
         let model = Urdf::load(keys, cx)?;
