@@ -1,5 +1,5 @@
 //! The JSON results of every shipped scenario, the discretisation study and
-//! both `reproduce` suites, held byte for byte in `tests/golden/`: a change of
+//! the paper, hardware and robots `reproduce` suites, held byte for byte in `tests/golden/`: a change of
 //! structure must leave every number as it was. A change that is meant to
 //! change results regenerates them with `ESOSMC_BLESS=1 cargo test --test
 //! golden` and says why in its commit.
@@ -95,11 +95,11 @@ fn every_shipped_scenario_gives_its_golden_metrics() {
 }
 
 #[test]
-fn both_reproduce_suites_give_their_golden_metrics() {
+fn the_reproduce_suites_give_their_golden_metrics() {
     let tmp = Path::new(env!("CARGO_TARGET_TMPDIR")).join("golden");
     let _ = std::fs::remove_dir_all(&tmp);
     let mut failures = Vec::new();
-    for suite in ["paper", "hardware"] {
+    for suite in ["paper", "hardware", "robots"] {
         let out = tmp.join(suite);
         let got = json_of(&[
             "reproduce",

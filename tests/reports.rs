@@ -436,3 +436,68 @@ fn the_hardware_report_reads_as_prose_and_shows_every_figure_with_a_quiet_stderr
     let problems = lint(&dir);
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
+
+#[test]
+fn the_robots_report_reads_as_prose_and_shows_every_figure_and_status() {
+    let (dir, printed) = reproduce("robots", &["--suite", "robots"]);
+    let problems = lint(&dir);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    // Every controller of both robots has its status line.
+    for robot in ["UR5", "Franka Panda"] {
+        assert!(md.contains(robot), "{robot}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("metrics.json")).unwrap()).unwrap();
+    let status = json["status"].as_array().unwrap();
+    assert_eq!(status.len(), 8);
+    for s in status {
+        let (state, message) = (
+            s["status"].as_str().unwrap(),
+            s["message"].as_str().unwrap(),
+        );
+        assert!(
+            ["completed", "lost tracking"].contains(&state),
+            "{s}: a diverged run fails the suite"
+        );
+        assert_eq!(state == "completed", message.is_empty(), "{s}");
+        assert!(md.contains(&format!("| {state} |")), "{state}");
+    }
+    assert!(printed.contains("wrote"), "{printed}");
+}
+
+#[test]
+fn a_diverging_robot_controller_is_reported_and_fails_the_suite() {
+    use esosmc::suites::robots::{robots, RobotScenario, ROBOT_SCENARIOS};
+    // The UR5 with its first controller's observer started at zero: it
+    // diverges (tests/robots.rs), the other three complete.
+    let text: &'static str = Box::leak(
+        ROBOT_SCENARIOS[0]
+            .text
+            .replacen(
+                "observer_start = \"measured\"",
+                "observer_start = \"zero\"",
+                1,
+            )
+            .into_boxed_str(),
+    );
+    let ur5 = RobotScenario {
+        text,
+        ..ROBOT_SCENARIOS[0]
+    };
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("reports-robots-diverged");
+    let _ = std::fs::remove_dir_all(&out);
+    let err = robots(&out, &[ur5]).expect_err("a diverged controller fails the suite");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("1 controller(s) diverged") && msg.contains("ESO-based SMC"),
+        "{msg}"
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).expect("the report is written");
+    assert!(md.contains("| ESO-based SMC | diverged |"), "{md}");
+    assert_eq!(
+        md.matches("| completed |").count() + md.matches("| lost tracking |").count(),
+        3
+    );
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -54,7 +54,7 @@ fn a_key_set_to_its_own_value_gives_the_file_itself() {
         .map(|e| e.unwrap().path())
         .collect();
     files.sort();
-    assert_eq!(files.len(), 14);
+    assert_eq!(files.len(), 15);
     for f in files {
         let s = Scenario::from_file(&f).unwrap();
         let grid = Grid::new(&f, &[format!("name={}", s.name)]).unwrap();

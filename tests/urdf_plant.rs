@@ -159,19 +159,24 @@ fn the_urdf_arm_gives_the_built_in_metrics() {
     assert!(count > 20, "only {count} numbers compared");
 }
 
-/// The shipped UR5 scenario runs under its hardware effects and tracks every
-/// joint's move to within 2 degrees.
+/// The shipped UR5 scenario runs under its hardware effects, from a pose away
+/// from zero, and its ESO-based laws track every joint's move to within 1
+/// degree (the four laws' numbers are pinned in tests/golden/).
 #[test]
 fn the_ur5_scenario_tracks_its_moves() {
     let doc = metrics_json(&Path::new(ROOT).join("scenarios/robots/ur5.toml"));
-    let text = doc.to_string();
-    let mut count = 0;
-    for (i, _) in text.match_indices("\"max_abs_error\":") {
-        let rest = &text[i + "\"max_abs_error\":".len()..];
-        let end = rest.find([',', '}']).unwrap_or(rest.len());
-        let v: f64 = rest[..end].trim().parse().unwrap_or(f64::NAN);
-        assert!(v.abs() < 2.0_f64.to_radians(), "max |e| = {v}");
-        count += 1;
+    let results = doc["results"].as_array().expect("results");
+    assert_eq!(results.len(), 4);
+    for r in &results[..2] {
+        let channels = r["channels"].as_array().expect("channels");
+        assert_eq!(channels.len(), 6);
+        for c in channels {
+            let v = c["max_abs_error"].as_f64().expect("a number");
+            assert!(
+                v < 1.0_f64.to_radians(),
+                "{}: max |e| = {v}",
+                r["controller"]
+            );
+        }
     }
-    assert_eq!(count, 12, "{text}");
 }

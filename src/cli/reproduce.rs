@@ -12,7 +12,7 @@ pub struct ReproduceArgs {
     /// quantisation, limits and delay, and the discretisation study).
     #[arg(long, value_enum, default_value = "paper")]
     pub suite: Suite,
-    /// Output folder (default: results/paper or results/hardware).
+    /// Output folder (default: results/SUITE).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Print `{"scenarios": [<metrics document of each scenario>]}` instead
@@ -35,6 +35,36 @@ pub enum Suite {
     /// budget and constraints on cases 1-4 and the arm, then a Monte Carlo of each
     /// under ±30 % plant uncertainty.
     Fair,
+    /// ESO-based SMC, PIDSMC, PID and linear ADRC on the UR5 and the Panda arm
+    /// (URDF) following quintic joint-space moves under the hardware effects.
+    Robots,
+}
+
+/// `esosmc reproduce --suite robots`.
+fn robots(out: PathBuf, json: bool) -> Result<(), Failure> {
+    use esosmc::suites::paper::ReproduceError;
+    use esosmc::suites::robots::{robots, ROBOT_SCENARIOS};
+    let rep = robots(&out, &ROBOT_SCENARIOS).map_err(|e| match e {
+        ReproduceError::Output(m) => input_error(m),
+        ReproduceError::Failed(m) => run_error(m),
+    })?;
+    if json {
+        let docs: Vec<_> = rep
+            .robots
+            .iter()
+            .map(|r| esosmc::render::output::metrics_document(&r.run.scenario, &r.run.results))
+            .collect();
+        let status: Vec<_> = rep.robots.iter().flat_map(|r| &r.status).collect();
+        let doc = serde_json::json!({ "scenarios": docs, "status": status });
+        let text = serde_json::to_string_pretty(&doc).map_err(run_error)?;
+        return emit(&format!("{text}\n"));
+    }
+    let mut lines = String::new();
+    for r in &rep.robots {
+        lines += &table(&r.run.scenario, &r.run.results);
+    }
+    lines += &format!("wrote {} files to {}\n", rep.files.len(), out.display());
+    emit(&lines)
 }
 
 /// `esosmc reproduce --suite embedded`.
@@ -107,6 +137,9 @@ pub(crate) fn reproduce(args: ReproduceArgs) -> Result<(), Failure> {
             out.unwrap_or_else(|| PathBuf::from("results/embedded")),
             json,
         );
+    }
+    if suite == Suite::Robots {
+        return robots(out.unwrap_or_else(|| PathBuf::from("results/robots")), json);
     }
     if suite == Suite::Fair {
         return fair(out.unwrap_or_else(|| PathBuf::from("results/fair")), json);

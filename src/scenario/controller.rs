@@ -20,6 +20,38 @@ pub struct ControllerSpec {
     pub channels: Vec<ChannelLaw>,
     /// The parameters as given, per channel.
     pub params: Vec<ChannelParams>,
+    /// Where each channel's law starts (`observer_start`).
+    pub observer_start: ObserverStart,
+}
+
+/// Where a controller's states start (`[[controller]] observer_start`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ObserverStart {
+    /// Every state zero (the paper's initial condition, the default).
+    #[default]
+    Zero,
+    /// From the first measurement
+    /// ([`esosmc_core::ControlLaw::measured_start`]): an observer's position
+    /// estimate at the measured position, a PID's derivative filter at the
+    /// first error.
+    Measured,
+}
+
+impl ObserverStart {
+    /// Every value, as spelled in a scenario file.
+    pub const ALL: [(&'static str, ObserverStart); 2] = [
+        ("zero", ObserverStart::Zero),
+        ("measured", ObserverStart::Measured),
+    ];
+
+    /// The scenario-file spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ObserverStart::Zero => "zero",
+            ObserverStart::Measured => "measured",
+        }
+    }
 }
 
 #[derive(Deserialize)]
@@ -27,6 +59,7 @@ pub struct ControllerSpec {
 pub(crate) struct RawController {
     name: Spanned<String>,
     kind: Spanned<String>,
+    observer_start: Option<Spanned<String>>,
     channel: Spanned<Vec<Spanned<AnyTable>>>,
 }
 
@@ -48,6 +81,7 @@ impl RawController {
         if self.name.get_ref().trim().is_empty() {
             return Err(cx.err(self.name.span(), format!("{key}.name"), "must not be empty"));
         }
+        let observer_start = self.observer_start(cx, &key)?;
         let list = self.channel.get_ref();
         if list.len() != channels {
             // Point at the first table too many, or at the list when too few.
@@ -85,7 +119,29 @@ impl RawController {
             kind,
             channels: laws,
             params,
+            observer_start,
         })
+    }
+
+    /// `observer_start`, `zero` when left out.
+    fn observer_start(&self, cx: &Cx, key: &str) -> Result<ObserverStart, ScenarioError> {
+        let Some(v) = &self.observer_start else {
+            return Ok(ObserverStart::Zero);
+        };
+        ObserverStart::ALL
+            .iter()
+            .find(|(name, _)| name == v.get_ref())
+            .map(|&(_, start)| start)
+            .ok_or_else(|| {
+                cx.err(
+                    v.span(),
+                    format!("{key}.observer_start"),
+                    format!(
+                        "unknown value `{}`; expected one of: zero, measured",
+                        v.get_ref()
+                    ),
+                )
+            })
     }
 }
 

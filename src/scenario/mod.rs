@@ -49,7 +49,7 @@ mod simulation;
 pub(crate) mod table;
 
 pub use crate::model::controller::{AdrcParams, ChannelParams, PidParams, SlidingModeParams};
-pub use controller::ControllerSpec;
+pub use controller::{ControllerSpec, ObserverStart};
 pub use error::{clip, clip_quoted, ScenarioError, ECHO_CHARS};
 pub use input::{read_input, MAX_INPUT_BYTES};
 pub use simulation::{Mode, DEFAULT_ATOL, DEFAULT_RTOL, MAX_DURATION_S, MAX_STEPS, MIN_RTOL};

@@ -20,7 +20,7 @@ use crate::model::controller::{ChannelLaw, RecordedTerms, SliceLaw, LAW_STATE_LE
 use crate::model::effects::{DelayLine, Effects, Gaussian};
 use crate::model::plant::{PlantKind, PlantVisitor};
 use crate::model::signal::Signal;
-use crate::scenario::{ControllerSpec, Mode, Scenario};
+use crate::scenario::{ControllerSpec, Mode, ObserverStart, Scenario};
 use crate::sim::scale::{Bounds, Quantity};
 use crate::solve::rk4::rk4_step;
 use std::fmt;
@@ -219,6 +219,8 @@ impl std::error::Error for Divergence {}
 struct Loop<'a> {
     scenario: &'a Scenario,
     laws: [Option<ChannelLaw>; MAX_CHANNELS],
+    /// Where the laws start.
+    observer_start: ObserverStart,
     n: usize,
     /// Length of the plant's state `[q (n), q̇ (n), z (k)]`.
     plant_len: usize,
@@ -247,6 +249,7 @@ impl<'a> Loop<'a> {
         let mut lp = Loop {
             scenario,
             laws,
+            observer_start: controller.observer_start,
             n,
             plant_len: layout.state_len(),
             bounds: [f64::INFINITY; MAX_STATE],
@@ -310,6 +313,21 @@ impl<'a> Loop<'a> {
             self.limits.of(ch, q),
             self.limits.describe(ch, q),
         )
+    }
+
+    /// Starts every channel's law from its measurement `y[ch]` at `t` when
+    /// the controller's `observer_start` is `measured`; the laws keep their
+    /// zero state otherwise. A non-finite measurement leaves the state zero
+    /// (the divergence check names it).
+    fn start_laws(&self, t: f64, y: &[f64], x: &mut [f64]) {
+        if self.observer_start != ObserverStart::Measured {
+            return;
+        }
+        for (ch, &y) in y.iter().enumerate().take(self.n) {
+            let r = self.scenario.references[ch].reference(t);
+            let range = self.ctrl_range(ch);
+            let _ = self.law(ch).start_measured(&mut x[range], y, &r);
+        }
     }
 
     #[inline]
@@ -527,6 +545,8 @@ struct SampledControl<'a> {
     /// The input the controller last applied (after limits), per channel.
     applied: [f64; MAX_CHANNELS],
     held: Evaluation,
+    /// Whether the laws have taken their first measurement.
+    started: bool,
 }
 
 impl<'a> SampledControl<'a> {
@@ -543,6 +563,7 @@ impl<'a> SampledControl<'a> {
                 u: [0.0; MAX_CHANNELS],
                 acc: [0.0; MAX_CHANNELS],
             },
+            started: false,
         }
     }
 
@@ -550,15 +571,23 @@ impl<'a> SampledControl<'a> {
     /// noise), steps its law and sends the limited input through its delay.
     fn update(&mut self, lp: &Loop, t: f64, x: &mut [f64], name: &str) -> Result<(), Divergence> {
         let (fx, period) = (self.effects, self.period);
-        for ch in 0..lp.n {
-            let r = lp.scenario.references[ch].reference(t);
-            let range = lp.ctrl_range(ch);
+        let mut y = [0.0; MAX_CHANNELS];
+        for (ch, y) in y.iter_mut().enumerate().take(lp.n) {
             let n_k = if fx.noise_std > 0.0 {
                 self.noise.sample()
             } else {
                 0.0
             };
-            let y = fx.measure(x[ch], n_k);
+            *y = fx.measure(x[ch], n_k);
+        }
+        if !self.started {
+            // The first measurement, with its noise and quantisation.
+            lp.start_laws(t, &y, x);
+            self.started = true;
+        }
+        for (ch, &y) in y.iter().enumerate().take(lp.n) {
+            let r = lp.scenario.references[ch].reference(t);
+            let range = lp.ctrl_range(ch);
             let last = self.applied[ch];
             let limit = |u| fx.limit(ch, u, last, period);
             let (ev, stepped) = lp.law(ch).step(&mut x[range], y, &r, limit, period);

@@ -7,7 +7,7 @@ use crate::model::controller::{ChannelLaw, ControllerKind};
 use crate::model::plant::{Dynamics, Plant, SecondOrder};
 use crate::model::signal::Signal;
 use crate::scenario::build::ProbeTiming;
-use crate::scenario::{ChannelParams, ControllerSpec, Scenario, SlidingModeParams};
+use crate::scenario::{ChannelParams, ControllerSpec, ObserverStart, Scenario, SlidingModeParams};
 use crate::sim::runner::{run, ChannelSample, Divergence, Sink};
 use esosmc_core::{ConfigError, EsoGains, SlidingModeConfig, Surface};
 use serde::Serialize;
@@ -107,6 +107,7 @@ fn controller(params: &LoopParams) -> Result<ControllerSpec, ConfigError> {
             c1: params.c1,
             c2: params.c2,
         })],
+        observer_start: ObserverStart::Zero,
     })
 }
 

@@ -1,5 +1,6 @@
-//! Report suites of `esosmc reproduce`: the paper's ([`paper`]) and the
-//! hardware suite ([`hardware`]), each writing one output [`bundle`].
+//! Report suites of `esosmc reproduce`: the paper's ([`paper`]), the
+//! hardware suite ([`hardware`]), the embedded and fair suites and the robots
+//! suite ([`robots`]), each writing one output [`bundle`].
 
 pub mod bundle;
 pub mod embedded;
@@ -7,3 +8,4 @@ pub mod fair;
 pub mod figure;
 pub mod hardware;
 pub mod paper;
+pub mod robots;

@@ -15,7 +15,7 @@
 //! (its linear region with `εo = 1`).
 
 use crate::eso::{EsoGains, EsoState};
-use crate::law::{check_zoh_step, finite, ControlLaw, LawTerms, Reference};
+use crate::law::{check_start, check_zoh_step, finite, ControlLaw, LawTerms, Reference};
 use crate::zoh::ZohObserver;
 use crate::{input_gain, positive, ConfigError, Fault, Float};
 
@@ -145,6 +145,13 @@ impl<T: Float> ControlLaw<T> for AdrcConfig<T> {
     fn derivative(&self, x: &EsoState<T>, terms: &AdrcTerms<T>, u_applied: T) -> EsoState<T> {
         self.observer
             .derivative(x, terms.innovation, self.b0, u_applied)
+    }
+
+    /// `x̂ = (y, 0, 0)`.
+    #[inline]
+    fn measured_start(&self, y: T, reference: &Reference<T>) -> Result<EsoState<T>, Fault> {
+        check_start(y, reference)?;
+        Ok(EsoState::at(y))
     }
 }
 

@@ -61,6 +61,17 @@ impl<T: Float> EsoState<T> {
         }
     }
 
+    /// The position estimate at the measurement `y`, the velocity and
+    /// extended-state estimates zero (the start of
+    /// [`crate::ControlLaw::measured_start`]).
+    pub fn at(y: T) -> Self {
+        EsoState {
+            x1: y,
+            x2: T::zero(),
+            x3: T::zero(),
+        }
+    }
+
     /// The estimates as `[x̂1, x̂2, x̂3]`.
     pub fn to_array(self) -> [T; 3] {
         [self.x1, self.x2, self.x3]

@@ -104,6 +104,19 @@ pub trait ControlLaw<T: Float> {
     /// actuator limits it).
     fn derivative(&self, state: &Self::State, terms: &Self::Terms, u_applied: T) -> Self::State;
 
+    /// The state a channel starts in when it is initialised from its first
+    /// measurement `y` and the reference at that instant, rather than at
+    /// zero: an observer's position estimate at `y` (its velocity and
+    /// extended-state estimates zero), a derivative filter at the first
+    /// error, every integral zero. With it the first output does not answer a
+    /// jump from zero to `y` that the plant never made.
+    ///
+    /// # Faults
+    ///
+    /// A non-finite `y` ([`Fault::NonFiniteMeasurement`]) or reference
+    /// ([`Fault::NonFiniteReference`]).
+    fn measured_start(&self, y: T, reference: &Reference<T>) -> Result<Self::State, Fault>;
+
     /// Discrete-time face, for deployment at sample period `dt`: the output
     /// from the current state and the measurement, then one
     /// [`Self::advance`] with the computed input applied.
@@ -190,6 +203,19 @@ pub(crate) fn check_zoh_step<T: Float>(
         return Err(Fault::NonFiniteMeasurement);
     }
     check_input(terms, u_applied)
+}
+
+/// The checks of [`ControlLaw::measured_start`]: a finite measurement, then
+/// a finite reference.
+#[inline]
+pub(crate) fn check_start<T: Float>(y: T, reference: &Reference<T>) -> Result<(), Fault> {
+    if !y.is_finite() {
+        Err(Fault::NonFiniteMeasurement)
+    } else if !reference.is_finite() {
+        Err(Fault::NonFiniteReference)
+    } else {
+        Ok(())
+    }
 }
 
 /// `next` when it is finite, else [`Fault::Overflow`].

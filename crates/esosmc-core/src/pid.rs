@@ -16,8 +16,8 @@
 //! limits it further): when the output saturates, the integrator is pulled
 //! back at rate `kt` so it does not wind up. `kt = 0` disables anti-windup.
 
-use crate::law::{ControlLaw, LawTerms, Reference, StateVector};
-use crate::{non_negative, positive, ConfigError, Float};
+use crate::law::{check_start, ControlLaw, LawTerms, Reference, StateVector};
+use crate::{non_negative, positive, ConfigError, Fault, Float};
 
 /// PID gains, validated.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -192,6 +192,17 @@ impl<T: Float> ControlLaw<T> for PidConfig<T> {
             integral: self.ki * err + self.kt * (u_applied - terms.unlimited),
             filter: (err - s.filter) / self.tf,
         }
+    }
+
+    /// `I = 0`, `f = ε = r - y`: the filtered derivative starts at zero
+    /// instead of a kick `kd (r - y) / Tf`.
+    #[inline]
+    fn measured_start(&self, y: T, reference: &Reference<T>) -> Result<PidState<T>, Fault> {
+        check_start(y, reference)?;
+        Ok(PidState {
+            integral: T::zero(),
+            filter: reference.r - y,
+        })
     }
 }
 

@@ -26,7 +26,9 @@
 //! Stability (eq 44): `ŝ ŝ' ≤ 0` requires `K > (l1/εo) |x̃2|`.
 
 use crate::eso::{EsoGains, EsoState};
-use crate::law::{check_zoh_step, finite, ControlLaw, LawTerms, Reference, StateVector};
+use crate::law::{
+    check_start, check_zoh_step, finite, ControlLaw, LawTerms, Reference, StateVector,
+};
 use crate::surface::Surface;
 use crate::zoh::ZohObserver;
 use crate::{input_gain, positive, positive_invertible, sat_scaled, ConfigError, Fault, Float};
@@ -233,6 +235,16 @@ impl<T: Float> ControlLaw<T> for SlidingModeConfig<T> {
                 T::zero()
             },
         }
+    }
+
+    /// `x̂ = (y, 0, 0)`, `z = 0`.
+    #[inline]
+    fn measured_start(&self, y: T, reference: &Reference<T>) -> Result<SlidingModeState<T>, Fault> {
+        check_start(y, reference)?;
+        Ok(SlidingModeState {
+            xhat: EsoState::at(y),
+            z: T::zero(),
+        })
     }
 }
 

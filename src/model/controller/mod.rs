@@ -254,6 +254,13 @@ pub trait SliceLaw: Copy {
     fn b0(&self) -> f64 {
         self.visit(B0)
     }
+
+    /// Writes into `s` the state the law starts in from its first
+    /// measurement `y` and reference `r` (the core's
+    /// [`ControlLaw::measured_start`]); on a fault `s` is unchanged.
+    fn start_measured(&self, s: &mut [f64], y: f64, r: &Reference<f64>) -> Result<(), Fault> {
+        self.visit(StartMeasured { s, y, r })
+    }
 }
 
 impl<K: KindLaw> SliceLaw for K {
@@ -317,6 +324,22 @@ impl<F: FnOnce(f64) -> f64> KindVisitor for StepOnce<'_, F> {
             terms: K::record(&terms),
         };
         (evaluated, stepped)
+    }
+}
+
+/// [`SliceLaw::start_measured`].
+struct StartMeasured<'a> {
+    s: &'a mut [f64],
+    y: f64,
+    r: &'a Reference<f64>,
+}
+
+impl KindVisitor for StartMeasured<'_> {
+    type Output = Result<(), Fault>;
+    fn visit<K: KindLaw>(self, law: &K) -> Result<(), Fault> {
+        let state = law.core().measured_start(self.y, self.r)?;
+        K::write(&state, self.s);
+        Ok(())
     }
 }
 

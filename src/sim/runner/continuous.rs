@@ -435,6 +435,8 @@ fn run_with<S: Sink, P: PlantKind, const C: usize, const N: usize>(
     x[..n].copy_from_slice(&scenario.initial_position);
     x[n..2 * n].copy_from_slice(&scenario.initial_velocity);
     plant.initial_internal(&mut x[2 * n..layout.state_len()]);
+    let y0: [f64; N] = x;
+    lp.start_laws(0.0, &y0[..n], &mut x);
     let bounds: [f64; N] = std::array::from_fn(|i| lp.bounds[i]);
     match sliding_modes::<C>(laws) {
         Some(sm) => {

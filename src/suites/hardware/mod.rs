@@ -8,7 +8,7 @@
 //! from each scenario's comments (`tuning`).
 
 pub mod figures;
-mod report;
+pub(crate) mod report;
 mod tuning;
 
 use crate::scenario::Scenario;

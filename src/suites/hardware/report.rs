@@ -15,7 +15,7 @@ use crate::studies::study::{StudyDocument, CONVERGENCE_PERIODS};
 
 /// A value in four decimals, or in scientific notation when very large or
 /// very small.
-fn fmt(v: f64) -> String {
+pub(crate) fn fmt(v: f64) -> String {
     if v == 0.0 {
         "0".into()
     } else if v.abs() >= 1e4 || v.abs() < 1e-3 {
@@ -69,7 +69,7 @@ fn mode_text(s: &Scenario) -> String {
 }
 
 /// The hardware effects of the run, one bullet each.
-fn conditions(d: &mut Document, s: &Scenario) {
+pub(crate) fn conditions(d: &mut Document, s: &Scenario) {
     d.heading(2, "Conditions");
     let fx = &s.effects;
     let names: Vec<String> = (0..s.plant.channels())
@@ -117,7 +117,7 @@ fn conditions(d: &mut Document, s: &Scenario) {
 
 /// The scenario's stated tuning rule (from the file's comments `text`) and
 /// each controller's parameters.
-fn tuning(d: &mut Document, run: &HardwareRun, text: &str) {
+pub(crate) fn tuning(d: &mut Document, run: &HardwareRun, text: &str) {
     d.heading(2, "Tuning rule and parameters");
     let rule = tuning_rule(text);
     if !rule.rule.is_empty() {
@@ -154,7 +154,7 @@ fn tuning(d: &mut Document, run: &HardwareRun, text: &str) {
 }
 
 /// The metrics table of the run and the notes on it.
-fn results(d: &mut Document, run: &HardwareRun) {
+pub(crate) fn results(d: &mut Document, run: &HardwareRun) {
     d.heading(2, "Results");
     let rows = channel_rows(&run.results, |m| {
         let errors = [m.mean_abs_error_deg, m.rms_error_deg, m.max_abs_error_deg];

@@ -1,0 +1,253 @@
+//! The robot scenarios and what they rest on: the Panda's arm-only URDF is the
+//! full Panda with its fingers held at 0; `observer_start = "measured"` is
+//! what lets the UR5 start away from zero; and `bode`, `study` and `sweep`
+//! work on a URDF plant, giving on the paper's arm written as a URDF
+//! (`robots/two_link_arm.urdf`) the built-in arm's results.
+
+use esosmc::model::rigid_body::RigidBodyModel;
+use esosmc::scenario::{ObserverStart, Scenario};
+use esosmc::sim::simulate::{run_all, Keep};
+use esosmc::studies::bode::analyse;
+use esosmc::studies::study::study;
+use serde_json::Value;
+use std::path::Path;
+use std::process::Command;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+fn read(rel: &str) -> String {
+    std::fs::read_to_string(Path::new(ROOT).join(rel)).expect("a shipped file")
+}
+
+#[test]
+fn the_panda_arm_is_the_full_panda_with_its_fingers_at_zero() {
+    let full = RigidBodyModel::from_urdf_file(&Path::new(ROOT).join("robots/panda.urdf")).unwrap();
+    let arm =
+        RigidBodyModel::from_urdf_file(&Path::new(ROOT).join("robots/panda_arm.urdf")).unwrap();
+    assert_eq!((full.dof(), arm.dof()), (9, 7));
+    assert_eq!(arm.joint_names(), full.joint_names()[..7].to_vec());
+    for q in [
+        [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+        [0.4, 0.3, -1.2, -1.0, 2.1, 0.5, -2.0],
+    ] {
+        let mut qf = q.to_vec();
+        qf.extend([0.0, 0.0]);
+        let f = full.terms(&qf, &[0.0; 9], &[0.0; 9]).unwrap();
+        let a = arm.terms(&q, &[0.0; 7], &[0.0; 7]).unwrap();
+        for i in 0..7 {
+            let tol = 1e-12 * f.gravity[i].abs().max(1.0);
+            assert!((a.gravity[i] - f.gravity[i]).abs() <= tol, "g[{i}]");
+            for j in 0..7 {
+                let (x, y) = (a.mass_matrix[i][j], f.mass_matrix[i][j]);
+                assert!(
+                    (x - y).abs() <= 1e-12 * y.abs().max(1.0),
+                    "M[{i}][{j}]: {x} vs {y}"
+                );
+            }
+        }
+    }
+}
+
+/// `scenarios/robots/ur5.toml` with every controller's `observer_start` set to
+/// `start`.
+fn ur5_with_start(start: &str) -> Scenario {
+    let text = read("scenarios/robots/ur5.toml");
+    assert_eq!(text.matches("observer_start = \"measured\"").count(), 4);
+    let text = text.replace(
+        "observer_start = \"measured\"",
+        &format!("observer_start = \"{start}\""),
+    );
+    let path = Path::new(ROOT).join("scenarios/robots/ur5.toml");
+    Scenario::from_toml(&text, &path.display().to_string()).expect("valid")
+}
+
+#[test]
+fn the_ur5_away_from_zero_needs_the_measured_start() {
+    let measured = ur5_with_start("measured");
+    assert!(
+        measured.initial_position[1] < -1.5,
+        "the pose is away from zero"
+    );
+    assert!(measured
+        .controllers
+        .iter()
+        .all(|c| c.observer_start == ObserverStart::Measured));
+    let results = run_all(&measured, Keep::MetricsOnly).expect("every law completes");
+    for r in &results[..2] {
+        for m in &r.metrics {
+            assert!(
+                m.max_abs_error_deg < 1.0,
+                "{}: {}",
+                r.name,
+                m.max_abs_error_deg
+            );
+        }
+    }
+    // The same laws started at zero: the first sample sees a jump of π/2 that
+    // the arm never made, and the ESO-based SMC diverges.
+    let zero = ur5_with_start("zero");
+    let err = esosmc::sim::simulate::run_controller(&zero, 0, Keep::MetricsOnly)
+        .expect_err("the zero start diverges");
+    assert!(err.to_string().contains("diverged"), "{err}");
+}
+
+#[test]
+fn a_bad_observer_start_is_refused_with_its_line() {
+    let text = read("scenarios/robots/ur5.toml");
+    let bad = text.replacen(
+        "observer_start = \"measured\"",
+        "observer_start = \"first\"",
+        1,
+    );
+    let line = 1 + bad[..bad.find("\"first\"").unwrap()].matches('\n').count();
+    let path = Path::new(ROOT).join("scenarios/robots/ur5.toml");
+    let err = Scenario::from_toml(&bad, &path.display().to_string())
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        err.contains(&format!("ur5.toml:{line}:"))
+            && err.contains("controller[0].observer_start")
+            && err.contains("expected one of: zero, measured"),
+        "{err}"
+    );
+}
+
+/// The paper's manipulator scenario, and the same with its `[plant]` the
+/// two-link arm's URDF.
+fn built_in_and_urdf() -> (Scenario, Scenario) {
+    let text = read("scenarios/paper/manipulator.toml");
+    let start = text.find("[plant]").unwrap();
+    let end = start + text[start..].find("\n[initial]").unwrap();
+    let urdf = format!(
+        "{}[plant]\nkind = \"urdf\"\nfile = \"../../robots/two_link_arm.urdf\"\n{}",
+        &text[..start],
+        &text[end..]
+    );
+    let dir = Path::new(ROOT).join("scenarios/paper");
+    let built_in = Scenario::from_file(&dir.join("manipulator.toml")).unwrap();
+    let label = dir.join("manipulator_urdf.toml").display().to_string();
+    (built_in, Scenario::from_toml(&urdf, &label).unwrap())
+}
+
+/// Compares every number of `a` and `b` to `tol` (relative, at least
+/// absolute), skipping the keys in `skip`; returns how many were compared.
+fn close(a: &Value, b: &Value, tol: f64, skip: &[&str], path: &str) -> usize {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => x
+            .iter()
+            .filter(|(k, _)| !skip.contains(&k.as_str()))
+            .map(|(k, v)| {
+                let w = y.get(k).unwrap_or_else(|| panic!("{path}.{k} missing"));
+                close(v, w, tol, skip, &format!("{path}.{k}"))
+            })
+            .sum(),
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{path}");
+            x.iter()
+                .zip(y)
+                .enumerate()
+                .map(|(i, (v, w))| close(v, w, tol, skip, &format!("{path}[{i}]")))
+                .sum()
+        }
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!(
+                (x - y).abs() <= tol * x.abs().max(1.0),
+                "{path}: {x} vs {y}"
+            );
+            1
+        }
+        (Value::String(x), Value::String(y)) => {
+            assert_eq!(x, y, "{path}");
+            0
+        }
+        (x, y) => {
+            assert_eq!(x, y, "{path}");
+            0
+        }
+    }
+}
+
+#[test]
+fn bode_on_the_urdf_arm_gives_the_built_in_arms_loops() {
+    let (arm, urdf) = built_in_and_urdf();
+    let omega = [0.5, 2.0, 10.0, 50.0];
+    let a = serde_json::to_value(analyse(&arm, &omega, None).unwrap()).unwrap();
+    let b = serde_json::to_value(analyse(&urdf, &omega, None).unwrap()).unwrap();
+    // The URDF's dg/dq is by central differences (about 1e-10 relative).
+    let n = close(&a, &b, 1e-6, &["plant", "notes"], "");
+    assert!(n > 100, "only {n} numbers compared");
+    // The loop does depend on the plant: a stated operating point moves it.
+    let at = analyse(&urdf, &omega, Some(&[0.8, -0.4])).unwrap();
+    assert_ne!(serde_json::to_value(at).unwrap(), b);
+}
+
+#[test]
+fn study_on_the_urdf_arm_gives_the_built_in_arms_study() {
+    let (arm, urdf) = built_in_and_urdf();
+    let a = serde_json::to_value(study(&arm).unwrap()).unwrap();
+    let b = serde_json::to_value(study(&urdf).unwrap()).unwrap();
+    let n = close(&a, &b, 1e-6, &["scenario"], "");
+    assert!(n > 20, "only {n} numbers compared");
+}
+
+/// `esosmc sweep FILE --set SET`, its CSV.
+fn sweep(file: &Path, set: &str) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_esosmc"))
+        .current_dir(ROOT)
+        .args(["sweep", &file.display().to_string(), "--set", set])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn sweep_on_the_urdf_arm_gives_the_built_in_arms_rows() {
+    let text = read("scenarios/paper/manipulator.toml");
+    let start = text.find("[plant]").unwrap();
+    let end = start + text[start..].find("\n[initial]").unwrap();
+    let file = Path::new(ROOT).join("robots/two_link_arm.urdf");
+    let scratch = Path::new(env!("CARGO_TARGET_TMPDIR")).join("sweep_manipulator_urdf.toml");
+    std::fs::write(
+        &scratch,
+        format!(
+            "{}[plant]\nkind = \"urdf\"\nfile = \"{}\"\n{}",
+            &text[..start],
+            file.display(),
+            &text[end..]
+        ),
+    )
+    .unwrap();
+    let set = "controller[*].channel[0].k=20,60";
+    let a = sweep(
+        &Path::new(ROOT).join("scenarios/paper/manipulator.toml"),
+        set,
+    );
+    let b = sweep(&scratch, set);
+    let (la, lb): (Vec<&str>, Vec<&str>) = (a.lines().collect(), b.lines().collect());
+    assert_eq!(la.len(), lb.len());
+    assert!(la.len() > 4, "{a}");
+    let mut numbers = 0;
+    for (x, y) in la.iter().zip(&lb) {
+        for (u, v) in x.split(',').zip(y.split(',')) {
+            match (u.parse::<f64>(), v.parse::<f64>()) {
+                (Ok(u), Ok(v)) => {
+                    assert!((u - v).abs() <= 1e-9 * u.abs().max(1.0), "{x}\n{y}");
+                    numbers += 1;
+                }
+                _ => assert_eq!(u, v, "{x}\n{y}"),
+            }
+        }
+    }
+    assert!(numbers > 20, "{numbers}");
+    // The swept key acts: the two values of k give different rows.
+    assert_ne!(
+        la[1].split_once(',').map(|p| p.1),
+        la[la.len() / 2 + 1].split_once(',').map(|p| p.1)
+    );
+}
