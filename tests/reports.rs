@@ -475,8 +475,8 @@ fn a_diverging_robot_controller_is_reported_and_fails_the_suite() {
         ROBOT_SCENARIOS[0]
             .text
             .replacen(
-                "observer_start = \"measured\"",
-                "observer_start = \"zero\"",
+                "\nobserver_start = \"measured\"",
+                "\nobserver_start = \"zero\"",
                 1,
             )
             .into_boxed_str(),

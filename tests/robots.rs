@@ -52,10 +52,10 @@ fn the_panda_arm_is_the_full_panda_with_its_fingers_at_zero() {
 /// `start`.
 fn ur5_with_start(start: &str) -> Scenario {
     let text = read("scenarios/robots/ur5.toml");
-    assert_eq!(text.matches("observer_start = \"measured\"").count(), 4);
+    assert_eq!(text.matches("\nobserver_start = \"measured\"").count(), 4);
     let text = text.replace(
-        "observer_start = \"measured\"",
-        &format!("observer_start = \"{start}\""),
+        "\nobserver_start = \"measured\"",
+        &format!("\nobserver_start = \"{start}\""),
     );
     let path = Path::new(ROOT).join("scenarios/robots/ur5.toml");
     Scenario::from_toml(&text, &path.display().to_string()).expect("valid")
@@ -95,8 +95,8 @@ fn the_ur5_away_from_zero_needs_the_measured_start() {
 fn a_bad_observer_start_is_refused_with_its_line() {
     let text = read("scenarios/robots/ur5.toml");
     let bad = text.replacen(
-        "observer_start = \"measured\"",
-        "observer_start = \"first\"",
+        "\nobserver_start = \"measured\"",
+        "\nobserver_start = \"first\"",
         1,
     );
     let line = 1 + bad[..bad.find("\"first\"").unwrap()].matches('\n').count();
@@ -112,20 +112,25 @@ fn a_bad_observer_start_is_refused_with_its_line() {
     );
 }
 
-/// The paper's manipulator scenario, and the same with its `[plant]` the
-/// two-link arm's URDF.
-fn built_in_and_urdf() -> (Scenario, Scenario) {
-    let text = read("scenarios/paper/manipulator.toml");
+/// The plant table of `text` (from `[plant]` to the next table) replaced by
+/// the two-link arm's URDF at `file`.
+fn with_urdf_arm(text: &str, file: &str) -> String {
     let start = text.find("[plant]").unwrap();
-    let end = start + text[start..].find("\n[initial]").unwrap();
-    let urdf = format!(
-        "{}[plant]\nkind = \"urdf\"\nfile = \"../../robots/two_link_arm.urdf\"\n{}",
+    let end = start + 1 + text[start + 1..].find("\n[").unwrap();
+    format!(
+        "{}[plant]\nkind = \"urdf\"\nfile = \"{file}\"\n{}",
         &text[..start],
         &text[end..]
-    );
-    let dir = Path::new(ROOT).join("scenarios/paper");
-    let built_in = Scenario::from_file(&dir.join("manipulator.toml")).unwrap();
-    let label = dir.join("manipulator_urdf.toml").display().to_string();
+    )
+}
+
+/// The scenario at `rel` (a two-link arm), and the same with its `[plant]`
+/// the arm's URDF.
+fn built_in_and_urdf(rel: &str) -> (Scenario, Scenario) {
+    let path = Path::new(ROOT).join(rel);
+    let built_in = Scenario::from_file(&path).unwrap();
+    let urdf = with_urdf_arm(&read(rel), "../../robots/two_link_arm.urdf");
+    let label = path.with_file_name("arm_urdf.toml").display().to_string();
     (built_in, Scenario::from_toml(&urdf, &label).unwrap())
 }
 
@@ -170,12 +175,12 @@ fn close(a: &Value, b: &Value, tol: f64, skip: &[&str], path: &str) -> usize {
 
 #[test]
 fn bode_on_the_urdf_arm_gives_the_built_in_arms_loops() {
-    let (arm, urdf) = built_in_and_urdf();
+    let (arm, urdf) = built_in_and_urdf("scenarios/paper/manipulator.toml");
     let omega = [0.5, 2.0, 10.0, 50.0];
     let a = serde_json::to_value(analyse(&arm, &omega, None).unwrap()).unwrap();
     let b = serde_json::to_value(analyse(&urdf, &omega, None).unwrap()).unwrap();
     // The URDF's dg/dq is by central differences (about 1e-10 relative).
-    let n = close(&a, &b, 1e-6, &["plant", "notes"], "");
+    let n = close(&a, &b, 1e-6, &["plant", "notes", "label"], "");
     assert!(n > 100, "only {n} numbers compared");
     // The loop does depend on the plant: a stated operating point moves it.
     let at = analyse(&urdf, &omega, Some(&[0.8, -0.4])).unwrap();
@@ -184,11 +189,29 @@ fn bode_on_the_urdf_arm_gives_the_built_in_arms_loops() {
 
 #[test]
 fn study_on_the_urdf_arm_gives_the_built_in_arms_study() {
-    let (arm, urdf) = built_in_and_urdf();
-    let a = serde_json::to_value(study(&arm).unwrap()).unwrap();
-    let b = serde_json::to_value(study(&urdf).unwrap()).unwrap();
-    let n = close(&a, &b, 1e-6, &["scenario"], "");
-    assert!(n > 20, "only {n} numbers compared");
+    // The hardware arm: the paper's manipulator diverges at Ts = 8 ms.
+    let (arm, urdf) = built_in_and_urdf("scenarios/hardware/arm.toml");
+    let a = study(&arm).unwrap();
+    let b = study(&urdf).unwrap();
+    // The convergence series: deviations of runs that agree to about 1e-10.
+    let (ca, cb) = (
+        serde_json::to_value(&a.convergence).unwrap(),
+        serde_json::to_value(&b.convergence).unwrap(),
+    );
+    let n = close(&ca, &cb, 1e-6, &[], "");
+    assert!(n > 40, "only {n} numbers compared");
+    // The largest working periods are pass/fail verdicts refined by
+    // bisection: both plants find one for every law, within a factor 1.25
+    // (a verdict near its threshold may flip on a difference of 1e-12).
+    assert_eq!(a.stability.len(), b.stability.len());
+    for (x, y) in a.stability.iter().zip(&b.stability) {
+        assert_eq!(
+            (&x.controller, x.discretisation),
+            (&y.controller, y.discretisation)
+        );
+        let (p, q) = (x.largest_stable_ts.unwrap(), y.largest_stable_ts.unwrap());
+        assert!(p / q < 1.25 && q / p < 1.25, "{}: {p} vs {q}", x.controller);
+    }
 }
 
 /// `esosmc sweep FILE --set SET`, its CSV.
@@ -208,21 +231,13 @@ fn sweep(file: &Path, set: &str) -> String {
 
 #[test]
 fn sweep_on_the_urdf_arm_gives_the_built_in_arms_rows() {
-    let text = read("scenarios/paper/manipulator.toml");
-    let start = text.find("[plant]").unwrap();
-    let end = start + text[start..].find("\n[initial]").unwrap();
     let file = Path::new(ROOT).join("robots/two_link_arm.urdf");
     let scratch = Path::new(env!("CARGO_TARGET_TMPDIR")).join("sweep_manipulator_urdf.toml");
-    std::fs::write(
-        &scratch,
-        format!(
-            "{}[plant]\nkind = \"urdf\"\nfile = \"{}\"\n{}",
-            &text[..start],
-            file.display(),
-            &text[end..]
-        ),
-    )
-    .unwrap();
+    let text = with_urdf_arm(
+        &read("scenarios/paper/manipulator.toml"),
+        &file.display().to_string(),
+    );
+    std::fs::write(&scratch, text).unwrap();
     let set = "controller[*].channel[0].k=20,60";
     let a = sweep(
         &Path::new(ROOT).join("scenarios/paper/manipulator.toml"),
