@@ -86,13 +86,17 @@ fn short_name(s: &Scenario) -> &str {
 }
 
 /// The plant in a few words, for figure titles: the description up to its
-/// first comma, in lower case (`second-order plant`, `two-link arm`).
+/// first comma, its first letter in lower case (`second-order plant`,
+/// `two-link arm`) unless it starts an acronym (`UR5 (URDF)`).
 fn plant_label(s: &Scenario) -> String {
     let head = s.description.split(',').next().unwrap_or(&s.name).trim();
     let mut c = head.chars();
-    match c.next() {
-        Some(first) => first.to_lowercase().chain(c).collect(),
-        None => s.name.clone(),
+    match (c.next(), c.clone().next()) {
+        (Some(first), Some(second)) if second.is_uppercase() || second.is_ascii_digit() => {
+            std::iter::once(first).chain(c).collect()
+        }
+        (Some(first), _) => first.to_lowercase().chain(c).collect(),
+        (None, _) => s.name.clone(),
     }
 }
 

@@ -175,7 +175,10 @@ fn run_robot(key: &'static str, scenario: Scenario) -> RobotRun {
                     .metrics
                     .iter()
                     .enumerate()
-                    .filter(|(_, m)| !(m.max_abs_error_deg <= TRACKING_LIMIT_DEG))
+                    // A NaN error is lost tracking too.
+                    .filter(|(_, m)| {
+                        m.max_abs_error_deg.is_nan() || m.max_abs_error_deg > TRACKING_LIMIT_DEG
+                    })
                     .map(|(c, m)| {
                         format!(
                             "{}: max |e| = {:.1}°",
