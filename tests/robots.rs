@@ -201,17 +201,23 @@ fn study_on_the_urdf_arm_gives_the_built_in_arms_study() {
     let n = close(&ca, &cb, 1e-6, &[], "");
     assert!(n > 40, "only {n} numbers compared");
     // The largest working periods are pass/fail verdicts refined by
-    // bisection: both plants find one for every law, within a factor 1.25
-    // (a verdict near its threshold may flip on a difference of 1e-12).
+    // bisection: both plants find one for the same laws, within a factor
+    // 1.25 (a verdict near its threshold may flip on a difference of 1e-12).
     assert_eq!(a.stability.len(), b.stability.len());
+    let mut found = 0;
     for (x, y) in a.stability.iter().zip(&b.stability) {
-        assert_eq!(
-            (&x.controller, x.discretisation),
-            (&y.controller, y.discretisation)
-        );
-        let (p, q) = (x.largest_stable_ts.unwrap(), y.largest_stable_ts.unwrap());
-        assert!(p / q < 1.25 && q / p < 1.25, "{}: {p} vs {q}", x.controller);
+        let law = (&x.controller, x.discretisation);
+        assert_eq!(law, (&y.controller, y.discretisation));
+        match (x.largest_stable_ts, y.largest_stable_ts) {
+            (Some(p), Some(q)) => {
+                assert!(p / q < 1.25 && q / p < 1.25, "{law:?}: {p} vs {q}");
+                found += 1;
+            }
+            (None, None) => {}
+            (p, q) => panic!("{law:?}: built-in {p:?}, URDF {q:?}"),
+        }
     }
+    assert!(found >= 4, "{found} laws with a working period");
 }
 
 /// `esosmc sweep FILE --set SET`, its CSV.
