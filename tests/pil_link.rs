@@ -1,8 +1,9 @@
 //! The processor-in-the-loop link: faults injected on the link (a corrupted
 //! frame, a dropped frame, a stalled firmware) are reported with the sample
 //! and what happened, in this process (always) and through `esosmc pil` on
-//! QEMU (when `qemu-system-arm` and the built firmware are present); the
-//! emulated firmware's trajectory is the host's `f32` loop's, bit for bit.
+//! QEMU (when `qemu-system-arm` and the built firmware are present) over the
+//! link users run, semihosting; the emulated firmware's trajectory is the
+//! host's `f32` loop's, bit for bit, over semihosting and over the UART.
 
 use esosmc::pil::closed_loop::LoopError;
 use esosmc::pil::link::{Faulty, InProcess, Injected};
@@ -123,10 +124,15 @@ fn pil(fw: &Path, scenario: &Path, extra: &[&str]) -> std::process::Output {
 }
 
 fn short_case2_file(dir: &Path) -> PathBuf {
-    let file = dir.join("case2_1s.toml");
+    case2_file(dir, 1.0)
+}
+
+/// Case 2 shortened to `seconds`, as a file in `dir`.
+fn case2_file(dir: &Path, seconds: f64) -> PathBuf {
+    let file = dir.join(format!("case2_{seconds}s.toml"));
     std::fs::write(
         &file,
-        CASE2.replace("duration_s = 10.0", "duration_s = 1.0"),
+        CASE2.replace("duration_s = 10.0", &format!("duration_s = {seconds:?}")),
     )
     .unwrap();
     file
@@ -143,6 +149,7 @@ fn on_qemu_both_eso_laws_match_the_host_f32_loop_bit_for_bit() {
         String::from_utf8_lossy(&out.stderr)
     );
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["link"], "semihosting");
     let controllers = doc["controllers"].as_array().unwrap();
     assert_eq!(controllers.len(), 2);
     for c in controllers {
@@ -153,6 +160,28 @@ fn on_qemu_both_eso_laws_match_the_host_f32_loop_bit_for_bit() {
     }
     assert!(doc["sizes"]["law_update_code_bytes"].as_u64().unwrap() > 0);
     assert!(doc["worst_stack_bytes"].as_u64().unwrap() > 0);
+}
+
+// The UART, a byte per pass of QEMU's main loop, is about ten times slower:
+// a fifth of a second of case 2 shows it carries the same bits.
+#[test]
+fn on_qemu_over_the_uart_both_eso_laws_match_the_host_f32_loop_bit_for_bit() {
+    let Some(fw) = emulator() else { return };
+    let dir = tempdir("pil_uart");
+    let out = pil(&fw, &case2_file(&dir, 0.2), &["--json", "--link", "uart"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(doc["link"], "uart");
+    let controllers = doc["controllers"].as_array().unwrap();
+    assert_eq!(controllers.len(), 2);
+    for c in controllers {
+        assert_eq!(c["deviation_from_host_f32"]["identical"], true, "{c}");
+        assert_eq!(c["instructions"]["updates"], 201);
+    }
 }
 
 #[test]

@@ -2,7 +2,7 @@
 
 use super::common::{emit, input_error, output_error, run_error, stage, Failure};
 use esosmc::pil::link::{Faulty, Injected, Link};
-use esosmc::pil::qemu::{find_qemu, Qemu, DEFAULT_FIRMWARE, DEFAULT_MACHINE};
+use esosmc::pil::qemu::{find_qemu, Qemu, Transport, DEFAULT_FIRMWARE, DEFAULT_MACHINE};
 use esosmc::pil::report::{controller, text, PilReport};
 use esosmc::pil::session::Session;
 use esosmc::pil::ANSWER_TIMEOUT;
@@ -23,6 +23,11 @@ pub struct PilArgs {
     /// in firmware/).
     #[arg(long, value_name = "ELF")]
     pub firmware: Option<PathBuf>,
+    /// How the frames travel: `semihosting` (two FIFOs, a frame per system
+    /// call) or `uart` (USART1, a byte per pass of QEMU's main loop: about
+    /// ten times slower).
+    #[arg(long, value_name = "HOW", default_value = "semihosting", value_parser = parse_transport)]
+    pub link: Transport,
     /// Print the report as JSON instead of the text.
     #[arg(long)]
     pub json: bool,
@@ -34,6 +39,14 @@ pub struct PilArgs {
     /// controller's first channel (`corrupt:N`, `drop:N` or `stall:N`).
     #[arg(long, value_name = "FAULT:N", hide = true, value_parser = parse_injected)]
     pub inject: Option<Injected>,
+}
+
+/// `semihosting` or `uart`.
+fn parse_transport(s: &str) -> Result<Transport, String> {
+    Transport::from_name(s).ok_or_else(|| {
+        let names: Vec<_> = Transport::ALL.iter().map(|t| t.as_str()).collect();
+        format!("unknown link `{s}`: {}", names.join(" or "))
+    })
 }
 
 /// `corrupt:N`, `drop:N` or `stall:N` as the fault at sample `N`, its
@@ -77,19 +90,32 @@ pub(crate) fn pil(args: PilArgs) -> Result<(), Failure> {
     let sizes = elf::sizes(&firmware).map_err(input_error)?;
     let staged = stage(args.out.as_deref())?;
     let setup = Setup::of(&scenario);
-    let f64_runs = host_f64(&scenario, &setup).map_err(run_error)?;
-    let f32_runs = host_f32(&scenario, &setup).map_err(run_error)?;
     let start = Instant::now();
-    let link = Qemu::start(&qemu, &args.machine, &firmware).map_err(input_error)?;
-    let (mcu, stack) = match args.inject {
-        None => on_firmware(link, &scenario, &setup),
-        Some(f) => {
-            let fault = injected_at(f, scenario.plant.channels());
-            on_firmware(Faulty { inner: link, fault }, &scenario, &setup)
-        }
-    }
-    .map_err(run_error)?;
-    let wall_s = start.elapsed().as_secs_f64();
+    let link = Qemu::start(&qemu, &args.machine, &firmware, args.link).map_err(input_error)?;
+    // The host's two loops run beside the emulator's, which mostly waits for
+    // its answers; each is the same bits whichever finishes first.
+    let (on_mcu, wall_s, host) = std::thread::scope(|scope| {
+        let host = scope.spawn(|| {
+            let f64_runs = host_f64(&scenario, &setup)?;
+            let f32_runs = host_f32(&scenario, &setup)?;
+            Ok::<_, PilError>((f64_runs, f32_runs))
+        });
+        let on_mcu = match args.inject {
+            None => on_firmware(link, &scenario, &setup),
+            Some(f) => {
+                let fault = injected_at(f, scenario.plant.channels());
+                on_firmware(Faulty { inner: link, fault }, &scenario, &setup)
+            }
+        };
+        let wall_s = start.elapsed().as_secs_f64();
+        (on_mcu, wall_s, host.join())
+    });
+    // A failure of the host's loops is told first, as when they ran before
+    // the emulator's.
+    let (f64_runs, f32_runs) = host
+        .map_err(|_| run_error(PilError::HostPanicked))?
+        .map_err(run_error)?;
+    let (mcu, stack) = on_mcu.map_err(run_error)?;
     let controllers = mcu
         .iter()
         .zip(&f32_runs)
@@ -99,6 +125,7 @@ pub(crate) fn pil(args: PilArgs) -> Result<(), Failure> {
     let report = PilReport {
         scenario: scenario.name.clone(),
         machine: args.machine,
+        link: args.link.as_str(),
         firmware: firmware.display().to_string(),
         sample_period_s: setup.period,
         discretisation: setup.discretisation.as_str(),

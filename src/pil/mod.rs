@@ -5,8 +5,8 @@
 //! host's `f64` sampled loop ([`crate::sim::runner`]).
 //!
 //! * [`spec`]: a channel's law as the link carries it, in `f32`;
-//! * [`link`], [`qemu`]: the byte links (in-process, the emulator, faults
-//!   injected);
+//! * [`link`], [`qemu`]: the byte links (in-process, the emulator over
+//!   semihosting FIFOs ([`fifo`]) or its UART, faults injected);
 //! * [`session`]: the protocol's questions and what a missing or bad answer
 //!   means;
 //! * [`closed_loop`]: the sampled-data loop around a link;
@@ -16,6 +16,8 @@
 
 pub mod closed_loop;
 pub mod elf;
+#[cfg(target_os = "linux")]
+pub mod fifo;
 pub mod link;
 pub mod qemu;
 pub mod report;
@@ -53,6 +55,9 @@ pub enum PilError {
     /// The host's `f64` loop failed.
     #[error("in the host's f64 loop: {0}")]
     HostF64(Box<Divergence>),
+    /// The thread of the host's loops panicked (a bug).
+    #[error("the thread of the host's loops panicked")]
+    HostPanicked,
     /// The laws could not be discretised for the sample period.
     #[error("discretising the laws for Ts = {period} s: {error}")]
     Discretise {

@@ -1,7 +1,12 @@
 //! The firmware on QEMU's emulated STM32F405 (Cortex-M4F): the emulator is
-//! started with the firmware as its kernel, USART1 on its standard input and
-//! output, and `-icount shift=0` (one instruction per nanosecond of virtual
-//! time, which the firmware's TIM2 counts: its instruction counter).
+//! started with the firmware as its kernel, `-icount shift=0` (one
+//! instruction per nanosecond of virtual time, which the firmware's TIM2
+//! counts: its instruction counter) and semihosting on, in a folder of its
+//! own as its working directory. The frames go one of two ways
+//! ([`Transport`]): through semihosting on two FIFOs in that folder
+//! ([`super::fifo`], the default: one system call per frame), or over USART1
+//! on the emulator's standard input and output (one byte per pass of QEMU's
+//! main loop, about ten times slower).
 
 use super::link::{Link, LinkError};
 use esosmc_link::{Encoded, Frame, FrameReader};
@@ -9,6 +14,7 @@ use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -21,6 +27,34 @@ pub const QEMU: &str = "qemu-system-arm";
 pub const DEFAULT_MACHINE: &str = "netduinoplus2";
 /// Where `cargo build --release` in `firmware/` puts the firmware.
 pub const DEFAULT_FIRMWARE: &str = "firmware/target/thumbv7em-none-eabihf/release/esosmc-firmware";
+
+/// How the frames travel between the host and the firmware.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Transport {
+    /// ARM semihosting on two host FIFOs: a whole frame per system call.
+    Semihosting,
+    /// USART1 on QEMU's standard input and output: a byte per main-loop
+    /// pass.
+    Uart,
+}
+
+impl Transport {
+    /// Every transport, in the order the help lists them.
+    pub const ALL: [Transport; 2] = [Transport::Semihosting, Transport::Uart];
+
+    /// Its name on the command line.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Transport::Semihosting => "semihosting",
+            Transport::Uart => "uart",
+        }
+    }
+
+    /// The transport named `name`, if any.
+    pub fn from_name(name: &str) -> Option<Transport> {
+        Transport::ALL.into_iter().find(|t| t.as_str() == name)
+    }
+}
 
 /// Why the emulator could not be started (bad input: exit 2).
 #[derive(Debug, Error)]
@@ -37,6 +71,9 @@ pub enum StartError {
          (needs `rustup target add thumbv7em-none-eabihf`), or name it with --firmware"
     )]
     NoFirmware(PathBuf),
+    /// The semihosting link's FIFOs could not be made.
+    #[error("the semihosting link's FIFOs: {0} (--link uart does without them)")]
+    Fifos(String),
     /// The emulator would not start.
     #[error("{program}: cannot start: {error}")]
     Spawn {
@@ -64,31 +101,99 @@ pub fn find_qemu() -> Result<PathBuf, StartError> {
         .ok_or_else(|| StartError::NotFound(QEMU.to_string()))
 }
 
+/// The FIFO of the host's frames, in QEMU's working directory (the name
+/// the firmware opens through semihosting; absent, it uses the UART).
+pub const TO_FIRMWARE: &str = "to-firmware";
+/// The FIFO of the firmware's frames.
+pub const FROM_FIRMWARE: &str = "from-firmware";
+
 /// A running emulator and the firmware's link through it.
 pub struct Qemu {
     child: Child,
-    stdin: ChildStdin,
-    bytes: Receiver<Vec<u8>>,
+    wire: Wire,
     pending: VecDeque<u8>,
     reader: FrameReader,
     stray: Vec<u8>,
-    stderr: Arc<Mutex<Vec<u8>>>,
+    /// What the emulator printed on its standard error and, on the
+    /// semihosting link, the UART's output.
+    printed: Arc<Mutex<Vec<u8>>>,
+    /// The emulator's working directory, removed after it.
+    _folder: Folder,
+}
+
+/// The two ways of [`Transport`], with their ends.
+enum Wire {
+    #[cfg(target_os = "linux")]
+    Semihosting {
+        fifos: super::fifo::Fifos,
+        /// The UART's input, open and unused.
+        _uart: ChildStdin,
+    },
+    Uart {
+        stdin: ChildStdin,
+        bytes: Receiver<Vec<u8>>,
+    },
+}
+
+/// QEMU's working directory: a fresh folder of the temporary directory,
+/// removed when dropped with the FIFOs made in it (and nothing else: a file
+/// someone else put there keeps it).
+struct Folder(PathBuf);
+
+impl Folder {
+    fn create() -> std::io::Result<Folder> {
+        static NEXT: AtomicUsize = AtomicUsize::new(0);
+        loop {
+            let n = NEXT.fetch_add(1, Ordering::Relaxed);
+            let name = format!("esosmc-pil-{}-{n}", std::process::id());
+            let folder = std::env::temp_dir().join(name);
+            match std::fs::create_dir(&folder) {
+                Ok(()) => return Ok(Folder(folder)),
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+                Err(e) => return Err(e),
+            }
+        }
+    }
+}
+
+impl Drop for Folder {
+    fn drop(&mut self) {
+        for name in [TO_FIRMWARE, FROM_FIRMWARE] {
+            let _ = std::fs::remove_file(self.0.join(name));
+        }
+        let _ = std::fs::remove_dir(&self.0);
+    }
 }
 
 impl Qemu {
-    /// Starts `qemu` emulating `machine` with `firmware`.
-    pub fn start(qemu: &Path, machine: &str, firmware: &Path) -> Result<Qemu, StartError> {
+    /// Starts `qemu` emulating `machine` with `firmware`, its frames going
+    /// by `transport`.
+    pub fn start(
+        qemu: &Path,
+        machine: &str,
+        firmware: &Path,
+        transport: Transport,
+    ) -> Result<Qemu, StartError> {
         if !firmware.is_file() {
             return Err(StartError::NoFirmware(firmware.to_path_buf()));
         }
+        // QEMU runs in another folder: the firmware's path must not be
+        // relative.
+        let firmware = std::fs::canonicalize(firmware)
+            .map_err(|_| StartError::NoFirmware(firmware.to_path_buf()))?;
         let spawn_error = |e: std::io::Error| StartError::Spawn {
             program: qemu.display().to_string(),
             error: e.to_string(),
         };
+        let fifos_error = |e: std::io::Error| StartError::Fifos(e.to_string());
+        let folder = Folder::create().map_err(fifos_error)?;
+        let fifos = open_fifos(transport, &folder.0).map_err(fifos_error)?;
         let mut child = Command::new(qemu)
             .args(["-machine", machine, "-nographic", "-monitor", "none"])
-            .args(["-serial", "stdio", "-icount", "shift=0", "-kernel"])
-            .arg(firmware)
+            .args(["-serial", "stdio", "-icount", "shift=0"])
+            .args(["-semihosting-config", "enable=on,target=native", "-kernel"])
+            .arg(&firmware)
+            .current_dir(&folder.0)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -98,26 +203,43 @@ impl Qemu {
         let stdin = child.stdin.take().ok_or_else(missing)?;
         let stdout = child.stdout.take().ok_or_else(missing)?;
         let stderr_pipe = child.stderr.take().ok_or_else(missing)?;
-        let (tx, bytes) = std::sync::mpsc::channel();
-        std::thread::spawn(move || pump(stdout, |chunk| tx.send(chunk.to_vec()).is_ok()));
-        let stderr = Arc::new(Mutex::new(Vec::new()));
-        let sink = Arc::clone(&stderr);
-        std::thread::spawn(move || {
-            pump(stderr_pipe, |chunk| {
-                if let Ok(mut s) = sink.lock() {
-                    s.extend_from_slice(chunk);
+        let printed = Arc::new(Mutex::new(Vec::new()));
+        let collect = |pipe: Box<dyn Read + Send>, sink: Arc<Mutex<Vec<u8>>>| {
+            std::thread::spawn(move || {
+                pump(pipe, |chunk| {
+                    if let Ok(mut s) = sink.lock() {
+                        s.extend_from_slice(chunk);
+                    }
+                    true
+                })
+            });
+        };
+        collect(Box::new(stderr_pipe), Arc::clone(&printed));
+        let wire = match fifos {
+            #[cfg(target_os = "linux")]
+            Some(fifos) => {
+                // The UART's output is text (a panic's message before the
+                // FIFOs opened).
+                collect(Box::new(stdout), Arc::clone(&printed));
+                Wire::Semihosting {
+                    fifos,
+                    _uart: stdin,
                 }
-                true
-            })
-        });
+            }
+            _ => {
+                let (tx, bytes) = std::sync::mpsc::channel();
+                std::thread::spawn(move || pump(stdout, |chunk| tx.send(chunk.to_vec()).is_ok()));
+                Wire::Uart { stdin, bytes }
+            }
+        };
         Ok(Qemu {
             child,
-            stdin,
-            bytes,
+            wire,
             pending: VecDeque::new(),
             reader: FrameReader::new(),
             stray: Vec::new(),
-            stderr,
+            printed,
+            _folder: folder,
         })
     }
 
@@ -134,6 +256,75 @@ impl Qemu {
         }
         None
     }
+
+    /// The link closed: what the firmware and QEMU printed.
+    fn closed(&mut self) -> LinkError {
+        let _ = self.child.wait();
+        // Let the pumps finish what QEMU printed.
+        std::thread::sleep(Duration::from_millis(20));
+        let mut text = self.stray_text();
+        if let Ok(e) = self.printed.lock() {
+            text.push_str(&String::from_utf8_lossy(&e));
+        }
+        LinkError::Closed(text)
+    }
+
+    /// The next bytes from the firmware into `pending`, waiting until
+    /// `deadline`: `Ok(false)` if none came in time.
+    fn more(&mut self, deadline: Instant) -> Result<bool, LinkError> {
+        match &mut self.wire {
+            #[cfg(target_os = "linux")]
+            Wire::Semihosting { fifos, .. } => {
+                use super::fifo::Received;
+                let mut buf = [0u8; 4096];
+                match fifos.receive(&mut buf, deadline) {
+                    Ok(Received::Bytes(n)) => {
+                        self.pending.extend(&buf[..n]);
+                        Ok(true)
+                    }
+                    Ok(Received::Nothing) => match self.child.try_wait() {
+                        // QEMU exited before the firmware opened its FIFO.
+                        Ok(Some(_)) => Err(self.closed()),
+                        _ => Ok(false),
+                    },
+                    Ok(Received::End) => Err(self.closed()),
+                    Err(e) => Err(LinkError::Io(e.to_string())),
+                }
+            }
+            Wire::Uart { bytes, .. } => {
+                let left = deadline.saturating_duration_since(Instant::now());
+                match bytes.recv_timeout(left) {
+                    Ok(chunk) => {
+                        self.pending.extend(chunk);
+                        Ok(true)
+                    }
+                    Err(RecvTimeoutError::Timeout) => Ok(false),
+                    Err(RecvTimeoutError::Disconnected) => Err(self.closed()),
+                }
+            }
+        }
+    }
+}
+
+/// The semihosting link's FIFOs in `folder` (none for the UART).
+#[cfg(target_os = "linux")]
+fn open_fifos(transport: Transport, folder: &Path) -> std::io::Result<Option<super::fifo::Fifos>> {
+    match transport {
+        Transport::Semihosting => super::fifo::Fifos::create_in(folder).map(Some),
+        Transport::Uart => Ok(None),
+    }
+}
+
+/// The semihosting link needs Linux's FIFOs.
+#[cfg(not(target_os = "linux"))]
+fn open_fifos(
+    transport: Transport,
+    _folder: &Path,
+) -> std::io::Result<Option<std::convert::Infallible>> {
+    match transport {
+        Transport::Semihosting => Err(std::io::Error::other("they need Linux")),
+        Transport::Uart => Ok(None),
+    }
 }
 
 /// Reads `from` in chunks until it ends, handing each to `to` (which says
@@ -149,10 +340,14 @@ fn pump(mut from: impl Read, mut to: impl FnMut(&[u8]) -> bool) {
 
 impl Link for Qemu {
     fn send(&mut self, frame: &Encoded) -> Result<(), LinkError> {
-        self.stdin
-            .write_all(frame.as_bytes())
-            .and_then(|()| self.stdin.flush())
-            .map_err(|e| LinkError::Io(e.to_string()))
+        let sent = match &mut self.wire {
+            #[cfg(target_os = "linux")]
+            Wire::Semihosting { fifos, .. } => fifos.send(frame.as_bytes()),
+            Wire::Uart { stdin, .. } => stdin
+                .write_all(frame.as_bytes())
+                .and_then(|()| stdin.flush()),
+        };
+        sent.map_err(|e| LinkError::Io(e.to_string()))
     }
 
     fn receive(&mut self, timeout: Duration) -> Result<Frame, LinkError> {
@@ -161,20 +356,8 @@ impl Link for Qemu {
             if let Some(f) = self.frame_in_pending() {
                 return f;
             }
-            let left = deadline.saturating_duration_since(Instant::now());
-            match self.bytes.recv_timeout(left) {
-                Ok(chunk) => self.pending.extend(chunk),
-                Err(RecvTimeoutError::Timeout) => return Err(LinkError::Timeout(timeout)),
-                Err(RecvTimeoutError::Disconnected) => {
-                    // Let the stderr pump finish what QEMU printed.
-                    let _ = self.child.wait();
-                    std::thread::sleep(Duration::from_millis(20));
-                    let mut text = self.stray_text();
-                    if let Ok(e) = self.stderr.lock() {
-                        text.push_str(&String::from_utf8_lossy(&e));
-                    }
-                    return Err(LinkError::Closed(text));
-                }
+            if !self.more(deadline)? {
+                return Err(LinkError::Timeout(timeout));
             }
         }
     }

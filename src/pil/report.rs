@@ -129,6 +129,8 @@ pub struct PilReport {
     pub scenario: String,
     /// The QEMU machine.
     pub machine: String,
+    /// How the frames travelled (`semihosting` or `uart`).
+    pub link: &'static str,
     /// The firmware file.
     pub firmware: String,
     /// The sample period (s).
@@ -169,8 +171,8 @@ pub fn text(r: &PilReport) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{} on {} (Cortex-M4F, f32), Ts = {} s, {}; plant on the host in f64",
-        r.scenario, r.machine, r.sample_period_s, r.discretisation
+        "{} on {} (Cortex-M4F, f32, link: {}), Ts = {} s, {}; plant on the host in f64",
+        r.scenario, r.machine, r.link, r.sample_period_s, r.discretisation
     );
     for c in &r.controllers {
         let _ = writeln!(s, "\n{} ({})", c.name, c.kind);
