@@ -6,7 +6,7 @@ use esosmc::pil::qemu::{find_qemu, Qemu, Transport, DEFAULT_FIRMWARE, DEFAULT_MA
 use esosmc::pil::report::{controller, text, PilReport};
 use esosmc::pil::session::Session;
 use esosmc::pil::ANSWER_TIMEOUT;
-use esosmc::pil::{elf, host_f32, host_f64, run_all, ControllerRun, PilError, Setup};
+use esosmc::pil::{elf, host_f32, host_f64, run_one, ControllerRun, PilError, Setup};
 use esosmc::scenario::Scenario;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -91,31 +91,48 @@ pub(crate) fn pil(args: PilArgs) -> Result<(), Failure> {
     let staged = stage(args.out.as_deref())?;
     let setup = Setup::of(&scenario);
     let start = Instant::now();
-    let link = Qemu::start(&qemu, &args.machine, &firmware, args.link).map_err(input_error)?;
-    // The host's two loops run beside the emulator's, which mostly waits for
-    // its answers; each is the same bits whichever finishes first.
-    let (on_mcu, wall_s, host) = std::thread::scope(|scope| {
-        let host = scope.spawn(|| {
-            let f64_runs = host_f64(&scenario, &setup)?;
-            let f32_runs = host_f32(&scenario, &setup)?;
-            Ok::<_, PilError>((f64_runs, f32_runs))
-        });
-        let on_mcu = match args.inject {
-            None => on_firmware(link, &scenario, &setup),
-            Some(f) => {
-                let fault = injected_at(f, scenario.plant.channels());
-                on_firmware(Faulty { inner: link, fault }, &scenario, &setup)
-            }
-        };
+    // One emulator per controller, all started before any work.
+    let links = (0..scenario.controllers.len())
+        .map(|_| Qemu::start(&qemu, &args.machine, &firmware, args.link))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(input_error)?;
+    let inject = args.inject;
+    let (scenario, setup) = (&scenario, &setup);
+    // The emulators mostly wait for their answers: the controllers run on
+    // theirs side by side, the host's two loops beside them; every run is
+    // the same bits whichever finishes first.
+    let (on_mcu, wall_s, f64_runs, f32_runs) = std::thread::scope(|scope| {
+        let f64_runs = scope.spawn(move || host_f64(scenario, setup));
+        let f32_runs = scope.spawn(move || host_f32(scenario, setup));
+        let on_mcu: Vec<_> = links
+            .into_iter()
+            .enumerate()
+            .map(|(i, link)| {
+                // A fault is injected on the first controller's link.
+                let fault = inject
+                    .filter(|_| i == 0)
+                    .map(|f| injected_at(f, scenario.plant.channels()));
+                scope.spawn(move || match fault {
+                    None => on_firmware(link, scenario, setup, i),
+                    Some(fault) => on_firmware(Faulty { inner: link, fault }, scenario, setup, i),
+                })
+            })
+            .collect();
+        let on_mcu: Vec<_> = on_mcu.into_iter().map(joined).collect();
         let wall_s = start.elapsed().as_secs_f64();
-        (on_mcu, wall_s, host.join())
+        (on_mcu, wall_s, joined(f64_runs), joined(f32_runs))
     });
     // A failure of the host's loops is told first, as when they ran before
-    // the emulator's.
-    let (f64_runs, f32_runs) = host
-        .map_err(|_| run_error(PilError::HostPanicked))?
-        .map_err(run_error)?;
-    let (mcu, stack) = on_mcu.map_err(run_error)?;
+    // the emulator's; then the controllers' in their order.
+    let f64_runs = f64_runs.map_err(run_error)?;
+    let f32_runs = f32_runs.map_err(run_error)?;
+    let (mcu, stacks): (Vec<_>, Vec<_>) = on_mcu
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(run_error)?
+        .into_iter()
+        .unzip();
+    let stack = stacks.into_iter().max().unwrap_or(0);
     let controllers = mcu
         .iter()
         .zip(&f32_runs)
@@ -150,22 +167,31 @@ pub(crate) fn pil(args: PilArgs) -> Result<(), Failure> {
     })
 }
 
-/// Every controller on the firmware behind `link`, and its deepest stack.
+/// The result of a thread of the run (its panic, a bug, as an error).
+fn joined<T>(
+    thread: std::thread::ScopedJoinHandle<'_, Result<T, PilError>>,
+) -> Result<T, PilError> {
+    thread.join().unwrap_or(Err(PilError::ThreadPanicked))
+}
+
+/// Controller `index` on the firmware behind `link`, and the firmware's
+/// deepest stack.
 fn on_firmware<L: Link>(
     link: L,
     scenario: &Scenario,
     setup: &Setup,
-) -> Result<(Vec<ControllerRun>, u32), PilError> {
+    index: usize,
+) -> Result<(ControllerRun, u32), PilError> {
     let (mut session, hello) =
         Session::open(link, ANSWER_TIMEOUT).map_err(|e| PilError::Start(Box::new(e)))?;
     if hello.nops != 100 {
         return Err(PilError::Uncalibrated(hello.nops));
     }
-    let runs =
-        run_all(&mut session, scenario, setup).map_err(|e| PilError::Firmware(Box::new(e)))?;
+    let run = run_one(&mut session, scenario, setup, index)
+        .map_err(|e| PilError::Firmware(Box::new(e)))?;
     let stack = session
         .report()
         .map_err(|e| PilError::Start(Box::new(e)))?
         .stack_bytes;
-    Ok((runs, stack))
+    Ok((run, stack))
 }

@@ -55,9 +55,9 @@ pub enum PilError {
     /// The host's `f64` loop failed.
     #[error("in the host's f64 loop: {0}")]
     HostF64(Box<Divergence>),
-    /// The thread of the host's loops panicked (a bug).
-    #[error("the thread of the host's loops panicked")]
-    HostPanicked,
+    /// A thread of the run panicked (a bug).
+    #[error("a thread of the run panicked")]
+    ThreadPanicked,
     /// The laws could not be discretised for the sample period.
     #[error("discretising the laws for Ts = {period} s: {error}")]
     Discretise {
@@ -141,31 +141,47 @@ pub struct ControllerRun {
 }
 
 /// Every controller of `scenario` (sampled-data, laws from `setup`'s
-/// scenario) on the firmware behind `session`.
+/// scenario) on the firmware behind `session`, one after the other.
 pub fn run_all<L: Link>(
     session: &mut Session<L>,
     scenario: &Scenario,
     setup: &Setup,
 ) -> Result<Vec<ControllerRun>, LoopError> {
-    let names = channel_names(scenario);
     (0..scenario.controllers.len())
-        .map(|i| {
-            let spec = &scenario.controllers[i];
-            let mut sink = (
-                MetricsSink::new(scenario, i),
-                Recording::with_capacity(names.len(), scenario.output_samples()),
-            );
-            let mut counts = Counts::default();
-            closed_loop::run(session, scenario, i, setup.period, &mut sink, &mut counts)?;
-            Ok(ControllerRun {
-                name: spec.name.clone(),
-                kind: spec.kind.as_str(),
-                metrics: sink.0.finish(&names),
-                recording: sink.1,
-                counts,
-            })
-        })
+        .map(|i| run_one(session, scenario, setup, i))
         .collect()
+}
+
+/// Controller `index` of `scenario` (sampled-data, laws from `setup`'s
+/// scenario) on the firmware behind `session`.
+pub fn run_one<L: Link>(
+    session: &mut Session<L>,
+    scenario: &Scenario,
+    setup: &Setup,
+    index: usize,
+) -> Result<ControllerRun, LoopError> {
+    let names = channel_names(scenario);
+    let spec = &scenario.controllers[index];
+    let mut sink = (
+        MetricsSink::new(scenario, index),
+        Recording::with_capacity(names.len(), scenario.output_samples()),
+    );
+    let mut counts = Counts::default();
+    closed_loop::run(
+        session,
+        scenario,
+        index,
+        setup.period,
+        &mut sink,
+        &mut counts,
+    )?;
+    Ok(ControllerRun {
+        name: spec.name.clone(),
+        kind: spec.kind.as_str(),
+        metrics: sink.0.finish(&names),
+        recording: sink.1,
+        counts,
+    })
 }
 
 /// The host's `f32` loop: the firmware's code run in this process.
