@@ -368,11 +368,21 @@ impl Link for Qemu {
         let pid =
             libc::pid_t::try_from(self.child.id()).map_err(|e| LinkError::Io(e.to_string()))?;
         // SAFETY: signals the emulator this link started and still owns.
-        let rc = unsafe { libc::kill(pid, libc::SIGSTOP) };
-        if rc == 0 {
+        if unsafe { libc::kill(pid, libc::SIGSTOP) } != 0 {
+            return Err(LinkError::Io(std::io::Error::last_os_error().to_string()));
+        }
+        // The signal is asynchronous: over semihosting the emulator answers
+        // faster than it stops, so wait until every thread has stopped.
+        let mut status = 0;
+        // SAFETY: waits for a state change of this link's own child; the
+        // status is a local.
+        let rc = unsafe { libc::waitpid(pid, &mut status, libc::WUNTRACED) };
+        if rc == pid && libc::WIFSTOPPED(status) {
             Ok(())
         } else {
-            Err(LinkError::Io(std::io::Error::last_os_error().to_string()))
+            Err(LinkError::Io(format!(
+                "the emulator did not stop (waitpid: {rc}, status {status:#x})"
+            )))
         }
     }
 
