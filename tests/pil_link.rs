@@ -162,7 +162,7 @@ fn on_qemu_both_eso_laws_match_the_host_f32_loop_bit_for_bit() {
     assert!(doc["worst_stack_bytes"].as_u64().unwrap() > 0);
 }
 
-// The UART, a byte per pass of QEMU's main loop, is about ten times slower:
+// The UART, a byte per pass of QEMU's main loop, is several times slower:
 // a fifth of a second of case 2 shows it carries the same bits.
 #[test]
 fn on_qemu_over_the_uart_both_eso_laws_match_the_host_f32_loop_bit_for_bit() {

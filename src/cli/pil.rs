@@ -24,8 +24,8 @@ pub struct PilArgs {
     #[arg(long, value_name = "ELF")]
     pub firmware: Option<PathBuf>,
     /// How the frames travel: `semihosting` (two FIFOs, a frame per system
-    /// call) or `uart` (USART1, a byte per pass of QEMU's main loop: about
-    /// ten times slower).
+    /// call) or `uart` (USART1, a byte per pass of QEMU's main loop:
+    /// several times slower).
     #[arg(long, value_name = "HOW", default_value = "semihosting", value_parser = parse_transport)]
     pub link: Transport,
     /// Print the report as JSON instead of the text.

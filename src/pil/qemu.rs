@@ -6,7 +6,7 @@
 //! ([`Transport`]): through semihosting on two FIFOs in that folder
 //! ([`super::fifo`], the default: one system call per frame), or over USART1
 //! on the emulator's standard input and output (one byte per pass of QEMU's
-//! main loop, about ten times slower).
+//! main loop, several times slower).
 
 use super::link::{Link, LinkError};
 use esosmc_link::{Encoded, Frame, FrameReader};
