@@ -2,11 +2,11 @@
 
 use super::common::{emit, input_error, output_error, run_error, stage, Failure};
 use esosmc::pil::link::{Faulty, Injected, Link};
-use esosmc::pil::qemu::{find_qemu, Qemu, DEFAULT_FIRMWARE, DEFAULT_MACHINE};
+use esosmc::pil::qemu::{find_qemu, Qemu, Transport, DEFAULT_FIRMWARE, DEFAULT_MACHINE};
 use esosmc::pil::report::{controller, text, PilReport};
 use esosmc::pil::session::Session;
 use esosmc::pil::ANSWER_TIMEOUT;
-use esosmc::pil::{elf, host_f32, host_f64, run_all, ControllerRun, PilError, Setup};
+use esosmc::pil::{elf, host_f32, host_f64, run_one, ControllerRun, PilError, Setup};
 use esosmc::scenario::Scenario;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -23,6 +23,11 @@ pub struct PilArgs {
     /// in firmware/).
     #[arg(long, value_name = "ELF")]
     pub firmware: Option<PathBuf>,
+    /// How the frames travel: `semihosting` (two FIFOs, a frame per system
+    /// call) or `uart` (USART1, a byte per pass of QEMU's main loop:
+    /// several times slower).
+    #[arg(long, value_name = "HOW", default_value = "semihosting", value_parser = parse_transport)]
+    pub link: Transport,
     /// Print the report as JSON instead of the text.
     #[arg(long)]
     pub json: bool,
@@ -34,6 +39,14 @@ pub struct PilArgs {
     /// controller's first channel (`corrupt:N`, `drop:N` or `stall:N`).
     #[arg(long, value_name = "FAULT:N", hide = true, value_parser = parse_injected)]
     pub inject: Option<Injected>,
+}
+
+/// `semihosting` or `uart`.
+fn parse_transport(s: &str) -> Result<Transport, String> {
+    Transport::from_name(s).ok_or_else(|| {
+        let names: Vec<_> = Transport::ALL.iter().map(|t| t.as_str()).collect();
+        format!("unknown link `{s}`: {}", names.join(" or "))
+    })
 }
 
 /// `corrupt:N`, `drop:N` or `stall:N` as the fault at sample `N`, its
@@ -77,19 +90,49 @@ pub(crate) fn pil(args: PilArgs) -> Result<(), Failure> {
     let sizes = elf::sizes(&firmware).map_err(input_error)?;
     let staged = stage(args.out.as_deref())?;
     let setup = Setup::of(&scenario);
-    let f64_runs = host_f64(&scenario, &setup).map_err(run_error)?;
-    let f32_runs = host_f32(&scenario, &setup).map_err(run_error)?;
     let start = Instant::now();
-    let link = Qemu::start(&qemu, &args.machine, &firmware).map_err(input_error)?;
-    let (mcu, stack) = match args.inject {
-        None => on_firmware(link, &scenario, &setup),
-        Some(f) => {
-            let fault = injected_at(f, scenario.plant.channels());
-            on_firmware(Faulty { inner: link, fault }, &scenario, &setup)
-        }
-    }
-    .map_err(run_error)?;
-    let wall_s = start.elapsed().as_secs_f64();
+    // One emulator per controller, all started before any work.
+    let links = (0..scenario.controllers.len())
+        .map(|_| Qemu::start(&qemu, &args.machine, &firmware, args.link))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(input_error)?;
+    let inject = args.inject;
+    let (scenario, setup) = (&scenario, &setup);
+    // The emulators mostly wait for their answers: the controllers run on
+    // theirs side by side, the host's two loops beside them; every run is
+    // the same bits whichever finishes first.
+    let (on_mcu, wall_s, f64_runs, f32_runs) = std::thread::scope(|scope| {
+        let f64_runs = scope.spawn(move || host_f64(scenario, setup));
+        let f32_runs = scope.spawn(move || host_f32(scenario, setup));
+        let on_mcu: Vec<_> = links
+            .into_iter()
+            .enumerate()
+            .map(|(i, link)| {
+                // A fault is injected on the first controller's link.
+                let fault = inject
+                    .filter(|_| i == 0)
+                    .map(|f| injected_at(f, scenario.plant.channels()));
+                scope.spawn(move || match fault {
+                    None => on_firmware(link, scenario, setup, i),
+                    Some(fault) => on_firmware(Faulty { inner: link, fault }, scenario, setup, i),
+                })
+            })
+            .collect();
+        let on_mcu: Vec<_> = on_mcu.into_iter().map(joined).collect();
+        let wall_s = start.elapsed().as_secs_f64();
+        (on_mcu, wall_s, joined(f64_runs), joined(f32_runs))
+    });
+    // A failure of the host's loops is told first, as when they ran before
+    // the emulator's; then the controllers' in their order.
+    let f64_runs = f64_runs.map_err(run_error)?;
+    let f32_runs = f32_runs.map_err(run_error)?;
+    let (mcu, stacks): (Vec<_>, Vec<_>) = on_mcu
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(run_error)?
+        .into_iter()
+        .unzip();
+    let stack = stacks.into_iter().max().unwrap_or(0);
     let controllers = mcu
         .iter()
         .zip(&f32_runs)
@@ -99,6 +142,7 @@ pub(crate) fn pil(args: PilArgs) -> Result<(), Failure> {
     let report = PilReport {
         scenario: scenario.name.clone(),
         machine: args.machine,
+        link: args.link.as_str(),
         firmware: firmware.display().to_string(),
         sample_period_s: setup.period,
         discretisation: setup.discretisation.as_str(),
@@ -123,22 +167,31 @@ pub(crate) fn pil(args: PilArgs) -> Result<(), Failure> {
     })
 }
 
-/// Every controller on the firmware behind `link`, and its deepest stack.
+/// The result of a thread of the run (its panic, a bug, as an error).
+fn joined<T>(
+    thread: std::thread::ScopedJoinHandle<'_, Result<T, PilError>>,
+) -> Result<T, PilError> {
+    thread.join().unwrap_or(Err(PilError::ThreadPanicked))
+}
+
+/// Controller `index` on the firmware behind `link`, and the firmware's
+/// deepest stack.
 fn on_firmware<L: Link>(
     link: L,
     scenario: &Scenario,
     setup: &Setup,
-) -> Result<(Vec<ControllerRun>, u32), PilError> {
+    index: usize,
+) -> Result<(ControllerRun, u32), PilError> {
     let (mut session, hello) =
         Session::open(link, ANSWER_TIMEOUT).map_err(|e| PilError::Start(Box::new(e)))?;
     if hello.nops != 100 {
         return Err(PilError::Uncalibrated(hello.nops));
     }
-    let runs =
-        run_all(&mut session, scenario, setup).map_err(|e| PilError::Firmware(Box::new(e)))?;
+    let run = run_one(&mut session, scenario, setup, index)
+        .map_err(|e| PilError::Firmware(Box::new(e)))?;
     let stack = session
         .report()
         .map_err(|e| PilError::Start(Box::new(e)))?
         .stack_bytes;
-    Ok((runs, stack))
+    Ok((run, stack))
 }
