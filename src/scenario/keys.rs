@@ -75,6 +75,10 @@ pub struct Cx<'a> {
     pub text: &'a str,
     /// The file's label in errors.
     pub file: &'a str,
+    /// The document already parsed, when the scenario is read from it
+    /// ([`crate::scenario::Scenario::from_document`]) rather than from `text`
+    /// (then empty).
+    pub doc: Option<&'a toml::Value>,
 }
 
 impl Cx<'_> {

@@ -39,6 +39,7 @@
 
 pub mod build;
 mod controller;
+mod document;
 mod effects;
 mod error;
 mod input;
@@ -143,7 +144,11 @@ impl Scenario {
         let de = toml::Deserializer::new(text);
         let raw: RawScenario =
             serde_path_to_error::deserialize(de).map_err(|e| parse_error(text, file, e))?;
-        let cx = Cx { text, file };
+        let cx = Cx {
+            text,
+            file,
+            doc: None,
+        };
         raw.validate(&cx)
     }
 }

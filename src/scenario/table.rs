@@ -12,6 +12,7 @@
 //! the toml deserializer still gives every error its line and
 //! `serde_path_to_error` its dotted key.
 
+use super::document::ValueDeserializer;
 use super::error::ScenarioError;
 use super::keys::Cx;
 use super::locate::parse_error;
@@ -85,9 +86,16 @@ pub(crate) fn kind_table_at<T: DeserializeOwned>(
 /// The table reached by `path` as a `T`, errors in serde's words.
 fn read_at<T: DeserializeOwned>(cx: &Cx, path: &[Step]) -> Result<T, ScenarioError> {
     let mut track = serde_path_to_error::Track::new();
-    let de = toml::Deserializer::new(cx.text);
-    let found =
-        At::<T>::new(path).deserialize(serde_path_to_error::Deserializer::new(de, &mut track));
+    let found = match cx.doc {
+        Some(doc) => At::<T>::new(path).deserialize(serde_path_to_error::Deserializer::new(
+            ValueDeserializer(doc),
+            &mut track,
+        )),
+        None => At::<T>::new(path).deserialize(serde_path_to_error::Deserializer::new(
+            toml::Deserializer::new(cx.text),
+            &mut track,
+        )),
+    };
     match found {
         Ok(Some(t)) => Ok(t),
         // The document pass found the table, so the second finds it too.
@@ -252,6 +260,7 @@ mod tests {
         let cx = Cx {
             text: DOC,
             file: "t.toml",
+            doc: None,
         };
         let path = [
             Step::Key("controller"),

@@ -177,7 +177,19 @@ pub fn apply(
         };
         result.map_err(|e| format!("{}: {e}", k.key.key))?;
     }
-    let text = toml::to_string(&doc).map_err(|e| e.to_string())?;
+    scenario_of(&doc, label)
+}
+
+/// The scenario of a document with keys set (a sample, a tune candidate):
+/// read from the document itself ([`Scenario::from_document`]); a refused
+/// one is read again from its text, for the words [`Scenario::from_toml`]
+/// gives, without the line (the text is not the file's). The label names it
+/// in errors.
+pub(crate) fn scenario_of(doc: &toml::Value, label: &str) -> Result<Scenario, String> {
+    if let Ok(s) = Scenario::from_document(doc, label) {
+        return Ok(s);
+    }
+    let text = toml::to_string(doc).map_err(|e| e.to_string())?;
     Scenario::from_toml(&text, label).map_err(|mut e| {
         e.line = None;
         e.to_string()

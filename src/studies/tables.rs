@@ -316,7 +316,11 @@ impl StudyTables {
     /// checked by building the scenario with a value set there.
     pub fn from_toml(text: &str, file: &str, scenario: &Scenario) -> Result<Self, ScenarioError> {
         let raw: RawTables = parse_tables(text, file)?;
-        let cx = Cx { text, file };
+        let cx = Cx {
+            text,
+            file,
+            doc: None,
+        };
         let doc: toml::Value = toml::from_str::<toml::Table>(text)
             .map(toml::Value::Table)
             .map_err(|e| cx.err(0..0, "uncertainty", e.to_string()))?;

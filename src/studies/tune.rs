@@ -21,7 +21,7 @@
 //! bandwidth`'s ([`bandwidth_rule`]).
 
 use super::evaluate::{evaluate, Evaluation, Status};
-use super::montecarlo::{apply, document, draws, percentile};
+use super::montecarlo::{apply, document, draws, percentile, scenario_of};
 use super::tables::{number, RobustForm, StudyTables, Tune, TunedController, Uncertainty};
 use crate::scenario::{Scenario, ScenarioError};
 use cmaes::{CMAESOptions, DVector};
@@ -228,15 +228,10 @@ impl Tuning {
                     RobustForm::Percentile(p) => percentile(&scores, p),
                 }
             }
-            _ => {
-                let Ok(text) = toml::to_string(&doc) else {
-                    return FAILED;
-                };
-                match Scenario::from_toml(&text, &label) {
-                    Ok(s) => self.score_of(&s, c.index),
-                    Err(_) => FAILED,
-                }
-            }
+            _ => match scenario_of(&doc, &label) {
+                Ok(s) => self.score_of(&s, c.index),
+                Err(_) => FAILED,
+            },
         }
     }
 

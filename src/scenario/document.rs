@@ -1,0 +1,250 @@
+//! A scenario read from a TOML document already parsed ([`toml::Value`]), not
+//! from text: the studies (`montecarlo`, `tune`) set keys in the file's
+//! document and build one scenario per sample or candidate, and parsing the
+//! document's text again for each (once for the document, once more for the
+//! plant's table and for each controller channel's) cost more than running
+//! the sample.
+//!
+//! [`ValueDeserializer`] presents a borrowed [`toml::Value`] to serde as the
+//! text deserializer presents the same document written out: the same
+//! integers, floats, strings, arrays and tables in the same order, with every
+//! [`toml::Spanned`] given the empty span `0..0` (the document has no text).
+//! What it accepts, the text deserializer accepts too and reads into the same
+//! values; a TOML datetime, which no scenario key holds, is refused. Errors
+//! carry no line: [`Scenario::from_document`] is for documents already
+//! checked, and a caller wanting the file's words for a refused one reads it
+//! again from its text ([`Scenario::from_toml`]).
+
+use super::keys::Cx;
+use super::locate::parse_error;
+use super::{RawScenario, Scenario, ScenarioError};
+use serde::de::value::{BorrowedStrDeserializer, U64Deserializer};
+use serde::de::{self, DeserializeSeed, IntoDeserializer, Visitor};
+use serde::forward_to_deserialize_any;
+use toml::de::Error;
+use toml::Value;
+
+/// The private names by which [`toml::Spanned`] asks a deserializer for its
+/// span (serde_spanned's protocol, which toml's own deserializer answers).
+const SPANNED: &str = "$__serde_spanned_private_Spanned";
+const SPANNED_START: &str = "$__serde_spanned_private_start";
+const SPANNED_END: &str = "$__serde_spanned_private_end";
+const SPANNED_VALUE: &str = "$__serde_spanned_private_value";
+
+impl Scenario {
+    /// The scenario of a parsed document; `file` names it in errors, which
+    /// carry no line (see the module documentation).
+    pub fn from_document(doc: &Value, file: &str) -> Result<Scenario, ScenarioError> {
+        let raw: RawScenario = serde_path_to_error::deserialize(ValueDeserializer(doc))
+            .map_err(|e| parse_error("", file, e))?;
+        let cx = Cx {
+            text: "",
+            file,
+            doc: Some(doc),
+        };
+        raw.validate(&cx)
+    }
+}
+
+/// A serde deserializer of a borrowed TOML value (module documentation).
+#[derive(Clone, Copy)]
+pub(crate) struct ValueDeserializer<'de>(pub &'de Value);
+
+impl<'de> de::Deserializer<'de> for ValueDeserializer<'de> {
+    type Error = Error;
+
+    fn deserialize_any<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, Error> {
+        match self.0 {
+            Value::Boolean(b) => visitor.visit_bool(*b),
+            Value::Integer(i) => visitor.visit_i64(*i),
+            Value::Float(f) => visitor.visit_f64(*f),
+            Value::String(s) => visitor.visit_borrowed_str(s),
+            Value::Array(items) => visitor.visit_seq(Items(items.iter())),
+            Value::Table(table) => visitor.visit_map(Entries {
+                iter: table.iter(),
+                value: None,
+            }),
+            Value::Datetime(_) => Err(de::Error::custom(
+                "a datetime is not a value of a scenario key",
+            )),
+        }
+    }
+
+    fn deserialize_option<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, Error> {
+        visitor.visit_some(self)
+    }
+
+    fn deserialize_newtype_struct<V: Visitor<'de>>(
+        self,
+        _name: &'static str,
+        visitor: V,
+    ) -> Result<V::Value, Error> {
+        visitor.visit_newtype_struct(self)
+    }
+
+    fn deserialize_struct<V: Visitor<'de>>(
+        self,
+        name: &'static str,
+        fields: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, Error> {
+        if name == SPANNED && fields == [SPANNED_START, SPANNED_END, SPANNED_VALUE] {
+            visitor.visit_map(Spanned {
+                value: self.0,
+                field: 0,
+            })
+        } else {
+            self.deserialize_any(visitor)
+        }
+    }
+
+    fn deserialize_enum<V: Visitor<'de>>(
+        self,
+        _name: &'static str,
+        _variants: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, Error> {
+        match self.0 {
+            Value::String(s) => visitor.visit_enum(s.as_str().into_deserializer()),
+            _ => Err(de::Error::custom("an enum is written as a string")),
+        }
+    }
+
+    fn deserialize_ignored_any<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, Error> {
+        visitor.visit_unit()
+    }
+
+    forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
+        bytes byte_buf unit unit_struct seq tuple tuple_struct map identifier
+    }
+}
+
+/// The items of an array.
+struct Items<'de>(std::slice::Iter<'de, Value>);
+
+impl<'de> de::SeqAccess<'de> for Items<'de> {
+    type Error = Error;
+
+    fn next_element_seed<T: DeserializeSeed<'de>>(
+        &mut self,
+        seed: T,
+    ) -> Result<Option<T::Value>, Error> {
+        self.0
+            .next()
+            .map(|v| seed.deserialize(ValueDeserializer(v)))
+            .transpose()
+    }
+
+    fn size_hint(&self) -> Option<usize> {
+        Some(self.0.len())
+    }
+}
+
+/// The entries of a table, in the document's order.
+struct Entries<'de, I> {
+    iter: I,
+    value: Option<&'de Value>,
+}
+
+impl<'de, I: Iterator<Item = (&'de String, &'de Value)>> de::MapAccess<'de> for Entries<'de, I> {
+    type Error = Error;
+
+    fn next_key_seed<K: DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> Result<Option<K::Value>, Error> {
+        let Some((key, value)) = self.iter.next() else {
+            return Ok(None);
+        };
+        self.value = Some(value);
+        seed.deserialize(BorrowedStrDeserializer::new(key))
+            .map(Some)
+    }
+
+    fn next_value_seed<T: DeserializeSeed<'de>>(&mut self, seed: T) -> Result<T::Value, Error> {
+        match self.value.take() {
+            Some(v) => seed.deserialize(ValueDeserializer(v)),
+            None => Err(de::Error::custom("a value asked for before its key")),
+        }
+    }
+}
+
+/// A [`toml::Spanned`] value: its span `0..0`, then the value.
+struct Spanned<'de> {
+    value: &'de Value,
+    field: usize,
+}
+
+impl<'de> de::MapAccess<'de> for Spanned<'de> {
+    type Error = Error;
+
+    fn next_key_seed<K: DeserializeSeed<'de>>(
+        &mut self,
+        seed: K,
+    ) -> Result<Option<K::Value>, Error> {
+        let key = match self.field {
+            0 => SPANNED_START,
+            1 => SPANNED_END,
+            2 => SPANNED_VALUE,
+            _ => return Ok(None),
+        };
+        seed.deserialize(BorrowedStrDeserializer::new(key))
+            .map(Some)
+    }
+
+    fn next_value_seed<T: DeserializeSeed<'de>>(&mut self, seed: T) -> Result<T::Value, Error> {
+        self.field += 1;
+        match self.field {
+            1 | 2 => seed.deserialize(U64Deserializer::new(0)),
+            _ => seed.deserialize(ValueDeserializer(self.value)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every shipped scenario reads from its document as from its text.
+    #[test]
+    fn every_shipped_scenario_reads_alike_from_its_document() {
+        let mut files = Vec::new();
+        let mut dirs = vec![std::path::PathBuf::from("scenarios")];
+        while let Some(dir) = dirs.pop() {
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    dirs.push(path);
+                } else if path.extension().is_some_and(|e| e == "toml") {
+                    files.push(path);
+                }
+            }
+        }
+        assert!(files.len() > 20, "{}", files.len());
+        for path in files {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let name = path.display().to_string();
+            let Ok(from_text) = Scenario::from_toml(&text, &name) else {
+                continue;
+            };
+            let doc: Value = toml::from_str::<toml::Table>(&text).unwrap().into();
+            let from_doc =
+                Scenario::from_document(&doc, &name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(format!("{from_doc:?}"), format!("{from_text:?}"), "{name}");
+        }
+    }
+
+    /// A refused document is refused from its value too, naming the key.
+    #[test]
+    fn a_bad_document_is_refused_with_its_key() {
+        let text = std::fs::read_to_string("scenarios/paper/case2.toml").unwrap();
+        let mut doc: Value = toml::from_str::<toml::Table>(&text).unwrap().into();
+        doc["controller"][0]["channel"][0]["k"] = Value::Float(-1.0);
+        let e = Scenario::from_document(&doc, "x.toml").unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("controller[0].channel[0].k"), "{e}");
+        doc["simulation"]["duration_s"] = Value::String("long".into());
+        let e = Scenario::from_document(&doc, "x.toml").unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("simulation.duration_s"), "{e}");
+    }
+}
