@@ -90,7 +90,7 @@ impl<'de> de::Deserializer<'de> for ValueDeserializer<'de> {
     ) -> Result<V::Value, Error> {
         if name == SPANNED && fields == [SPANNED_START, SPANNED_END, SPANNED_VALUE] {
             visitor.visit_map(Spanned {
-                value: self.0,
+                value: self,
                 field: 0,
             })
         } else {
@@ -158,8 +158,7 @@ impl<'de, I: Iterator<Item = (&'de String, &'de Value)>> de::MapAccess<'de> for 
             return Ok(None);
         };
         self.value = Some(value);
-        seed.deserialize(BorrowedStrDeserializer::new(key))
-            .map(Some)
+        seed.deserialize(KeyDeserializer(key)).map(Some)
     }
 
     fn next_value_seed<T: DeserializeSeed<'de>>(&mut self, seed: T) -> Result<T::Value, Error> {
@@ -170,13 +169,56 @@ impl<'de, I: Iterator<Item = (&'de String, &'de Value)>> de::MapAccess<'de> for 
     }
 }
 
-/// A [`toml::Spanned`] value: its span `0..0`, then the value.
-struct Spanned<'de> {
-    value: &'de Value,
+/// A key of a table: a string, or a [`toml::Spanned`] string.
+#[derive(Clone, Copy)]
+struct KeyDeserializer<'de>(&'de str);
+
+impl<'de> de::Deserializer<'de> for KeyDeserializer<'de> {
+    type Error = Error;
+
+    fn deserialize_any<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, Error> {
+        visitor.visit_borrowed_str(self.0)
+    }
+
+    fn deserialize_struct<V: Visitor<'de>>(
+        self,
+        name: &'static str,
+        fields: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, Error> {
+        if name == SPANNED && fields == [SPANNED_START, SPANNED_END, SPANNED_VALUE] {
+            visitor.visit_map(Spanned {
+                value: self,
+                field: 0,
+            })
+        } else {
+            self.deserialize_any(visitor)
+        }
+    }
+
+    fn deserialize_enum<V: Visitor<'de>>(
+        self,
+        _name: &'static str,
+        _variants: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, Error> {
+        visitor.visit_enum(self.0.into_deserializer())
+    }
+
+    forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
+        bytes byte_buf option unit unit_struct newtype_struct seq tuple
+        tuple_struct map identifier ignored_any
+    }
+}
+
+/// A [`toml::Spanned`] value (or key): its span `0..0`, then the value.
+struct Spanned<D> {
+    value: D,
     field: usize,
 }
 
-impl<'de> de::MapAccess<'de> for Spanned<'de> {
+impl<'de, D: de::Deserializer<'de, Error = Error> + Copy> de::MapAccess<'de> for Spanned<D> {
     type Error = Error;
 
     fn next_key_seed<K: DeserializeSeed<'de>>(
@@ -197,7 +239,7 @@ impl<'de> de::MapAccess<'de> for Spanned<'de> {
         self.field += 1;
         match self.field {
             1 | 2 => seed.deserialize(U64Deserializer::new(0)),
-            _ => seed.deserialize(ValueDeserializer(self.value)),
+            _ => seed.deserialize(self.value),
         }
     }
 }
@@ -206,11 +248,17 @@ impl<'de> de::MapAccess<'de> for Spanned<'de> {
 mod tests {
     use super::*;
 
-    /// Every shipped scenario reads from its document as from its text.
+    /// Every scenario file of the repository (the shipped ones and the test
+    /// corpus, the refused ones too) that is a TOML document reads from its
+    /// document as from the document written out as text: accepted by both into the same scenario, or
+    /// refused by the document path whenever the text path refuses it.
     #[test]
-    fn every_shipped_scenario_reads_alike_from_its_document() {
+    fn every_scenario_file_reads_alike_from_its_document() {
         let mut files = Vec::new();
-        let mut dirs = vec![std::path::PathBuf::from("scenarios")];
+        let mut dirs = vec![
+            std::path::PathBuf::from("scenarios"),
+            std::path::PathBuf::from("tests"),
+        ];
         while let Some(dir) = dirs.pop() {
             for entry in std::fs::read_dir(&dir).unwrap() {
                 let path = entry.unwrap().path();
@@ -221,18 +269,33 @@ mod tests {
                 }
             }
         }
-        assert!(files.len() > 20, "{}", files.len());
+        let (mut accepted, mut refused) = (0, 0);
         for path in files {
-            let text = std::fs::read_to_string(&path).unwrap();
-            let name = path.display().to_string();
-            let Ok(from_text) = Scenario::from_toml(&text, &name) else {
+            let Ok(text) = std::fs::read_to_string(&path) else {
                 continue;
             };
-            let doc: Value = toml::from_str::<toml::Table>(&text).unwrap().into();
-            let from_doc =
-                Scenario::from_document(&doc, &name).unwrap_or_else(|e| panic!("{name}: {e}"));
-            assert_eq!(format!("{from_doc:?}"), format!("{from_text:?}"), "{name}");
+            let Ok(table) = toml::from_str::<toml::Table>(&text) else {
+                continue;
+            };
+            let name = path.display().to_string();
+            let doc = Value::Table(table);
+            // The document written out (its tables' keys sorted, as a study
+            // writes a sample's), read by the strict parser.
+            let written = toml::to_string(&doc).unwrap();
+            match (
+                Scenario::from_toml(&written, &name),
+                Scenario::from_document(&doc, &name),
+            ) {
+                (Ok(t), Ok(d)) => {
+                    assert_eq!(format!("{d:?}"), format!("{t:?}"), "{name}");
+                    accepted += 1;
+                }
+                (Err(_), Err(_)) => refused += 1,
+                (Ok(_), Err(e)) => panic!("{name}: refused from its document: {e}"),
+                (Err(e), Ok(_)) => panic!("{name}: accepted from its document, not its text: {e}"),
+            }
         }
+        assert!(accepted >= 14 && refused >= 20, "{accepted} {refused}");
     }
 
     /// A refused document is refused from its value too, naming the key.
