@@ -1,9 +1,10 @@
 //! The rigid-body algorithms (RNEA, CRBA, ABA) against Pinocchio on the URDF
 //! files of `robots/`: the mass matrix, the bias `C(q, q̇) q̇ + g(q)`, the
-//! gravity torques and the forward dynamics at 40 random states per robot
-//! (tests/fixtures/robots_pinocchio.json, made by
+//! gravity torques, their Jacobian `∂g/∂q` and the forward dynamics at 40
+//! random states per robot (tests/fixtures/robots_pinocchio.json, made by
 //! fixtures/gen_robots_pinocchio.py), each to 1e-10 relative to the largest
-//! entry of the quantity.
+//! entry of the quantity. `∂g/∂q` also against central differences of the
+//! RNEA's `g(q)` and against the two-link arm's closed form.
 
 use esosmc::model::rigid_body::RigidBodyModel;
 use serde_json::Value;
@@ -58,6 +59,7 @@ fn check_robot(name: &str, robot: &Value) -> Result<usize, String> {
     let mut ws = model.workspace();
     let (mut m, mut bias, mut g, mut ddq) =
         (vec![0.0; n * n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut dg = vec![0.0; n * n];
     let states = robot["states"].as_array().unwrap();
     for (k, s) in states.iter().enumerate() {
         let (q, dq, tau) = (numbers(&s["q"]), numbers(&s["dq"]), numbers(&s["tau"]));
@@ -65,6 +67,12 @@ fn check_robot(name: &str, robot: &Value) -> Result<usize, String> {
         model.bias(&mut ws, &q, &dq, &mut bias).unwrap();
         model.gravity_torque(&mut ws, &q, &mut g).unwrap();
         model.aba(&mut ws, &q, &dq, &tau, &mut ddq).unwrap();
+        model.gravity_jacobian(&q, &mut dg).unwrap();
+        agree(
+            &format!("{name} state {k} dg/dq"),
+            &dg,
+            &numbers(&s["gravity_derivative"]),
+        )?;
         agree(
             &format!("{name} state {k} M"),
             &m,
@@ -193,4 +201,86 @@ fn a_slice_of_the_wrong_length_is_an_error() {
     let model = RigidBodyModel::from_urdf_file(Path::new("robots/ur5.urdf")).unwrap();
     let e = model.terms(&[0.0; 5], &[0.0; 6], &[0.0; 6]).unwrap_err();
     assert_eq!(e.to_string(), "q has 5 entries, the model has 6 joints");
+}
+
+/// `∂g/∂q` at `q` by central differences of the RNEA's `g(q)`, by rows, step
+/// `h` per joint.
+fn gravity_differences(model: &RigidBodyModel, q: &[f64], h: f64) -> Vec<f64> {
+    let n = model.dof();
+    let mut ws = model.workspace();
+    let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+    let mut out = vec![0.0; n * n];
+    let mut x = q.to_vec();
+    for j in 0..n {
+        x[j] = q[j] + h;
+        model.gravity_torque(&mut ws, &x, &mut plus).unwrap();
+        x[j] = q[j] - h;
+        model.gravity_torque(&mut ws, &x, &mut minus).unwrap();
+        x[j] = q[j];
+        for i in 0..n {
+            out[i * n + j] = (plus[i] - minus[i]) / (2.0 * h);
+        }
+    }
+    out
+}
+
+/// The exact `∂g/∂q` against central differences (step 1e-5: truncation and
+/// rounding both near 1e-10 of the entries) at 32 random states per robot,
+/// to 1e-7 relative to the largest entry; and symmetric, as the Hessian of
+/// the potential energy is.
+#[test]
+fn the_gravity_jacobian_matches_finite_differences() {
+    for file in [
+        "robots/ur5.urdf",
+        "robots/panda.urdf",
+        "robots/double_pendulum.urdf",
+        "robots/double_pendulum_continuous.urdf",
+    ] {
+        let model = RigidBodyModel::from_urdf_file(Path::new(file)).unwrap();
+        let n = model.dof();
+        let mut seed = 14;
+        let mut exact = vec![0.0; n * n];
+        for k in 0..32 {
+            let q: Vec<f64> = (0..n).map(|_| next(&mut seed, 3.0)).collect();
+            model.gravity_jacobian(&q, &mut exact).unwrap();
+            let fd = gravity_differences(&model, &q, 1e-5);
+            let scale = fd.iter().fold(1e-300_f64, |m, v| m.max(v.abs()));
+            assert!(scale > 1e-3, "{file} state {k}: no gravity stiffness");
+            for (e, (a, b)) in exact.iter().zip(&fd).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-7 * scale,
+                    "{file} state {k} entry {e}: {a} vs {b} (scale {scale})"
+                );
+            }
+            for i in 0..n {
+                for j in 0..i {
+                    let (a, b) = (exact[i * n + j], exact[j * n + i]);
+                    assert!((a - b).abs() <= 1e-12 * scale, "{file}: ({i}, {j})");
+                }
+            }
+        }
+    }
+}
+
+/// The two-link arm as a URDF: `∂g/∂q` equals the built-in arm's closed form
+/// `[[−s1 − s12, −s12], [−s12, −s12]]` to 1e-12.
+#[test]
+fn the_gravity_jacobian_is_the_two_link_arms_closed_form() {
+    use esosmc::model::plant::{ArmJacobian, TwoLinkArm};
+    let model = RigidBodyModel::from_urdf_file(Path::new("robots/two_link_arm.urdf")).unwrap();
+    let arm = TwoLinkArm::paper();
+    let mut seed = 21;
+    let mut exact = [0.0; 4];
+    for k in 0..64 {
+        let q = [next(&mut seed, 3.2), next(&mut seed, 3.2)];
+        model.gravity_jacobian(&q, &mut exact).unwrap();
+        let truth = ArmJacobian::at(&arm, q).gravity_stiffness.concat();
+        let scale = truth.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+        for (a, b) in exact.iter().zip(&truth) {
+            assert!(
+                (a - b).abs() <= 1e-12 * scale,
+                "state {k}: {exact:?} vs {truth:?}"
+            );
+        }
+    }
 }

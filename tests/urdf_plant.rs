@@ -61,8 +61,9 @@ fn the_urdf_arm_has_the_built_in_accelerations() {
     }
 }
 
-/// The URDF plant's `∂q̈/∂q` (central differences of `g(q)` through the
-/// RNEA) against the built-in arm's analytic Jacobian.
+/// The URDF plant's `∂q̈/∂q` (the exact `∂g/∂q` of
+/// `RigidBodyModel::gravity_jacobian`) against the built-in arm's analytic
+/// Jacobian.
 #[test]
 fn the_urdf_arm_has_the_built_in_linearisation() {
     let (arm, urdf) = plants();
@@ -77,7 +78,7 @@ fn the_urdf_arm_has_the_built_in_linearisation() {
             urdf.linearisation(&q, &rest_urdf),
         );
         let scale = a.a.amax().max(1.0);
-        assert!((&a.a - &b.a).amax() <= 1e-8 * scale, "{} vs {}", a.a, b.a);
+        assert!((&a.a - &b.a).amax() <= 1e-12 * scale, "{} vs {}", a.a, b.a);
         assert!(
             (&a.b_u - &b.b_u).amax() <= 1e-12 * a.b_u.amax(),
             "{} vs {}",

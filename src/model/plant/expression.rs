@@ -378,7 +378,7 @@ impl PlantKind for Expression {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn derivative(&self, t: f64, x: &[f64], u: &[f64], d: &[f64], out: &mut [f64]) {
         for (o, c) in out
             .iter_mut()

@@ -12,7 +12,8 @@
 //! simulation paths use that one trait through [`Plant::with`], monomorphised
 //! per layout: a kind of fixed channel count gets its exact state length; a
 //! kind whose scenario chooses the count (`runtime` in the registry, up to
-//! [`MAX_CHANNELS`]) runs on one of the few [`STATE_BUCKETS`] lengths. A kind
+//! [`MAX_CHANNELS`]) runs on the exact layout of one or two channels when it
+//! has no internal states, else on one of the few [`STATE_BUCKETS`] lengths. A kind
 //! may hold any data (`Clone`, not `Copy`). Adding a kind is one new file and
 //! one line in the `plants!` list at the end of this file.
 
@@ -279,15 +280,17 @@ const _: () = {
 };
 
 /// True when a loop of `C` channels and state length `N` is a fixed kind's
-/// exact layout (`n = C`, no internal states), false for a `runtime` kind's
-/// bucket (`C = MAX_CHANNELS`, `N` in [`STATE_BUCKETS`]).
+/// exact layout (`n = C`, no internal states: a fixed kind, or a `runtime`
+/// kind of one or two channels without internal states), false for a
+/// `runtime` kind's bucket (`C = MAX_CHANNELS`, `N` in [`STATE_BUCKETS`]).
 pub const fn is_exact(channels: usize, len: usize) -> bool {
     len == loop_state_len(channels)
 }
 
 /// A computation on a plant of any kind, monomorphised per layout: for a kind
 /// of fixed channel count, `C` its channels and `N` = [`loop_state_len`]`(C)`;
-/// for a `runtime` kind, `C` = [`MAX_CHANNELS`] and `N` the bucket of
+/// for a `runtime` kind, the same when it has one or two channels and no
+/// internal states, else `C` = [`MAX_CHANNELS`] and `N` the bucket of
 /// [`STATE_BUCKETS`] that holds its loop (see [`is_exact`]).
 pub trait PlantVisitor {
     /// What the computation returns.
@@ -296,10 +299,19 @@ pub trait PlantVisitor {
     fn visit<const C: usize, const N: usize, P: PlantKind>(self, p: &P) -> Self::Output;
 }
 
-/// `v` on a `runtime` kind's plant, on the smallest bucket that holds its
-/// loop (the largest if none does; scenario validation refuses that).
+/// `v` on a `runtime` kind's plant: on the exact layout of a fixed kind
+/// when it has one or two channels and no internal states (so the paper's
+/// plants written as equations or URDF files run the built-in plants' loops,
+/// with no padding), else on the smallest bucket that holds its loop (the
+/// largest if none does; scenario validation refuses that).
 fn visit_runtime<V: PlantVisitor, P: PlantKind>(v: V, p: &P) -> V::Output {
-    match p.layout().loop_len() {
+    let layout = p.layout();
+    match (layout.channels, layout.internal) {
+        (1, 0) => return v.visit::<1, { loop_state_len(1) }, P>(p),
+        (2, 0) => return v.visit::<2, { loop_state_len(2) }, P>(p),
+        _ => {}
+    }
+    match layout.loop_len() {
         0..=8 => v.visit::<MAX_CHANNELS, 8, P>(p),
         9..=16 => v.visit::<MAX_CHANNELS, 16, P>(p),
         17..=32 => v.visit::<MAX_CHANNELS, 32, P>(p),

@@ -57,9 +57,6 @@ pub struct Keys {
 
 const WHAT: &str = "a urdf plant";
 
-/// Relative step of the central differences of `g(q)` ([`Urdf::gravity_stiffness`]).
-const GRAVITY_STEP: f64 = 1e-5;
-
 impl Urdf {
     /// The rigid-body model.
     pub fn model(&self) -> &RigidBodyModel {
@@ -92,26 +89,13 @@ impl Urdf {
         g
     }
 
-    /// `∂g/∂q` at `q` by central differences, column `j` from
-    /// `(g(q + h e_j) − g(q − h e_j)) / 2h` with `h = 10⁻⁵ max(1, |q_j|)`:
-    /// truncation `O(h²)` and rounding `O(ε/h)`, about 10⁻¹⁰ relative
-    /// (checked against the two-link arm's analytic `∂G/∂q` in the tests).
+    /// `∂g/∂q` at `q`, exact ([`RigidBodyModel::gravity_jacobian`]).
     fn gravity_stiffness(&self, q: &[f64]) -> DMatrix<f64> {
-        let n = q.len();
-        let mut k = DMatrix::zeros(n, n);
-        let mut shifted = q.to_vec();
-        for j in 0..n {
-            let h = GRAVITY_STEP * q[j].abs().max(1.0);
-            shifted[j] = q[j] + h;
-            let plus = self.gravity(&shifted);
-            shifted[j] = q[j] - h;
-            let minus = self.gravity(&shifted);
-            shifted[j] = q[j];
-            for i in 0..n {
-                k[(i, j)] = (plus[i] - minus[i]) / (2.0 * h);
-            }
-        }
-        k
+        let n = self.model.dof();
+        let mut k = vec![0.0; n * n];
+        // The lengths are the model's own: the call cannot fail.
+        let _ = self.model.gravity_jacobian(q, &mut k);
+        DMatrix::from_row_slice(n, n, &k)
     }
 
     /// The model of `plant.file` (relative to the scenario file) under
@@ -224,7 +208,7 @@ impl PlantKind for Urdf {
         })
     }
 
-    /// At `q̇ = 0`: `∂q̈/∂q = −M⁻¹ ∂g/∂q` (central differences of the RNEA `g(q)`),
+    /// At `q̇ = 0`: `∂q̈/∂q = −M⁻¹ ∂g/∂q` (exact, in closed form),
     /// `∂q̈/∂q̇ = −M⁻¹ B` (the viscous damping; the Coulomb term has no
     /// derivative at rest and is left out), `∂q̈/∂u = ∂q̈/∂d = M⁻¹`
     /// (inside the effort limits).

@@ -1,7 +1,8 @@
 //! Rigid-body dynamics of a fixed-base kinematic tree in joint space:
 //! inverse dynamics (RNEA, [`rnea`]), the joint-space mass matrix (CRBA,
 //! [`crba`]) and forward dynamics (ABA, [`aba`]), after Featherstone (*Rigid
-//! Body Dynamics Algorithms*, 2008), with the model of a URDF file
+//! Body Dynamics Algorithms*, 2008), the exact Jacobian of the gravity
+//! torques ([`gravity_derivative`]), with the model of a URDF file
 //! ([`urdf`]).
 //!
 //! The equation of motion is `M(q) q̈ + C(q, q̇) q̇ + g(q) = τ − τ_p(q̇)`, with
@@ -20,6 +21,7 @@
 
 pub mod aba;
 pub mod crba;
+pub mod gravity_derivative;
 pub mod rnea;
 pub mod spatial;
 pub mod terms;

@@ -440,21 +440,43 @@ fn describe(t: &Token) -> String {
 /// Deepest nesting of parentheses, calls and signs accepted.
 pub const MAX_NESTING: usize = 24;
 
-/// The evaluation stack's size: a tape that needs more is refused.
+/// The evaluation stack's size, a power of two: a tape that needs more is
+/// refused, so an index masked by `STACK - 1` is the index itself.
 const STACK: usize = 32;
+const _: () = assert!(STACK.is_power_of_two());
 
-/// One instruction of a compiled expression (a stack machine).
+/// A leaf of an expression: a constant or a variable.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Op {
+enum Operand {
     Const(f64),
     Var(Slot),
+}
+
+/// One instruction of a compiled expression: an accumulator machine whose
+/// pending operands wait on a stack. An operation whose right operand is a
+/// leaf reads it in place (`BinWith`, `Call2With`): most of an equation's
+/// instructions touch only the accumulator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Op {
+    /// Push the accumulator; it becomes the operand.
+    Load(Operand),
+    /// `acc = -acc`.
     Neg,
+    /// `acc = pop() op acc`.
     Bin(BinOp),
-    Call(Func),
+    /// `acc = acc op operand`.
+    BinWith(BinOp, Operand),
+    /// `acc = f(acc)`.
+    Call1(Func),
+    /// `acc = f(pop(), acc)`.
+    Call2(Func),
+    /// `acc = f(acc, operand)`.
+    Call2With(Func, Operand),
 }
 
 /// An expression compiled once: parameters folded into constants, constant
-/// subexpressions evaluated, then a flat tape run on a fixed stack.
+/// subexpressions evaluated, then a flat tape run on an accumulator and a
+/// fixed stack.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Compiled {
     tape: Vec<Op>,
@@ -478,8 +500,8 @@ impl Compiled {
         }
         let node = fold(node);
         let mut tape = Vec::new();
-        let depth = emit(&node, &mut tape);
-        if depth > STACK || tape.len() > u16::MAX as usize {
+        emit(&node, &mut tape);
+        if stack_depth(&tape) > STACK || tape.len() > u16::MAX as usize {
             return Err(err(
                 0,
                 format!("too large: more than {STACK} pending operands"),
@@ -490,45 +512,56 @@ impl Compiled {
 
     /// True when it reads `slot`.
     pub fn reads(&self, slot: Slot) -> bool {
-        self.tape.contains(&Op::Var(slot))
+        let leaf = Operand::Var(slot);
+        self.tape.iter().any(|op| match op {
+            Op::Load(o) | Op::BinWith(_, o) | Op::Call2With(_, o) => *o == leaf,
+            _ => false,
+        })
     }
 
     /// Its value at state `x = [q, q̇, z]`, inputs `u`, disturbances `d` and
     /// time `t` (an index past a slice's end reads 0; the names resolved at
-    /// compilation are within them).
-    #[inline]
+    /// compilation are within them). Inlined into the loop's derivative, so
+    /// that the closed loop around an equation plant is one function, as
+    /// around a built-in plant.
+    #[inline(always)]
     pub fn eval<T: Scalar>(&self, x: &[T], u: &[T], d: &[T], t: T) -> T {
         let read = |s: &[T], i: u16| s.get(i as usize).copied().unwrap_or(T::ZERO);
+        let operand = |o: Operand| match o {
+            Operand::Const(v) => T::constant(v),
+            Operand::Var(Slot::State(i)) => read(x, i),
+            Operand::Var(Slot::Input(i)) => read(u, i),
+            Operand::Var(Slot::Disturbance(i)) => read(d, i),
+            Operand::Var(Slot::Time) => t,
+        };
+        // The depth was checked at compilation (`stack_depth`): the mask
+        // changes no index, it only spares the bounds checks.
+        const MASK: usize = STACK - 1;
         let mut stack = [T::ZERO; STACK];
         let mut top = 0usize;
+        let mut acc = T::ZERO;
         for op in &self.tape {
             match *op {
-                Op::Const(v) => {
-                    stack[top] = T::constant(v);
+                Op::Load(o) => {
+                    stack[top & MASK] = acc;
                     top += 1;
+                    acc = operand(o);
                 }
-                Op::Var(slot) => {
-                    stack[top] = match slot {
-                        Slot::State(i) => read(x, i),
-                        Slot::Input(i) => read(u, i),
-                        Slot::Disturbance(i) => read(d, i),
-                        Slot::Time => t,
-                    };
-                    top += 1;
-                }
-                Op::Neg => stack[top - 1] = stack[top - 1].neg(),
+                Op::Neg => acc = acc.neg(),
                 Op::Bin(b) => {
                     top -= 1;
-                    stack[top - 1] = binary(b, stack[top - 1], stack[top]);
+                    acc = binary(b, stack[top & MASK], acc);
                 }
-                Op::Call(f) if f.arity() == 2 => {
+                Op::BinWith(b, o) => acc = binary(b, acc, operand(o)),
+                Op::Call1(f) => acc = T::call1(f, acc),
+                Op::Call2(f) => {
                     top -= 1;
-                    stack[top - 1] = T::call2(f, stack[top - 1], stack[top]);
+                    acc = T::call2(f, stack[top & MASK], acc);
                 }
-                Op::Call(f) => stack[top - 1] = T::call1(f, stack[top - 1]),
+                Op::Call2With(f, o) => acc = T::call2(f, acc, operand(o)),
             }
         }
-        stack[0]
+        acc
     }
 }
 
@@ -566,36 +599,79 @@ fn fold(n: Node) -> Node {
     }
 }
 
-/// Appends `n` to `tape` in postfix order; returns the stack depth it needs.
-fn emit(n: &Node, tape: &mut Vec<Op>) -> usize {
+/// The node as an operand when it is a leaf.
+fn leaf(n: &Node) -> Option<Operand> {
     match n {
-        Node::Num(v) => {
-            tape.push(Op::Const(*v));
-            1
-        }
-        Node::Var(slot) => {
-            tape.push(Op::Var(*slot));
-            1
+        Node::Num(v) => Some(Operand::Const(*v)),
+        Node::Var(slot) => Some(Operand::Var(*slot)),
+        _ => None,
+    }
+}
+
+/// Appends the instructions that leave `n` in the accumulator to `tape`.
+/// A leaf right operand is read in place; so is a leaf left operand of `+`
+/// and `*`, the operands swapped (both are commutative in IEEE arithmetic,
+/// bit for bit, and so are their dual-number forms).
+fn emit(n: &Node, tape: &mut Vec<Op>) {
+    match n {
+        Node::Num(_) | Node::Var(_) => {
+            if let Some(o) = leaf(n) {
+                tape.push(Op::Load(o));
+            }
         }
         Node::Neg(a) => {
-            let d = emit(a, tape);
+            emit(a, tape);
             tape.push(Op::Neg);
-            d
         }
-        Node::Bin(op, a, b) => {
-            let (da, db) = (emit(a, tape), emit(b, tape));
-            tape.push(Op::Bin(*op));
-            da.max(db + 1)
-        }
-        Node::Call(f, args) => {
-            let mut depth = 0;
-            for (k, a) in args.iter().enumerate() {
-                depth = depth.max(emit(a, tape) + k);
+        Node::Bin(op, a, b) => match (leaf(a), leaf(b)) {
+            (_, Some(o)) => {
+                emit(a, tape);
+                tape.push(Op::BinWith(*op, o));
             }
-            tape.push(Op::Call(*f));
-            depth
-        }
+            (Some(o), None) if matches!(op, BinOp::Add | BinOp::Mul) => {
+                emit(b, tape);
+                tape.push(Op::BinWith(*op, o));
+            }
+            _ => {
+                emit(a, tape);
+                emit(b, tape);
+                tape.push(Op::Bin(*op));
+            }
+        },
+        Node::Call(f, args) => match args.as_slice() {
+            [a] => {
+                emit(a, tape);
+                tape.push(Op::Call1(*f));
+            }
+            [a, b] => match leaf(b) {
+                Some(o) => {
+                    emit(a, tape);
+                    tape.push(Op::Call2With(*f, o));
+                }
+                None => {
+                    emit(a, tape);
+                    emit(b, tape);
+                    tape.push(Op::Call2(*f));
+                }
+            },
+            // (The parser checks every call's arity: one or two.)
+            _ => tape.push(Op::Load(Operand::Const(f64::NAN))),
+        },
     }
+}
+
+/// The most stack entries `tape` holds at once.
+fn stack_depth(tape: &[Op]) -> usize {
+    let (mut depth, mut most) = (0usize, 0usize);
+    for op in tape {
+        match op {
+            Op::Load(_) => depth += 1,
+            Op::Bin(_) | Op::Call2(_) => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        most = most.max(depth);
+    }
+    most
 }
 
 /// A number the evaluator runs on: `f64`, or [`Dual`] for derivatives.
@@ -920,7 +996,7 @@ mod tests {
     #[test]
     fn constants_fold_into_one_instruction() {
         let c = compile("2 * k + sin(0)").expect("constant");
-        assert_eq!(c.tape, vec![Op::Const(6.0)]);
+        assert_eq!(c.tape, vec![Op::Load(Operand::Const(6.0))]);
         assert!(compile("x * 2").expect("x").reads(Slot::State(0)));
     }
 }
