@@ -13,9 +13,12 @@
 //! `sat(z, eps)`: exmex has only unary functions and binary operators) or are
 //! no longer maintained (fasteval, last release 2020); neither reports the
 //! position of a bad token, which a scenario error must name. Evaluation is a
-//! flat tape on a fixed stack, as fast as either on the pendulum expression
-//! (the benchmark), and the same tape evaluated on dual numbers gives the
-//! linearisation's exact derivatives.
+//! flat tape on an accumulator and a fixed stack, and the same tape evaluated
+//! on dual numbers gives the linearisation's exact derivatives. Measured in
+//! the closed loop: the paper's case 1 written as an equation takes 1.10× the
+//! CPU time of the built-in plant (BENCHMARKS.md, section 12); the
+//! evaluator-against-crates benchmark (`benches/expression.rs`) has not been
+//! run yet, so no claim is made here on its speed against exmex or fasteval.
 
 use std::fmt;
 
