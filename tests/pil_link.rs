@@ -5,6 +5,8 @@
 //! link users run, semihosting; the emulated firmware's trajectory is the
 //! host's `f32` loop's, bit for bit, over semihosting and over the UART.
 
+mod common;
+
 use esosmc::pil::closed_loop::LoopError;
 use esosmc::pil::link::{Faulty, InProcess, Injected};
 use esosmc::pil::session::{LinkFault, Session};
@@ -226,4 +228,17 @@ fn without_the_emulator_pil_refuses_before_any_work_naming_the_package() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("apt-get install qemu-system-arm"), "{err}");
+}
+
+#[test]
+fn a_measured_start_is_refused_before_the_emulator_starts() {
+    // The firmware starts every law at zero: a scenario asking otherwise
+    // (the robots start their laws from the first measurement) is refused,
+    // exit 2, whether or not QEMU is installed.
+    let out = common::esosmc(&["pil".as_ref(), "scenarios/robots/ur5.toml".as_ref()]);
+    let msg = common::refused(&out, "pil scenarios/robots/ur5.toml");
+    assert!(
+        msg.contains("key `controller[0].observer_start`: `measured` is not supported"),
+        "{msg}"
+    );
 }

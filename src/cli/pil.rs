@@ -7,7 +7,7 @@ use esosmc::pil::report::{controller, text, PilReport};
 use esosmc::pil::session::Session;
 use esosmc::pil::ANSWER_TIMEOUT;
 use esosmc::pil::{elf, host_f32, host_f64, run_one, ControllerRun, PilError, Setup};
-use esosmc::scenario::Scenario;
+use esosmc::scenario::{ObserverStart, Scenario};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -76,8 +76,28 @@ fn injected_at(f: Injected, n: usize) -> Injected {
 
 /// `esosmc pil FILE`: every controller of the scenario on the emulated
 /// microcontroller, closed around the plant simulated here.
+/// The link starts every law at zero (the firmware has no measured start), so
+/// a controller with `observer_start = "measured"` is refused before any work
+/// rather than run with a start other than the file's.
+fn refuse_measured_start(scenario: &Scenario, file: &std::path::Path) -> Result<(), Failure> {
+    match scenario
+        .controllers
+        .iter()
+        .position(|c| c.observer_start == ObserverStart::Measured)
+    {
+        Some(i) => Err(input_error(format!(
+            "{}: key `controller[{i}].observer_start`: `measured` is not supported by `esosmc \
+             pil` (the firmware starts every law at zero); set it to \"zero\" for a \
+             processor-in-the-loop run",
+            file.display()
+        ))),
+        None => Ok(()),
+    }
+}
+
 pub(crate) fn pil(args: PilArgs) -> Result<(), Failure> {
     let scenario = Scenario::from_file(&args.file).map_err(input_error)?;
+    refuse_measured_start(&scenario, &args.file)?;
     let qemu = find_qemu().map_err(input_error)?;
     let firmware = args
         .firmware
