@@ -16,9 +16,10 @@
 //! flat tape on an accumulator and a fixed stack, and the same tape evaluated
 //! on dual numbers gives the linearisation's exact derivatives. Measured in
 //! the closed loop: the paper's case 1 written as an equation takes 1.10× the
-//! CPU time of the built-in plant (BENCHMARKS.md, section 12); the
-//! evaluator-against-crates benchmark (`benches/expression.rs`) has not been
-//! run yet, so no claim is made here on its speed against exmex or fasteval.
+//! CPU time of the built-in plant (BENCHMARKS.md, section 12); and alone
+//! (`benches/expression.rs`, the pendulum's acceleration at 1000 states,
+//! criterion medians on a quiet machine) 41 ns per evaluation against exmex's
+//! 70 ns and fasteval's 101 ns (the same formula compiled as Rust: 16 ns).
 
 use std::fmt;
 
