@@ -4,12 +4,14 @@
 //! work on a URDF plant, giving on the paper's arm written as a URDF
 //! (`robots/two_link_arm.urdf`) the built-in arm's results.
 
+mod common;
+
+use common::json_close;
 use esosmc::model::rigid_body::RigidBodyModel;
 use esosmc::scenario::{ObserverStart, Scenario};
 use esosmc::sim::simulate::{run_all, Keep};
 use esosmc::studies::bode::analyse;
 use esosmc::studies::study::study;
-use serde_json::Value;
 use std::path::Path;
 use std::process::Command;
 
@@ -134,45 +136,6 @@ fn built_in_and_urdf(rel: &str) -> (Scenario, Scenario) {
     (built_in, Scenario::from_toml(&urdf, &label).unwrap())
 }
 
-/// Compares every number of `a` and `b` to `tol` (relative, at least
-/// absolute), skipping the keys in `skip`; returns how many were compared.
-fn close(a: &Value, b: &Value, tol: f64, skip: &[&str], path: &str) -> usize {
-    match (a, b) {
-        (Value::Object(x), Value::Object(y)) => x
-            .iter()
-            .filter(|(k, _)| !skip.contains(&k.as_str()))
-            .map(|(k, v)| {
-                let w = y.get(k).unwrap_or_else(|| panic!("{path}.{k} missing"));
-                close(v, w, tol, skip, &format!("{path}.{k}"))
-            })
-            .sum(),
-        (Value::Array(x), Value::Array(y)) => {
-            assert_eq!(x.len(), y.len(), "{path}");
-            x.iter()
-                .zip(y)
-                .enumerate()
-                .map(|(i, (v, w))| close(v, w, tol, skip, &format!("{path}[{i}]")))
-                .sum()
-        }
-        (Value::Number(x), Value::Number(y)) => {
-            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
-            assert!(
-                (x - y).abs() <= tol * x.abs().max(1.0),
-                "{path}: {x} vs {y}"
-            );
-            1
-        }
-        (Value::String(x), Value::String(y)) => {
-            assert_eq!(x, y, "{path}");
-            0
-        }
-        (x, y) => {
-            assert_eq!(x, y, "{path}");
-            0
-        }
-    }
-}
-
 #[test]
 fn bode_on_the_urdf_arm_gives_the_built_in_arms_loops() {
     let (arm, urdf) = built_in_and_urdf("scenarios/paper/manipulator.toml");
@@ -180,7 +143,7 @@ fn bode_on_the_urdf_arm_gives_the_built_in_arms_loops() {
     let a = serde_json::to_value(analyse(&arm, &omega, None).unwrap()).unwrap();
     let b = serde_json::to_value(analyse(&urdf, &omega, None).unwrap()).unwrap();
     // The URDF's dg/dq is by central differences (about 1e-10 relative).
-    let n = close(&a, &b, 1e-6, &["plant", "notes", "label"], "");
+    let n = json_close(&a, &b, 1e-6, &["plant", "notes", "label"], "");
     assert!(n > 100, "only {n} numbers compared");
     // The loop does depend on the plant: a stated operating point moves it.
     let at = analyse(&urdf, &omega, Some(&[0.8, -0.4])).unwrap();
@@ -198,7 +161,7 @@ fn study_on_the_urdf_arm_gives_the_built_in_arms_study() {
         serde_json::to_value(&a.convergence).unwrap(),
         serde_json::to_value(&b.convergence).unwrap(),
     );
-    let n = close(&ca, &cb, 1e-6, &[], "");
+    let n = json_close(&ca, &cb, 1e-6, &[], "");
     assert!(n > 40, "only {n} numbers compared");
     // The largest working periods are pass/fail verdicts refined by
     // bisection: both plants find one for the same laws, within a factor

@@ -2,6 +2,9 @@
 //! (`robots/two_link_arm.urdf`) gives the built-in `two-link-arm` plant's
 //! accelerations, linearisation and run metrics.
 
+mod common;
+
+use common::json_close;
 use esosmc::model::plant::Plant;
 use esosmc::scenario::Scenario;
 use std::path::Path;
@@ -106,42 +109,6 @@ fn metrics_json(path: &Path) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("JSON")
 }
 
-/// Every number of `a` within `tol` (relative, at least absolute) of `b`'s,
-/// but for the plant's description; returns how many were compared.
-fn close(a: &serde_json::Value, b: &serde_json::Value, tol: f64, path: &str) -> usize {
-    use serde_json::Value;
-    match (a, b) {
-        (Value::Object(x), Value::Object(y)) => x
-            .iter()
-            .filter(|(k, _)| !matches!(k.as_str(), "scenario" | "plant" | "dynamics"))
-            .map(|(k, v)| {
-                let w = y.get(k).unwrap_or_else(|| panic!("{path}.{k} missing"));
-                close(v, w, tol, &format!("{path}.{k}"))
-            })
-            .sum(),
-        (Value::Array(x), Value::Array(y)) => {
-            assert_eq!(x.len(), y.len(), "{path}");
-            x.iter()
-                .zip(y)
-                .enumerate()
-                .map(|(i, (v, w))| close(v, w, tol, &format!("{path}[{i}]")))
-                .sum()
-        }
-        (Value::Number(x), Value::Number(y)) => {
-            let (x, y) = (
-                x.as_f64().unwrap_or(f64::NAN),
-                y.as_f64().unwrap_or(f64::NAN),
-            );
-            assert!(
-                (x - y).abs() <= tol * x.abs().max(1.0),
-                "{path}: {x} vs {y}"
-            );
-            1
-        }
-        _ => 0,
-    }
-}
-
 #[test]
 fn the_urdf_arm_gives_the_built_in_metrics() {
     let dir = Path::new(ROOT).join("scenarios/paper");
@@ -156,7 +123,13 @@ fn the_urdf_arm_gives_the_built_in_metrics() {
     );
     std::fs::write(&swapped, text).expect("a scratch scenario");
     let urdf = metrics_json(&swapped);
-    let count = close(&built_in, &urdf, 1e-9, "");
+    let count = json_close(
+        &built_in,
+        &urdf,
+        1e-9,
+        &["scenario", "plant", "dynamics"],
+        "",
+    );
     assert!(count > 20, "only {count} numbers compared");
 }
 

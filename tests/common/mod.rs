@@ -218,3 +218,49 @@ pub fn esosmc_ok(args: &[&str], threads: &str) -> Output {
     );
     out
 }
+
+/// Compares every number of `a` and `b` to `tol` (relative, at least
+/// absolute), skipping the keys in `skip`; returns how many were compared.
+pub fn json_close(
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+    tol: f64,
+    skip: &[&str],
+    path: &str,
+) -> usize {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => x
+            .iter()
+            .filter(|(k, _)| !skip.contains(&k.as_str()))
+            .map(|(k, v)| {
+                let w = y.get(k).unwrap_or_else(|| panic!("{path}.{k} missing"));
+                json_close(v, w, tol, skip, &format!("{path}.{k}"))
+            })
+            .sum(),
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{path}");
+            x.iter()
+                .zip(y)
+                .enumerate()
+                .map(|(i, (v, w))| json_close(v, w, tol, skip, &format!("{path}[{i}]")))
+                .sum()
+        }
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!(
+                (x - y).abs() <= tol * x.abs().max(1.0),
+                "{path}: {x} vs {y}"
+            );
+            1
+        }
+        (Value::String(x), Value::String(y)) => {
+            assert_eq!(x, y, "{path}");
+            0
+        }
+        (x, y) => {
+            assert_eq!(x, y, "{path}");
+            0
+        }
+    }
+}
