@@ -597,3 +597,21 @@ fn a_replaced_folder_keeps_its_mode() {
         & 0o7777;
     assert_eq!(mode, 0o750);
 }
+
+#[test]
+fn a_run_killed_before_marking_its_staging_is_cleaned_but_a_user_folder_is_kept() {
+    let dir = scratch("unmarked-staging");
+    let short = short_scenario(&dir, "0.2");
+    let short = short.to_str().unwrap();
+    // What a kill between creating the staging folder and marking it leaves.
+    let empty = dir.join(".res.esosmc-0123456789abcdef");
+    std::fs::create_dir(&empty).unwrap();
+    // A folder of that shape with a file of the user's in it is not esosmc's.
+    let user = dir.join(".res.esosmc-fedcba9876543210");
+    std::fs::create_dir(&user).unwrap();
+    std::fs::write(user.join("notes.txt"), "mine").unwrap();
+    let o = esosmc(&dir, &["run", short, "--out", "res"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!empty.exists(), "the empty staging folder is left");
+    assert_eq!(std::fs::read(user.join("notes.txt")).unwrap(), b"mine");
+}

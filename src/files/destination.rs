@@ -414,7 +414,7 @@ impl FolderLock {
 
 /// Removes the staging entries of killed esosmc runs from `folder`: entries
 /// with a staging name, not a symbolic link, whose lock is free, and (a
-/// folder) holding the staging marker or a manifest.
+/// folder) empty or holding the staging marker or a manifest.
 fn clean_stale_staging(folder: &Path) {
     let Ok(entries) = std::fs::read_dir(folder) else {
         return;
@@ -434,7 +434,10 @@ fn clean_stale_staging(folder: &Path) {
             continue; // a live esosmc owns it
         }
         if meta.is_dir() {
-            if path.join(STAGING_MARKER).is_file() || path.join(MANIFEST).is_file() {
+            // An empty one is a run killed between creating the folder and
+            // marking it.
+            let empty = std::fs::read_dir(&path).is_ok_and(|mut d| d.next().is_none());
+            if empty || path.join(STAGING_MARKER).is_file() || path.join(MANIFEST).is_file() {
                 let _ = std::fs::remove_dir_all(&path);
             }
         } else if meta.is_file() {
@@ -872,10 +875,12 @@ impl StagedDir {
 
     /// Puts the staged folder in the target's place, atomically.
     pub fn commit(mut self) -> Result<(), OutputError> {
-        let marker = self.staging.join(STAGING_MARKER);
-        std::fs::remove_file(&marker).map_err(OutputError::io(&marker, "unmark"))?;
-        let (files, others) =
+        // The manifest is written before the marker is removed, so a kill at
+        // any instant leaves a staging folder holding one or the other,
+        // which the next run's cleaning recognises.
+        let (mut files, others) =
             walk(&self.staging).map_err(OutputError::io(&self.staging, "list"))?;
+        files.retain(|(path, _)| path != STAGING_MARKER);
         if let Some(o) = others.first() {
             return Err(OutputError::io(&self.staging, "list")(
                 std::io::Error::other(format!("{o} is not a regular file")),
@@ -890,6 +895,8 @@ impl StagedDir {
             })
             .collect();
         Manifest::new(entries).write_atomically(&self.staging)?;
+        let marker = self.staging.join(STAGING_MARKER);
+        std::fs::remove_file(&marker).map_err(OutputError::io(&marker, "unmark"))?;
         test_delay();
         let lock = FolderLock::take(&self.parent)?;
         let now = inspect_folder(&self.target, &self.path).map_err(OutputError::changed)?;
