@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Side-by-side performance comparisons of esosmc, in one command, with ratios.
 #
-#   bench/compare.sh [--quick] [--no-scipy] [--no-criterion]
+#   bench/compare.sh [--quick] [--no-scipy] [--no-alternatives] [--no-criterion]
+#                    [--only-precision]
 #
 # 1. Same algorithm against C: case 1, both controllers, T = 1000 s, dt = 1e-5,
 #    `esosmc run FILE --metrics-only --json` against bench/c/case1_loop (gcc -O3).
@@ -13,9 +14,17 @@
 #    Each timing is the best of REPEATS runs (wall clock, process start included).
 # 2. Streaming metrics: peak RSS of `--metrics-only` runs of 10 s and 1000 s,
 #    and of `run --out` (the time series streamed to disk) of 10 s and 100 s.
-# 3. Equal accuracy against scipy: work-precision sweeps of esosmc (in-process,
-#    examples/work_precision.rs) and scipy (bench/python/work_precision.py), the
-#    diagrams (bench/figures/) and the speed ratio at accuracies 1e-3 ... 1e-8.
+# 3. Equal accuracy against Python: work-precision sweeps, case by case (case 1,
+#    case 4, the arm; each case's sides run one after the other, so that a change
+#    of the machine's load between cases hits every side), of esosmc (in-process,
+#    examples/work_precision.rs), scipy's solve_ivp (bench/python/work_precision.py)
+#    and the alternatives a performance-minded Python user would pick
+#    (bench/python/alternatives.py: odeint/LSODA with the Python right-hand side,
+#    odeint with a numba right-hand side, a numba Dormand-Prince 5(4) loop,
+#    bench/python/numba_dopri.py, whose agreement with the reference is checked
+#    first); the diagrams (bench/figures/), the speed ratio against solve_ivp and
+#    the headline ratio against the best of the Python alternatives, at accuracies
+#    1e-3 ... 1e-8.
 # 4. Criterion: the controller update (f64, f32), the ESO step, one RK4 step of
 #    the closed loop, the libm calls of one evaluation of each problem.
 # 5. The evaluation budget of 300x (needs parts 3 and 4): per case and level, the
@@ -23,7 +32,9 @@
 #    least its libm calls and the control law (bench/python/evaluation_budget.py).
 #
 # --quick: T = 100 s for part 1 and one repetition; --no-scipy: reuse
-# bench/python/scipy_results.json; --no-criterion: skip parts 4 and 5.
+# bench/python/scipy_results.json; --no-alternatives: reuse
+# bench/python/alternatives_results.json; --no-criterion: skip parts 4 and 5;
+# --only-precision: part 3 alone (with the machine's description and load).
 # Python: /tmp/benchenv (created from bench/python/requirements.txt if missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -32,12 +43,16 @@ ROOT=$(pwd)
 T=1000
 REPEATS=3
 SCIPY=1
+ALTERNATIVES=1
 CRITERION=1
+ONLY_PRECISION=0
 for a in "$@"; do
     case "$a" in
         --quick) T=100; REPEATS=1 ;;
         --no-scipy) SCIPY=0 ;;
+        --no-alternatives) ALTERNATIVES=0 ;;
         --no-criterion) CRITERION=0 ;;
+        --only-precision) ONLY_PRECISION=1; CRITERION=0 ;;
         *) echo "unknown option $a" >&2; exit 2 ;;
     esac
 done
@@ -60,10 +75,18 @@ rustc --version
 gcc --version | head -1
 
 echo "== build"
-cargo build --release --quiet --bin esosmc --example work_precision
-make -C bench/c --quiet
+if [ "$ONLY_PRECISION" = 1 ]; then
+    cargo build --release --quiet --example work_precision
+else
+    cargo build --release --quiet --bin esosmc --example work_precision
+    make -C bench/c --quiet
+fi
 ESOSMC=$ROOT/target/release/esosmc
 CLOOP=$ROOT/bench/c/case1_loop
+now() { date +%s.%N; }
+load() { cut -d' ' -f1-3 /proc/loadavg; }
+
+if [ "$ONLY_PRECISION" = 0 ]; then
 
 # ---------------------------------------------------------------- 1. against C
 echo "== 1. case 1, T = $T s, dt = $DT, both controllers: esosmc against C (gcc -O3)"
@@ -71,7 +94,6 @@ sed -E -e "s/^duration_s = 10\.0\b.*/duration_s = $T.0/" -e "s/^step_s = 1e-5\b.
     scenarios/paper/case1.toml > "$OUT/case1_long.toml"
 grep -q "^duration_s = $T.0$" "$OUT/case1_long.toml" && grep -q "^step_s = $DT$" "$OUT/case1_long.toml"
 
-now() { date +%s.%N; }
 # Wall time of one run of a command, in seconds.
 once() { local t0 t1; t0=$(now); "$@"; t1=$(now); echo "$t1 - $t0" | bc -l; }
 rust1() { RAYON_NUM_THREADS=1 "$ESOSMC" run "$OUT/case1_long.toml" --metrics-only --json > "$OUT/esosmc_1t.json"; }
@@ -143,19 +165,64 @@ SRSS100=$(rss_out "$OUT/case1_100.toml")
 SRSSR=$(echo "$SRSS100 / $SRSS10" | bc -l)
 printf "  peak RSS: 10 s %d KiB, 100 s %d KiB (10x the samples), ratio %.3f (target <= 1.10)\n" "$SRSS10" "$SRSS100" "$SRSSR"
 
-# ------------------------------------------------------------ 3. against scipy
-echo "== 3. equal accuracy against scipy (work-precision)"
-"$ROOT/target/release/examples/work_precision" > "$OUT/esosmc_work_precision.json" 2> "$OUT/esosmc_work_precision.log"
-echo "  esosmc sweep done ($(grep -c . "$OUT/esosmc_work_precision.log") configurations)"
-if [ "$SCIPY" = 1 ]; then
-    (cd bench/python && "$PY" work_precision.py > "$OUT/scipy_work_precision.log")
-    echo "  scipy sweep done"
-fi
+fi # ONLY_PRECISION = 0
+
+# ------------------------------------------------------------ 3. against Python
+echo "== 3. equal accuracy against scipy and the Python alternatives (work-precision)"
 mkdir -p bench/figures bench/results
-cp "$OUT/esosmc_work_precision.json" bench/results/esosmc_work_precision.json
-"$PY" bench/python/plot_work_precision.py bench/python/scipy_results.json \
-    bench/results/esosmc_work_precision.json bench/figures | sed 's/^/  /'
+SCIPY_JSON=bench/python/scipy_results.json
+ALT_JSON=bench/python/alternatives_results.json
+ALT_QUICK=()
+[ "$REPEATS" = 1 ] && ALT_QUICK=(--quick)
+if [ "$ALTERNATIVES" = 1 ]; then
+    # The numba Dormand-Prince loop against the reference (exit 1 if off by > 1e-9).
+    (cd bench/python && "$PY" numba_dopri.py) | sed 's/^/  /'
+fi
+T3=$(now)
+for case in case1 case4 arm; do
+    echo "  $case: load average before: $(load)"
+    t0=$(now)
+    "$ROOT/target/release/examples/work_precision" --case "$case" > "$OUT/esosmc_$case.json" \
+        2> "$OUT/esosmc_$case.log"
+    printf "  %s: esosmc sweep done (%d configurations, %.0f s)\n" "$case" \
+        "$(grep -c . "$OUT/esosmc_$case.log")" "$(echo "$(now) - $t0" | bc -l)"
+    ref="$ROOT/$SCIPY_JSON"
+    if [ "$SCIPY" = 1 ]; then
+        t0=$(now)
+        (cd bench/python && "$PY" work_precision.py --case "$case" --out "$OUT/scipy_$case.json" \
+            > "$OUT/scipy_$case.log")
+        ref="$OUT/scipy_$case.json"
+        printf "  %s: scipy solve_ivp sweep done (%.0f s)\n" "$case" "$(echo "$(now) - $t0" | bc -l)"
+    fi
+    if [ "$ALTERNATIVES" = 1 ]; then
+        t0=$(now)
+        (cd bench/python && "$PY" alternatives.py --case "$case" --reference "$ref" \
+            --out "$OUT/alternatives_$case.json" "${ALT_QUICK[@]}" > "$OUT/alternatives_$case.log")
+        printf "  %s: odeint, odeint+numba, numba Dormand-Prince sweeps done (%.0f s)\n" "$case" \
+            "$(echo "$(now) - $t0" | bc -l)"
+    fi
+done
+echo "  load average after part 3: $(load); part 3 took $(printf '%.0f' "$(echo "$(now) - $T3" | bc -l)") s"
+"$PY" bench/python/merge_results.py runs bench/results/esosmc_work_precision.json \
+    "$OUT"/esosmc_case1.json "$OUT"/esosmc_case4.json "$OUT"/esosmc_arm.json
+cp bench/results/esosmc_work_precision.json "$OUT/esosmc_work_precision.json"
+if [ "$SCIPY" = 1 ]; then
+    "$PY" bench/python/merge_results.py cases "$SCIPY_JSON" \
+        "$OUT"/scipy_case1.json "$OUT"/scipy_case4.json "$OUT"/scipy_arm.json
+fi
+if [ "$ALTERNATIVES" = 1 ]; then
+    "$PY" bench/python/merge_results.py cases "$ALT_JSON" \
+        "$OUT"/alternatives_case1.json "$OUT"/alternatives_case4.json "$OUT"/alternatives_arm.json
+fi
+"$PY" bench/python/plot_work_precision.py "$SCIPY_JSON" \
+    bench/results/esosmc_work_precision.json bench/figures --alternatives "$ALT_JSON" | sed 's/^/  /'
 WORST=$("$PY" -c "import json; print(json.load(open('bench/figures/ratios.json'))['worst_ratio'])")
+WORST_PY=$("$PY" -c "import json; print(json.load(open('bench/figures/ratios.json'))['worst_ratio_best_python'])")
+MISSED_PY=$("$PY" -c "
+import json
+d = json.load(open('bench/figures/ratios.json'))['cases']
+print(', '.join(f\"{c} {r['level']:.0e} ({r['ratio']:.2f}x)\" for c, v in d.items()
+                for r in v['best_python'] if r['ratio'] is None or r['ratio'] < 3) or 'none')")
 
 # ---------------------------------------------------------------- 4. criterion
 UPDATE_NS=""
@@ -178,13 +245,18 @@ fi
 # ------------------------------------------------------------------- summary
 echo "== targets"
 verdict() { if [ "$(echo "$1" | bc -l)" = 1 ]; then echo "MET"; else echo "MISSED"; fi; }
-printf "  fixed-step case 1 within 1.2x of C (single thread): %.3f  %s\n" "$RATIO1" "$(verdict "$RATIO1 <= 1.2")"
-printf "  same, two threads against two C processes:          %.3f  %s\n" "$RATIO2" "$(verdict "$RATIO2 <= 1.2")"
-printf "  --metrics-only RSS 1000 s within 10%% of 10 s:      %.3f  %s\n" "$RSSR" "$(verdict "$RSSR <= 1.1")"
-printf "  run --out RSS 100 s within 10%% of 10 s:            %.3f  %s\n" "$SRSSR" "$(verdict "$SRSSR <= 1.1")"
+if [ "$ONLY_PRECISION" = 0 ]; then
+    printf "  fixed-step case 1 within 1.2x of C (single thread): %.3f  %s\n" "$RATIO1" "$(verdict "$RATIO1 <= 1.2")"
+    printf "  same, two threads against two C processes:          %.3f  %s\n" "$RATIO2" "$(verdict "$RATIO2 <= 1.2")"
+    printf "  --metrics-only RSS 1000 s within 10%% of 10 s:      %.3f  %s\n" "$RSSR" "$(verdict "$RSSR <= 1.1")"
+    printf "  run --out RSS 100 s within 10%% of 10 s:            %.3f  %s\n" "$SRSSR" "$(verdict "$SRSSR <= 1.1")"
+fi
 printf "  >= 300x scipy at every accuracy 1e-3..1e-8 (worst): %.1fx  %s\n" "$WORST" "$(verdict "$WORST >= 300")"
+printf "  >= 3x the best Python alternative at every case and accuracy 1e-3..1e-8 (worst): %.2fx  %s\n" \
+    "$WORST_PY" "$(verdict "$WORST_PY >= 3")"
+echo "    cells under 3x: $MISSED_PY"
 if [ -n "$UPDATE_NS" ]; then
     printf "  f64 controller update under 10 ns (criterion):      %s  %s\n" "$UPDATE_NS" \
         "$(verdict "$(echo "$UPDATE_NS" | sed -E 's/ ns//; s/(.*) (ps|µs)/-1/') < 10")"
 fi
-echo "  zero allocations in the loop: cargo test --test alloc"
+[ "$ONLY_PRECISION" = 1 ] || echo "  zero allocations in the loop: cargo test --test alloc"

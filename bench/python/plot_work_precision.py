@@ -3,6 +3,9 @@
 Inputs (JSON):
   scipy   bench/python/scipy_results.json      (bench/python/work_precision.py)
   esosmc  the output of `cargo run --release --example work_precision`
+  --alternatives ALT (optional) bench/python/alternatives_results.json
+          (bench/python/alternatives.py: odeint with a Python and a numba
+          right-hand side, a numba Dormand-Prince loop)
 
 esosmc's methods: RK4 (fixed steps), Dormand-Prince 5(4), DOP853 and RODAS4
 (tolerances).
@@ -24,11 +27,18 @@ its runs whose error is <= eps (any method, any setting); the ratio is
 scipy_best / esosmc_best; the same with all metrics and with the integration alone
 is printed beside it.
 
+With --alternatives, a second table per case: esosmc's best time at each level
+beside the best time of each Python alternative (solve_ivp's best method,
+odeint, odeint with the numba right-hand side, the numba Dormand-Prince loop),
+and the ratio of the best of them to esosmc's best: the headline ratio
+(ratios.json: "best_python" per level, "worst_ratio_best_python").
+
 Writes one PNG and one SVG per case (log-log error against wall time per run, with
-scipy's best / 300 dotted) to OUTDIR, prints the ratio table, and writes
-OUTDIR/ratios.json.
+scipy's best / 300 dotted, and with --alternatives the best Python alternative / 3
+dash-dotted) to OUTDIR, prints the ratio tables, and writes OUTDIR/ratios.json.
 
 Run:  /tmp/benchenv/bin/python bench/python/plot_work_precision.py SCIPY ESOSMC OUTDIR
+          [--alternatives ALT]
 """
 
 import json
@@ -50,6 +60,12 @@ LEVELS = [10.0 ** -k for k in range(3, 9)]
 FLOOR = 1e-16  # errors below this are plotted at the floor
 NAMES = {"rk4": "esosmc RK4", "dopri5": "esosmc Dormand-Prince 5(4)",
          "dop853": "esosmc DOP853", "rodas4": "esosmc RODAS4 (Rosenbrock)"}
+# The Python alternatives (alternatives.py), in the order of the table's columns.
+ALT_NAMES = {"odeint": "odeint (LSODA), Python RHS",
+             "odeint_numba": "odeint (LSODA), numba RHS",
+             "numba_dopri5": "numba Dormand-Prince 5(4) loop"}
+ALT_SHORT = {"solve_ivp": "solve_ivp", "odeint": "odeint", "odeint_numba": "odeint+numba",
+             "numba_dopri5": "numba DP5"}
 
 
 def load(path):
@@ -57,9 +73,13 @@ def load(path):
         return json.load(f)
 
 
-def series(scipy, esosmc, case):
+def series(scipy, esosmc, case, alternatives=None):
     ref = scipy[case]["reference"]["pidsmc"]["mean_abs_error_deg"]
     out = {}
+    if alternatives is not None:
+        for r in alternatives[case]["runs"]:
+            out.setdefault(ALT_NAMES[r["method"]], []).append(
+                (r["wall_s"], abs(r["mean_abs_error_deg"] - ref) / abs(ref), r["rtol"]))
     for r in scipy[case]["runs"]:
         out.setdefault(f"scipy {r['method']}", []).append(
             (r["wall_s"], abs(r["mean_abs_error_deg"] - ref) / abs(ref), r["rtol"]))
@@ -89,7 +109,41 @@ def best_setting(points, eps):
     return f"{name.replace('esosmc ', '').split(' (')[0]} {param:.0e}"
 
 
+def python_table(case, s, ours_pts, scipy_pts):
+    """Per level: esosmc's best, each Python alternative's best, and the ratio of
+    the best alternative to esosmc's best. Prints the table; returns its rows."""
+    sides = {"solve_ivp": scipy_pts}
+    for key, name in ALT_NAMES.items():
+        sides[key] = s.get(name, [])
+    print(f"  {case}: against each Python alternative (best time reaching the level)")
+    print(f"  {'level':>7} {'esosmc':>10} " + " ".join(f"{ALT_SHORT[k]:>12}" for k in sides)
+          + f"   {'best Python':>12} {'ratio':>7}   esosmc best by")
+    rows = []
+    for eps in LEVELS:
+        ours = best_time(ours_pts, eps)
+        times = {k: best_time(v, eps) for k, v in sides.items()}
+        best_key = min(times, key=times.get)
+        best = times[best_key]
+        ratio = best / ours if math.isfinite(best) and math.isfinite(ours) else None
+        rows.append(dict(level=eps, esosmc_best_s=ours,
+                         esosmc_best_setting=best_setting(ours_pts, eps),
+                         python_best_s={k: (v if math.isfinite(v) else None)
+                                        for k, v in times.items()},
+                         best_python=best_key, best_python_s=best, ratio=ratio))
+        cells = " ".join(f"{v * 1e3:10.3f}ms" if math.isfinite(v) else f"{'n/a':>12}"
+                         for v in times.values())
+        rtxt = f"{ratio:7.2f}" if ratio is not None else "    n/a"
+        print(f"  {eps:7.0e} {ours * 1e3:8.3f}ms {cells}   {ALT_SHORT[best_key]:>12} {rtxt}"
+              f"   {best_setting(ours_pts, eps)}")
+    return rows
+
+
 def main(argv):
+    alternatives = None
+    if "--alternatives" in argv:
+        i = argv.index("--alternatives")
+        alternatives = load(argv[i + 1])
+        argv = argv[:i] + argv[i + 2:]
     scipy = load(argv[1])
     esosmc = load(argv[2])
     outdir = argv[3]
@@ -104,11 +158,15 @@ def main(argv):
                                                         fillstyle="none"),
         "scipy RK45": dict(marker="^", color="tab:orange"),
         "scipy DOP853": dict(marker="v", color="tab:red"),
+        ALT_NAMES["odeint"]: dict(marker="x", color="tab:brown"),
+        ALT_NAMES["odeint_numba"]: dict(marker="*", color="tab:pink"),
+        ALT_NAMES["numba_dopri5"]: dict(marker="h", color="tab:cyan"),
     }
     report = {"reference": "scipy DOP853 rtol=atol=1e-13, PIDSMC", "cases": {}}
     worst = math.inf
+    worst_python = math.inf
     for case, title in CASES:
-        ref, s = series(scipy, esosmc, case)
+        ref, s = series(scipy, esosmc, case, alternatives)
         own = [r for r in esosmc["runs"]
                if r["case"] == case and r["method"] == "dopri5" and r["param"] == 1e-13]
         own_dev = abs(own[0]["mean_abs_error_deg"] - ref) / abs(ref) if own else None
@@ -126,6 +184,14 @@ def main(argv):
         target = [p for p in target if math.isfinite(p[0])]
         ax.plot([p[0] for p in target], [p[1] for p in target], color="grey",
                 linestyle=":", linewidth=1.2, label="scipy's best / 300 (target)")
+        if alternatives is not None:
+            python_all = scipy_all + [p for n, v in s.items() if n in ALT_NAMES.values()
+                                      for p in v]
+            target = [(best_time(python_all, eps) / 3, eps) for eps in grid]
+            target = [p for p in target if math.isfinite(p[0])]
+            ax.plot([p[0] for p in target], [p[1] for p in target], color="black",
+                    linestyle="-.", linewidth=1.0,
+                    label="best Python alternative / 3 (target)")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("wall time per run (s)")
@@ -191,10 +257,19 @@ def main(argv):
             print(f"  {r['level']:7.0e} {r['scipy_best_s'] * 1e3:10.3f}ms "
                   f"{r['esosmc_best_s'] * 1e3:10.3f}ms {ratio}   {full}   {bare}"
                   f"   {r['esosmc_best_setting']}")
+        if alternatives is not None:
+            rows_py = python_table(case, s, ours_pts, scipy_pts)
+            report["cases"][case]["best_python"] = rows_py
+            worst_python = min([worst_python] + [r["ratio"] for r in rows_py
+                                                 if r["ratio"] is not None])
     report["worst_ratio"] = worst
+    print(f"worst equal-accuracy ratio over cases and levels 1e-3..1e-8: {worst:.1f}x")
+    if alternatives is not None:
+        report["worst_ratio_best_python"] = worst_python
+        print(f"worst ratio against the best Python alternative, cases and levels "
+              f"1e-3..1e-8: {worst_python:.2f}x")
     with open(os.path.join(outdir, "ratios.json"), "w") as f:
         json.dump(report, f, indent=1)
-    print(f"worst equal-accuracy ratio over cases and levels 1e-3..1e-8: {worst:.1f}x")
 
 
 if __name__ == "__main__":

@@ -9,10 +9,12 @@ For each case (case1, case4, arm):
     atol = rtol * 1e-3; wall_s = best of REPEATS runs of closed_loop.simulate
     (time.perf_counter, integration + dense-output sampling, metric excluded);
     rel_error = |mean_abs_error_deg - ref| / |ref|.
-Writes scipy_results.json next to this file.
+Writes scipy_results.json next to this file (or --out PATH).
 
 Run:  /tmp/benchenv/bin/python bench/python/work_precision.py [--quick]
-      (--quick: 1 repeat instead of 3)
+          [--case CASE]... [--out PATH]
+      (--quick: 1 repeat instead of 3; --case: only these cases, so that
+       bench/compare.sh can interleave them with the other sides)
 """
 
 import json
@@ -46,8 +48,9 @@ def timed(case, controller, method, rtol, atol, repeats):
     return best, cl.metrics(case, t, y), nfev
 
 
-def main():
-    repeats = 1 if "--quick" in sys.argv else 3
+def main(argv):
+    repeats = 1 if "--quick" in argv else 3
+    cases = [argv[i + 1] for i, a in enumerate(argv) if a == "--case"] or list(CASES)
     out = dict(
         meta=dict(
             python=platform.python_version(), numpy=np.__version__, scipy=scipy.__version__,
@@ -59,7 +62,7 @@ def main():
         )
     )
     t_start = time.perf_counter()
-    for case in CASES:
+    for case in cases:
         res = dict(reference={}, runs=[], skipped=[])
         for ctrl in ("pidsmc", "smc"):
             wall, m, nfev = timed(case, ctrl, REF["method"], REF["rtol"], REF["atol"], 1)
@@ -96,10 +99,12 @@ def main():
         out[case] = res
     out["meta"]["total_sweep_s"] = time.perf_counter() - t_start
     path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "scipy_results.json")
+    if "--out" in argv:
+        path = argv[argv.index("--out") + 1]
     with open(path, "w") as f:
         json.dump(out, f, indent=1)
     print("wrote", path, f"total {out['meta']['total_sweep_s']:.1f}s")
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv)
