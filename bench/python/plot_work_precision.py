@@ -138,6 +138,33 @@ def python_table(case, s, ours_pts, scipy_pts):
     return rows
 
 
+def same_setting_table(case, ref, esosmc, alternatives):
+    """esosmc's Dormand-Prince 5(4) against the numba Dormand-Prince loop at the
+    same rtol (atol = rtol * 1e-3), 1e-3 ... 1e-8: time, evaluations, error.
+    Prints the table; returns its rows."""
+    ours = {r["param"]: r for r in esosmc["runs"]
+            if r["case"] == case and r["method"] == "dopri5"}
+    theirs = {r["rtol"]: r for r in alternatives[case]["runs"] if r["method"] == "numba_dopri5"}
+    print(f"  {case}: the same method and setting, esosmc Dormand-Prince 5(4) against the numba loop")
+    print(f"  {'rtol':>7} {'esosmc':>10} {'evals':>6} {'rel.err':>8}   {'numba':>10} {'evals':>6}"
+          f" {'rel.err':>8}   {'ratio':>6}")
+    rows = []
+    for rtol in LEVELS:
+        a = next((r for k, r in ours.items() if math.isclose(k, rtol)), None)
+        b = next((r for k, r in theirs.items() if math.isclose(k, rtol)), None)
+        if a is None or b is None:
+            continue
+        ea = abs(a["mean_abs_error_deg"] - ref) / abs(ref)
+        eb = abs(b["mean_abs_error_deg"] - ref) / abs(ref)
+        ratio = b["wall_s"] / a["tracking_s"]
+        rows.append(dict(rtol=rtol, esosmc_s=a["tracking_s"], esosmc_evaluations=a["evaluations"],
+                         esosmc_rel_error=ea, numba_s=b["wall_s"], numba_evaluations=b["nfev"],
+                         numba_rel_error=eb, ratio=ratio))
+        print(f"  {rtol:7.0e} {a['tracking_s'] * 1e3:8.3f}ms {a['evaluations']:6d} {ea:8.1e}   "
+              f"{b['wall_s'] * 1e3:8.3f}ms {b['nfev']:6d} {eb:8.1e}   {ratio:6.2f}")
+    return rows
+
+
 def main(argv):
     alternatives = None
     if "--alternatives" in argv:
@@ -260,6 +287,8 @@ def main(argv):
         if alternatives is not None:
             rows_py = python_table(case, s, ours_pts, scipy_pts)
             report["cases"][case]["best_python"] = rows_py
+            report["cases"][case]["same_dopri5_setting"] = same_setting_table(
+                case, ref, esosmc, alternatives)
             worst_python = min([worst_python] + [r["ratio"] for r in rows_py
                                                  if r["ratio"] is not None])
     report["worst_ratio"] = worst
