@@ -65,16 +65,16 @@ impl RigidBodyModel {
     fn articulate_inward(&self, ws: &mut Workspace, tau: &[f64]) {
         for i in (0..self.dof()).rev() {
             let joint = &self.joints[i];
-            let s = joint.subspace();
-            let u = ws.inertias[i] * s;
-            let d_inv = 1.0 / s.dot(&u);
-            let u_i = tau[i] - s.dot(&ws.forces[i]);
+            let u = joint.times_subspace(&ws.inertias[i]);
+            let d_inv = 1.0 / joint.subspace_dot(&u);
+            let u_i = tau[i] - joint.subspace_dot(&ws.forces[i]);
             ws.u_vectors[i] = u;
             ws.d_inverse[i] = d_inv;
             ws.u_scalars[i] = u_i;
             if let Some(p) = joint.parent {
-                let ia = ws.inertias[i] - u * u.transpose() * d_inv;
-                let pa = ws.forces[i] + ia * ws.accelerations[i] + u * (u_i * d_inv);
+                let u_scaled = u * d_inv;
+                let ia = ws.inertias[i] - u_scaled * u.transpose();
+                let pa = ws.forces[i] + ia * ws.accelerations[i] + u_scaled * u_i;
                 let x = ws.transforms[i];
                 let back = x.inertia_back(&ia);
                 ws.inertias[p] += back;

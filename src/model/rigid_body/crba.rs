@@ -30,13 +30,13 @@ impl RigidBodyModel {
             }
         }
         for i in 0..n {
-            let mut f = ws.inertias[i] * self.joints[i].subspace();
-            m[i * n + i] = self.joints[i].subspace().dot(&f);
+            let mut f = self.joints[i].times_subspace(&ws.inertias[i]);
+            m[i * n + i] = self.joints[i].subspace_dot(&f);
             let mut j = i;
             while let Some(p) = self.joints[j].parent {
                 f = ws.transforms[j].force_back(&f);
                 j = p;
-                let mij = self.joints[j].subspace().dot(&f);
+                let mij = self.joints[j].subspace_dot(&f);
                 m[i * n + j] = mij;
                 m[j * n + i] = mij;
             }

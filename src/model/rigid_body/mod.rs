@@ -101,6 +101,28 @@ impl Joint {
         }
     }
 
+    /// `M S` for a 6×6 matrix `M`: the three columns of `M` the subspace
+    /// selects, times the axis (half the work of the full product).
+    #[inline(always)]
+    pub fn times_subspace(&self, m: &Matrix6<f64>) -> Spatial {
+        let first = match self.kind {
+            JointKind::Prismatic => 3,
+            _ => 0,
+        };
+        m.fixed_view::<6, 3>(0, first) * self.axis
+    }
+
+    /// `Sᵀ v` for a spatial vector `v`: the axis dotted with the part the
+    /// subspace selects.
+    #[inline(always)]
+    pub fn subspace_dot(&self, v: &Spatial) -> f64 {
+        let first = match self.kind {
+            JointKind::Prismatic => 3,
+            _ => 0,
+        };
+        self.axis.dot(&v.fixed_rows::<3>(first))
+    }
+
     /// The transform from the parent body's frame to this body's at position
     /// `q`: `X = X_J(q) X_T` (Featherstone eq 4.x, the joint after the tree).
     #[inline(always)]

@@ -74,7 +74,7 @@ impl RigidBodyModel {
         for i in (0..self.dof()).rev() {
             let joint = &self.joints[i];
             let f = ws.forces[i];
-            tau[i] = joint.subspace().dot(&f);
+            tau[i] = joint.subspace_dot(&f);
             if let Some(p) = joint.parent {
                 let back = ws.transforms[i].force_back(&f);
                 ws.forces[p] += back;

@@ -110,7 +110,9 @@ impl Transform {
     /// `I = [A B; Bᵀ C]` rotated first (`A' = Eᵀ A E`, and so on) and
     /// `X = [E 0; 0 E] [1 0; −[r]× 1]`:
     /// `C'' = C'`, `B'' = B' + [r]× C'`,
-    /// `A'' = A' + [r]× B'ᵀ − B' [r]× − [r]× C' [r]×`.
+    /// `A'' = A' + [r]× B'ᵀ − B' [r]× − [r]× C' [r]×`, where
+    /// `B' [r]× = −([r]× B'ᵀ)ᵀ` (`[r]×` is skew), so the middle terms are
+    /// one product and its transpose.
     #[inline(always)]
     pub fn inertia_back(&self, i: &Matrix6<f64>) -> Matrix6<f64> {
         let e = &self.rot;
@@ -123,7 +125,8 @@ impl Transform {
         let rx = skew(&self.pos);
         let rc = rx * c1;
         let b2 = b1 + rc;
-        let a2 = a1 + rx * b1.transpose() - b1 * rx - rc * rx;
+        let rbt = rx * b1.transpose();
+        let a2 = a1 + rbt + rbt.transpose() - rc * rx;
         let mut out = Matrix6::zeros();
         out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a2);
         out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b2);
