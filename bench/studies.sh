@@ -31,15 +31,23 @@ echo "montecarlo: 10000 samples × 2 controllers of case 2: ${wall} s wall, ${cp
 echo "  $(echo "10000 / $wall" | bc -l | xargs printf '%.0f') samples/s, \
 $(echo "10000 / $cpu" | bc -l | xargs printf '%.0f') samples/s per core (CPU time)"
 
-# One controller (ESO-based SMC) of the case 2 tune, 2000 evaluations.
-python3 - "$tmp/one.toml" <<'PY'
+# One controller (ESO-based SMC) of the case 2 tune, a budget of 2000
+# evaluations, as the file has it (integrator = "auto") and, side by side,
+# with dopri5 alone.
+python3 - "$tmp/one.toml" "$tmp/one_dopri5.toml" <<'PY'
 import sys
 text = open("scenarios/study/case2_tune.toml").read()
 head, tail = text.split('[[tune.controller]]\nname = "ESO-based PIDSMC"')
 open(sys.argv[1], "w").write(head)
+dopri5 = head.replace('integrator = "auto"', 'integrator = "dopri5"')
+assert dopri5 != head
+open(sys.argv[2], "w").write(dopri5)
 PY
-read -r wall cpu < <(best "$bin" tune "$tmp/one.toml" --budget 2000)
-echo "tune: ESO-based SMC on case 2, 2000 evaluations: ${wall} s wall, ${cpu} s CPU on ${cores} cores"
-echo "  $(echo "2000 / $cpu" | bc -l | xargs printf '%.0f') evaluations/s per core (CPU time)"
+for one in one one_dopri5; do
+    read -r wall cpu < <(best "$bin" tune "$tmp/$one.toml" --budget 2000)
+    evals=$("$bin" tune "$tmp/$one.toml" --budget 2000 | sed -n 's/.* after \([0-9]*\) evaluations/\1/p')
+    echo "tune ($one): ESO-based SMC on case 2, budget 2000, $evals evaluations: ${wall} s wall, ${cpu} s CPU on ${cores} cores"
+    echo "  $(echo "$evals / $cpu" | bc -l | xargs printf '%.0f') evaluations/s per core (CPU time)"
+done
 
 cargo bench --quiet --bench optimiser

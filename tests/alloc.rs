@@ -76,7 +76,7 @@ fn scenario(file: &str, duration: f64, integrator: &str) -> Scenario {
 }
 
 /// Every integrator of continuous mode.
-const INTEGRATORS: [&str; 4] = ["rk4", "dopri5", "dop853", "rodas4"];
+const INTEGRATORS: [&str; 5] = ["rk4", "dopri5", "dop853", "rodas4", "auto"];
 
 /// Heap allocations made by `run` for every controller of the scenario, with
 /// every metric and with the tracking-error metrics only (the two counts must

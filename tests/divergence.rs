@@ -109,7 +109,7 @@ fn divergence_is_reported_by_every_adaptive_integrator() {
     let dir =
         std::env::temp_dir().join(format!("esosmc-divergence-adaptive-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    for method in ["dopri5", "dop853", "rodas4"] {
+    for method in ["dopri5", "dop853", "rodas4", "auto"] {
         let file = dir.join(format!("{method}.toml"));
         let with = text.replace(
             "mode = \"continuous\"",

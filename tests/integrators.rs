@@ -2,8 +2,10 @@
 //! told (exactly on each stop), the dense output gives the step's end state
 //! there, the work stays bounded, and a right-hand side that turns non-finite
 //! is reported as an error, never a panic or an endless loop. Dormand–Prince
-//! 5(4), DOP853 and RODAS4 alike, through the trait the simulator uses.
+//! 5(4), DOP853, RODAS4 and the stiffness-switching `auto` alike, through the
+//! trait the simulator uses.
 
+use esosmc::solve::auto::Auto;
 use esosmc::solve::dop853::Dop853;
 use esosmc::solve::dopri5::Dopri5;
 use esosmc::solve::rodas4::Rodas4;
@@ -77,7 +79,7 @@ fn drive<A: Adaptive<2>>(
 #[test]
 fn random_problems_land_on_every_stop_and_fail_cleanly() {
     let mut rng = Rng(0x2545_F491_4F6C_DD1D);
-    let mut failures = [0u32; 3];
+    let mut failures = [0u32; 4];
     for case in 0..150 {
         let a = [
             [rng.range(-60.0, 5.0), rng.range(-20.0, 20.0)],
@@ -110,6 +112,12 @@ fn random_problems_land_on_every_stop_and_fail_cleanly() {
             drive(Dopri5::new(&mut f, 0.0, x0, tol, h0), &p, &stops, "dopri5"),
             drive(Dop853::new(&mut f, 0.0, x0, tol, h0), &p, &stops, "dop853"),
             drive(Rodas4::new(0.0, x0, tol, h0, true), &p, &stops, "rodas4"),
+            drive(
+                Auto::new(&mut f, 0.0, x0, tol, h0, true),
+                &p,
+                &stops,
+                "auto",
+            ),
         ];
         for (k, r) in results.iter().enumerate() {
             match r {
@@ -138,7 +146,7 @@ fn random_problems_land_on_every_stop_and_fail_cleanly() {
         }
     }
     // Every NaN case failed, in every method.
-    assert_eq!(failures, [38, 38, 38]);
+    assert_eq!(failures, [38, 38, 38, 38]);
 }
 
 /// `x' = 1` for `t < 1`, `x' = -2` from `t = 1` on, stepped onto the jump
@@ -170,4 +178,98 @@ fn a_jump_in_time_is_integrated_exactly_by_every_method() {
     jump_is_integrated_exactly(Dopri5::new(&mut f, 0.0, [0.0], tol, 0.1), "dopri5");
     jump_is_integrated_exactly(Dop853::new(&mut f, 0.0, [0.0], tol, 0.1), "dop853");
     jump_is_integrated_exactly(Rodas4::new(0.0, [0.0], tol, 0.1, true), "rodas4");
+    jump_is_integrated_exactly(Auto::new(&mut f, 0.0, [0.0], tol, 0.1, true), "auto");
+}
+
+/// Prothero–Robinson, `x' = λ (x − sin t) + cos t` from `x(0) = 0`: the exact
+/// solution is `sin t` for any `λ`, and the problem is stiff for `λ ≪ 0`.
+fn prothero_robinson(lambda: f64) -> impl FnMut(f64, &[f64; 1], &mut [f64; 1]) {
+    move |t, x, dx| dx[0] = lambda * (x[0] - t.sin()) + t.cos()
+}
+
+/// Integrates to `t_end`, returning the largest error against `sin t` at the
+/// ends of the steps and at nine points inside every step (dense output).
+fn worst_errors<A: Adaptive<1>, F: FnMut(f64, &[f64; 1], &mut [f64; 1])>(
+    s: &mut A,
+    f: &mut F,
+    t_end: f64,
+) -> (f64, f64) {
+    let (mut ends, mut inside) = (0.0_f64, 0.0_f64);
+    while s.t() < t_end {
+        let t0 = s.t();
+        s.step(f, t_end).unwrap();
+        s.prepare_dense(f);
+        ends = ends.max((s.x()[0] - s.t().sin()).abs());
+        for j in 1..10 {
+            let t = t0 + (s.t() - t0) * j as f64 / 10.0;
+            inside = inside.max((s.dense_component(t, 0) - t.sin()).abs());
+        }
+    }
+    (ends, inside)
+}
+
+#[test]
+fn auto_switches_to_rodas4_on_a_stiff_problem_with_far_fewer_steps() {
+    let tol = Tolerances {
+        rtol: 1e-6,
+        atol: 1e-9,
+    };
+    let mut f = prothero_robinson(-1e4);
+    let mut explicit = Dopri5::new(&mut f, 0.0, [0.0], tol, 1e-4);
+    let explicit_errors = worst_errors(&mut explicit, &mut f, 10.0);
+    let mut implicit = Rodas4::new(0.0, [0.0], tol, 1e-4, true);
+    let implicit_errors = worst_errors(&mut implicit, &mut f, 10.0);
+    let mut auto = Auto::new(&mut f, 0.0, [0.0], tol, 1e-4, true);
+    let auto_errors = worst_errors(&mut auto, &mut f, 10.0);
+    assert!(auto.is_stiff(), "the stiffness went undetected");
+    // Dormand–Prince is held near 3.3/|λ| = 3.3e-4 s by stability: some 30 000
+    // steps; RODAS4's steps follow the accuracy asked for.
+    let (e, a) = (explicit.stats(), auto.stats());
+    assert!(e.accepted > 25_000, "{e:?}");
+    assert!(
+        a.accepted * 20 < e.accepted,
+        "auto {a:?} against dopri5 {e:?}"
+    );
+    assert!(
+        a.evaluations * 5 < e.evaluations,
+        "auto {a:?} against dopri5 {e:?}"
+    );
+    // At the ends of the steps all three are within ten times the tolerance.
+    for (label, (ends, _)) in [
+        ("dopri5", explicit_errors),
+        ("rodas4", implicit_errors),
+        ("auto", auto_errors),
+    ] {
+        assert!(ends < 1e-5, "{label}: {ends}");
+    }
+    // Inside RODAS4's long steps its third-order interpolant is coarser (a few
+    // 1e-3 here); auto's, across the switch, is no worse than RODAS4's own.
+    assert!(
+        auto_errors.1 <= 2.0 * implicit_errors.1,
+        "auto {auto_errors:?}, rodas4 {implicit_errors:?}"
+    );
+}
+
+#[test]
+fn auto_is_dormand_prince_bit_for_bit_on_a_non_stiff_problem() {
+    let tol = Tolerances {
+        rtol: 1e-8,
+        atol: 1e-11,
+    };
+    let mut f = prothero_robinson(-2.0);
+    let mut explicit = Dopri5::new(&mut f, 0.0, [0.0], tol, 1e-3);
+    let mut auto = Auto::new(&mut f, 0.0, [0.0], tol, 1e-3, true);
+    while explicit.t() < 10.0 {
+        explicit.step(&mut f, 10.0).unwrap();
+        auto.step(&mut f, 10.0).unwrap();
+        assert_eq!(auto.t().to_bits(), explicit.t().to_bits());
+        assert_eq!(auto.x()[0].to_bits(), explicit.x()[0].to_bits());
+        let mid = 0.5 * (auto.t() + auto.stepper().t_prev);
+        assert_eq!(
+            auto.dense_component(mid, 0).to_bits(),
+            explicit.dense_component(mid, 0).to_bits()
+        );
+    }
+    assert!(!auto.is_stiff());
+    assert_eq!(auto.stats(), explicit.stats());
 }

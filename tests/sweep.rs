@@ -253,7 +253,7 @@ fn bad_sweeps_are_refused_before_any_output() {
         ("controller[*].chanel[0].k=1", "`controller[0].chanel` is not in the file"),
         ("controller[*].channel[0].kk=1", "unknown key `kk`"),
         ("controller[0].channel[0].c2=1", "not a parameter of eso-smc"),
-        ("simulation.integrator=rk5", "expected `rk4`, `dopri5`, `dop853` or `rodas4`"),
+        ("simulation.integrator=rk5", "expected `rk4`, `dopri5`, `dop853`, `rodas4` or `auto`"),
         ("k=1:2", "expected v1,v2,…, start:stop:count or start:stop:count:log"),
         ("k=1:2:0", "count `0` must be a whole number ≥ 1"),
         ("k=0:1:3:log", "a geometric range needs start and stop greater than zero"),

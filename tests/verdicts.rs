@@ -98,7 +98,7 @@ fn a_reversed_actuator_is_caught_early_by_the_scale_of_the_scenario() {
 fn a_reversed_actuator_is_caught_by_every_integrator() {
     let dir = scratch("reversed-integrators");
     let text = std::fs::read_to_string(reversed(&dir)).unwrap();
-    for method in ["rk4", "dopri5", "dop853", "rodas4"] {
+    for method in ["rk4", "dopri5", "dop853", "rodas4", "auto"] {
         let file = dir.join(format!("{method}.toml"));
         let with = text.replace(
             "mode = \"continuous\"",
@@ -279,7 +279,7 @@ fn a_non_finite_analysis_is_a_failure_naming_the_value() {
 #[test]
 fn every_integrator_stops_on_a_gain_it_cannot_integrate() {
     let dir = scratch("huge-gain");
-    for method in ["rk4", "dopri5", "dop853", "rodas4"] {
+    for method in ["rk4", "dopri5", "dop853", "rodas4", "auto"] {
         let file = dir.join(format!("{method}.toml"));
         std::fs::write(
             &file,

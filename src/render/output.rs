@@ -40,7 +40,7 @@ pub struct ControllerEntry<'a, M = ChannelMetrics> {
 /// settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct IntegratorEntry {
-    /// `rk4`, `dopri5`, `dop853` or `rodas4` (sampled mode: `rk4`, the plant
+    /// `rk4`, `dopri5`, `dop853`, `rodas4` or `auto` (sampled mode: `rk4`, the plant
     /// between samples).
     pub method: &'static str,
     /// RK4's step, or the adaptive methods' first trial step (s).

@@ -27,9 +27,9 @@ pub enum Mode {
     },
 }
 
-/// Default relative tolerance of the adaptive integrators (`dopri5`, `dop853`, `rodas4`).
+/// Default relative tolerance of the adaptive integrators (`dopri5`, `dop853`, `rodas4`, `auto`).
 pub const DEFAULT_RTOL: f64 = 1e-6;
-/// Default absolute tolerance of the adaptive integrators (`dopri5`, `dop853`, `rodas4`).
+/// Default absolute tolerance of the adaptive integrators (`dopri5`, `dop853`, `rodas4`, `auto`).
 pub const DEFAULT_ATOL: f64 = 1e-9;
 /// The smallest relative tolerance accepted (a few units of round-off).
 pub const MIN_RTOL: f64 = 1e-14;

@@ -152,6 +152,56 @@ impl<const N: usize> Adaptive<N> for Dopri5<N> {
     /// (and its last two stages are evaluated at time `t_stop` itself). The
     /// dense output then covers the step just taken.
     fn step<F: Rhs<N>>(&mut self, f: &mut F, t_stop: f64) -> Result<(), StepError<N>> {
+        self.advance::<F, false>(f, t_stop).map(|_| ())
+    }
+
+    #[inline(always)]
+    fn dense_coefficients(&self, i: usize) -> [f64; 5] {
+        self.rcont.map(|r| r[i])
+    }
+
+    /// The fourth-order dense output at `θ` inside the last accepted step:
+    ///
+    /// ```text
+    /// x(t_prev + θ h) = r0 + θ (r1 + (1-θ) (r2 + θ (r3 + (1-θ) r4)))
+    /// ```
+    #[inline(always)]
+    fn interpolate(r: &[f64; 5], theta: f64) -> f64 {
+        let theta1 = 1.0 - theta;
+        r[0] + theta * (r[1] + theta1 * (r[2] + theta * (r[3] + theta1 * r[4])))
+    }
+}
+
+impl<const N: usize> Dopri5<N> {
+    /// [`Adaptive::step`], returning Hairer's stiffness estimate of the
+    /// accepted step (DOPRI5's test):
+    ///
+    /// ```text
+    /// h|λ| ≈ h ‖k7 − k6‖ / ‖x_new − y6‖
+    /// ```
+    ///
+    /// where `k6 = f(t + h, y6)` is the sixth stage and `k7 = f(t + h, x_new)`
+    /// the seventh, both at the step's end: the quotient estimates the largest
+    /// eigenvalue of the Jacobian along `x_new − y6`. Where stability, not
+    /// accuracy, limits the step it stays near 3.3, the edge of the method's
+    /// stability region on the negative real axis. 0 when the two points
+    /// coincide.
+    pub fn step_with_stiffness<F: Rhs<N>>(
+        &mut self,
+        f: &mut F,
+        t_stop: f64,
+    ) -> Result<f64, StepError<N>> {
+        self.advance::<F, true>(f, t_stop)
+    }
+
+    /// One accepted step; with `STIFFNESS` its stiffness estimate (see
+    /// [`Self::step_with_stiffness`]), else 0.
+    #[inline(always)]
+    fn advance<F: Rhs<N>, const STIFFNESS: bool>(
+        &mut self,
+        f: &mut F,
+        t_stop: f64,
+    ) -> Result<f64, StepError<N>> {
         let (t, x) = (self.stepper.t, self.stepper.x);
         let k1 = self.f0;
         let mut rejected = false;
@@ -191,30 +241,30 @@ impl<const N: usize> Adaptive<N> for Dopri5<N> {
                     self.rcont[3][i] = dx - h * k7[i] - b;
                     self.rcont[4][i] = h * weighted(&D, &ks, i);
                 }
+                let stiffness = if STIFFNESS {
+                    let stages = [&k1, &k2, &k3, &k4, &k5];
+                    let (mut num, mut den) = (0.0, 0.0);
+                    for i in 0..N {
+                        let y6 = x[i] + h * weighted(&A6, &stages, i);
+                        num += (k7[i] - k6[i]) * (k7[i] - k6[i]);
+                        den += (x_new[i] - y6) * (x_new[i] - y6);
+                    }
+                    if den > 0.0 {
+                        h * (num / den).sqrt()
+                    } else {
+                        0.0
+                    }
+                } else {
+                    0.0
+                };
                 self.f0 = k7;
                 self.stepper.accept(step, x_new, h / fac, rejected);
-                return Ok(());
+                return Ok(stiffness);
             }
             self.stepper
                 .reject(h * (SAFETY / (EXPO1 * ln_err).exp()).max(SHRINK_MAX));
             rejected = true;
         }
-    }
-
-    #[inline(always)]
-    fn dense_coefficients(&self, i: usize) -> [f64; 5] {
-        self.rcont.map(|r| r[i])
-    }
-
-    /// The fourth-order dense output at `θ` inside the last accepted step:
-    ///
-    /// ```text
-    /// x(t_prev + θ h) = r0 + θ (r1 + (1-θ) (r2 + θ (r3 + (1-θ) r4)))
-    /// ```
-    #[inline(always)]
-    fn interpolate(r: &[f64; 5], theta: f64) -> f64 {
-        let theta1 = 1.0 - theta;
-        r[0] + theta * (r[1] + theta1 * (r[2] + theta * (r[3] + theta1 * r[4])))
     }
 }
 

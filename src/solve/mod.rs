@@ -5,8 +5,9 @@
 //! list of methods a scenario file may name.
 //!
 //! One file per method: fixed-step RK4 ([`rk4`]), Dormand–Prince 5(4)
-//! ([`dopri5`]), Dormand–Prince 8(5,3) ([`dop853`]) and RODAS4 for stiff loops
-//! ([`rodas4`]). A new method is one new file implementing [`FixedStep`] or
+//! ([`dopri5`]), Dormand–Prince 8(5,3) ([`dop853`]), RODAS4 for stiff loops
+//! ([`rodas4`]), and the two adaptive 5(4)/4(3) methods switching on stiffness
+//! ([`auto`]). A new method is one new file implementing [`FixedStep`] or
 //! [`Adaptive`] plus one variant of [`Method`] (with its arm in
 //! [`Method::integrate`] and its entry in [`Method::all`]).
 //!
@@ -17,6 +18,7 @@
 //! re-evaluated from the right — and sample the solution at exact output
 //! times, which general-purpose ODE crates hide behind their own stepping.
 
+pub mod auto;
 pub mod dop853;
 pub mod dopri5;
 pub mod rk4;
@@ -130,7 +132,7 @@ pub trait FixedStep {
 /// ([`Self::dense_coefficients`], [`Self::interpolate`]).
 pub trait Adaptive<const N: usize>: Sized {
     /// The method's name in scenario files and messages (`dopri5`, `dop853`,
-    /// `rodas4`).
+    /// `rodas4`, `auto`).
     const NAME: &'static str;
 
     /// The dense-output coefficients of one component over the last step.
@@ -423,6 +425,9 @@ pub enum Method {
     /// Adaptive RODAS4 (L-stable Rosenbrock, order 4(3), for stiff loops) with
     /// these tolerances; `step_s` is the first trial step.
     Rodas4(Tolerances),
+    /// Dormand–Prince 5(4) switching to RODAS4 when the loop turns stiff
+    /// ([`auto`]) with these tolerances; `step_s` is the first trial step.
+    Auto(Tolerances),
 }
 
 /// What a caller does with a method of each kind: [`Method::integrate`] calls
@@ -441,12 +446,13 @@ pub trait Integration<const N: usize> {
 impl Method {
     /// Every method, the adaptive ones with the tolerances `tol`, in the order
     /// messages list them (the default first).
-    pub fn all(tol: Tolerances) -> [Method; 4] {
+    pub fn all(tol: Tolerances) -> [Method; 5] {
         [
             Method::Rk4,
             Method::Dopri5(tol),
             Method::Dop853(tol),
             Method::Rodas4(tol),
+            Method::Auto(tol),
         ]
     }
 
@@ -459,11 +465,12 @@ impl Method {
             Method::Dopri5(tol) => integration.adaptive::<dopri5::Dopri5<N>>(tol),
             Method::Dop853(tol) => integration.adaptive::<dop853::Dop853<N>>(tol),
             Method::Rodas4(tol) => integration.adaptive::<rodas4::Rodas4<N>>(tol),
+            Method::Auto(tol) => integration.adaptive::<auto::Auto<N>>(tol),
         }
     }
 
     /// The method's name in scenario files (`rk4`, `dopri5`, `dop853`,
-    /// `rodas4`), as its type declares it.
+    /// `rodas4`, `auto`), as its type declares it.
     pub fn name(self) -> &'static str {
         /// Asks a method's type for its name.
         struct Name;
@@ -502,7 +509,7 @@ impl Method {
     }
 
     /// The names of all methods, as a message lists the choices:
-    /// `` `rk4`, `dopri5`, `dop853` or `rodas4` ``.
+    /// `` `rk4`, `dopri5`, `dop853`, `rodas4` or `auto` ``.
     pub fn choices() -> impl fmt::Display {
         /// The list, formatted when shown.
         struct Choices;
@@ -566,16 +573,17 @@ mod tests {
                 Method::Dopri5(_) => 1,
                 Method::Dop853(_) => 2,
                 Method::Rodas4(_) => 3,
+                Method::Auto(_) => 4,
             };
             assert_eq!(all[index], m);
             assert_eq!(Method::named(m.name(), TOL), Some(m));
         }
         let names: Vec<_> = all.iter().map(|m| m.name()).collect();
-        assert_eq!(names, ["rk4", "dopri5", "dop853", "rodas4"]);
+        assert_eq!(names, ["rk4", "dopri5", "dop853", "rodas4", "auto"]);
         assert_eq!(Method::named("euler", TOL), None);
         assert_eq!(
             Method::choices().to_string(),
-            "`rk4`, `dopri5`, `dop853` or `rodas4`"
+            "`rk4`, `dopri5`, `dop853`, `rodas4` or `auto`"
         );
     }
 
