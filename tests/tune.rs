@@ -178,3 +178,105 @@ fn the_bandwidth_rule_is_the_start_and_a_robust_tune_runs() {
     assert_eq!(pidsmc[2].as_f64(), Some(8.0));
     assert_eq!(pidsmc[3].as_f64(), Some(16.0));
 }
+
+/// The files of a tune, by name.
+const TUNE_FILES: [&str; 5] = [
+    "tuned.toml",
+    "tune.json",
+    "gains.csv",
+    "report.md",
+    "convergence.svg",
+];
+
+#[test]
+fn restarts_sharded_and_merged_give_the_unsharded_bytes() {
+    let dir = scratch("restarts");
+    let one = dir.join("one.toml");
+    std::fs::write(&one, QUADRATIC.replace("budget = 120", "budget = 24")).unwrap();
+    let three = dir.join("three.toml");
+    std::fs::write(
+        &three,
+        QUADRATIC.replace("budget = 120", "budget = 24\nrestarts = 3"),
+    )
+    .unwrap();
+    let path = |p: &Path| p.to_str().unwrap().to_string();
+    let single = dir.join("single");
+    run(&["tune", &path(&one), "--out", &path(&single)], "2");
+    let whole = dir.join("whole");
+    run(&["tune", &path(&three), "--out", &path(&whole)], "2");
+
+    // The first restart is the tune with one restart; the best is the least
+    // of the three, and each restart searched on its own seed.
+    let c1 = &tune_json(&single)["controllers"][0];
+    let doc = tune_json(&whole);
+    assert_eq!(doc["restarts"], 3);
+    let c3 = &doc["controllers"][0];
+    let scores: Vec<f64> = c3["restarts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            assert_eq!(r[0].as_u64(), Some(i as u64));
+            r[1].as_f64().unwrap()
+        })
+        .collect();
+    assert_eq!(scores.len(), 3);
+    assert_eq!(scores[0], c1["objective"].as_f64().unwrap());
+    let least = scores.iter().copied().fold(f64::INFINITY, f64::min);
+    assert_eq!(c3["objective"].as_f64().unwrap(), least);
+    let winner = c3["restart"].as_u64().unwrap() as usize;
+    assert_eq!(scores[winner], least);
+    assert!(
+        scores[1] != scores[0] && scores[2] != scores[0],
+        "the restarts found the same score: {scores:?}"
+    );
+
+    // Sharded over K = 1, 2, 3 and 4 (one shard empty) and merged: the same
+    // bytes as the unsharded tune.
+    for k in [1usize, 2, 3, 4] {
+        let parts: Vec<String> = (0..k)
+            .map(|i| {
+                let part = dir.join(format!("part-{i}-of-{k}"));
+                let shard = format!("{i}/{k}");
+                run(
+                    &[
+                        "tune",
+                        &path(&three),
+                        "--shard",
+                        &shard,
+                        "--out",
+                        &path(&part),
+                    ],
+                    "1",
+                );
+                path(&part)
+            })
+            .collect();
+        let merged = dir.join(format!("merged-{k}"));
+        let mut args = vec!["merge".to_string()];
+        args.extend(parts.iter().cloned());
+        args.extend(["--out".to_string(), path(&merged)]);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        run(&args, "2");
+        for name in TUNE_FILES {
+            assert!(
+                std::fs::read(whole.join(name)).unwrap()
+                    == std::fs::read(merged.join(name)).unwrap(),
+                "K = {k}: {name} differs from the unsharded tune's"
+            );
+        }
+        // A part missing is refused before any file is written.
+        if k > 1 {
+            let missing = dir.join(format!("missing-{k}"));
+            let mut args = vec!["merge".to_string()];
+            args.extend(parts[1..].iter().cloned());
+            args.extend(["--out".to_string(), path(&missing)]);
+            let args: Vec<std::ffi::OsString> = args.iter().map(Into::into).collect();
+            let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+            let msg = common::refused(&common::esosmc(&args), "a part missing");
+            assert!(msg.contains("shard 0/") && msg.contains("missing"), "{msg}");
+            assert!(!missing.exists());
+        }
+    }
+}

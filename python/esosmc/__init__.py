@@ -355,8 +355,9 @@ class TuneResult(_Document):
     def controllers(self) -> List[Dict[str, Any]]:
         """Per controller: ``controller``, ``keys``, ``start``,
         ``start_objective``, ``best``, ``objective``, ``feasible``,
-        ``evaluations`` and ``history`` (``[evaluations, best score]`` after
-        each generation)."""
+        ``evaluations``, ``history`` (``[evaluations, best score]`` after
+        each generation of the winning restart), ``restart`` (the one that
+        won) and ``restarts`` (``[restart, best score]`` of each)."""
         return list(self.document["controllers"])
 
     @property
@@ -389,8 +390,9 @@ def tune(
 ) -> TuneResult:
     """Tunes every controller the scenario's ``[tune]`` table names
     (``esosmc tune``): CMA-ES over the table's keys, ``budget`` evaluations
-    per controller (default: the table's, or 400) from ``seed`` (default: the
-    table's, or 1). ``omega_c`` starts from Gao's bandwidth rule
+    per controller and restart (default: the table's, or 400) from ``seed``
+    (default: the table's, or 1), ``restarts`` times (the table's, or 1; the
+    best wins). ``omega_c`` starts from Gao's bandwidth rule
     (``--rule bandwidth --omega-c``, with ``ratio`` = ωo/ωc) instead of the
     file's values. The same seed gives the same result on any thread count.
 

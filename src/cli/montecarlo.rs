@@ -84,12 +84,12 @@ pub(crate) fn montecarlo(args: MonteCarloArgs) -> Result<(), Failure> {
 // The command's doc comment, its help text, is on [`super::Command`].
 #[derive(clap::Args)]
 pub struct MergeArgs {
-    /// The parts: folders written by `montecarlo --shard`, or CSV files
-    /// written by `sweep --shard`.
+    /// The parts: folders written by `montecarlo --shard` or `tune --shard`,
+    /// or CSV files written by `sweep --shard`.
     #[arg(required = true, value_name = "PART")]
     pub parts: Vec<PathBuf>,
-    /// The output: a folder as the unsharded `montecarlo --out` writes it,
-    /// or the CSV file of the unsharded sweep.
+    /// The output: a folder as the unsharded `montecarlo --out` or `tune
+    /// --out` writes it, or the CSV file of the unsharded sweep.
     #[arg(long, value_name = "DIR|FILE")]
     pub out: PathBuf,
 }
@@ -124,6 +124,10 @@ fn merge_sweep(args: &MergeArgs) -> Result<(), Failure> {
 pub(crate) fn merge(args: MergeArgs) -> Result<(), Failure> {
     if args.parts.iter().all(|p| p.is_file()) {
         return merge_sweep(&args);
+    }
+    let tune_part = |p: &PathBuf| p.join(esosmc::studies::tune_files::PART_FILE).is_file();
+    if args.parts.iter().any(tune_part) {
+        return super::tune::merge_tune(&args.parts, &args.out);
     }
     let parts = args
         .parts

@@ -1,8 +1,10 @@
 //! `esosmc tune`.
 
 use super::common::{emit, input_error, output_error, progress_bar, run_error, stage, Failure};
-use esosmc::studies::tune::{Start, TuneError, Tuning};
-use esosmc::studies::tune_files::write_tune;
+use esosmc::files::destination::StagedDir;
+use esosmc::studies::shard::Shard;
+use esosmc::studies::tune::{best_restart, Start, TuneError, TuneResult, Tuning};
+use esosmc::studies::tune_files::{merge_parts, read_part, write_part, write_tune};
 use std::path::PathBuf;
 
 /// The start of the search.
@@ -32,8 +34,12 @@ pub struct TuneArgs {
     /// The rule's ωo / ωc (Gao: 3-10).
     #[arg(long, value_name = "R", default_value_t = 5.0)]
     pub ratio: f64,
+    /// Run part I of K (I from 0) of the restarts of [tune] (`restarts`) and
+    /// write it as a part for `esosmc merge` (needs --out).
+    #[arg(long, value_name = "I/K", requires = "out")]
+    pub shard: Option<String>,
     /// The output folder: tuned.toml, tune.json, gains.csv, report.md and the
-    /// convergence figure.
+    /// convergence figure (a part: tune-part.json).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
@@ -52,17 +58,72 @@ pub(crate) fn tune(args: TuneArgs) -> Result<(), Failure> {
             _ => return Err(input_error(TuneError::NoOmegaC)),
         },
     };
+    let shard = args
+        .shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()
+        .map_err(input_error)?;
     let t = Tuning::new(&args.file, args.budget, args.seed).map_err(input_error)?;
     let staged = stage(args.out.as_deref())?;
-    let total = (t.tune.budget * t.tune.controllers.len()) as u64;
+    let restarts = shard.unwrap_or(Shard::WHOLE).range(t.tune.restarts);
+    let total = (t.tune.budget * t.tune.controllers.len() * restarts.len()) as u64;
     let bar = progress_bar(total, "tune {bar:30} {pos}/{len} evaluations, {eta} left");
-    let mut results = Vec::new();
+    let mut parts = Vec::new();
     for c in &t.tune.controllers {
-        results.push(t.run(c, start, &|| bar.inc(1)).map_err(run_error)?);
+        let done = || bar.inc(1);
+        parts.push(
+            t.run_restarts(c, start, restarts.clone(), &done)
+                .map_err(run_error)?,
+        );
     }
     bar.finish_and_clear();
+    if let Some(shard) = shard {
+        let staged = staged.ok_or_else(|| run_error("--shard needs --out"))?;
+        write_part(&staged, &t, shard, parts).map_err(run_error)?;
+        return finish_part(staged, shard, restarts.len(), args.out.unwrap_or_default());
+    }
+    let results: Vec<TuneResult> = parts.into_iter().filter_map(best_restart).collect();
+    report(&t, &results, staged, args.out)
+}
+
+/// Commits a part and says what it holds.
+fn finish_part(
+    staged: StagedDir,
+    shard: Shard,
+    restarts: usize,
+    out: PathBuf,
+) -> Result<(), Failure> {
+    staged.commit().map_err(output_error)?;
+    emit(&format!(
+        "wrote shard {shard} ({restarts} restart(s) per controller) to {}\n",
+        out.display()
+    ))
+}
+
+/// `esosmc merge` of the parts of a sharded tune (folders holding
+/// tune-part.json): the files of the unsharded tune.
+pub(crate) fn merge_tune(parts: &[PathBuf], out: &std::path::Path) -> Result<(), Failure> {
+    let read = parts
+        .iter()
+        .map(|p| read_part(p).map(|part| (p.display().to_string(), part)))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(input_error)?;
+    let (t, results) = merge_parts(read).map_err(input_error)?;
+    let staged = stage(Some(out))?;
+    report(&t, &results, staged, Some(out.to_path_buf()))
+}
+
+/// Prints (and with `staged`, writes) the results of a tune; an error when a
+/// controller found no feasible candidate.
+fn report(
+    t: &Tuning,
+    results: &[TuneResult],
+    staged: Option<StagedDir>,
+    out: Option<PathBuf>,
+) -> Result<(), Failure> {
     let mut text = String::new();
-    for r in &results {
+    for r in results {
         text += &format!(
             "{}: objective {:.6e} (start {:.6e}){} after {} evaluations\n",
             r.controller,
@@ -76,9 +137,9 @@ pub(crate) fn tune(args: TuneArgs) -> Result<(), Failure> {
         }
     }
     if let Some(staged) = staged {
-        write_tune(&staged, &t, &results).map_err(run_error)?;
+        write_tune(&staged, t, results).map_err(run_error)?;
         staged.commit().map_err(output_error)?;
-        text += &format!("wrote {}\n", args.out.unwrap_or_default().display());
+        text += &format!("wrote {}\n", out.unwrap_or_default().display());
     }
     emit(&text)?;
     match results.iter().find(|r| !r.feasible) {

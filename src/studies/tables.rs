@@ -201,6 +201,10 @@ pub struct Tune {
     pub budget: usize,
     /// The optimiser's seed (`--seed` overrides).
     pub seed: u64,
+    /// Independent CMA-ES runs per controller, each with the whole budget
+    /// and its own seed ([`crate::studies::tune::restart_seed`]); the best
+    /// wins. `tune --shard` splits them.
+    pub restarts: usize,
     /// `Σ weight · metric`, summed over the channels.
     pub objective: Vec<(Metric, f64)>,
     /// Hard constraints.
@@ -230,6 +234,9 @@ pub struct StudyTables {
     /// `[tune]`, when given.
     pub tune: Option<Tune>,
 }
+
+/// The largest number of restarts of a tune.
+pub const MAX_RESTARTS: usize = 10_000;
 
 /// The largest number of samples of a robust objective.
 pub const MAX_ROBUST_SAMPLES: usize = 1000;
@@ -266,6 +273,7 @@ struct RawDraw {
 struct RawTune {
     budget: Option<Spanned<u32>>,
     seed: Option<u64>,
+    restarts: Option<Spanned<u32>>,
     objective: Spanned<BTreeMap<String, SNum>>,
     #[serde(default)]
     constraints: RawConstraints,
@@ -576,6 +584,17 @@ impl RawTune {
             Some(b) => *b.get_ref() as usize,
             None => 400,
         };
+        let restarts = match &self.restarts {
+            Some(r) if !(1..=MAX_RESTARTS as u32).contains(r.get_ref()) => {
+                return Err(cx.err(
+                    r.span(),
+                    "tune.restarts",
+                    format!("must be 1 to {MAX_RESTARTS}"),
+                ))
+            }
+            Some(r) => *r.get_ref() as usize,
+            None => 1,
+        };
         let objective = self.objective(cx)?;
         let constraints = self.constraints.validate(cx)?;
         let robust = self
@@ -607,6 +626,7 @@ impl RawTune {
         Ok(Tune {
             budget,
             seed: self.seed.unwrap_or(1),
+            restarts,
             objective,
             constraints,
             robust,

@@ -108,7 +108,7 @@ pub struct Tuning {
 }
 
 /// One controller's tune.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TuneResult {
     /// The controller.
     pub controller: String,
@@ -128,6 +128,10 @@ pub struct TuneResult {
     pub evaluations: usize,
     /// `(evaluations, best score so far)` after each generation.
     pub history: Vec<(usize, f64)>,
+    /// The restart that found it (0 for the first).
+    pub restart: usize,
+    /// `(restart, best score)` of every restart run, in order.
+    pub restarts: Vec<(usize, f64)>,
 }
 
 impl Tuning {
@@ -241,11 +245,40 @@ impl Tuning {
         score_of_evaluation(&self.tune, &e)
     }
 
-    /// Tunes controller `c` from `start`; `done` after each evaluation.
+    /// Tunes controller `c` from `start` with every restart of `[tune]`
+    /// (`restarts`), returning the best ([`best_restart`]); `done` after each
+    /// evaluation.
     pub fn run(
         &self,
         c: &TunedController,
         start: Start,
+        done: &(dyn Fn() + Sync),
+    ) -> Result<TuneResult, TuneError> {
+        let all = self.run_restarts(c, start, 0..self.tune.restarts, done)?;
+        best_restart(all).ok_or_else(|| TuneError::Optimiser("no restart ran".into()))
+    }
+
+    /// The restarts `restarts` of controller `c`'s tune, in order (a shard's
+    /// part of them: [`crate::studies::shard::Shard::range`]).
+    pub fn run_restarts(
+        &self,
+        c: &TunedController,
+        start: Start,
+        restarts: std::ops::Range<usize>,
+        done: &(dyn Fn() + Sync),
+    ) -> Result<Vec<TuneResult>, TuneError> {
+        restarts
+            .map(|r| self.run_restart(c, start, r, done))
+            .collect()
+    }
+
+    /// Restart `restart` of controller `c`'s tune: CMA-ES from `start` with
+    /// the seed [`restart_seed`]`(seed, restart)` and the whole budget.
+    pub fn run_restart(
+        &self,
+        c: &TunedController,
+        start: Start,
+        restart: usize,
         done: &(dyn Fn() + Sync),
     ) -> Result<TuneResult, TuneError> {
         let start = self.start(c, start);
@@ -269,7 +302,7 @@ impl Tuning {
         };
         let mut cma = CMAESOptions::new(z0.clone(), 0.25)
             .max_function_evals(self.tune.budget)
-            .seed(self.tune.seed)
+            .seed(restart_seed(self.tune.seed, restart))
             .build(objective)
             .map_err(|e| TuneError::Optimiser(format!("{e:?}")))?;
         let mut history = Vec::new();
@@ -297,8 +330,38 @@ impl Tuning {
             feasible: objective < VIOLATED,
             evaluations: cma.function_evals(),
             history,
+            restart,
+            restarts: vec![(restart, objective)],
         })
     }
+}
+
+/// The CMA-ES seed of restart `r`: the tune's `seed` itself for the first
+/// (so one restart is the tune as it was), else the first number of the
+/// ChaCha8 stream `(seed, r)`: it depends on `(seed, r)` alone, whichever
+/// machine or shard runs the restart.
+pub fn restart_seed(seed: u64, restart: usize) -> u64 {
+    use rand::{RngCore, SeedableRng};
+    if restart == 0 {
+        return seed;
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(restart as u64);
+    rng.next_u64()
+}
+
+/// The best of one controller's restarts: the lowest score, the earliest
+/// restart on a tie (so the choice does not depend on the order the restarts
+/// arrive in), with the score of every restart in
+/// [`TuneResult::restarts`], in restart order. `None` for no restart.
+pub fn best_restart(mut all: Vec<TuneResult>) -> Option<TuneResult> {
+    all.sort_by_key(|r| r.restart);
+    let scores: Vec<(usize, f64)> = all.iter().map(|r| (r.restart, r.objective)).collect();
+    let mut best = all
+        .into_iter()
+        .reduce(|a, b| if b.objective < a.objective { b } else { a })?;
+    best.restarts = scores;
+    Some(best)
 }
 
 /// The score of one evaluation under `tune`'s objective.

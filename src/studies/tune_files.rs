@@ -1,13 +1,152 @@
 //! The files of a tune: `tuned.toml` (the scenario with the tuned keys set in
 //! place, comments kept: `esosmc run` runs it), `tune.json` (each
 //! controller's start, best values, objective and convergence), `gains.csv`
-//! (the table of tuned gains), `report.md` and the `convergence` figure.
+//! (the table of tuned gains), `report.md` and the `convergence` figure; and
+//! the part a `tune --shard I/K` writes (`tune-part.json`: its restarts of
+//! every controller), which `esosmc merge` turns into the same files as the
+//! unsharded tune.
 
 use super::montecarlo::MonteCarloError;
 use super::montecarlo_files::write_figure;
-use super::tune::{tuned_text, TuneError, TuneResult, Tuning, VIOLATED};
+use super::shard::Shard;
+use super::tune::{best_restart, tuned_text, TuneError, TuneResult, Tuning, VIOLATED};
 use crate::files::destination::StagedDir;
 use crate::render::plot::{Figure, Panel, Series};
+use std::path::Path;
+
+/// The file name of a tune's part.
+pub const PART_FILE: &str = "tune-part.json";
+
+/// A tune's part: the file it tuned (name and text, so that the merge needs
+/// nothing else), the settings every part must share, and its restarts.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TunePart {
+    /// The scenario file as named on the command line.
+    pub file: String,
+    /// Its text.
+    pub text: String,
+    /// Evaluations per restart.
+    pub budget: usize,
+    /// The tune's seed.
+    pub seed: u64,
+    /// Restarts of the whole tune.
+    pub restarts: usize,
+    /// `I` of `--shard I/K`.
+    pub shard_index: usize,
+    /// `K`.
+    pub shard_count: usize,
+    /// Per controller of `[tune]`, its restarts of this shard, in order.
+    pub controllers: Vec<Vec<TuneResult>>,
+}
+
+/// Writes part `shard` of the tune of `t` (`results`: per controller, the
+/// restarts of the shard) into `staged`.
+pub fn write_part(
+    staged: &StagedDir,
+    t: &Tuning,
+    shard: Shard,
+    results: Vec<Vec<TuneResult>>,
+) -> Result<(), TuneError> {
+    let part = TunePart {
+        file: t.file.clone(),
+        text: t.text.clone(),
+        budget: t.tune.budget,
+        seed: t.tune.seed,
+        restarts: t.tune.restarts,
+        shard_index: shard.index,
+        shard_count: shard.count,
+        controllers: results,
+    };
+    let json = serde_json::to_string_pretty(&part).map_err(failed)?;
+    staged
+        .write(PART_FILE, format!("{json}\n").as_bytes())
+        .map_err(failed)
+}
+
+/// Reads the tune part in folder `dir`.
+pub fn read_part(dir: &Path) -> Result<TunePart, String> {
+    let name = dir.display().to_string();
+    let bytes =
+        std::fs::read(dir.join(PART_FILE)).map_err(|e| format!("{name}: {PART_FILE}: {e}"))?;
+    serde_json::from_slice(&bytes).map_err(|e| format!("{name}: {PART_FILE}: {e}"))
+}
+
+/// The tune and its results (the best restart of each controller) from every
+/// part of a sharded tune, named as given: the same as the unsharded tune's.
+/// Refused: parts of different tunes, a shard twice or missing, a restart
+/// twice or missing.
+pub fn merge_parts(parts: Vec<(String, TunePart)>) -> Result<(Tuning, Vec<TuneResult>), String> {
+    let Some((first_name, first)) = parts.first().cloned() else {
+        return Err("give at least one part".into());
+    };
+    let same = |p: &TunePart| {
+        (
+            &p.file,
+            &p.text,
+            p.budget,
+            p.seed,
+            p.restarts,
+            p.controllers.len(),
+        ) == (
+            &first.file,
+            &first.text,
+            first.budget,
+            first.seed,
+            first.restarts,
+            first.controllers.len(),
+        )
+    };
+    let k = first.shard_count;
+    let mut seen = vec![None::<&str>; k];
+    for (name, p) in &parts {
+        if !same(p) {
+            return Err(format!(
+                "{name} is a part of another tune than {first_name} (file, text, budget, seed, \
+                 restarts or controllers differ)"
+            ));
+        }
+        let shard = format!("{}/{}", p.shard_index, p.shard_count);
+        if p.shard_count != k || p.shard_index >= k {
+            return Err(format!(
+                "{name} is shard {shard}, {first_name} of {k} shards"
+            ));
+        }
+        if let Some(other) = seen[p.shard_index] {
+            return Err(format!("{name} and {other} are both shard {shard}"));
+        }
+        seen[p.shard_index] = Some(name);
+    }
+    if let Some(i) = seen.iter().position(Option::is_none) {
+        return Err(format!("shard {i}/{k} is missing"));
+    }
+    let t = Tuning::from_text(
+        first.text.clone(),
+        first.file.clone(),
+        Some(first.budget),
+        Some(first.seed),
+    )
+    .map_err(|e| format!("{first_name}: the tuned file: {e}"))?;
+    let mut results = Vec::new();
+    for (i, c) in t.tune.controllers.iter().enumerate() {
+        let all: Vec<TuneResult> = parts
+            .iter()
+            .flat_map(|(_, p)| p.controllers[i].iter().cloned())
+            .collect();
+        let mut order: Vec<usize> = all.iter().map(|r| r.restart).collect();
+        order.sort_unstable();
+        if order != (0..first.restarts).collect::<Vec<_>>()
+            || all.iter().any(|r| r.controller != c.name)
+        {
+            return Err(format!(
+                "the parts do not hold restarts 0 to {} of `{}` once each",
+                first.restarts - 1,
+                c.name
+            ));
+        }
+        results.extend(best_restart(all));
+    }
+    Ok((t, results))
+}
 
 fn failed(e: impl std::fmt::Display) -> TuneError {
     TuneError::Edit(e.to_string())
@@ -23,6 +162,7 @@ pub fn write_tune(staged: &StagedDir, t: &Tuning, results: &[TuneResult]) -> Res
         "file": t.file,
         "budget": t.tune.budget,
         "seed": t.tune.seed,
+        "restarts": t.tune.restarts,
         "controllers": results,
     });
     let json = serde_json::to_string_pretty(&doc).map_err(failed)?;
