@@ -266,8 +266,18 @@ fn restarts_sharded_and_merged_give_the_unsharded_bytes() {
                 "K = {k}: {name} differs from the unsharded tune's"
             );
         }
-        // A part missing is refused before any file is written.
+        // A part missing, or one given twice, is refused before any file is
+        // written.
         if k > 1 {
+            let twice = dir.join(format!("twice-{k}"));
+            let mut args = vec!["merge".to_string(), parts[0].clone()];
+            args.extend(parts[..k - 1].iter().cloned());
+            args.extend(["--out".to_string(), path(&twice)]);
+            let args: Vec<std::ffi::OsString> = args.iter().map(Into::into).collect();
+            let args: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+            let msg = common::refused(&common::esosmc(&args), "a part twice");
+            assert!(msg.contains("are both shard 0/"), "{msg}");
+            assert!(!twice.exists());
             let missing = dir.join(format!("missing-{k}"));
             let mut args = vec!["merge".to_string()];
             args.extend(parts[1..].iter().cloned());

@@ -76,12 +76,7 @@ pub fn tune_document(
             r.controller, r.objective
         )));
     }
-    pretty(&json!({
-        "file": t.file,
-        "budget": t.tune.budget,
-        "seed": t.tune.seed,
-        "controllers": results,
-    }))
+    pretty(&esosmc::studies::tune_files::document(&t, &results))
 }
 
 /// A Monte Carlo study of the scenario `text`, validated before any work.

@@ -62,8 +62,8 @@ enum Command {
     /// [uncertainty] table; percentiles of every metric, probability of
     /// failure, histograms and ECDFs. --shard I/K runs one part.
     Montecarlo(montecarlo::MonteCarloArgs),
-    /// Merge the parts of a sharded Monte Carlo into the files of the
-    /// unsharded run, byte for byte.
+    /// Merge the parts of a sharded Monte Carlo, tune or sweep into the files
+    /// of the unsharded run, byte for byte.
     Merge(montecarlo::MergeArgs),
     /// A plant's model at one state: a URDF robot's movable joints (tree
     /// order, limits, damping, friction) and its rigid-body terms M(q),

@@ -19,7 +19,8 @@ pub enum Rule {
 pub struct TuneArgs {
     /// The scenario file (TOML) with a [tune] table.
     pub file: PathBuf,
-    /// Evaluations per controller (default: [tune] budget, or 400).
+    /// Evaluations per controller and restart (default: [tune] budget, or
+    /// 400).
     #[arg(long, value_name = "N")]
     pub budget: Option<usize>,
     /// The optimiser's seed (default: [tune] seed, or 1).

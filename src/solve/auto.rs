@@ -14,9 +14,10 @@
 //! The test is Hairer's, from DOPRI5 (*Solving ODEs I*, §II.10 and its code):
 //! after each accepted step the estimate `h|λ| ≈ h ‖k7 − k6‖ / ‖x_new − y6‖`
 //! ([`Dopri5::step_with_stiffness`], on every [`CHECK_EVERY`]-th step, and on
-//! every step once one was stiff) is compared with [`STIFF_H_LAMBDA`];
-//! [`STIFF_STEPS`] tested steps in a row above it declare the loop stiff, and
-//! [`NON_STIFF_STEPS`] in a row below it forget a run of stiff ones. The switch
+//! every step once one was stiff) is compared with [`STIFF_H_LAMBDA`]:
+//! [`STIFF_STEPS`] tested steps above it declare the loop stiff, counted
+//! until [`NON_STIFF_STEPS`] in a row below it reset the count (so, as in
+//! DOPRI5, up to five steps below it may come between them). The switch
 //! is one way: from the next step on, RODAS4 continues from the point, the
 //! proposed step and the work counters reached (a loop that leaves the layer
 //! again is still integrated correctly, at RODAS4's cost per step). Both
@@ -180,5 +181,66 @@ impl<const N: usize> Adaptive<N> for Auto<N> {
             AutoDense::Explicit(r) => Dopri5::<N>::interpolate(r, theta),
             AutoDense::Stiff(r) => Rodas4::<N>::interpolate(r, theta),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fresh() -> Auto<1> {
+        let mut f = |_t: f64, _x: &[f64; 1], dx: &mut [f64; 1]| dx[0] = 0.0;
+        let tol = Tolerances {
+            rtol: 1e-6,
+            atol: 1e-9,
+        };
+        Auto::new(&mut f, 0.0, [0.0], tol, 0.1, false)
+    }
+
+    #[test]
+    fn fifteen_stiff_tests_switch_and_six_non_stiff_ones_in_a_row_reset_the_count() {
+        let mut a = fresh();
+        for _ in 0..STIFF_STEPS - 1 {
+            a.count(STIFF_H_LAMBDA + 0.1);
+        }
+        assert_eq!(a.stiff, STIFF_STEPS - 1);
+        // Five non-stiff tests keep the count, the sixth in a row resets it.
+        for _ in 0..NON_STIFF_STEPS - 1 {
+            a.count(1.0);
+        }
+        assert_eq!(a.stiff, STIFF_STEPS - 1);
+        a.count(STIFF_H_LAMBDA + 0.1);
+        assert_eq!(a.stiff, STIFF_STEPS, "the fifteenth stiff test");
+        let mut b = fresh();
+        for _ in 0..STIFF_STEPS - 1 {
+            b.count(STIFF_H_LAMBDA + 0.1);
+        }
+        for _ in 0..NON_STIFF_STEPS {
+            b.count(STIFF_H_LAMBDA);
+        }
+        assert_eq!(b.stiff, 0, "h|λ| at the threshold is not stiff");
+    }
+
+    #[test]
+    fn the_switch_keeps_the_point_the_step_and_the_work_done() {
+        let mut f = |_t: f64, x: &[f64; 1], dx: &mut [f64; 1]| dx[0] = -1e5 * x[0];
+        let tol = Tolerances {
+            rtol: 1e-6,
+            atol: 1e-9,
+        };
+        let mut a = Auto::new(&mut f, 0.0, [1.0], tol, 1e-6, false);
+        let mut before = None;
+        while !a.is_stiff() {
+            before = Some(a.stepper().clone());
+            a.step(&mut f, 1.0).unwrap();
+        }
+        // The step that switched was RODAS4's first: it started where
+        // Dormand–Prince stopped, with its proposed step and counters.
+        let before = before.unwrap();
+        let after = a.stepper();
+        assert_eq!(after.t_prev, before.t);
+        assert_eq!(after.stats.accepted, before.stats.accepted + 1);
+        assert!(after.stats.evaluations > before.stats.evaluations);
+        assert!(before.stats.accepted >= u64::from(STIFF_STEPS));
     }
 }

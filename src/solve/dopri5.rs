@@ -327,6 +327,28 @@ mod tests {
     }
 
     #[test]
+    fn the_stiffness_estimate_is_h_lambda_on_a_linear_problem() {
+        // x' = λ x: k7 − k6 = λ (x_new − y6) exactly, so the estimate is h|λ|.
+        let lambda = -250.0;
+        let mut f = move |_t: f64, x: &[f64; 1], dx: &mut [f64; 1]| dx[0] = lambda * x[0];
+        let tol = Tolerances {
+            rtol: 1e-6,
+            atol: 1e-9,
+        };
+        let mut s = Dopri5::new(&mut f, 0.0, [1.0], tol, 1e-4);
+        for _ in 0..50 {
+            let t0 = s.t();
+            let h_lambda = s.step_with_stiffness(&mut f, 1.0).unwrap();
+            let h = s.t() - t0;
+            assert!(
+                (h_lambda / (h * lambda.abs()) - 1.0).abs() < 1e-9,
+                "{h_lambda} against h|λ| = {}",
+                h * lambda.abs()
+            );
+        }
+    }
+
+    #[test]
     fn a_blow_up_is_reported_with_its_state() {
         // x' = x² from x(0) = 1 blows up at t = 1.
         let mut f = |_t: f64, x: &[f64; 1], dx: &mut [f64; 1]| dx[0] = x[0] * x[0];

@@ -123,7 +123,8 @@ pub trait FixedStep {
 }
 
 /// What the simulator needs of an adaptive integrator
-/// ([`dopri5::Dopri5`], [`dop853::Dop853`], [`rodas4::Rodas4`]): steps that
+/// ([`dopri5::Dopri5`], [`dop853::Dop853`], [`rodas4::Rodas4`],
+/// [`auto::Auto`]): steps that
 /// end where it says, and dense output inside the last one.
 ///
 /// A method keeps its point, step size and counters in a [`Stepper`]

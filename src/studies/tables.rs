@@ -197,7 +197,7 @@ pub struct Robust {
 /// The `[tune]` table.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tune {
-    /// Evaluations per controller (`--budget` overrides).
+    /// Evaluations per controller and restart (`--budget` overrides).
     pub budget: usize,
     /// The optimiser's seed (`--seed` overrides).
     pub seed: u64,

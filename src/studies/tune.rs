@@ -239,6 +239,31 @@ impl Tuning {
         }
     }
 
+    /// The start of `c` as a point of the unit cube the search runs in.
+    pub fn start_unit(&self, c: &TunedController, start: Start) -> Vec<f64> {
+        c.keys
+            .iter()
+            .zip(self.start(c, start))
+            .map(|(k, v)| to_unit(k.low, k.high, k.log, v))
+            .collect()
+    }
+
+    /// The values of `c`'s keys at the point `z` of the unit cube (each
+    /// coordinate reflected into [0, 1], then mapped onto its key's bounds).
+    pub fn values_at(&self, c: &TunedController, z: &[f64]) -> Vec<f64> {
+        c.keys
+            .iter()
+            .zip(z)
+            .map(|(k, z)| from_unit(k.low, k.high, k.log, reflect(*z)))
+            .collect()
+    }
+
+    /// The score of `c` at the point `z` of the unit cube: the problem every
+    /// optimiser sees (`cargo bench --bench optimiser` compares them on it).
+    pub fn score_unit(&self, c: &TunedController, z: &[f64]) -> f64 {
+        self.score(c, &self.values_at(c, z))
+    }
+
     /// The score of controller `c` on scenario `s`.
     pub fn score_of(&self, s: &Scenario, c: usize) -> f64 {
         let e = evaluate(s, c, !self.tune.tracking_only(), &self.tune.constraints);
@@ -281,20 +306,9 @@ impl Tuning {
         restart: usize,
         done: &(dyn Fn() + Sync),
     ) -> Result<TuneResult, TuneError> {
+        let z0 = self.start_unit(c, start);
         let start = self.start(c, start);
-        let z0: Vec<f64> = c
-            .keys
-            .iter()
-            .zip(&start)
-            .map(|(k, v)| to_unit(k.low, k.high, k.log, *v))
-            .collect();
-        let values = |z: &DVector<f64>| -> Vec<f64> {
-            c.keys
-                .iter()
-                .zip(z.iter())
-                .map(|(k, z)| from_unit(k.low, k.high, k.log, reflect(*z)))
-                .collect()
-        };
+        let values = |z: &DVector<f64>| self.values_at(c, z.as_slice());
         let objective = |z: &DVector<f64>| {
             let v = self.score(c, &values(z));
             done();

@@ -66,9 +66,9 @@ pub fn write_part(
 /// Reads the tune part in folder `dir`.
 pub fn read_part(dir: &Path) -> Result<TunePart, String> {
     let name = dir.display().to_string();
-    let bytes =
-        std::fs::read(dir.join(PART_FILE)).map_err(|e| format!("{name}: {PART_FILE}: {e}"))?;
-    serde_json::from_slice(&bytes).map_err(|e| format!("{name}: {PART_FILE}: {e}"))
+    let text = crate::scenario::read_input(&dir.join(PART_FILE))
+        .map_err(|e| format!("{name}: {PART_FILE}: {}", e.message))?;
+    serde_json::from_str(&text).map_err(|e| format!("{name}: {PART_FILE}: {e}"))
 }
 
 /// The tune and its results (the best restart of each controller) from every
@@ -97,6 +97,16 @@ pub fn merge_parts(parts: Vec<(String, TunePart)>) -> Result<(Tuning, Vec<TuneRe
         )
     };
     let k = first.shard_count;
+    if k > parts.len() {
+        // Fewer parts than shards: one is missing (found without a table of
+        // `k` entries, `k` being read from a file).
+        let present: std::collections::BTreeSet<usize> =
+            parts.iter().map(|(_, p)| p.shard_index).collect();
+        let i = (0..=parts.len())
+            .find(|i| !present.contains(i))
+            .unwrap_or(0);
+        return Err(format!("shard {i}/{k} is missing"));
+    }
     let mut seen = vec![None::<&str>; k];
     for (name, p) in &parts {
         if !same(p) {
@@ -126,6 +136,12 @@ pub fn merge_parts(parts: Vec<(String, TunePart)>) -> Result<(Tuning, Vec<TuneRe
         Some(first.seed),
     )
     .map_err(|e| format!("{first_name}: the tuned file: {e}"))?;
+    if (first.restarts, first.controllers.len()) != (t.tune.restarts, t.tune.controllers.len()) {
+        return Err(format!(
+            "{first_name}: {PART_FILE} does not match its own scenario text (restarts or \
+             controllers differ)"
+        ));
+    }
     let mut results = Vec::new();
     for (i, c) in t.tune.controllers.iter().enumerate() {
         let all: Vec<TuneResult> = parts
@@ -134,12 +150,21 @@ pub fn merge_parts(parts: Vec<(String, TunePart)>) -> Result<(Tuning, Vec<TuneRe
             .collect();
         let mut order: Vec<usize> = all.iter().map(|r| r.restart).collect();
         order.sort_unstable();
-        if order != (0..first.restarts).collect::<Vec<_>>()
+        if order != (0..t.tune.restarts).collect::<Vec<_>>()
             || all.iter().any(|r| r.controller != c.name)
         {
             return Err(format!(
-                "the parts do not hold restarts 0 to {} of `{}` once each",
-                first.restarts - 1,
+                "the parts do not hold each of the {} restart(s) of `{}` once",
+                t.tune.restarts, c.name
+            ));
+        }
+        // Every restart starts where the unsharded tune would: parts run
+        // from different starts (`--rule`, `--omega-c`, `--ratio`) are not
+        // one tune.
+        if all.iter().any(|r| r.start != all[0].start) {
+            return Err(format!(
+                "the parts tuned `{}` from different starts (--rule, --omega-c or --ratio \
+                 differ)",
                 c.name
             ));
         }
@@ -158,14 +183,7 @@ pub fn write_tune(staged: &StagedDir, t: &Tuning, results: &[TuneResult]) -> Res
     staged
         .write("tuned.toml", tuned_text(t, &pairs)?.as_bytes())
         .map_err(failed)?;
-    let doc = serde_json::json!({
-        "file": t.file,
-        "budget": t.tune.budget,
-        "seed": t.tune.seed,
-        "restarts": t.tune.restarts,
-        "controllers": results,
-    });
-    let json = serde_json::to_string_pretty(&doc).map_err(failed)?;
+    let json = serde_json::to_string_pretty(&document(t, results)).map_err(failed)?;
     staged
         .write("tune.json", format!("{json}\n").as_bytes())
         .map_err(failed)?;
@@ -177,6 +195,19 @@ pub fn write_tune(staged: &StagedDir, t: &Tuning, results: &[TuneResult]) -> Res
         .map_err(failed)?;
     crate::render::plot::register_fonts().map_err(failed)?;
     write_figure(staged, &convergence(results)).map_err(|e: MonteCarloError| failed(e))
+}
+
+/// The document of `tune.json` (also what the Python package's `tune`
+/// returns): the file, budget, seed and restarts, and each controller's
+/// result.
+pub fn document(t: &Tuning, results: &[TuneResult]) -> serde_json::Value {
+    serde_json::json!({
+        "file": t.file,
+        "budget": t.tune.budget,
+        "seed": t.tune.seed,
+        "restarts": t.tune.restarts,
+        "controllers": results,
+    })
 }
 
 /// `gains.csv`: controller, key, start, tuned.
@@ -237,7 +268,7 @@ fn report(t: &Tuning, results: &[TuneResult]) -> String {
         .collect();
     let mut s = format!(
         "# Tune of {}\n\nObjective: {} (summed over channels){}; budget {} evaluations per \
-         controller, seed {}.\n\n| controller | key | start | tuned |\n|---|---|---|---|\n",
+         controller{}, seed {}.\n\n| controller | key | start | tuned |\n|---|---|---|---|\n",
         t.scenario.name,
         objective.join(" + "),
         match &t.tune.robust {
@@ -248,6 +279,10 @@ fn report(t: &Tuning, results: &[TuneResult]) -> String {
             None => String::new(),
         },
         t.tune.budget,
+        match t.tune.restarts {
+            1 => String::new(),
+            r => format!(" and restart, {r} restarts (the best shown)"),
+        },
         t.tune.seed
     );
     for r in results {
@@ -255,11 +290,11 @@ fn report(t: &Tuning, results: &[TuneResult]) -> String {
             s += &format!("| {} | `{k}` | {a:.6} | {b:.6} |\n", r.controller);
         }
     }
-    s += "\n| controller | start objective | tuned objective | feasible | evaluations |\n|---|---|---|---|---|\n";
+    s += "\n| controller | start objective | tuned objective | feasible | evaluations | restart (from 0) |\n|---|---|---|---|---|---|\n";
     for r in results {
         s += &format!(
-            "| {} | {:.6e} | {:.6e} | {} | {} |\n",
-            r.controller, r.start_objective, r.objective, r.feasible, r.evaluations
+            "| {} | {:.6e} | {:.6e} | {} | {} | {} |\n",
+            r.controller, r.start_objective, r.objective, r.feasible, r.evaluations, r.restart
         );
     }
     s += "\n![convergence](convergence.png)\n";

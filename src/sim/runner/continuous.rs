@@ -608,7 +608,7 @@ fn fixed_across_jumps<M: FixedStep, P: PlantKind, L: Law, const C: usize, const 
     jumps.get(*cursor).copied().unwrap_or(f64::INFINITY)
 }
 
-/// An adaptive integration (Dormand–Prince 5(4), DOP853 or RODAS4, started from the
+/// An adaptive integration (Dormand–Prince 5(4), DOP853, RODAS4 or auto, started from the
 /// first trial step `step_s`), in segments between the jumps; samples by dense
 /// output.
 fn adaptive<S: Sink, P: PlantKind, L: Law, A: Adaptive<N>, const C: usize, const N: usize>(
