@@ -37,6 +37,14 @@ pub(crate) fn output_error(e: OutputError) -> Failure {
     }
 }
 
+/// The `--shard I/K` of a study command, parsed (`None` without one); a bad
+/// value is an input error, before any work.
+pub(crate) fn shard(arg: Option<&str>) -> Result<Option<esosmc::studies::shard::Shard>, Failure> {
+    arg.map(esosmc::studies::shard::Shard::parse)
+        .transpose()
+        .map_err(input_error)
+}
+
 /// The staged output folder `out`, checked before any work.
 pub(crate) fn stage(out: Option<&std::path::Path>) -> Result<Option<StagedDir>, Failure> {
     out.map(StagedDir::new).transpose().map_err(output_error)

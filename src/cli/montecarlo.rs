@@ -1,6 +1,8 @@
 //! `esosmc montecarlo` and `esosmc merge`.
 
-use super::common::{emit, input_error, output_error, progress_bar, run_error, stage, Failure};
+use super::common::{
+    emit, input_error, output_error, progress_bar, run_error, shard, stage, Failure,
+};
 use esosmc::studies::montecarlo::{merge as merge_parts, MonteCarlo, MonteCarloError};
 use esosmc::studies::montecarlo_files::{read_part, summary_text, write_part, write_study};
 use esosmc::studies::shard::Shard;
@@ -40,12 +42,7 @@ fn study_error(e: MonteCarloError) -> Failure {
 
 /// `esosmc montecarlo FILE --samples N`.
 pub(crate) fn montecarlo(args: MonteCarloArgs) -> Result<(), Failure> {
-    let shard = args
-        .shard
-        .as_deref()
-        .map(Shard::parse)
-        .transpose()
-        .map_err(input_error)?;
+    let shard = shard(args.shard.as_deref())?;
     let mc =
         MonteCarlo::new(&args.file, args.samples, args.seed, args.full).map_err(study_error)?;
     let staged = stage(args.out.as_deref())?;

@@ -54,11 +54,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<(), Failure> {
         plot,
         shard,
     } = args;
-    let shard = shard
-        .as_deref()
-        .map(esosmc::studies::shard::Shard::parse)
-        .transpose()
-        .map_err(input_error)?;
+    let shard = super::common::shard(shard.as_deref())?;
     let grid = Grid::new(&file, &set).map_err(input_error)?;
     let points = shard.map_or(0..grid.len(), |s| s.range(grid.len()));
     if plot {

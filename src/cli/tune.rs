@@ -1,6 +1,8 @@
 //! `esosmc tune`.
 
-use super::common::{emit, input_error, output_error, progress_bar, run_error, stage, Failure};
+use super::common::{
+    emit, input_error, output_error, progress_bar, run_error, shard, stage, Failure,
+};
 use esosmc::files::destination::StagedDir;
 use esosmc::studies::shard::Shard;
 use esosmc::studies::tune::{best_restart, Start, TuneError, TuneResult, Tuning};
@@ -59,12 +61,7 @@ pub(crate) fn tune(args: TuneArgs) -> Result<(), Failure> {
             _ => return Err(input_error(TuneError::NoOmegaC)),
         },
     };
-    let shard = args
-        .shard
-        .as_deref()
-        .map(Shard::parse)
-        .transpose()
-        .map_err(input_error)?;
+    let shard = shard(args.shard.as_deref())?;
     let t = Tuning::new(&args.file, args.budget, args.seed).map_err(input_error)?;
     let staged = stage(args.out.as_deref())?;
     let restarts = shard.unwrap_or(Shard::WHOLE).range(t.tune.restarts);
