@@ -174,6 +174,32 @@ fn library_runs_are_repeatable() {
     assert_eq!(a.0, render(Keep::MetricsOnly).0);
 }
 
+/// A scenario's controllers run in parallel only when their steps reach
+/// `PARALLEL_MIN_STEPS`, and either way give what each gives run alone.
+#[test]
+fn parallel_and_sequential_runs_of_the_controllers_agree() {
+    use esosmc::render::output::metrics_document;
+    use esosmc::sim::simulate::PARALLEL_MIN_STEPS;
+    use esosmc::sim::simulate::{run_all, run_controller, runs_in_parallel, Keep};
+    let short = Scenario::from_toml(&scenarios()[0].1, "short.toml").expect("valid");
+    let long_text = scenarios()[0]
+        .1
+        .replace("duration_s = 0.2", "duration_s = 3.0");
+    let long = Scenario::from_toml(&long_text, "long.toml").expect("valid");
+    assert!((short.steps() as u64) * 2 < PARALLEL_MIN_STEPS);
+    assert!((long.steps() as u64) * 2 >= PARALLEL_MIN_STEPS);
+    assert!(!runs_in_parallel(&short));
+    assert!(runs_in_parallel(&long));
+    for s in [&short, &long] {
+        let together = run_all(s, Keep::MetricsOnly).expect("runs");
+        let alone: Vec<_> = (0..s.controllers.len())
+            .map(|i| run_controller(s, i, Keep::MetricsOnly).expect("runs"))
+            .collect();
+        let doc = |r: &[_]| serde_json::to_string(&metrics_document(s, r)).expect("json");
+        assert_eq!(doc(&together), doc(&alone), "{}", s.name);
+    }
+}
+
 // ----- parsing never silently rounds -----
 
 /// The second-order scenario with `k = LITERAL` in its first controller.

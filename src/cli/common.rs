@@ -12,6 +12,19 @@ pub(crate) struct Failure {
     pub message: String,
 }
 
+/// Checks RAYON_NUM_THREADS (a bad value is bad input, exit 2) and, when
+/// `start`, builds the global thread pool (exit 1 when no thread can start).
+/// Called before any parallel work: with `start` false, nothing may run in
+/// parallel until a second call with `start` true.
+pub(crate) fn start_threads(start: bool) -> Result<(), Failure> {
+    use esosmc::sim::threads::{check, init, ThreadsError};
+    let result = if start { init() } else { check() };
+    result.map(|_| ()).map_err(|e| match e {
+        ThreadsError::CannotStart(_) => run_error(e),
+        _ => input_error(e),
+    })
+}
+
 /// Bad input: exit 2.
 pub(crate) fn input_error(message: impl ToString) -> Failure {
     Failure {

@@ -82,11 +82,17 @@ enum Command {
 /// stderr: exit 0 on success, 2 for bad input, 1 for a failed run.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    // Before any parallel work: no value of RAYON_NUM_THREADS may panic.
-    if let Err(e) = esosmc::sim::threads::init() {
-        eprintln!("esosmc: error: {e}");
-        let input = !matches!(e, esosmc::sim::threads::ThreadsError::CannotStart(_));
-        return ExitCode::from(if input { 2 } else { 1 });
+    // RAYON_NUM_THREADS is checked before any work, and the pool built before any
+    // parallel work, so that no value of it may panic. Commands that run nothing in
+    // parallel start no thread, and `run` starts the pool only for runs long enough
+    // to gain from it (`runs_in_parallel`).
+    let needs_pool = !matches!(
+        cli.command,
+        Command::Run(_) | Command::Model(_) | Command::Completions(_) | Command::Man(_)
+    );
+    if let Err(f) = common::start_threads(needs_pool) {
+        eprintln!("esosmc: error: {}", f.message);
+        return ExitCode::from(f.code);
     }
     let result = match cli.command {
         Command::Run(args) => run::run(args),

@@ -1,9 +1,13 @@
 //! `esosmc run`.
 
-use super::common::{emit, input_error, output_error, progress_bar, run_error, stage, Failure};
+use super::common::{
+    emit, input_error, output_error, progress_bar, run_error, stage, start_threads, Failure,
+};
 use esosmc::render::output::{metrics_document, table, tracking_table, StagedDir};
 use esosmc::scenario::Scenario;
-use esosmc::sim::simulate::{run_all_tracking_with, run_all_with, total_samples, Keep};
+use esosmc::sim::simulate::{
+    run_all_tracking_with, run_all_with, runs_in_parallel, total_samples, Keep,
+};
 use std::path::PathBuf;
 
 // The command's doc comment, its help text, is on [`super::Command`].
@@ -41,6 +45,8 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Failure> {
         tracking_only,
     } = args;
     let scenario = Scenario::from_file(&file).map_err(input_error)?;
+    // The thread pool only for runs that gain from it (see `cli::main`).
+    start_threads(runs_in_parallel(&scenario))?;
     // Prepare the output folder first, so an unwritable path fails before work.
     let staged = stage(out.as_deref())?;
     // Simulated output samples, all controllers together.

@@ -7,8 +7,9 @@ use crate::render::output::{timeseries_values, TimeseriesCsv};
 use crate::scenario::Scenario;
 use crate::sim::record::MetricsSink;
 use crate::sim::runner::{run_counted, ChannelSample, Divergence, Sink, MAX_CHANNELS};
-use crate::sim::simulate::{channel_names, finished, ControllerResult, Counted, Progress};
-use rayon::prelude::*;
+use crate::sim::simulate::{
+    channel_names, finished, map_controllers, ControllerResult, Counted, Progress,
+};
 use std::fmt;
 use std::io::{BufReader, BufWriter, Read, Write};
 
@@ -105,7 +106,8 @@ fn run_spooled(
     finished(scenario, index, metrics, None, work).map_err(StreamError::Diverged)
 }
 
-/// Runs every controller of `scenario` in parallel and writes the time
+/// Runs every controller of `scenario` (in parallel when
+/// [`crate::sim::simulate::runs_in_parallel`]) and writes the time
 /// series to `csv_name` in `dir` (the same bytes as
 /// [`crate::render::output::write_timeseries`] of a recorded run), streaming: memory
 /// does not depend on the number of samples. The results carry the metrics
@@ -117,12 +119,10 @@ pub fn run_all_to_csv(
     csv_name: &str,
     progress: Progress<'_>,
 ) -> Result<Vec<ControllerResult>, StreamError> {
-    let results: Vec<ControllerResult> = (0..scenario.controllers.len())
-        .into_par_iter()
-        .map(|i| run_spooled(scenario, i, dir, progress))
-        .collect::<Vec<_>>()
-        .into_iter()
-        .collect::<Result<_, _>>()?;
+    let results: Vec<ControllerResult> =
+        map_controllers(scenario, |i| run_spooled(scenario, i, dir, progress))
+            .into_iter()
+            .collect::<Result<_, _>>()?;
     merge(scenario, dir, csv_name, &results)?;
     for i in 0..results.len() {
         let p = dir.path(&spool_name(i));

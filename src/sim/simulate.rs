@@ -197,7 +197,7 @@ fn finite<M: Serialize>(
     Ok(())
 }
 
-/// Runs every controller of `scenario` (in parallel), in the scenario's order.
+/// Runs every controller of `scenario` ([`map_controllers`]: in parallel when it pays), in the scenario's order.
 /// The first divergence, in the scenario's order, is returned as the error:
 /// a state beyond its bound or not finite, an integrator's work bound, or a
 /// metric that is not finite ([`Cause`]).
@@ -217,18 +217,43 @@ pub fn run_all_with(
     })
 }
 
-/// `run` for every controller of `scenario`, in parallel, collected in the
-/// scenario's order; the first divergence in that order is the error.
+/// `run` for every controller of `scenario` ([`map_controllers`]), collected in
+/// the scenario's order; the first divergence in that order is the error.
 fn each_controller<M: Send>(
     scenario: &Scenario,
     run: impl Fn(usize) -> Result<ControllerResult<M>, Divergence> + Sync + Send,
 ) -> Result<Vec<ControllerResult<M>>, Divergence> {
-    (0..scenario.controllers.len())
-        .into_par_iter()
-        .map(run)
-        .collect::<Vec<_>>()
-        .into_iter()
-        .collect()
+    map_controllers(scenario, run).into_iter().collect()
+}
+
+/// Integration steps (`T / dt`, all controllers together) from which the
+/// controllers of one scenario run in parallel (chosen): below it, starting
+/// the thread pool (about 0.5 ms of wall time on two cores, `bench/startup.sh`)
+/// costs more than the runs gain from it.
+pub const PARALLEL_MIN_STEPS: u64 = 50_000;
+
+/// Whether [`map_controllers`] runs `scenario`'s controllers in parallel: more
+/// than one, and at least [`PARALLEL_MIN_STEPS`] steps among them. The command
+/// line starts its thread pool for `esosmc run` only then.
+pub fn runs_in_parallel(scenario: &Scenario) -> bool {
+    let n = scenario.controllers.len() as u64;
+    n > 1 && (scenario.steps() as u64).saturating_mul(n) >= PARALLEL_MIN_STEPS
+}
+
+/// `run(i)` for every controller `i` of `scenario`, in the scenario's order:
+/// in parallel when [`runs_in_parallel`], else one after the other on the
+/// calling thread (the results are the same either way: the runs share
+/// nothing).
+pub fn map_controllers<T: Send>(
+    scenario: &Scenario,
+    run: impl Fn(usize) -> T + Sync + Send,
+) -> Vec<T> {
+    let n = scenario.controllers.len();
+    if runs_in_parallel(scenario) {
+        (0..n).into_par_iter().map(run).collect()
+    } else {
+        (0..n).map(run).collect()
+    }
 }
 
 /// Runs controller `index` of `scenario` computing the tracking-error metrics

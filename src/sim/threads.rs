@@ -72,11 +72,20 @@ pub fn cpus() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
+/// The size of the pool [`init`] would build, from [`VARIABLE`]: checks the
+/// variable without starting any thread (for a command that may need no pool).
+pub fn check() -> Result<usize, ThreadsError> {
+    Ok(count(
+        requested(std::env::var_os(VARIABLE).as_deref())?,
+        cpus(),
+    ))
+}
+
 /// Builds the global thread pool from [`VARIABLE`]; returns its size. Call
 /// once, before any parallel work.
 pub fn init() -> Result<usize, ThreadsError> {
     let cpus = cpus();
-    let n = count(requested(std::env::var_os(VARIABLE).as_deref())?, cpus);
+    let n = check()?;
     let mut last = String::new();
     for size in [n, cpus, 1] {
         match rayon::ThreadPoolBuilder::new()
