@@ -128,7 +128,13 @@ fn run(file: &Path, out: &Path, threads: &str, metrics_only: bool) -> Run {
 
 #[test]
 fn same_bytes_across_runs_thread_counts_and_metrics_only() {
-    for (name, text) in scenarios() {
+    // The scenarios are short enough for their controllers to run one after the
+    // other; the long one's run in parallel (`runs_in_parallel`).
+    let long = scenarios()[0]
+        .1
+        .replace("duration_s = 0.2", "duration_s = 3.0");
+    let all = scenarios().into_iter().chain([("second-order-long", long)]);
+    for (name, text) in all {
         let dir = scratch(name);
         let file = dir.join(format!("{name}.toml"));
         std::fs::write(&file, &text).expect("write scenario");
@@ -179,8 +185,8 @@ fn library_runs_are_repeatable() {
 #[test]
 fn parallel_and_sequential_runs_of_the_controllers_agree() {
     use esosmc::render::output::metrics_document;
-    use esosmc::sim::simulate::PARALLEL_MIN_STEPS;
-    use esosmc::sim::simulate::{run_all, run_controller, runs_in_parallel, Keep};
+    use esosmc::sim::simulate::{map_controllers, run_all, run_controller, runs_in_parallel};
+    use esosmc::sim::simulate::{Keep, PARALLEL_MIN_STEPS};
     let short = Scenario::from_toml(&scenarios()[0].1, "short.toml").expect("valid");
     let long_text = scenarios()[0]
         .1
@@ -190,6 +196,10 @@ fn parallel_and_sequential_runs_of_the_controllers_agree() {
     assert!((long.steps() as u64) * 2 >= PARALLEL_MIN_STEPS);
     assert!(!runs_in_parallel(&short));
     assert!(runs_in_parallel(&long));
+    // Each run on the pool's threads for the long scenario, on this one for the short.
+    let on_pool = |s: &Scenario| map_controllers(s, |_| rayon::current_thread_index().is_some());
+    assert_eq!(on_pool(&short), [false, false]);
+    assert_eq!(on_pool(&long), [true, true]);
     for s in [&short, &long] {
         let together = run_all(s, Keep::MetricsOnly).expect("runs");
         let alone: Vec<_> = (0..s.controllers.len())

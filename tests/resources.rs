@@ -175,9 +175,19 @@ fn no_thread_count_in_the_environment_panics() {
     )
     .unwrap();
     let file = file.to_str().unwrap();
+    // Two controllers and 60 000 steps: this run starts the thread pool.
+    let parallel = dir.join("parallel.toml");
+    let two = format!(
+        "[[disturbance]]\nkind = \"constant\"\nvalue = 0.0\n{}{}",
+        smc("SMC"),
+        smc("SMC too")
+    );
+    let timing = "duration_s = 0.3\nstep_s = 1e-5\noutput_step_s = 1e-3";
+    std::fs::write(&parallel, second_order("resources", timing, &two)).unwrap();
+    let parallel = parallel.to_str().unwrap();
     // Accepted: a whole number (clamped to what the machine can run, however
     // many digits), or empty / 0 for the default.
-    for value in [
+    let values = [
         "1",
         "2",
         "100000",
@@ -185,7 +195,11 @@ fn no_thread_count_in_the_environment_panics() {
         "18446744073709551616",
         "0",
         "",
-    ] {
+    ];
+    for (file, value) in [file, parallel]
+        .into_iter()
+        .flat_map(|f| values.map(|v| (f, v)))
+    {
         let out = esosmc_within(
             &["run", file],
             &[("RAYON_NUM_THREADS", value)],

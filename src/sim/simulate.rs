@@ -1,4 +1,4 @@
-//! Runs every controller of a scenario, in parallel, and collects the results in
+//! Runs every controller of a scenario (in parallel when it pays) and collects the results in
 //! the scenario's order (so the output does not depend on the thread count).
 
 use crate::analysis::metrics::{ChannelMetrics, TrackingMetrics};
