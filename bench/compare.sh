@@ -30,6 +30,8 @@
 # 5. The evaluation budget of 300x (needs parts 3 and 4): per case and level, the
 #    most evaluations a run 300x faster than scipy may take when each costs at
 #    least its libm calls and the control law (bench/python/evaluation_budget.py).
+# 6. The fixed cost of one process (bench/startup.sh, needs perf): a 1-ms run of case 1
+#    against a hello-world process, medians of interleaved rounds.
 #
 # --quick: T = 100 s for part 1 and one repetition; --no-scipy: reuse
 # bench/python/scipy_results.json; --no-alternatives: reuse
@@ -242,6 +244,14 @@ if [ "$CRITERION" = 1 ]; then
         --json bench/results/evaluation_budget.json | sed 's/^/  /'
 fi
 
+# ------------------------------------------------------------- 6. fixed cost
+FIXED_MS=""
+if [ "$ONLY_PRECISION" = 0 ] && command -v perf >/dev/null; then
+    echo "== 6. the fixed cost of one process (bench/startup.sh)"
+    ESOSMC="$ROOT/target/release/esosmc" bench/startup.sh 300 | sed 's/^/  /' | tee "$OUT/startup.txt"
+    FIXED_MS=$(awk '$1 == "run" {print $4}' "$OUT/startup.txt")
+fi
+
 # ------------------------------------------------------------------- summary
 echo "== targets"
 verdict() { if [ "$(echo "$1" | bc -l)" = 1 ]; then echo "MET"; else echo "MISSED"; fi; }
@@ -258,5 +268,9 @@ echo "    cells under 3x: $MISSED_PY"
 if [ -n "$UPDATE_NS" ]; then
     printf "  f64 controller update under 10 ns (criterion):      %s  %s\n" "$UPDATE_NS" \
         "$(verdict "$(echo "$UPDATE_NS" | sed -E 's/ ns//; s/(.*) (ps|µs)/-1/') < 10")"
+fi
+if [ -n "$FIXED_MS" ]; then
+    printf "  fixed cost of a single run at most 0.5 ms (wall, above a hello-world process): %s ms  %s\n" \
+        "$FIXED_MS" "$(verdict "$FIXED_MS <= 0.5")"
 fi
 [ "$ONLY_PRECISION" = 1 ] || echo "  zero allocations in the loop: cargo test --test alloc"
