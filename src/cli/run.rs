@@ -45,8 +45,11 @@ pub(crate) fn run(args: RunArgs) -> Result<(), Failure> {
         tracking_only,
     } = args;
     let scenario = Scenario::from_file(&file).map_err(input_error)?;
-    // The thread pool only for runs that gain from it (see `cli::main`).
-    start_threads(runs_in_parallel(&scenario))?;
+    // The thread pool only for runs that gain from it (`cli::main` has checked
+    // the variable).
+    if runs_in_parallel(&scenario) {
+        start_threads(true)?;
+    }
     // Prepare the output folder first, so an unwritable path fails before work.
     let staged = stage(out.as_deref())?;
     // Simulated output samples, all controllers together.

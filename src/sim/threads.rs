@@ -75,9 +75,14 @@ pub fn cpus() -> usize {
 /// The size of the pool [`init`] would build, from [`VARIABLE`]: checks the
 /// variable without starting any thread (for a command that may need no pool).
 pub fn check() -> Result<usize, ThreadsError> {
+    size_on(cpus())
+}
+
+/// The pool size [`VARIABLE`] asks for on a machine of `cpus` CPUs.
+fn size_on(cpus: usize) -> Result<usize, ThreadsError> {
     Ok(count(
         requested(std::env::var_os(VARIABLE).as_deref())?,
-        cpus(),
+        cpus,
     ))
 }
 
@@ -85,7 +90,7 @@ pub fn check() -> Result<usize, ThreadsError> {
 /// once, before any parallel work.
 pub fn init() -> Result<usize, ThreadsError> {
     let cpus = cpus();
-    let n = check()?;
+    let n = size_on(cpus)?;
     let mut last = String::new();
     for size in [n, cpus, 1] {
         match rayon::ThreadPoolBuilder::new()
