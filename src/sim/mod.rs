@@ -3,6 +3,7 @@
 //! ([`scale`]), non-finite results ([`finite`]) and the thread pool ([`threads`]).
 
 pub mod finite;
+pub mod lanes;
 pub mod record;
 pub mod runner;
 pub mod scale;

@@ -170,6 +170,10 @@ impl<T: Float> EsoGains<T> {
     pub fn eps_o(&self) -> T {
         self.eps_o
     }
+    /// `1/εo`, as stored at construction and used by [`Self::innovation`].
+    pub fn inv_eps_o(&self) -> T {
+        self.inv_eps_o
+    }
 
     /// The innovation `σ = sat(y - x̂1, εo)` (eq 9), computed as
     /// `clamp((y - x̂1) · (1/εo), -1, 1)` with `1/εo` stored at construction.

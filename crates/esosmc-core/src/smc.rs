@@ -166,6 +166,14 @@ impl<T: Float> SlidingModeConfig<T> {
     pub fn b0(&self) -> T {
         self.b0
     }
+    /// `1/εc`, as stored at construction and used by [`ControlLaw::output`].
+    pub fn inv_eps_c(&self) -> T {
+        self.inv_eps_c
+    }
+    /// `1/b0`, as stored at construction and used by [`ControlLaw::output`].
+    pub fn inv_b0(&self) -> T {
+        self.inv_b0
+    }
 }
 
 /// The ESO-based SMC and PIDSMC laws (eqs 25, 27, 35-37; see the module
