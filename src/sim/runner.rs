@@ -25,7 +25,7 @@ use crate::sim::scale::{Bounds, Quantity};
 use crate::solve::rk4::rk4_step;
 use std::fmt;
 
-mod continuous;
+pub(crate) mod continuous;
 
 pub use crate::model::plant::{MAX_CHANNELS, MAX_STATE};
 
@@ -216,8 +216,8 @@ impl fmt::Display for Divergence {
 impl std::error::Error for Divergence {}
 
 /// The closed loop of one controller on a scenario's plant.
-struct Loop<'a> {
-    scenario: &'a Scenario,
+pub(crate) struct Loop<'a> {
+    pub(crate) scenario: &'a Scenario,
     laws: [Option<ChannelLaw>; MAX_CHANNELS],
     /// Where the laws start.
     observer_start: ObserverStart,
@@ -225,7 +225,7 @@ struct Loop<'a> {
     /// Length of the plant's state `[q (n), q̇ (n), z (k)]`.
     plant_len: usize,
     /// The divergence bound of each state of `[plant | controller]`.
-    bounds: [f64; MAX_STATE],
+    pub(crate) bounds: [f64; MAX_STATE],
     /// How they were made, for messages.
     limits: Bounds,
 }
@@ -238,7 +238,7 @@ struct Evaluation {
 }
 
 impl<'a> Loop<'a> {
-    fn new(scenario: &'a Scenario, controller: &ControllerSpec) -> Self {
+    pub(crate) fn new(scenario: &'a Scenario, controller: &ControllerSpec) -> Self {
         let mut laws = [None; MAX_CHANNELS];
         for (slot, law) in laws.iter_mut().zip(&controller.channels) {
             *slot = Some(*law);
@@ -319,7 +319,7 @@ impl<'a> Loop<'a> {
     /// the controller's `observer_start` is `measured`; the laws keep their
     /// zero state otherwise. A non-finite measurement leaves the state zero
     /// (the divergence check names it).
-    fn start_laws(&self, t: f64, y: &[f64], x: &mut [f64]) {
+    pub(crate) fn start_laws(&self, t: f64, y: &[f64], x: &mut [f64]) {
         if self.observer_start != ObserverStart::Measured {
             return;
         }
@@ -387,7 +387,7 @@ impl<'a> Loop<'a> {
     }
 
     /// First state that is non-finite or beyond its bound, as a [`Divergence`].
-    fn check(&self, t: f64, x: &[f64], name: &str) -> Result<(), Divergence> {
+    pub(crate) fn check(&self, t: f64, x: &[f64], name: &str) -> Result<(), Divergence> {
         let len = self.plant_len + LAW_STATE_LEN * self.n;
         // NaN is not within any bound.
         let within = |i: usize| x[i].abs() <= self.bounds[i];

@@ -33,20 +33,20 @@ use crate::solve::{
 
 // Dormand–Prince 5(4) tableau: stage times `C_i` and rows `A_i` (the
 // coefficients of `k_1 ..` in stage `i`; `A7` gives the fifth-order solution).
-const C2: f64 = 1.0 / 5.0;
-const C3: f64 = 3.0 / 10.0;
-const C4: f64 = 4.0 / 5.0;
-const C5: f64 = 8.0 / 9.0;
-const A2: [f64; 1] = [1.0 / 5.0];
-const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
-const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
-const A5: [f64; 4] = [
+pub(crate) const C2: f64 = 1.0 / 5.0;
+pub(crate) const C3: f64 = 3.0 / 10.0;
+pub(crate) const C4: f64 = 4.0 / 5.0;
+pub(crate) const C5: f64 = 8.0 / 9.0;
+pub(crate) const A2: [f64; 1] = [1.0 / 5.0];
+pub(crate) const A3: [f64; 2] = [3.0 / 40.0, 9.0 / 40.0];
+pub(crate) const A4: [f64; 3] = [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0];
+pub(crate) const A5: [f64; 4] = [
     19372.0 / 6561.0,
     -25360.0 / 2187.0,
     64448.0 / 6561.0,
     -212.0 / 729.0,
 ];
-const A6: [f64; 5] = [
+pub(crate) const A6: [f64; 5] = [
     9017.0 / 3168.0,
     -355.0 / 33.0,
     46732.0 / 5247.0,
@@ -54,7 +54,7 @@ const A6: [f64; 5] = [
     -5103.0 / 18656.0,
 ];
 /// Over `k1, k3, k4, k5, k6` (`a72 = 0`).
-const A7: [f64; 5] = [
+pub(crate) const A7: [f64; 5] = [
     35.0 / 384.0,
     500.0 / 1113.0,
     125.0 / 192.0,
@@ -62,7 +62,7 @@ const A7: [f64; 5] = [
     11.0 / 84.0,
 ];
 /// `x5 - x4` per unit step, over `k1, k3, .., k7`.
-const E: [f64; 6] = [
+pub(crate) const E: [f64; 6] = [
     71.0 / 57600.0,
     -71.0 / 16695.0,
     71.0 / 1920.0,
@@ -72,7 +72,7 @@ const E: [f64; 6] = [
 ];
 /// Dense output (Shampine's continuous extension, as in DOPRI5's CONTD5),
 /// over `k1, k3, .., k7`.
-const D: [f64; 6] = [
+pub(crate) const D: [f64; 6] = [
     -12715105075.0 / 11282082432.0,
     87487479700.0 / 32700410799.0,
     -10690763975.0 / 1880347072.0,
@@ -82,15 +82,15 @@ const D: [f64; 6] = [
 ];
 
 // Step-size control (DOPRI5 defaults).
-const SAFETY: f64 = 0.9;
-const BETA: f64 = 0.04;
-const EXPO1: f64 = 0.2 - BETA * 0.75;
+pub(crate) const SAFETY: f64 = 0.9;
+pub(crate) const BETA: f64 = 0.04;
+pub(crate) const EXPO1: f64 = 0.2 - BETA * 0.75;
 /// Largest growth of the step from one step to the next.
-const GROW_MAX: f64 = 10.0;
+pub(crate) const GROW_MAX: f64 = 10.0;
 /// Smallest ratio of a new step to the previous one.
-const SHRINK_MAX: f64 = 0.2;
+pub(crate) const SHRINK_MAX: f64 = 0.2;
 /// `ln 1e-4`: the previous error enters the controller as at least 1e-4.
-const LN_ERR_FLOOR: f64 = -9.210340371976182;
+pub(crate) const LN_ERR_FLOOR: f64 = -9.210340371976182;
 
 /// A Dormand–Prince 5(4) integration of `x' = f(t, x)` in progress, on a
 /// fixed-size state: the current point, the next trial step, and the dense

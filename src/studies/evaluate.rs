@@ -6,7 +6,8 @@ use super::tables::{Constraints, Metric};
 use crate::analysis::metrics::TrackingMetrics;
 use crate::lti::loops::{ControllerModel, Loop, OperatingPoint, PlantModel};
 use crate::scenario::Scenario;
-use crate::sim::simulate::{run_controller, run_controller_tracking, Keep};
+use crate::sim::runner::Divergence;
+use crate::sim::simulate::{run_controller, run_controller_tracking, ControllerResult, Keep};
 
 /// The values of [`Metric::ALL`] of one channel, `None` where undefined (a
 /// step metric of a reference that is not a step, a control metric of a
@@ -71,6 +72,10 @@ fn tracking_values(t: &TrackingMetrics) -> Values {
     ]
 }
 
+/// What a run gave: per channel its values and eq 44 margins, or why it
+/// failed.
+type RunValues = Result<(Vec<Values>, Vec<Option<f64>>), Divergence>;
+
 /// Runs controller `c` of `s` (every metric when `full`, else the
 /// tracking-error ones) and checks `constraints`.
 pub fn evaluate(s: &Scenario, c: usize, full: bool, constraints: &Constraints) -> Evaluation {
@@ -91,11 +96,32 @@ pub fn evaluate(s: &Scenario, c: usize, full: bool, constraints: &Constraints) -
             (values, margins)
         })
     } else {
-        run_controller_tracking(s, c).map(|r| {
-            let values = r.metrics.iter().map(tracking_values).collect();
-            (values, vec![None; r.metrics.len()])
-        })
+        tracking_run(run_controller_tracking(s, c))
     };
+    judge(s, c, run, constraints)
+}
+
+/// [`evaluate`] with the tracking-error metrics, from the run's result
+/// (`run_controller_tracking`'s, or the lanes', [`crate::sim::lanes`]).
+pub fn evaluate_tracking(
+    s: &Scenario,
+    c: usize,
+    run: Result<ControllerResult<TrackingMetrics>, Divergence>,
+    constraints: &Constraints,
+) -> Evaluation {
+    judge(s, c, tracking_run(run), constraints)
+}
+
+fn tracking_run(run: Result<ControllerResult<TrackingMetrics>, Divergence>) -> RunValues {
+    run.map(|r| {
+        let values = r.metrics.iter().map(tracking_values).collect();
+        (values, vec![None; r.metrics.len()])
+    })
+}
+
+/// The evaluation of a run of controller `c` of `s`: its status under
+/// `constraints`.
+fn judge(s: &Scenario, c: usize, run: RunValues, constraints: &Constraints) -> Evaluation {
     match run {
         Err(d) => Evaluation {
             channels: Vec::new(),

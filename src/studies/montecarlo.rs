@@ -12,11 +12,12 @@
 //! probability of failure: the fraction of samples that diverged, were not
 //! valid scenarios, or violated a `[tune.constraints]` bound.
 
-use super::evaluate::{evaluate, Status};
+use super::evaluate::{evaluate, evaluate_tracking, Evaluation, Status};
 use super::shard::Shard;
 use super::sweep::value_text;
 use super::tables::{number, Constraints, Distribution, Metric, StudyTables, Uncertainty};
 use crate::scenario::{Scenario, ScenarioError};
+use crate::sim::lanes;
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -271,34 +272,83 @@ impl MonteCarlo {
 
     /// Runs the samples of `shard`, in parallel; `done` after each run. The
     /// rows come in sample order, then controller, then channel.
+    ///
+    /// The samples go in chunks of [`CHUNK`] to the threads; in a chunk, the
+    /// tracking-only runs the lanes support run four at a time
+    /// ([`lanes::run_tracking`]), the others one by one. A sample's rows do
+    /// not depend on its chunk, so neither on the shard nor the threads.
     pub fn run(&self, shard: Shard, done: impl Fn() + Sync) -> Vec<Row> {
-        let controllers = self.scenario.controllers.len();
         let range = shard.range(self.meta.samples);
-        let pairs: Vec<(usize, usize)> = range
-            .flat_map(|i| (0..controllers).map(move |c| (i, c)))
-            .collect();
-        let rows: Vec<Vec<Row>> = pairs
+        let starts: Vec<usize> = range.clone().step_by(CHUNK).collect();
+        let rows: Vec<Vec<Row>> = starts
             .into_par_iter()
-            .map(|(i, c)| {
-                let rows = self.sample_rows(i, c);
-                done();
-                rows
-            })
+            .map(|start| self.chunk_rows(start..(start + CHUNK).min(range.end), &done))
             .collect();
         rows.into_iter().flatten().collect()
     }
 
-    /// The rows of controller `c` on sample `i`.
-    fn sample_rows(&self, i: usize, c: usize) -> Vec<Row> {
+    /// The rows of the samples `samples`, every controller.
+    fn chunk_rows(&self, samples: std::ops::Range<usize>, done: &(impl Fn() + Sync)) -> Vec<Row> {
+        let controllers = self.scenario.controllers.len();
+        let drawn: Vec<Drawn> = samples.map(|i| self.draw(i)).collect();
+        // Every (sample, controller) run, in row order.
+        let mut evaluations: Vec<Option<Evaluation>> = Vec::new();
+        let mut lane_runs: Vec<(&Scenario, usize)> = Vec::new();
+        for d in &drawn {
+            for c in 0..controllers {
+                evaluations.push(match &d.scenario {
+                    Err(_) => None,
+                    Ok(s) if self.meta.full => {
+                        let e = evaluate(s, c, true, &self.constraints);
+                        done();
+                        Some(e)
+                    }
+                    Ok(s) => {
+                        lane_runs.push((s, c));
+                        None
+                    }
+                });
+            }
+        }
+        let mut lane_results = lanes::run_tracking(&lane_runs).into_iter();
+        let mut rows = Vec::new();
+        for (k, e) in evaluations.into_iter().enumerate() {
+            let (d, c) = (&drawn[k / controllers], k % controllers);
+            let e = match (&d.scenario, e) {
+                (Ok(s), None) => {
+                    let run = lane_results.next().expect("one result per lane run");
+                    done();
+                    Ok(evaluate_tracking(s, c, run, &self.constraints))
+                }
+                (Ok(_), Some(e)) => Ok(e),
+                (Err(why), _) => Err(why.as_str()),
+            };
+            rows.extend(self.rows_of(d, c, e.as_ref().map_err(|why| *why)));
+        }
+        rows
+    }
+
+    /// Sample `i`'s draws and its scenario (or why it is not valid).
+    fn draw(&self, i: usize) -> Drawn {
         let values = draws(&self.uncertainty, self.meta.seed, i);
         let texts: Vec<String> = values.iter().map(value_text).collect();
         let label = format!("{} (sample {i})", self.meta.file);
+        Drawn {
+            sample: i,
+            scenario: apply(&self.base, &self.uncertainty, &values, &label),
+            texts,
+        }
+    }
+
+    /// The rows of controller `c` on sample `d`, from its evaluation (or why
+    /// the sample is not a valid scenario).
+    fn rows_of(&self, d: &Drawn, c: usize, e: Result<&Evaluation, &str>) -> Vec<Row> {
         let channels: Vec<String> = (0..self.scenario.plant.channels())
             .map(|ch| self.scenario.plant.channel_name(ch))
             .collect();
         let row = |channel: &str, status: &str, values: Vec<Option<f64>>, detail: &str| Row {
-            sample: i,
-            draws: texts.clone(),
+            sample: d.sample,
+            draws: d.texts.clone(),
             controller: self.meta.controllers[c].clone(),
             channel: channel.to_string(),
             status: status.to_string(),
@@ -306,16 +356,15 @@ impl MonteCarlo {
             detail: detail.to_string(),
         };
         let none = vec![None; Metric::ALL.len()];
-        let s = match apply(&self.base, &self.uncertainty, &values, &label) {
-            Ok(s) => s,
+        let e = match e {
+            Ok(e) => e,
             Err(why) => {
                 return channels
                     .iter()
-                    .map(|ch| row(ch, "invalid", none.clone(), &why))
+                    .map(|ch| row(ch, "invalid", none.clone(), why))
                     .collect()
             }
         };
-        let e = evaluate(&s, c, self.meta.full, &self.constraints);
         match &e.status {
             Status::Failed(..) => channels
                 .iter()
@@ -328,6 +377,17 @@ impl MonteCarlo {
                 .collect(),
         }
     }
+}
+
+/// Samples per chunk of work ([`MonteCarlo::run`]): enough to fill the
+/// lanes, few enough to keep both threads busy to the end.
+const CHUNK: usize = 16;
+
+/// One sample: its index, its draws as text, its scenario.
+struct Drawn {
+    sample: usize,
+    texts: Vec<String>,
+    scenario: Result<Scenario, String>,
 }
 
 /// The `p`-th percentile (0-100) of `sorted` (ascending, not empty), linear

@@ -14,7 +14,7 @@
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// Four `f64` lanes.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C, align(32))]
 pub struct V4(pub [f64; 4]);
 
@@ -153,18 +153,29 @@ const C6: f64 = -1.13596475577881948265e-11;
 /// infinities, a lane takes the platform's `sin` and `cos`.
 const REDUCE_MAX: f64 = 1_647_099.0;
 
+/// Per lane, `a` where `m`, else `b`.
+#[inline(always)]
+pub fn select(m: [bool; LANES], a: V4, b: V4) -> V4 {
+    V4(std::array::from_fn(|i| if m[i] { a.0[i] } else { b.0[i] }))
+}
+
+/// The biased exponent of each lane.
+#[inline(always)]
+fn exponent(v: V4) -> [i64; LANES] {
+    v.0.map(|v| ((v.to_bits() >> 52) & 0x7ff) as i64)
+}
+
 /// `x = n π/2 + (y0 + y1)` with `|y0 + y1| ≤ π/4` (about), and `n mod 4`:
 /// fdlibm's `__rem_pio2` for `|x| < 2^20 π/2` (its medium case), the second
 /// and third parts of `π/2` taken when the first (and second) cancel more
 /// than 16 (49) bits, as there; every part is computed on every lane and the
 /// right one selected, so that the lanes take one path.
 #[inline(always)]
-fn reduce(x: f64) -> (f64, f64, u64) {
-    let exponent = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i64;
+fn reduce(x: V4) -> (V4, V4, [u64; LANES]) {
     let shifted = x * INV_PIO2 + TO_INT;
     let n = shifted - TO_INT;
     // `TO_INT = 1.5 · 2^52`: the low bits of the sum are `n` in two's complement.
-    let quadrant = shifted.to_bits() & 3;
+    let quadrant = shifted.0.map(|v| v.to_bits() & 3);
     let ex = exponent(x);
     let r1 = x - n * PIO2_1;
     let w1 = n * PIO2_1T;
@@ -176,13 +187,11 @@ fn reduce(x: f64) -> (f64, f64, u64) {
     let w = n * PIO2_3;
     let r3 = t - w;
     let w3 = n * PIO2_3T - ((t - r3) - w);
-    let (r, w) = if ex - exponent(r1 - w1) <= 16 {
-        (r1, w1)
-    } else if ex - exponent(r2 - w2) <= 49 {
-        (r2, w2)
-    } else {
-        (r3, w3)
-    };
+    let (e1, e2) = (exponent(r1 - w1), exponent(r2 - w2));
+    let first: [bool; LANES] = std::array::from_fn(|i| ex[i] - e1[i] <= 16);
+    let second: [bool; LANES] = std::array::from_fn(|i| ex[i] - e2[i] <= 49);
+    let r = select(first, r1, select(second, r2, r3));
+    let w = select(first, w1, select(second, w2, w3));
     let y0 = r - w;
     let y1 = (r - y0) - w;
     (y0, y1, quadrant)
@@ -190,7 +199,7 @@ fn reduce(x: f64) -> (f64, f64, u64) {
 
 /// fdlibm's `__kernel_sin(x, y, 1)` on `[-π/4, π/4]`.
 #[inline(always)]
-fn kernel_sin(x: f64, y: f64) -> f64 {
+fn kernel_sin(x: V4, y: V4) -> V4 {
     let z = x * x;
     let w = z * z;
     let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
@@ -200,7 +209,7 @@ fn kernel_sin(x: f64, y: f64) -> f64 {
 
 /// fdlibm's `__kernel_cos(x, y)` on `[-π/4, π/4]`.
 #[inline(always)]
-fn kernel_cos(x: f64, y: f64) -> f64 {
+fn kernel_cos(x: V4, y: V4) -> V4 {
     let z = x * x;
     let w = z * z;
     let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
@@ -209,27 +218,18 @@ fn kernel_cos(x: f64, y: f64) -> f64 {
     w + (((1.0 - w) - hz) + (z * r - x * y))
 }
 
-/// `(sin x, cos x)` of one lane on the reduced path.
-#[inline(always)]
-fn sin_cos_reduced(x: f64) -> (f64, f64) {
-    let (y0, y1, q) = reduce(x);
-    let (s, c) = (kernel_sin(y0, y1), kernel_cos(y0, y1));
-    match q {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
-    }
-}
-
 /// `(sin x, cos x)` per lane, each within one ulp of the platform's.
 #[inline(always)]
 pub fn sin_cos(x: V4) -> (V4, V4) {
-    let mut s = [0.0; LANES];
-    let mut c = [0.0; LANES];
-    for i in 0..LANES {
-        (s[i], c[i]) = sin_cos_reduced(x.0[i]);
-    }
+    let (y0, y1, q) = reduce(x);
+    let (ks, kc) = (kernel_sin(y0, y1), kernel_cos(y0, y1));
+    // sin: s, c, -s, -c and cos: c, -s, -c, s for n mod 4 = 0, 1, 2, 3.
+    let odd = q.map(|q| q & 1 != 0);
+    let s = select(odd, kc, ks);
+    let c = select(odd, ks, kc);
+    let s = select(q.map(|q| q & 2 != 0), -s, s);
+    let c = select(q.map(|q| (q + 1) & 2 != 0), -c, c);
+    let (mut s, mut c) = (s.0, c.0);
     // `!(|x| < max)` also takes NaN; rare, so off the vector path.
     if x.0.iter().any(|v| !(v.abs() < REDUCE_MAX)) {
         wide_lanes(&x, &mut s, &mut c);

@@ -689,13 +689,13 @@ pub const STEP_BUDGET_PER_STEP: u64 = 100;
 pub const MIN_STEP_BUDGET: u64 = 1_000_000;
 
 /// The shortest step of an adaptive integration of `scenario` (s).
-fn min_step(scenario: &Scenario) -> f64 {
+pub(crate) fn min_step(scenario: &Scenario) -> f64 {
     MIN_STEP_FRACTION * scenario.step
 }
 
 /// The most steps (accepted and rejected) of an adaptive integration of
 /// `scenario`.
-fn step_budget(scenario: &Scenario) -> u64 {
+pub(crate) fn step_budget(scenario: &Scenario) -> u64 {
     (scenario.steps() as u64)
         .saturating_mul(STEP_BUDGET_PER_STEP)
         .max(MIN_STEP_BUDGET)
@@ -711,13 +711,34 @@ fn over_budget<const N: usize, A: Adaptive<N>>(
     name: &str,
 ) -> Divergence {
     let work = solver.stats();
+    budget_used(
+        lp,
+        A::NAME,
+        solver.t(),
+        work.accepted + work.rejected,
+        budget,
+        name,
+    )
+}
+
+/// The failure of adaptive method `method` at `t` after `steps` steps
+/// (accepted and rejected), its `budget` used up.
+#[cold]
+pub(crate) fn budget_used(
+    lp: &Loop,
+    method: &str,
+    t: f64,
+    steps: u64,
+    budget: u64,
+    name: &str,
+) -> Divergence {
     Divergence {
         cause: Cause::StepBudget,
-        time: solver.t(),
+        time: t,
         controller: name.to_string(),
         channel: String::new(),
-        state: format!("{} steps", A::NAME),
-        value: (work.accepted + work.rejected) as f64,
+        state: format!("{method} steps"),
+        value: steps as f64,
         bound: budget as f64,
         basis: format!(
             "{STEP_BUDGET_PER_STEP} × duration_s / step_s = {STEP_BUDGET_PER_STEP} × {}, \
@@ -744,15 +765,33 @@ fn step_failure<P: PlantKind, L: Law, A: Adaptive<N>, const C: usize, const N: u
     if let Err(d) = k.check(lp, t, &x, name) {
         return d;
     }
-    match e {
+    let underflow = match e {
+        StepError::StepSizeUnderflow { h, min, .. } => Some((h, min)),
+        StepError::NonFinite { .. } => None,
+    };
+    failed_step(lp, A::NAME, t, underflow, name)
+}
+
+/// The divergence for a step of adaptive method `method` that failed at `t`
+/// with every state within its bounds: a step `h` below its minimum `min`
+/// (`underflow`), else a finite state with a non-finite derivative.
+#[cold]
+pub(crate) fn failed_step(
+    lp: &Loop,
+    method: &str,
+    t: f64,
+    underflow: Option<(f64, f64)>,
+    name: &str,
+) -> Divergence {
+    match underflow {
         // A step too small for the integrator's minimum or for the time
         // resolution.
-        StepError::StepSizeUnderflow { h, min, .. } => Divergence {
+        Some((h, min)) => Divergence {
             cause: Cause::StepTooSmall,
             time: t,
             controller: name.to_string(),
             channel: String::new(),
-            state: format!("{} step size", A::NAME),
+            state: format!("{method} step size"),
             value: h,
             bound: min,
             basis: if min == min_step(lp.scenario) {
@@ -763,7 +802,7 @@ fn step_failure<P: PlantKind, L: Law, A: Adaptive<N>, const C: usize, const N: u
             .into(),
         },
         // A finite state with a non-finite derivative.
-        StepError::NonFinite { .. } => Divergence {
+        None => Divergence {
             cause: Cause::NonFinite,
             time: t,
             controller: name.to_string(),

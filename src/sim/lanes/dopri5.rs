@@ -1,0 +1,553 @@
+//! Dormand–Prince 5(4) on four lanes in lockstep: each attempt computes the
+//! seven stages of four runs at once ([`Kernel::evaluate`] on [`V4`]); each
+//! run then keeps its own time, step, error controller, accepted and rejected
+//! steps and samples, exactly as the scalar method
+//! ([`crate::solve::dopri5`], whose tableau and constants this file shares)
+//! and the runner's adaptive loop do for one run. A run that ends (or fails)
+//! frees its lane for the next run waiting, so the lanes stay full.
+//!
+//! What a run gives does not depend on which runs share its lanes: each lane
+//! is its own computation.
+
+use super::kernel::{Kernel, Numbers, Shape, State, STATE};
+use super::v4::{LANES, V4};
+use crate::analysis::metrics::TrackingMetrics;
+use crate::model::signal::Signal;
+use crate::scenario::Scenario;
+use crate::sim::record::TrackingSink;
+use crate::sim::runner::continuous::{budget_used, failed_step, min_step, step_budget};
+use crate::sim::runner::{ChannelSample, Divergence, Loop, RunStats, Sink};
+use crate::sim::simulate::{channel_names, finished, ControllerResult};
+use crate::solve::dopri5::{
+    Dopri5, A2, A3, A4, A5, A6, A7, BETA, C2, C3, C4, C5, D, E, EXPO1, GROW_MAX, LN_ERR_FLOOR,
+    SAFETY, SHRINK_MAX,
+};
+use crate::solve::{end_exactly, trial, Adaptive, StepError, Tolerances, Trial};
+
+/// One run waiting for a lane: its scenario, controller and numbers.
+pub(crate) struct Job<'a> {
+    /// Where its result goes.
+    pub(crate) slot: usize,
+    pub(crate) scenario: &'a Scenario,
+    pub(crate) controller: usize,
+    pub(crate) numbers: Numbers,
+    pub(crate) tol: Tolerances,
+}
+
+/// A run's result.
+pub(crate) type Outcome = Result<ControllerResult<TrackingMetrics>, Divergence>;
+
+/// Most output samples handed to the sink in one call (as the runner).
+const BATCH: usize = 64;
+
+/// A run on a lane: everything the scalar method and loop keep, but the
+/// state (which lives in the lanes' arrays).
+struct Lane<'a> {
+    slot: usize,
+    scenario: &'a Scenario,
+    controller: usize,
+    lp: Loop<'a>,
+    sink: TrackingSink,
+    t: f64,
+    /// The next trial step.
+    h: f64,
+    t_prev: f64,
+    inv_h_prev: f64,
+    ln_err_prev: f64,
+    /// Whether the step under way has been rejected.
+    rejected: bool,
+    accepted: u64,
+    rejections: u64,
+    evaluations: u64,
+    min_step: f64,
+    budget: u64,
+    t_end: f64,
+    dt: f64,
+    per_output: usize,
+    samples: usize,
+    /// The next output sample.
+    next: usize,
+    /// The position's dense-output coefficients over the last step.
+    rcont: [f64; 5],
+    /// The attempt under way.
+    trial: Trial,
+}
+
+impl<'a> Lane<'a> {
+    /// A run starting at `t = 0`: its initial state, with the laws started,
+    /// into `x0`; the first output sample taken.
+    fn start(job: &Job<'a>, x0: &mut [f64; STATE]) -> Lane<'a> {
+        let s = job.scenario;
+        let lp = Loop::new(s, &s.controllers[job.controller]);
+        let mut x = [0.0; STATE];
+        x[0] = s.initial_position[0];
+        x[1] = s.initial_velocity[0];
+        let y0 = [x[0]];
+        lp.start_laws(0.0, &y0, &mut x);
+        *x0 = x;
+        let mut sink = TrackingSink::new(s);
+        let r = s.references[0].value(0.0);
+        let first = ChannelSample {
+            r,
+            y: x[0],
+            velocity: x[1],
+            e: x[0] - r,
+            ..ChannelSample::NAN
+        };
+        sink.sample(0.0, &[first]);
+        let (dt, per_output) = (s.step, s.steps_per_output());
+        let samples = s.output_samples();
+        let time = (samples - 1) * per_output;
+        Lane {
+            slot: job.slot,
+            scenario: s,
+            controller: job.controller,
+            lp,
+            sink,
+            t: 0.0,
+            h: s.step,
+            t_prev: 0.0,
+            inv_h_prev: 0.0,
+            ln_err_prev: LN_ERR_FLOOR,
+            rejected: false,
+            accepted: 0,
+            rejections: 0,
+            evaluations: 1,
+            min_step: min_step(s),
+            budget: step_budget(s),
+            t_end: time as i64 as f64 * dt,
+            dt,
+            per_output,
+            samples,
+            next: 1,
+            rcont: [x[0], 0.0, 0.0, 0.0, 0.0],
+            trial: Trial {
+                h: 0.0,
+                t_new: 0.0,
+                last: false,
+            },
+        }
+    }
+
+    fn name(&self) -> &'a str {
+        &self.scenario.controllers[self.controller].name
+    }
+
+    /// The time of output sample `k`, as the runner's.
+    #[inline]
+    fn time(&self, k: usize) -> f64 {
+        (k * self.per_output) as i64 as f64 * self.dt
+    }
+
+    /// The divergence of a state `x` at `t` beyond its bounds or not finite.
+    fn check(&self, t: f64, x: &[f64; STATE]) -> Result<(), Divergence> {
+        if x.iter()
+            .zip(&self.lp.bounds)
+            .fold(true, |ok, (v, b)| ok & (v.abs() <= *b))
+        {
+            Ok(())
+        } else {
+            self.lp.check(t, x, self.name())
+        }
+    }
+
+    /// Hands the output samples inside the step just accepted (ending in
+    /// `x_end`) to the sink, as the runner's `track_step`.
+    fn track(&mut self, x_end: f64) {
+        let end = self.t;
+        let (mut ts, mut es) = ([0.0; BATCH], [0.0; BATCH]);
+        let reference = &self.scenario.references[0];
+        let mut t_next = self.time(self.next);
+        while self.next < self.samples && t_next <= end {
+            let mut m = 0;
+            while m < BATCH && self.next < self.samples && t_next <= end {
+                ts[m] = t_next;
+                m += 1;
+                self.next += 1;
+                t_next = self.time(self.next);
+            }
+            for (e, &t) in es[..m].iter_mut().zip(&ts[..m]) {
+                let theta = (t - self.t_prev) * self.inv_h_prev;
+                *e = <Dopri5<STATE> as Adaptive<STATE>>::interpolate(&self.rcont, theta);
+            }
+            end_exactly(&ts[..m], &mut es[..m], end, x_end);
+            match *reference {
+                Signal::Constant { value } => es[..m].iter_mut().for_each(|e| *e -= value),
+                _ => {
+                    for (e, &t) in es[..m].iter_mut().zip(&ts[..m]) {
+                        *e -= reference.value(t);
+                    }
+                }
+            }
+            self.sink.tracking_errors(&ts[..m], &[&es[..m]]);
+        }
+    }
+
+    /// The result of the run that reached its end.
+    fn finish(self) -> Outcome {
+        let names = channel_names(self.scenario);
+        let work = RunStats {
+            steps: self.accepted,
+            rejected: self.rejections,
+            evaluations: self.evaluations,
+            samples: self.next as u64,
+        };
+        finished(
+            self.scenario,
+            self.controller,
+            self.sink.finish(&names),
+            None,
+            work,
+        )
+    }
+}
+
+/// Lane `l` of `x` as an array.
+#[inline(always)]
+fn lane(x: &State, l: usize) -> [f64; STATE] {
+    std::array::from_fn(|i| x[i].0[l])
+}
+
+/// Writes `v` into lane `l` of `x`.
+#[inline(always)]
+fn set_lane(x: &mut State, l: usize, v: &[f64; STATE]) {
+    for i in 0..STATE {
+        x[i].0[l] = v[i];
+    }
+}
+
+/// `Σ_j a_j k_j` per entry, left to right, as [`crate::solve::weighted`].
+#[inline(always)]
+fn weighted<const S: usize>(a: &[f64; S], k: [&State; S], i: usize) -> V4 {
+    let mut sum = a[0] * k[0][i];
+    for j in 1..S {
+        sum = sum + a[j] * k[j][i];
+    }
+    sum
+}
+
+/// A stage `f(t, x + h Σ a_j k_j)`, as [`crate::solve::explicit_stage`].
+#[inline(always)]
+fn stage<const S: usize>(
+    kernel: &Kernel,
+    shape: &Shape,
+    t: V4,
+    x: &State,
+    h: V4,
+    a: &[f64; S],
+    k: [&State; S],
+) -> State {
+    let y: State = std::array::from_fn(|i| x[i] + h * weighted(a, k, i));
+    let mut dk = [V4::splat(0.0); STATE];
+    kernel.evaluate(shape, t, &y, &mut dk);
+    dk
+}
+
+/// One attempt of every lane: the new state, the last stage (the next step's
+/// first), the position's dense coefficient `r4`, and the error norms.
+struct Attempt {
+    x_new: State,
+    k7: State,
+    r4: V4,
+    err: V4,
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn attempt(
+    kernel: &Kernel,
+    shape: &Shape,
+    tol: &[Tolerances; LANES],
+    t: V4,
+    h: V4,
+    t_new: V4,
+    x: &State,
+    k1: &State,
+) -> Attempt {
+    let k2 = stage(kernel, shape, t + C2 * h, x, h, &A2, [k1]);
+    let k3 = stage(kernel, shape, t + C3 * h, x, h, &A3, [k1, &k2]);
+    let k4 = stage(kernel, shape, t + C4 * h, x, h, &A4, [k1, &k2, &k3]);
+    let k5 = stage(kernel, shape, t + C5 * h, x, h, &A5, [k1, &k2, &k3, &k4]);
+    let k6 = stage(kernel, shape, t_new, x, h, &A6, [k1, &k2, &k3, &k4, &k5]);
+    let ks = [k1, &k3, &k4, &k5, &k6];
+    let x_new: State = std::array::from_fn(|i| x[i] + h * weighted(&A7, ks, i));
+    let mut k7 = [V4::splat(0.0); STATE];
+    kernel.evaluate(shape, t_new, &x_new, &mut k7);
+    let ks = [k1, &k3, &k4, &k5, &k6, &k7];
+    let rtol = V4(std::array::from_fn(|l| tol[l].rtol));
+    let atol = V4(std::array::from_fn(|l| tol[l].atol));
+    // `Tolerances::rms`, per lane.
+    let mut sum = V4::splat(0.0);
+    for i in 0..STATE {
+        let e = h * weighted(&E, ks, i);
+        let sc = atol + rtol * x[i].abs().zip(x_new[i].abs(), f64::max);
+        sum = sum + (e / sc) * (e / sc);
+    }
+    let err = (sum / STATE as f64).map(f64::sqrt);
+    let r4 = h * weighted(&D, ks, 0);
+    Attempt { x_new, k7, r4, err }
+}
+
+/// [`attempt`], compiled for AVX2 when `avx2` (the processor has it).
+#[allow(clippy::too_many_arguments)]
+fn attempt_on(
+    avx2: bool,
+    kernel: &Kernel,
+    shape: &Shape,
+    tol: &[Tolerances; LANES],
+    t: V4,
+    h: V4,
+    t_new: V4,
+    x: &State,
+    k1: &State,
+) -> Attempt {
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is true only when the processor has AVX2
+        // ([`run_lanes`]).
+        return unsafe { attempt_avx2(kernel, shape, tol, t, h, t_new, x, k1) };
+    }
+    let _ = avx2;
+    attempt(kernel, shape, tol, t, h, t_new, x, k1)
+}
+
+/// [`attempt`] with AVX2 (and no FMA: the same arithmetic as without).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn attempt_avx2(
+    kernel: &Kernel,
+    shape: &Shape,
+    tol: &[Tolerances; LANES],
+    t: V4,
+    h: V4,
+    t_new: V4,
+    x: &State,
+    k1: &State,
+) -> Attempt {
+    attempt(kernel, shape, tol, t, h, t_new, x, k1)
+}
+
+/// The lanes and the runs on them.
+struct Lanes<'a, 'j> {
+    /// Whether the processor has AVX2.
+    avx2: bool,
+    kernel: Kernel,
+    shape: Shape,
+    runs: [Option<Lane<'a>>; LANES],
+    tol: [Tolerances; LANES],
+    x: State,
+    /// The first stage of each lane's next step.
+    f0: State,
+    queue: std::slice::Iter<'j, Job<'a>>,
+    out: Vec<(usize, Outcome)>,
+}
+
+impl<'a> Lanes<'a, '_> {
+    /// Starts waiting runs on the free lanes, their first stages evaluated.
+    fn refill(&mut self) {
+        let mut started = [false; LANES];
+        for (l, run) in self.runs.iter_mut().enumerate() {
+            if run.is_some() {
+                continue;
+            }
+            let Some(job) = self.queue.next() else {
+                break;
+            };
+            let mut x0 = [0.0; STATE];
+            *run = Some(Lane::start(job, &mut x0));
+            self.kernel.set(l, &job.numbers);
+            self.tol[l] = job.tol;
+            set_lane(&mut self.x, l, &x0);
+            started[l] = true;
+        }
+        if started.iter().any(|&s| s) {
+            let mut f = [V4::splat(0.0); STATE];
+            self.kernel
+                .evaluate(&self.shape, V4::splat(0.0), &self.x, &mut f);
+            for l in (0..LANES).filter(|&l| started[l]) {
+                set_lane(&mut self.f0, l, &lane(&f, l));
+            }
+        }
+    }
+
+    /// Ends the run on lane `l` with `outcome`, freeing the lane (its state
+    /// zeroed: a free lane computes on zeros, never on what a failed run
+    /// left).
+    fn end(&mut self, l: usize, outcome: impl FnOnce(Lane<'a>) -> Outcome) {
+        if let Some(run) = self.runs[l].take() {
+            let slot = run.slot;
+            self.out.push((slot, outcome(run)));
+        }
+        set_lane(&mut self.x, l, &[0.0; STATE]);
+        set_lane(&mut self.f0, l, &[0.0; STATE]);
+    }
+
+    /// Each run's next trial step; a run whose step is too small ends.
+    /// Returns whether a lane was freed.
+    fn trials(&mut self) -> bool {
+        let mut freed = false;
+        for l in 0..LANES {
+            let Some(run) = &mut self.runs[l] else {
+                continue;
+            };
+            match trial::<STATE>(run.t, run.h, run.t_end, run.min_step) {
+                Ok(t) => run.trial = t,
+                Err(StepError::StepSizeUnderflow { t, h, min }) => {
+                    let x = lane(&self.x, l);
+                    self.end(l, |run| {
+                        let name = run.name();
+                        Err(match run.check(t, &x) {
+                            Err(d) => d,
+                            Ok(()) => failed_step(&run.lp, "dopri5", t, Some((h, min)), name),
+                        })
+                    });
+                    freed = true;
+                }
+                Err(StepError::NonFinite { .. }) => unreachable!("a trial is finite"),
+            }
+        }
+        freed
+    }
+
+    /// Runs every job to its end.
+    fn run(mut self) -> Vec<(usize, Outcome)> {
+        loop {
+            loop {
+                self.refill();
+                if !self.trials() || self.queue.len() == 0 {
+                    break;
+                }
+            }
+            if self.runs.iter().all(Option::is_none) {
+                return self.out;
+            }
+            self.step();
+        }
+    }
+
+    /// One attempt on every lane, and what each run makes of it.
+    fn step(&mut self) {
+        let (mut t, mut h, mut t_new) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for (l, run) in self.runs.iter().enumerate() {
+            if let Some(run) = run {
+                (t[l], h[l], t_new[l]) = (run.t, run.trial.h, run.trial.t_new);
+            }
+        }
+        let a = attempt_on(
+            self.avx2,
+            &self.kernel,
+            &self.shape,
+            &self.tol,
+            V4(t),
+            V4(h),
+            V4(t_new),
+            &self.x,
+            &self.f0,
+        );
+        for l in 0..LANES {
+            if self.runs[l].is_some() {
+                self.after(l, &a);
+            }
+        }
+    }
+
+    /// What the run on lane `l` makes of attempt `a`: accept or reject,
+    /// check, sample, end.
+    fn after(&mut self, l: usize, a: &Attempt) {
+        let x = lane(&self.x, l);
+        let x_new = lane(&a.x_new, l);
+        let Some(run) = &mut self.runs[l] else {
+            return;
+        };
+        run.evaluations += 6;
+        let (h, t_new, err) = (run.trial.h, run.trial.t_new, a.err.0[l]);
+        if !err.is_finite() || x_new.iter().any(|v| !v.is_finite()) {
+            self.end(l, |run| {
+                Err(match run.check(t_new, &x_new) {
+                    Err(d) => d,
+                    Ok(()) => failed_step(&run.lp, "dopri5", t_new, None, run.name()),
+                })
+            });
+            return;
+        }
+        let ln_err = err.ln();
+        if err > 1.0 {
+            run.h = h * (SAFETY / (EXPO1 * ln_err).exp()).max(SHRINK_MAX);
+            run.rejections += 1;
+            run.rejected = true;
+            return;
+        }
+        let fac = ((EXPO1 * ln_err - BETA * run.ln_err_prev).exp() / SAFETY)
+            .clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MAX);
+        run.ln_err_prev = ln_err.max(LN_ERR_FLOOR);
+        let (k1, k7) = (self.f0[0].0[l], a.k7[0].0[l]);
+        let dx = x_new[0] - x[0];
+        let b = h * k1 - dx;
+        run.rcont = [x[0], dx, b, dx - h * k7 - b, a.r4.0[l]];
+        // `Stepper::accept`.
+        let mut h_next = h / fac;
+        if run.rejected {
+            h_next = h_next.min(h);
+        }
+        run.t_prev = run.t;
+        run.inv_h_prev = 1.0 / h;
+        run.t = t_new;
+        run.h = if run.trial.last {
+            h_next.max(run.h)
+        } else {
+            h_next
+        };
+        run.accepted += 1;
+        run.rejected = false;
+        set_lane(&mut self.x, l, &x_new);
+        set_lane(&mut self.f0, l, &lane(&a.k7, l));
+        if let Err(d) = run.check(run.t, &x_new) {
+            self.end(l, |_| Err(d));
+            return;
+        }
+        if run.accepted + run.rejections >= run.budget {
+            self.end(l, |run| {
+                let steps = run.accepted + run.rejections;
+                Err(budget_used(
+                    &run.lp,
+                    "dopri5",
+                    run.t,
+                    steps,
+                    run.budget,
+                    run.name(),
+                ))
+            });
+            return;
+        }
+        run.track(x_new[0]);
+        if run.t >= run.t_end {
+            self.end(l, Lane::finish);
+        }
+    }
+}
+
+/// Runs `jobs` (all of shape `shape`) on four lanes; returns each job's slot
+/// with its outcome, in the order the runs end. The attempts are compiled
+/// for AVX2 when the processor has it, chosen here.
+pub(crate) fn run_lanes<'a>(shape: Shape, jobs: &[Job<'a>]) -> Vec<(usize, Outcome)> {
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = std::arch::is_x86_feature_detected!("avx2");
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx2 = false;
+    Lanes {
+        avx2,
+        kernel: Kernel::default(),
+        shape,
+        runs: [None, None, None, None],
+        tol: [Tolerances {
+            rtol: 0.0,
+            atol: 1.0,
+        }; LANES],
+        x: [V4::splat(0.0); STATE],
+        f0: [V4::splat(0.0); STATE],
+        queue: jobs.iter(),
+        out: Vec::with_capacity(jobs.len()),
+    }
+    .run()
+}
