@@ -381,7 +381,7 @@ impl MonteCarlo {
 
 /// Samples per chunk of work ([`MonteCarlo::run`]): enough to fill the
 /// lanes, few enough to keep both threads busy to the end.
-const CHUNK: usize = 16;
+const CHUNK: usize = 64;
 
 /// One sample: its index, its draws as text, its scenario.
 struct Drawn {

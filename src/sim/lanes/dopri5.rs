@@ -153,9 +153,8 @@ impl<'a> Lane<'a> {
 
     /// Hands the output samples inside the step just accepted (ending in
     /// `x_end`) to the sink, as the runner's `track_step`.
-    fn track(&mut self, x_end: f64) {
+    fn track(&mut self, x_end: f64, (ts, es): &mut ([f64; BATCH], [f64; BATCH])) {
         let end = self.t;
-        let (mut ts, mut es) = ([0.0; BATCH], [0.0; BATCH]);
         let reference = &self.scenario.references[0];
         let mut t_next = self.time(self.next);
         while self.next < self.samples && t_next <= end {
@@ -332,6 +331,8 @@ unsafe fn attempt_avx2(
 struct Lanes<'a, 'j> {
     /// Whether the processor has AVX2.
     avx2: bool,
+    /// The sample times and errors of one batch (kept, not zeroed per step).
+    batch: ([f64; BATCH], [f64; BATCH]),
     kernel: Kernel,
     shape: Shape,
     runs: [Option<Lane<'a>>; LANES],
@@ -520,7 +521,7 @@ impl<'a> Lanes<'a, '_> {
             });
             return;
         }
-        run.track(x_new[0]);
+        run.track(x_new[0], &mut self.batch);
         if run.t >= run.t_end {
             self.end(l, Lane::finish);
         }
@@ -537,6 +538,7 @@ pub(crate) fn run_lanes<'a>(shape: Shape, jobs: &[Job<'a>]) -> Vec<(usize, Outco
     let avx2 = false;
     Lanes {
         avx2,
+        batch: ([0.0; BATCH], [0.0; BATCH]),
         kernel: Kernel::default(),
         shape,
         runs: [None, None, None, None],

@@ -58,3 +58,9 @@ pub fn run_tracking(
         .map(|o| o.expect("every run has an outcome"))
         .collect()
 }
+
+/// Whether the lanes run controller `c` of `scenario` ([`kernel::plan`]);
+/// [`run_tracking`] runs any other one by one.
+pub fn supports(scenario: &Scenario, c: usize) -> bool {
+    kernel::plan(scenario, c).is_some()
+}

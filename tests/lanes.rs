@@ -1,0 +1,175 @@
+//! The lockstep lanes (`esosmc::sim::lanes`) against the scalar runs: the
+//! metrics of case 2 under uncertainty (Monte Carlo draws, both controllers)
+//! within 1e-12, failures reported as the
+//! scalar runs report them, and a run's result independent of the runs that
+//! share its lanes.
+
+mod common;
+
+use esosmc::analysis::metrics::TrackingMetrics;
+use esosmc::scenario::Scenario;
+use esosmc::sim::lanes::{run_tracking, supports};
+use esosmc::sim::runner::Divergence;
+use esosmc::sim::simulate::{run_controller_tracking, ControllerResult};
+use esosmc::studies::montecarlo::{apply, draws};
+use esosmc::studies::tables::StudyTables;
+
+type Outcome = Result<ControllerResult<TrackingMetrics>, Divergence>;
+
+fn case2_text() -> String {
+    std::fs::read_to_string(common::root().join("scenarios/study/case2_uncertain.toml")).unwrap()
+}
+
+/// `n` Monte Carlo draws of case 2 (seed 11) from `text`.
+fn drawn(text: &str, n: usize) -> Vec<Scenario> {
+    let base = Scenario::from_toml(text, "case2.toml").unwrap();
+    let tables = StudyTables::from_toml(text, "case2.toml", &base).unwrap();
+    let u = tables.uncertainty.unwrap();
+    let doc: toml::Value = toml::from_str(text).unwrap();
+    (0..n)
+        .map(|i| apply(&doc, &u, &draws(&u, 11, i), "case2.toml").unwrap())
+        .collect()
+}
+
+/// Every number of a run's metrics, by path.
+fn numbers(m: &[TrackingMetrics]) -> Vec<(String, f64)> {
+    fn walk(v: &serde_json::Value, path: String, out: &mut Vec<(String, f64)>) {
+        match v {
+            serde_json::Value::Number(n) => out.push((path, n.as_f64().unwrap())),
+            serde_json::Value::Array(a) => {
+                for (i, v) in a.iter().enumerate() {
+                    walk(v, format!("{path}[{i}]"), out)
+                }
+            }
+            serde_json::Value::Object(o) => {
+                for (k, v) in o {
+                    walk(v, format!("{path}.{k}"), out)
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk(&serde_json::to_value(m).unwrap(), String::new(), &mut out);
+    out
+}
+
+/// The worst relative difference between the lanes' and the scalar runs'
+/// metrics, and how many runs finished. A run that fails must fail on both,
+/// for the same cause in the same state (a diverging loop amplifies the
+/// ulps of the sine and cosine: its time may differ in the last digits).
+fn worst_difference(lanes: &[Outcome], scalar: &[Outcome]) -> (f64, usize) {
+    let mut worst = 0.0_f64;
+    let mut finished = 0;
+    for (a, b) in lanes.iter().zip(scalar) {
+        let (a, b) = match (a, b) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(a), Err(b)) => {
+                assert_eq!(
+                    (a.cause, &a.state, &a.channel),
+                    (b.cause, &b.state, &b.channel)
+                );
+                assert!((a.time - b.time).abs() < 1e-3 * b.time, "{a} against {b}");
+                continue;
+            }
+            (a, b) => panic!(
+                "lanes {:?}\nscalar {:?}",
+                a.as_ref().err(),
+                b.as_ref().err()
+            ),
+        };
+        finished += 1;
+        assert_eq!(a.name, b.name);
+        assert_eq!(a.work.samples, b.work.samples);
+        let (na, nb) = (numbers(&a.metrics), numbers(&b.metrics));
+        assert_eq!(na.len(), nb.len());
+        assert!(na.len() >= 10, "{na:?}");
+        for ((pa, va), (pb, vb)) in na.iter().zip(&nb) {
+            assert_eq!(pa, pb);
+            worst = worst.max((va - vb).abs() / vb.abs().max(1e-300));
+        }
+    }
+    (worst, finished)
+}
+
+#[test]
+fn the_lanes_give_the_scalar_metrics_within_1e_12_on_case_2_under_uncertainty() {
+    // (The input limit's clamp is held to the scalar one in the kernel's unit
+    // test; under a limit that binds, case 2 loses control for the larger
+    // draws, and its metrics then move by 1e-6 for an ulp of the sine, in
+    // the scalar runs as in the lanes: no 1e-12 to hold there.)
+    let text = case2_text();
+    {
+        let scenarios = drawn(&text, 16);
+        let runs: Vec<(&Scenario, usize)> = scenarios
+            .iter()
+            .flat_map(|s| (0..2).map(move |c| (s, c)))
+            .collect();
+        for &(s, c) in &runs {
+            assert!(supports(s, c), "the lanes run case 2's controller {c}");
+        }
+        let lanes = run_tracking(&runs);
+        let scalar: Vec<Outcome> = runs
+            .iter()
+            .map(|&(s, c)| run_controller_tracking(s, c))
+            .collect();
+        let (worst, finished) = worst_difference(&lanes, &scalar);
+        assert!(worst <= 1e-12, "worst relative difference {worst:e}");
+        assert_eq!(finished, runs.len());
+    }
+}
+
+#[test]
+fn a_run_gives_the_same_bits_whichever_runs_share_its_lanes() {
+    let scenarios = drawn(&case2_text(), 7);
+    let runs: Vec<(&Scenario, usize)> = scenarios
+        .iter()
+        .flat_map(|s| (0..2).map(move |c| (s, c)))
+        .collect();
+    let all = run_tracking(&runs);
+    let mut reversed_runs = runs.clone();
+    reversed_runs.reverse();
+    let mut reversed = run_tracking(&reversed_runs);
+    reversed.reverse();
+    for (i, run) in runs.iter().enumerate() {
+        let alone = run_tracking(std::slice::from_ref(run));
+        let bits = |o: &Outcome| format!("{:?}", o.as_ref().unwrap().metrics);
+        assert_eq!(bits(&all[i]), bits(&alone[0]), "run {i} alone");
+        assert_eq!(bits(&all[i]), bits(&reversed[i]), "run {i} reversed");
+    }
+}
+
+#[test]
+fn a_failing_run_fails_on_the_lanes_as_in_the_scalar_run() {
+    // A wrong sign of b0 diverges; a gain too large for the step budget of
+    // an explicit method stops. Next to runs that finish.
+    let text = case2_text();
+    let wrong_sign = text.replacen("b0 = 1.0", "b0 = -1.0", 1);
+    let stiff = text
+        .replace("observer_bandwidth = 15.0", "observer_bandwidth = 1e9")
+        .replace("duration_s = 10.0", "duration_s = 0.05");
+    let mut scenarios = drawn(&text, 2);
+    scenarios.extend(drawn(&wrong_sign, 2));
+    scenarios.extend(drawn(&stiff, 1));
+    let runs: Vec<(&Scenario, usize)> = scenarios
+        .iter()
+        .flat_map(|s| (0..2).map(move |c| (s, c)))
+        .collect();
+    let lanes = run_tracking(&runs);
+    let mut failures = 0;
+    for (&(s, c), lane) in runs.iter().zip(&lanes) {
+        match (lane, run_controller_tracking(s, c)) {
+            (Ok(_), Ok(_)) => {}
+            (Err(a), Err(b)) => {
+                failures += 1;
+                assert_eq!(
+                    (a.cause, &a.state, &a.channel),
+                    (b.cause, &b.state, &b.channel)
+                );
+                assert_eq!(a.to_string(), b.to_string());
+            }
+            (a, b) => panic!("lanes {:?} against scalar {:?}", a.is_ok(), b.is_ok()),
+        }
+    }
+    assert!(failures >= 3, "{failures} failures");
+}
