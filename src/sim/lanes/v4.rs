@@ -54,6 +54,7 @@ impl V4 {
     /// [`esosmc_core`]'s `sat_scaled` per lane: `q = z · inv`, then 1 above 1,
     /// -1 below -1, else `q` (NaN passes).
     #[inline(always)]
+    #[allow(clippy::manual_clamp)] // Written as the core writes it.
     pub fn sat_scaled(self, inv: V4) -> V4 {
         (self * inv).map(|q| {
             if q > 1.0 {
@@ -69,6 +70,7 @@ impl V4 {
     /// `f64::clamp(v, -l, l)` per lane: `-l` below it, `l` above it, else `v`
     /// (NaN passes).
     #[inline(always)]
+    #[allow(clippy::manual_clamp)] // `f64::clamp` spelt out (it asserts min ≤ max).
     pub fn clamp_symmetric(self, l: V4) -> V4 {
         self.zip(l, |v, l| {
             if v < -l {
@@ -126,27 +128,28 @@ impl Neg for V4 {
     }
 }
 
-// fdlibm's constants (`__rem_pio2`, `__kernel_sin`, `__kernel_cos`).
+// fdlibm's constants (`__rem_pio2`, `__kernel_sin`, `__kernel_cos`), by their
+// bits, with fdlibm's decimal spelling.
 const TO_INT: f64 = 1.5 / f64::EPSILON;
-const INV_PIO2: f64 = 6.36619772367581382433e-01;
-const PIO2_1: f64 = 1.57079632673412561417e+00;
-const PIO2_1T: f64 = 6.07710050650619224932e-11;
-const PIO2_2: f64 = 6.07710050630396597660e-11;
-const PIO2_2T: f64 = 2.02226624879595063154e-21;
-const PIO2_3: f64 = 2.02226624871116645580e-21;
-const PIO2_3T: f64 = 8.47842766036889956997e-32;
-const S1: f64 = -1.66666666666666324348e-01;
-const S2: f64 = 8.33333333332248946124e-03;
-const S3: f64 = -1.98412698298579493134e-04;
-const S4: f64 = 2.75573137070700676789e-06;
-const S5: f64 = -2.50507602534068634195e-08;
-const S6: f64 = 1.58969099521155010221e-10;
-const C1: f64 = 4.16666666666666019037e-02;
-const C2: f64 = -1.38888888888741095749e-03;
-const C3: f64 = 2.48015872894767294178e-05;
-const C4: f64 = -2.75573143513906633035e-07;
-const C5: f64 = 2.08757232129817482790e-09;
-const C6: f64 = -1.13596475577881948265e-11;
+const INV_PIO2: f64 = f64::from_bits(0x3fe45f30_6dc9c883); // 6.36619772367581382433e-01
+const PIO2_1: f64 = f64::from_bits(0x3ff921fb_54400000); // 1.57079632673412561417e+00
+const PIO2_1T: f64 = f64::from_bits(0x3dd0b461_1a626331); // 6.07710050650619224932e-11
+const PIO2_2: f64 = f64::from_bits(0x3dd0b461_1a600000); // 6.07710050630396597660e-11
+const PIO2_2T: f64 = f64::from_bits(0x3ba3198a_2e037073); // 2.02226624879595063154e-21
+const PIO2_3: f64 = f64::from_bits(0x3ba3198a_2e000000); // 2.02226624871116645580e-21
+const PIO2_3T: f64 = f64::from_bits(0x397b839a_252049c1); // 8.47842766036889956997e-32
+const S1: f64 = f64::from_bits(0xbfc55555_55555549); // -1.66666666666666324348e-01
+const S2: f64 = f64::from_bits(0x3f811111_1110f8a6); // 8.33333333332248946124e-03
+const S3: f64 = f64::from_bits(0xbf2a01a0_19c161d5); // -1.98412698298579493134e-04
+const S4: f64 = f64::from_bits(0x3ec71de3_57b1fe7d); // 2.75573137070700676789e-06
+const S5: f64 = f64::from_bits(0xbe5ae5e6_8a2b9ceb); // -2.50507602534068634195e-08
+const S6: f64 = f64::from_bits(0x3de5d93a_5acfd57c); // 1.58969099521155010221e-10
+const C1: f64 = f64::from_bits(0x3fa55555_5555554c); // 4.16666666666666019037e-02
+const C2: f64 = f64::from_bits(0xbf56c16c_16c15177); // -1.38888888888741095749e-03
+const C3: f64 = f64::from_bits(0x3efa01a0_19cb1590); // 2.48015872894767294178e-05
+const C4: f64 = f64::from_bits(0xbe927e4f_809c52ad); // -2.75573143513906633035e-07
+const C5: f64 = f64::from_bits(0x3e21ee9e_bdb4b1c4); // 2.08757232129817482790e-09
+const C6: f64 = f64::from_bits(0xbda8fae9_be8838d4); // -1.13596475577881948265e-11
 
 /// Below this magnitude the three-part Cody–Waite reduction is exact enough
 /// (`2^20 · π/2`, fdlibm's medium case); beyond it, and for NaN and
@@ -230,11 +233,17 @@ pub fn sin_cos(x: V4) -> (V4, V4) {
     let s = select(q.map(|q| q & 2 != 0), -s, s);
     let c = select(q.map(|q| (q + 1) & 2 != 0), -c, c);
     let (mut s, mut c) = (s.0, c.0);
-    // `!(|x| < max)` also takes NaN; rare, so off the vector path.
-    if x.0.iter().any(|v| !(v.abs() < REDUCE_MAX)) {
+    // NaN is not in range; rare, so off the vector path.
+    if !x.0.iter().all(|&v| in_reduced_range(v)) {
         wide_lanes(&x, &mut s, &mut c);
     }
     (V4(s), V4(c))
+}
+
+/// Whether `|v|` is below [`REDUCE_MAX`] (false for NaN).
+#[inline(always)]
+fn in_reduced_range(v: f64) -> bool {
+    v.abs() < REDUCE_MAX
 }
 
 /// The lanes beyond the reduction's range, by the platform's functions.
@@ -242,21 +251,38 @@ pub fn sin_cos(x: V4) -> (V4, V4) {
 #[inline(never)]
 fn wide_lanes(x: &V4, s: &mut [f64; LANES], c: &mut [f64; LANES]) {
     for i in 0..LANES {
-        if !(x.0[i].abs() < REDUCE_MAX) {
+        if !in_reduced_range(x.0[i]) {
             (s[i], c[i]) = (x.0[i].sin(), x.0[i].cos());
         }
     }
 }
 
-/// `sin x` per lane ([`sin_cos`]).
+/// Whether every lane is within `(-π/4, π/4)`,
+/// where the reduction is the identity: `n = 0`, `y0 = x`, `y1 = 0` (fdlibm's
+/// medium case gives exactly these there), so that the kernel alone gives
+/// [`sin_cos`]'s bits.
+#[inline(always)]
+fn all_small(x: V4) -> bool {
+    x.0.iter().all(|v| v.abs() < std::f64::consts::FRAC_PI_4)
+}
+
+/// `sin x` per lane, the bits of [`sin_cos`]`.0` (the kernel alone when every
+/// lane is within π/4: a joint angle near its set point).
 #[inline(always)]
 pub fn sin(x: V4) -> V4 {
+    if all_small(x) {
+        return kernel_sin(x, V4::splat(0.0));
+    }
     sin_cos(x).0
 }
 
-/// `cos x` per lane ([`sin_cos`]).
+/// `cos x` per lane, the bits of [`sin_cos`]`.1` (the kernel alone when every
+/// lane is within π/4).
 #[inline(always)]
 pub fn cos(x: V4) -> V4 {
+    if all_small(x) {
+        return kernel_cos(x, V4::splat(0.0));
+    }
     sin_cos(x).1
 }
 
@@ -355,6 +381,28 @@ mod tests {
             assert_eq!(s.0[i], wide.0[i].sin());
             assert_eq!(c.0[i], wide.0[i].cos());
         }
+    }
+
+    #[test]
+    fn sin_and_cos_alone_are_the_bits_of_sin_cos() {
+        let mut seed = 7;
+        for span in [0.1, 0.785, std::f64::consts::FRAC_PI_4, 0.8, 3.0, 100.0] {
+            for _ in 0..20_000 {
+                let x = V4(std::array::from_fn(|_| {
+                    (2.0 * uniform(&mut seed) - 1.0) * span
+                }));
+                let (s, c) = sin_cos(x);
+                for i in 0..LANES {
+                    assert_eq!(sin(x).0[i].to_bits(), s.0[i].to_bits(), "sin {}", x.0[i]);
+                    assert_eq!(cos(x).0[i].to_bits(), c.0[i].to_bits(), "cos {}", x.0[i]);
+                }
+            }
+        }
+        let zeros = V4([0.0, -0.0, 1e-300, -1e-300]);
+        assert_eq!(
+            sin(zeros).0.map(f64::to_bits),
+            sin_cos(zeros).0 .0.map(f64::to_bits)
+        );
     }
 
     #[test]
