@@ -3,7 +3,8 @@
 # "Studies"): 10 000 Monte Carlo samples of case 2 (both controllers, dopri5,
 # tracking metrics) within 2 s, and a tune of one controller on case 2 with
 # 2000 evaluations within 5 s, on every core; then the optimiser comparison
-# (cargo bench --bench optimiser). Each timing is the best of three; the
+# (cargo bench --bench optimiser) and the lanes against the scalar runs
+# (cargo bench --bench lanes). Each timing is the best of three; the
 # machine may be shared, so samples per second per core are printed too (from
 # the CPU time, which other loads do not inflate as much as the wall time).
 set -euo pipefail
@@ -51,3 +52,6 @@ for one in one one_dopri5; do
 done
 
 cargo bench --quiet --bench optimiser
+
+# The lockstep lanes against the scalar runs, side by side on one core.
+cargo bench --quiet --bench lanes
