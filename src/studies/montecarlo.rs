@@ -273,7 +273,7 @@ impl MonteCarlo {
     /// Runs the samples of `shard`, in parallel; `done` after each run. The
     /// rows come in sample order, then controller, then channel.
     ///
-    /// The samples go in chunks of [`CHUNK`] to the threads; in a chunk, the
+    /// The samples go in chunks of 64 to the threads; in a chunk, the
     /// tracking-only runs the lanes support run four at a time
     /// ([`lanes::run_tracking`]), the others one by one. A sample's rows do
     /// not depend on its chunk, so neither on the shard nor the threads.

@@ -2,7 +2,7 @@
 //! one per `f64` lane ([`v4`]), for the studies that make many runs of one
 //! scenario (Monte Carlo).
 //!
-//! The lanes run the loops they support ([`kernel::plan`]: the second-order
+//! The lanes run the loops they support ([`supports`]: the second-order
 //! plant under an ESO-based sliding-mode law, constant or sine signals,
 //! continuous mode, Dormand–Prince 5(4), tracking metrics); any other run
 //! takes the scalar path ([`crate::sim::simulate::run_controller_tracking`]).
@@ -59,7 +59,9 @@ pub fn run_tracking(
         .collect()
 }
 
-/// Whether the lanes run controller `c` of `scenario` ([`kernel::plan`]);
+/// Whether the lanes run controller `c` of `scenario`: continuous mode,
+/// Dormand–Prince 5(4), the second-order plant, a sliding-mode law, constant
+/// or sine signals;
 /// [`run_tracking`] runs any other one by one.
 pub fn supports(scenario: &Scenario, c: usize) -> bool {
     kernel::plan(scenario, c).is_some()
