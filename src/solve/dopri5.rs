@@ -82,15 +82,29 @@ pub(crate) const D: [f64; 6] = [
 ];
 
 // Step-size control (DOPRI5 defaults).
-pub(crate) const SAFETY: f64 = 0.9;
-pub(crate) const BETA: f64 = 0.04;
-pub(crate) const EXPO1: f64 = 0.2 - BETA * 0.75;
+const SAFETY: f64 = 0.9;
+const BETA: f64 = 0.04;
+const EXPO1: f64 = 0.2 - BETA * 0.75;
 /// Largest growth of the step from one step to the next.
-pub(crate) const GROW_MAX: f64 = 10.0;
+const GROW_MAX: f64 = 10.0;
 /// Smallest ratio of a new step to the previous one.
-pub(crate) const SHRINK_MAX: f64 = 0.2;
+const SHRINK_MAX: f64 = 0.2;
 /// `ln 1e-4`: the previous error enters the controller as at least 1e-4.
 pub(crate) const LN_ERR_FLOOR: f64 = -9.210340371976182;
+
+/// The PI controller's `fac` after an accepted step with error `exp(ln_err)`
+/// (the previous accepted step's `ln max(err, 1e-4)` is `ln_err_prev`): the
+/// next step is `h / fac`.
+#[inline(always)]
+pub(crate) fn accepted_factor(ln_err: f64, ln_err_prev: f64) -> f64 {
+    ((EXPO1 * ln_err - BETA * ln_err_prev).exp() / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MAX)
+}
+
+/// The step to retry after rejecting the step `h` with error `exp(ln_err)`.
+#[inline(always)]
+pub(crate) fn retried_step(h: f64, ln_err: f64) -> f64 {
+    h * (SAFETY / (EXPO1 * ln_err).exp()).max(SHRINK_MAX)
+}
 
 /// A Dormand–Prince 5(4) integration of `x' = f(t, x)` in progress, on a
 /// fixed-size state: the current point, the next trial step, and the dense
@@ -229,8 +243,7 @@ impl<const N: usize> Dopri5<N> {
             // clamps below then take the largest growth, as err^0.17 = 0 would.
             let ln_err = err.ln();
             if err <= 1.0 {
-                let fac = ((EXPO1 * ln_err - BETA * self.ln_err_prev).exp() / SAFETY)
-                    .clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MAX);
+                let fac = accepted_factor(ln_err, self.ln_err_prev);
                 self.ln_err_prev = ln_err.max(LN_ERR_FLOOR);
                 for i in 0..N {
                     let dx = x_new[i] - x[i];
@@ -261,8 +274,7 @@ impl<const N: usize> Dopri5<N> {
                 self.stepper.accept(step, x_new, h / fac, rejected);
                 return Ok(stiffness);
             }
-            self.stepper
-                .reject(h * (SAFETY / (EXPO1 * ln_err).exp()).max(SHRINK_MAX));
+            self.stepper.reject(retried_step(h, ln_err));
             rejected = true;
         }
     }

@@ -19,10 +19,10 @@ use crate::sim::runner::continuous::{budget_used, failed_step, min_step, step_bu
 use crate::sim::runner::{ChannelSample, Divergence, Loop, RunStats, Sink};
 use crate::sim::simulate::{channel_names, finished, ControllerResult};
 use crate::solve::dopri5::{
-    Dopri5, A2, A3, A4, A5, A6, A7, BETA, C2, C3, C4, C5, D, E, EXPO1, GROW_MAX, LN_ERR_FLOOR,
-    SAFETY, SHRINK_MAX,
+    accepted_factor, retried_step, Dopri5, A2, A3, A4, A5, A6, A7, C2, C3, C4, C5, D, E,
+    LN_ERR_FLOOR,
 };
-use crate::solve::{end_exactly, trial, Adaptive, StepError, Tolerances, Trial};
+use crate::solve::{end_exactly, Adaptive, StepError, Stepper, Tolerances, Trial};
 
 /// One run waiting for a lane: its scenario, controller and numbers.
 pub(crate) struct Job<'a> {
@@ -41,25 +41,18 @@ pub(crate) type Outcome = Result<ControllerResult<TrackingMetrics>, Divergence>;
 const BATCH: usize = 64;
 
 /// A run on a lane: everything the scalar method and loop keep, but the
-/// state (which lives in the lanes' arrays).
+/// state (which lives in the lanes' arrays): its time, steps and counters in
+/// a [`Stepper`] with no state of its own, as the scalar method's.
 struct Lane<'a> {
     slot: usize,
     scenario: &'a Scenario,
     controller: usize,
     lp: Loop<'a>,
     sink: TrackingSink,
-    t: f64,
-    /// The next trial step.
-    h: f64,
-    t_prev: f64,
-    inv_h_prev: f64,
+    stepper: Stepper<0>,
     ln_err_prev: f64,
     /// Whether the step under way has been rejected.
     rejected: bool,
-    accepted: u64,
-    rejections: u64,
-    evaluations: u64,
-    min_step: f64,
     budget: u64,
     t_end: f64,
     dt: f64,
@@ -98,22 +91,20 @@ impl<'a> Lane<'a> {
         let (dt, per_output) = (s.step, s.steps_per_output());
         let samples = s.output_samples();
         let time = (samples - 1) * per_output;
+        // (The error norm is the lanes', with their tolerances.)
+        let mut stepper = Stepper::new(0.0, [], job.tol, s.step);
+        stepper.min_step = min_step(s);
+        // The first stage, evaluated when the lanes start the run.
+        stepper.stats.evaluations = 1;
         Lane {
             slot: job.slot,
             scenario: s,
             controller: job.controller,
             lp,
             sink,
-            t: 0.0,
-            h: s.step,
-            t_prev: 0.0,
-            inv_h_prev: 0.0,
+            stepper,
             ln_err_prev: LN_ERR_FLOOR,
             rejected: false,
-            accepted: 0,
-            rejections: 0,
-            evaluations: 1,
-            min_step: min_step(s),
             budget: step_budget(s),
             t_end: time as i64 as f64 * dt,
             dt,
@@ -154,7 +145,7 @@ impl<'a> Lane<'a> {
     /// Hands the output samples inside the step just accepted (ending in
     /// `x_end`) to the sink, as the runner's `track_step`.
     fn track(&mut self, x_end: f64, (ts, es): &mut ([f64; BATCH], [f64; BATCH])) {
-        let end = self.t;
+        let end = self.stepper.t;
         let reference = &self.scenario.references[0];
         let mut t_next = self.time(self.next);
         while self.next < self.samples && t_next <= end {
@@ -166,7 +157,7 @@ impl<'a> Lane<'a> {
                 t_next = self.time(self.next);
             }
             for (e, &t) in es[..m].iter_mut().zip(&ts[..m]) {
-                let theta = (t - self.t_prev) * self.inv_h_prev;
+                let theta = (t - self.stepper.t_prev) * self.stepper.inv_h_prev;
                 *e = <Dopri5<STATE> as Adaptive<STATE>>::interpolate(&self.rcont, theta);
             }
             end_exactly(&ts[..m], &mut es[..m], end, x_end);
@@ -185,10 +176,11 @@ impl<'a> Lane<'a> {
     /// The result of the run that reached its end.
     fn finish(self) -> Outcome {
         let names = channel_names(self.scenario);
+        let stats = self.stepper.stats;
         let work = RunStats {
-            steps: self.accepted,
-            rejected: self.rejections,
-            evaluations: self.evaluations,
+            steps: stats.accepted,
+            rejected: stats.rejected,
+            evaluations: stats.evaluations,
             samples: self.next as u64,
         };
         finished(
@@ -392,7 +384,7 @@ impl<'a> Lanes<'a, '_> {
             let Some(run) = &mut self.runs[l] else {
                 continue;
             };
-            match trial::<STATE>(run.t, run.h, run.t_end, run.min_step) {
+            match run.stepper.trial(run.t_end) {
                 Ok(t) => run.trial = t,
                 Err(StepError::StepSizeUnderflow { t, h, min }) => {
                     let x = lane(&self.x, l);
@@ -432,7 +424,7 @@ impl<'a> Lanes<'a, '_> {
         let (mut t, mut h, mut t_new) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for (l, run) in self.runs.iter().enumerate() {
             if let Some(run) = run {
-                (t[l], h[l], t_new[l]) = (run.t, run.trial.h, run.trial.t_new);
+                (t[l], h[l], t_new[l]) = (run.stepper.t, run.trial.h, run.trial.t_new);
             }
         }
         let a = attempt_on(
@@ -461,7 +453,7 @@ impl<'a> Lanes<'a, '_> {
         let Some(run) = &mut self.runs[l] else {
             return;
         };
-        run.evaluations += 6;
+        run.stepper.stats.evaluations += 6;
         let (h, t_new, err) = (run.trial.h, run.trial.t_new, a.err.0[l]);
         if !err.is_finite() || x_new.iter().any(|v| !v.is_finite()) {
             self.end(l, |run| {
@@ -474,46 +466,33 @@ impl<'a> Lanes<'a, '_> {
         }
         let ln_err = err.ln();
         if err > 1.0 {
-            run.h = h * (SAFETY / (EXPO1 * ln_err).exp()).max(SHRINK_MAX);
-            run.rejections += 1;
+            run.stepper.reject(retried_step(h, ln_err));
             run.rejected = true;
             return;
         }
-        let fac = ((EXPO1 * ln_err - BETA * run.ln_err_prev).exp() / SAFETY)
-            .clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MAX);
+        let fac = accepted_factor(ln_err, run.ln_err_prev);
         run.ln_err_prev = ln_err.max(LN_ERR_FLOOR);
         let (k1, k7) = (self.f0[0].0[l], a.k7[0].0[l]);
         let dx = x_new[0] - x[0];
         let b = h * k1 - dx;
         run.rcont = [x[0], dx, b, dx - h * k7 - b, a.r4.0[l]];
-        // `Stepper::accept`.
-        let mut h_next = h / fac;
-        if run.rejected {
-            h_next = h_next.min(h);
-        }
-        run.t_prev = run.t;
-        run.inv_h_prev = 1.0 / h;
-        run.t = t_new;
-        run.h = if run.trial.last {
-            h_next.max(run.h)
-        } else {
-            h_next
-        };
-        run.accepted += 1;
+        run.stepper.accept(run.trial, [], h / fac, run.rejected);
         run.rejected = false;
         set_lane(&mut self.x, l, &x_new);
         set_lane(&mut self.f0, l, &lane(&a.k7, l));
-        if let Err(d) = run.check(run.t, &x_new) {
+        let t = run.stepper.t;
+        if let Err(d) = run.check(t, &x_new) {
             self.end(l, |_| Err(d));
             return;
         }
-        if run.accepted + run.rejections >= run.budget {
+        let work = run.stepper.stats;
+        if work.accepted + work.rejected >= run.budget {
+            let steps = work.accepted + work.rejected;
             self.end(l, |run| {
-                let steps = run.accepted + run.rejections;
                 Err(budget_used(
                     &run.lp,
                     "dopri5",
-                    run.t,
+                    t,
                     steps,
                     run.budget,
                     run.name(),
@@ -522,7 +501,7 @@ impl<'a> Lanes<'a, '_> {
             return;
         }
         run.track(x_new[0], &mut self.batch);
-        if run.t >= run.t_end {
+        if t >= run.t_end {
             self.end(l, Lane::finish);
         }
     }
