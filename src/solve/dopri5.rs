@@ -97,13 +97,38 @@ pub(crate) const LN_ERR_FLOOR: f64 = -9.210340371976182;
 /// next step is `h / fac`.
 #[inline(always)]
 pub(crate) fn accepted_factor(ln_err: f64, ln_err_prev: f64) -> f64 {
-    ((EXPO1 * ln_err - BETA * ln_err_prev).exp() / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MAX)
+    factor_of(accepted_exponent(ln_err, ln_err_prev).exp())
+}
+
+/// The exponent of [`accepted_factor`]: `fac = clamp(e^a / 0.9)` with this
+/// `a`.
+#[inline(always)]
+pub(crate) fn accepted_exponent(ln_err: f64, ln_err_prev: f64) -> f64 {
+    EXPO1 * ln_err - BETA * ln_err_prev
+}
+
+/// [`accepted_factor`] from its exponential `e^a`.
+#[inline(always)]
+pub(crate) fn factor_of(exp_a: f64) -> f64 {
+    (exp_a / SAFETY).clamp(1.0 / GROW_MAX, 1.0 / SHRINK_MAX)
 }
 
 /// The step to retry after rejecting the step `h` with error `exp(ln_err)`.
 #[inline(always)]
 pub(crate) fn retried_step(h: f64, ln_err: f64) -> f64 {
-    h * (SAFETY / (EXPO1 * ln_err).exp()).max(SHRINK_MAX)
+    retried_step_of(h, retry_exponent(ln_err).exp())
+}
+
+/// The exponent of [`retried_step`]: `e^a` with this `a` divides the step.
+#[inline(always)]
+pub(crate) fn retry_exponent(ln_err: f64) -> f64 {
+    EXPO1 * ln_err
+}
+
+/// [`retried_step`] from its exponential `e^a`.
+#[inline(always)]
+pub(crate) fn retried_step_of(h: f64, exp_a: f64) -> f64 {
+    h * (SAFETY / exp_a).max(SHRINK_MAX)
 }
 
 /// A Dormand–Prince 5(4) integration of `x' = f(t, x)` in progress, on a

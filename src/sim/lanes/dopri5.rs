@@ -10,7 +10,7 @@
 //! is its own computation.
 
 use super::kernel::{Kernel, Numbers, Shape, State, STATE};
-use super::v4::{LANES, V4};
+use super::v4::{self, each, LANES, V4};
 use crate::analysis::metrics::TrackingMetrics;
 use crate::model::signal::Signal;
 use crate::scenario::Scenario;
@@ -19,7 +19,7 @@ use crate::sim::runner::continuous::{budget_used, failed_step, min_step, step_bu
 use crate::sim::runner::{ChannelSample, Divergence, Loop, RunStats, Sink};
 use crate::sim::simulate::{channel_names, finished, ControllerResult};
 use crate::solve::dopri5::{
-    accepted_factor, retried_step, Dopri5, A2, A3, A4, A5, A6, A7, C2, C3, C4, C5, D, E,
+    accepted_exponent, factor_of, retried_step_of, retry_exponent, Dopri5, A2, A3, A4, A5, A6, A7, C2, C3, C4, C5, D, E,
     LN_ERR_FLOOR,
 };
 use crate::solve::{end_exactly, Adaptive, StepError, Stepper, Tolerances, Trial};
@@ -124,12 +124,6 @@ impl<'a> Lane<'a> {
         &self.scenario.controllers[self.controller].name
     }
 
-    /// The time of output sample `k`, as the runner's.
-    #[inline]
-    fn time(&self, k: usize) -> f64 {
-        (k * self.per_output) as i64 as f64 * self.dt
-    }
-
     /// The divergence of a state `x` at `t` beyond its bounds or not finite.
     fn check(&self, t: f64, x: &[f64; STATE]) -> Result<(), Divergence> {
         if x.iter()
@@ -144,21 +138,28 @@ impl<'a> Lane<'a> {
 
     /// Hands the output samples inside the step just accepted (ending in
     /// `x_end`) to the sink, as the runner's `track_step`.
+    #[inline(always)]
     fn track(&mut self, x_end: f64, (ts, es): &mut ([f64; BATCH], [f64; BATCH])) {
         let end = self.stepper.t;
         let reference = &self.scenario.references[0];
-        let mut t_next = self.time(self.next);
-        while self.next < self.samples && t_next <= end {
+        // In locals, not read through `self` per sample (which the stores
+        // into the batch could alias): the loops below then vectorise.
+        let (t_prev, inv_h, r) = (self.stepper.t_prev, self.stepper.inv_h_prev, self.rcont);
+        let (samples, mut next) = (self.samples, self.next);
+        let (per_output, dt) = (self.per_output, self.dt);
+        let time = |k: usize| sample_time(k, per_output, dt);
+        let mut t_next = time(next);
+        while next < samples && t_next <= end {
             let mut m = 0;
-            while m < BATCH && self.next < self.samples && t_next <= end {
+            while m < BATCH && next < samples && t_next <= end {
                 ts[m] = t_next;
                 m += 1;
-                self.next += 1;
-                t_next = self.time(self.next);
+                next += 1;
+                t_next = time(next);
             }
             for (e, &t) in es[..m].iter_mut().zip(&ts[..m]) {
-                let theta = (t - self.stepper.t_prev) * self.stepper.inv_h_prev;
-                *e = <Dopri5<STATE> as Adaptive<STATE>>::interpolate(&self.rcont, theta);
+                let theta = (t - t_prev) * inv_h;
+                *e = <Dopri5<STATE> as Adaptive<STATE>>::interpolate(&r, theta);
             }
             end_exactly(&ts[..m], &mut es[..m], end, x_end);
             match *reference {
@@ -171,6 +172,7 @@ impl<'a> Lane<'a> {
             }
             self.sink.tracking_errors(&ts[..m], &[&es[..m]]);
         }
+        self.next = next;
     }
 
     /// The result of the run that reached its end.
@@ -193,10 +195,17 @@ impl<'a> Lane<'a> {
     }
 }
 
+/// The time of output sample `k`, `per_output` steps of `dt` apart, as the
+/// runner's.
+#[inline(always)]
+fn sample_time(k: usize, per_output: usize, dt: f64) -> f64 {
+    (k * per_output) as i64 as f64 * dt
+}
+
 /// Lane `l` of `x` as an array.
 #[inline(always)]
 fn lane(x: &State, l: usize) -> [f64; STATE] {
-    std::array::from_fn(|i| x[i].0[l])
+    each(|i| x[i].0[l])
 }
 
 /// Writes `v` into lane `l` of `x`.
@@ -228,7 +237,7 @@ fn stage<const S: usize>(
     a: &[f64; S],
     k: [&State; S],
 ) -> State {
-    let y: State = std::array::from_fn(|i| x[i] + h * weighted(a, k, i));
+    let y: State = each(|i| x[i] + h * weighted(a, k, i));
     let mut dk = [V4::splat(0.0); STATE];
     kernel.evaluate(shape, t, &y, &mut dk);
     dk
@@ -261,12 +270,12 @@ fn attempt(
     let k5 = stage(kernel, shape, t + C5 * h, x, h, &A5, [k1, &k2, &k3, &k4]);
     let k6 = stage(kernel, shape, t_new, x, h, &A6, [k1, &k2, &k3, &k4, &k5]);
     let ks = [k1, &k3, &k4, &k5, &k6];
-    let x_new: State = std::array::from_fn(|i| x[i] + h * weighted(&A7, ks, i));
+    let x_new: State = each(|i| x[i] + h * weighted(&A7, ks, i));
     let mut k7 = [V4::splat(0.0); STATE];
     kernel.evaluate(shape, t_new, &x_new, &mut k7);
     let ks = [k1, &k3, &k4, &k5, &k6, &k7];
-    let rtol = V4(std::array::from_fn(|l| tol[l].rtol));
-    let atol = V4(std::array::from_fn(|l| tol[l].atol));
+    let rtol = V4(each(|l| tol[l].rtol));
+    let atol = V4(each(|l| tol[l].atol));
     // `Tolerances::rms`, per lane.
     let mut sum = V4::splat(0.0);
     for i in 0..STATE {
@@ -317,6 +326,15 @@ unsafe fn attempt_avx2(
     k1: &State,
 ) -> Attempt {
     attempt(kernel, shape, tol, t, h, t_new, x, k1)
+}
+
+/// The step-size controller's functions of one attempt's errors, per lane.
+struct Control {
+    /// `ln err`.
+    ln_err: V4,
+    /// `e^a` of the lane's exponent: [`retry_exponent`] when rejected,
+    /// [`accepted_exponent`] when accepted.
+    exp_a: V4,
 }
 
 /// The lanes and the runs on them.
@@ -404,6 +422,7 @@ impl<'a> Lanes<'a, '_> {
     }
 
     /// Runs every job to its end.
+    #[inline(always)]
     fn run(mut self) -> Vec<(usize, Outcome)> {
         loop {
             loop {
@@ -420,6 +439,7 @@ impl<'a> Lanes<'a, '_> {
     }
 
     /// One attempt on every lane, and what each run makes of it.
+    #[inline(always)]
     fn step(&mut self) {
         let (mut t, mut h, mut t_new) = ([0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for (l, run) in self.runs.iter().enumerate() {
@@ -438,16 +458,41 @@ impl<'a> Lanes<'a, '_> {
             &self.x,
             &self.f0,
         );
+        let control = self.control(&a.err);
         for l in 0..LANES {
             if self.runs[l].is_some() {
-                self.after(l, &a);
+                self.after(l, &a, &control);
             }
+        }
+    }
+
+    /// The step-size controller's logarithm and exponential for the errors
+    /// `err` of every lane at once ([`v4::ln`], [`v4::exp`]: within one ulp
+    /// of the platform's `ln` and `exp` the scalar method calls): a rejected
+    /// lane's retry exponent, an accepted lane's PI exponent. A free lane
+    /// takes `err = 1`, off the functions' slow paths.
+    #[inline(always)]
+    fn control(&self, err: &V4) -> Control {
+        let active: [bool; LANES] = each(|l| self.runs[l].is_some());
+        let ln_err = v4::ln(V4(each(|l| if active[l] { err.0[l] } else { 1.0 })));
+        let ln_prev: [f64; LANES] = each(|l| self.runs[l].as_ref().map_or(0.0, |r| r.ln_err_prev));
+        let exponent = V4(each(|l| {
+            if err.0[l] > 1.0 {
+                retry_exponent(ln_err.0[l])
+            } else {
+                accepted_exponent(ln_err.0[l], ln_prev[l])
+            }
+        }));
+        Control {
+            ln_err,
+            exp_a: v4::exp(exponent),
         }
     }
 
     /// What the run on lane `l` makes of attempt `a`: accept or reject,
     /// check, sample, end.
-    fn after(&mut self, l: usize, a: &Attempt) {
+    #[inline(always)]
+    fn after(&mut self, l: usize, a: &Attempt, control: &Control) {
         let x = lane(&self.x, l);
         let x_new = lane(&a.x_new, l);
         let Some(run) = &mut self.runs[l] else {
@@ -464,13 +509,13 @@ impl<'a> Lanes<'a, '_> {
             });
             return;
         }
-        let ln_err = err.ln();
+        let (ln_err, exp_a) = (control.ln_err.0[l], control.exp_a.0[l]);
         if err > 1.0 {
-            run.stepper.reject(retried_step(h, ln_err));
+            run.stepper.reject(retried_step_of(h, exp_a));
             run.rejected = true;
             return;
         }
-        let fac = accepted_factor(ln_err, run.ln_err_prev);
+        let fac = factor_of(exp_a);
         run.ln_err_prev = ln_err.max(LN_ERR_FLOOR);
         let (k1, k7) = (self.f0[0].0[l], a.k7[0].0[l]);
         let dx = x_new[0] - x[0];
@@ -508,14 +553,14 @@ impl<'a> Lanes<'a, '_> {
 }
 
 /// Runs `jobs` (all of shape `shape`) on four lanes; returns each job's slot
-/// with its outcome, in the order the runs end. The attempts are compiled
-/// for AVX2 when the processor has it, chosen here.
+/// with its outcome, in the order the runs end. The lanes' loop is
+/// compiled for AVX2 when the processor has it, chosen here.
 pub(crate) fn run_lanes<'a>(shape: Shape, jobs: &[Job<'a>]) -> Vec<(usize, Outcome)> {
     #[cfg(target_arch = "x86_64")]
     let avx2 = std::arch::is_x86_feature_detected!("avx2");
     #[cfg(not(target_arch = "x86_64"))]
     let avx2 = false;
-    Lanes {
+    let lanes = Lanes {
         avx2,
         batch: ([0.0; BATCH], [0.0; BATCH]),
         kernel: Kernel::default(),
@@ -529,6 +574,19 @@ pub(crate) fn run_lanes<'a>(shape: Shape, jobs: &[Job<'a>]) -> Vec<(usize, Outco
         f0: [V4::splat(0.0); STATE],
         queue: jobs.iter(),
         out: Vec::with_capacity(jobs.len()),
+    };
+    #[cfg(target_arch = "x86_64")]
+    if avx2 {
+        // SAFETY: `avx2` is true only when the processor has AVX2.
+        return unsafe { run_avx2(lanes) };
     }
-    .run()
+    lanes.run()
+}
+
+/// [`Lanes::run`] with AVX2 (and no FMA: the same arithmetic as without):
+/// the sampling and bookkeeping between attempts as well as the attempts.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_avx2(lanes: Lanes<'_, '_>) -> Vec<(usize, Outcome)> {
+    lanes.run()
 }

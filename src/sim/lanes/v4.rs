@@ -1,15 +1,17 @@
 //! Four `f64` lanes ([`V4`]) with lane-wise arithmetic, selects in place of
-//! branches, and a vector sine and cosine ([`sin`], [`cos`], [`sin_cos`]).
+//! branches, a vector sine and cosine ([`sin`], [`cos`], [`sin_cos`]), and a
+//! vector logarithm and exponential ([`ln`], [`exp`]).
 //!
 //! Every operation is the scalar operation on each lane, in the same order,
 //! with no fused multiply-add: compiled with AVX2 (the callers' `avx2`
 //! wrapper, chosen at run time) or without, a lane gives the same bits as the
-//! scalar code it mirrors. The sine and cosine are the exception: they are
-//! written here (no maintained crate offers a vector `f64` sine that compiles
-//! to plain lane-wise code on stable Rust without `unsafe` intrinsics), after
-//! fdlibm's `__rem_pio2`, `__kernel_sin` and `__kernel_cos`, with every lane
+//! scalar code it mirrors. The sine, cosine, logarithm and exponential are
+//! the exception: they are written here (no maintained crate offers vector
+//! `f64` functions that compile to plain lane-wise code on stable Rust
+//! without `unsafe` intrinsics), after fdlibm's `__rem_pio2`, `__kernel_sin`,
+//! `__kernel_cos`, `__ieee754_log` and `__ieee754_exp`, with every lane
 //! taking the same path so that the loop vectorises; they agree with the
-//! platform's `sin` and `cos` to within one ulp (tested below).
+//! platform's functions to within one ulp (tested below).
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -20,6 +22,20 @@ pub struct V4(pub [f64; 4]);
 
 /// The lane count.
 pub const LANES: usize = 4;
+
+/// `[f(0), f(1), …, f(N - 1)]`, by a plain loop: `std::array::from_fn` and
+/// `<[T; N]>::map` go through closures that the compiler may leave out of
+/// line, and an out-of-line call from the AVX2 attempt runs without AVX2
+/// (measured: a tenth of the lanes' time in such calls, with their
+/// transitions).
+#[inline(always)]
+pub fn each<T: Copy + Default, const N: usize>(mut f: impl FnMut(usize) -> T) -> [T; N] {
+    let mut out = [T::default(); N];
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = f(i);
+    }
+    out
+}
 
 impl V4 {
     /// Every lane `v`.
@@ -159,13 +175,13 @@ const REDUCE_MAX: f64 = 1_647_099.0;
 /// Per lane, `a` where `m`, else `b`.
 #[inline(always)]
 pub fn select(m: [bool; LANES], a: V4, b: V4) -> V4 {
-    V4(std::array::from_fn(|i| if m[i] { a.0[i] } else { b.0[i] }))
+    V4(each(|i| if m[i] { a.0[i] } else { b.0[i] }))
 }
 
 /// The biased exponent of each lane.
 #[inline(always)]
 fn exponent(v: V4) -> [i64; LANES] {
-    v.0.map(|v| ((v.to_bits() >> 52) & 0x7ff) as i64)
+    each(|i| ((v.0[i].to_bits() >> 52) & 0x7ff) as i64)
 }
 
 /// `x = n π/2 + (y0 + y1)` with `|y0 + y1| ≤ π/4` (about), and `n mod 4`:
@@ -178,7 +194,7 @@ fn reduce(x: V4) -> (V4, V4, [u64; LANES]) {
     let shifted = x * INV_PIO2 + TO_INT;
     let n = shifted - TO_INT;
     // `TO_INT = 1.5 · 2^52`: the low bits of the sum are `n` in two's complement.
-    let quadrant = shifted.0.map(|v| v.to_bits() & 3);
+    let quadrant = each(|i| shifted.0[i].to_bits() & 3);
     let ex = exponent(x);
     let r1 = x - n * PIO2_1;
     let w1 = n * PIO2_1T;
@@ -191,8 +207,8 @@ fn reduce(x: V4) -> (V4, V4, [u64; LANES]) {
     let r3 = t - w;
     let w3 = n * PIO2_3T - ((t - r3) - w);
     let (e1, e2) = (exponent(r1 - w1), exponent(r2 - w2));
-    let first: [bool; LANES] = std::array::from_fn(|i| ex[i] - e1[i] <= 16);
-    let second: [bool; LANES] = std::array::from_fn(|i| ex[i] - e2[i] <= 49);
+    let first: [bool; LANES] = each(|i| ex[i] - e1[i] <= 16);
+    let second: [bool; LANES] = each(|i| ex[i] - e2[i] <= 49);
     let r = select(first, r1, select(second, r2, r3));
     let w = select(first, w1, select(second, w2, w3));
     let y0 = r - w;
@@ -227,11 +243,11 @@ pub fn sin_cos(x: V4) -> (V4, V4) {
     let (y0, y1, q) = reduce(x);
     let (ks, kc) = (kernel_sin(y0, y1), kernel_cos(y0, y1));
     // sin: s, c, -s, -c and cos: c, -s, -c, s for n mod 4 = 0, 1, 2, 3.
-    let odd = q.map(|q| q & 1 != 0);
+    let odd = each(|i| q[i] & 1 != 0);
     let s = select(odd, kc, ks);
     let c = select(odd, ks, kc);
-    let s = select(q.map(|q| q & 2 != 0), -s, s);
-    let c = select(q.map(|q| (q + 1) & 2 != 0), -c, c);
+    let s = select(each(|i| q[i] & 2 != 0), -s, s);
+    let c = select(each(|i| (q[i] + 1) & 2 != 0), -c, c);
     let (mut s, mut c) = (s.0, c.0);
     // NaN is not in range; rare, so off the vector path.
     if !x.0.iter().all(|&v| in_reduced_range(v)) {
@@ -284,6 +300,106 @@ pub fn cos(x: V4) -> V4 {
         return kernel_cos(x, V4::splat(0.0));
     }
     sin_cos(x).1
+}
+
+// fdlibm's `e_log.c` and `e_exp.c` constants, by their bits, with fdlibm's
+// decimal spelling.
+const LN2_HI: f64 = f64::from_bits(0x3fe62e42_fee00000); // 6.93147180369123816490e-01
+const LN2_LO: f64 = f64::from_bits(0x3dea39ef_35793c76); // 1.90821492927058770002e-10
+const INV_LN2: f64 = f64::from_bits(0x3ff71547_652b82fe); // 1.44269504088896338700e+00
+const LG1: f64 = f64::from_bits(0x3fe55555_55555593); // 6.666666666666735130e-01
+const LG2: f64 = f64::from_bits(0x3fd99999_9997fa04); // 3.999999999940941908e-01
+const LG3: f64 = f64::from_bits(0x3fd24924_94229359); // 2.857142874366239149e-01
+const LG4: f64 = f64::from_bits(0x3fcc71c5_1d8e78af); // 2.222219843214978396e-01
+const LG5: f64 = f64::from_bits(0x3fc74664_96cb03de); // 1.818357216161805012e-01
+const LG6: f64 = f64::from_bits(0x3fc39a09_d078c69f); // 1.531383769920937332e-01
+const LG7: f64 = f64::from_bits(0x3fc2f112_df3e5244); // 1.479819860511658591e-01
+const P1: f64 = f64::from_bits(0x3fc55555_5555553e); // 1.66666666666666019037e-01
+const P2: f64 = f64::from_bits(0xbf66c16c_16bebd93); // -2.77777777770155933842e-03
+const P3: f64 = f64::from_bits(0x3f11566a_af25de2c); // 6.61375632143793436117e-05
+const P4: f64 = f64::from_bits(0xbebbbd41_c5d26bf1); // -1.65339022054652515390e-06
+const P5: f64 = f64::from_bits(0x3e663769_72bea4d0); // 4.13813679705723846039e-08
+
+/// Below this magnitude `exp` neither overflows nor needs more than one
+/// scaling by a normal power of two (fdlibm's `o_threshold`, 708.39…, down
+/// to the next multiple of 1/64); beyond it, and for NaN, a lane takes the
+/// platform's `exp`.
+const EXP_MAX: f64 = 708.375;
+
+/// `ln x` per lane, within one ulp of the platform's: fdlibm's `__ieee754_log`
+/// (`x = 2^k (1 + f)` with `1 + f` in `[√2/2, √2)`, `s = f / (2 + f)`, and
+/// `ln(1 + f) = f − f²/2 + s (f²/2 + R(s²))`), every lane on one path; zero,
+/// subnormal, negative and non-finite lanes take the platform's `ln`.
+#[inline(always)]
+pub fn ln(x: V4) -> V4 {
+    let bits: [u64; LANES] = each(|i| x.0[i].to_bits());
+    // The high word moved so that the mantissa's cut falls at √2/2 (fdlibm's
+    // `hx += 0x3ff00000 - 0x3fe6a09e`).
+    let high: [u64; LANES] = each(|i| (bits[i] >> 32) + (0x3ff0_0000 - 0x3fe6_a09e));
+    let k = V4(each(|i| ((high[i] >> 20) as i64 - 0x3ff) as f64));
+    let m = V4(each(|i| {
+        f64::from_bits((((high[i] & 0x000f_ffff) + 0x3fe6_a09e) << 32) | (bits[i] & 0xffff_ffff))
+    }));
+    let f = m - 1.0;
+    let hfsq = 0.5 * f * f;
+    let s = f / (2.0 + f);
+    let z = s * s;
+    let w = z * z;
+    let t1 = w * (LG2 + w * (LG4 + w * LG6));
+    let t2 = z * (LG1 + w * (LG3 + w * (LG5 + w * LG7)));
+    let r = t2 + t1;
+    let mut out = (s * (hfsq + r) + k * LN2_LO - hfsq + f + k * LN2_HI).0;
+    if !x.0.iter().all(|&v| v.is_normal() && v > 0.0) {
+        special_lanes(&x, &mut out, |v| v.is_normal() && v > 0.0, f64::ln);
+    }
+    V4(out)
+}
+
+/// `e^x` per lane, within one ulp of the platform's: fdlibm's
+/// `__ieee754_exp` (`x = k ln 2 + r`, `|r| ≤ ln 2 / 2`, `e^r` by its rational
+/// approximation, scaled by `2^k`), every lane on one path (`k = 0` below
+/// `ln 2 / 2` as fdlibm's branches give it); lanes beyond ±[`EXP_MAX`] and
+/// NaN take the platform's `exp`.
+#[inline(always)]
+pub fn exp(x: V4) -> V4 {
+    let half = V4(each(|i| 0.5f64.copysign(x.0[i])));
+    let k = V4(each(|i| (INV_LN2 * x.0[i] + half.0[i]).trunc()));
+    let hi = x - k * LN2_HI;
+    let lo = k * LN2_LO;
+    let r = hi - lo;
+    let rr = r * r;
+    let c = r - rr * (P1 + rr * (P2 + rr * (P3 + rr * (P4 + rr * P5))));
+    let y = 1.0 + (r * c / (2.0 - c) - lo + hi);
+    // 2^k for |k| ≤ 1022, a normal number: one rounding, as fdlibm's scalbn.
+    let scale = V4(each(|i| f64::from_bits(((k.0[i] as i64).wrapping_add(0x3ff) as u64) << 52)));
+    let mut out = (y * scale).0;
+    if !x.0.iter().all(|&v| in_exp_range(v)) {
+        special_lanes(&x, &mut out, in_exp_range, f64::exp);
+    }
+    V4(out)
+}
+
+/// Whether `|v|` is below [`EXP_MAX`] (false for NaN).
+#[inline(always)]
+fn in_exp_range(v: f64) -> bool {
+    v.abs() < EXP_MAX
+}
+
+/// The lanes outside a vector path's range (`!in_range`), by the platform's
+/// function `f`.
+#[cold]
+#[inline(never)]
+fn special_lanes(
+    x: &V4,
+    out: &mut [f64; LANES],
+    in_range: impl Fn(f64) -> bool,
+    f: impl Fn(f64) -> f64,
+) {
+    for i in 0..LANES {
+        if !in_range(x.0[i]) {
+            out[i] = f(x.0[i]);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -403,6 +519,80 @@ mod tests {
             sin(zeros).0.map(f64::to_bits),
             sin_cos(zeros).0 .0.map(f64::to_bits)
         );
+    }
+
+    /// The worst distance in ulps of `vector` from `scalar` over `points`,
+    /// four at a time, and where.
+    fn worst_of(
+        points: impl Iterator<Item = f64>,
+        vector: impl Fn(V4) -> V4,
+        scalar: impl Fn(f64) -> f64,
+    ) -> (f64, f64) {
+        let mut worst = (0.0_f64, 0.0);
+        let xs: Vec<f64> = points.collect();
+        for chunk in xs.chunks(LANES) {
+            let mut v = [1.0; LANES];
+            v[..chunk.len()].copy_from_slice(chunk);
+            let out = vector(V4(v));
+            for (i, &x) in chunk.iter().enumerate() {
+                let d = ulps(out.0[i], scalar(x));
+                if d > worst.0 {
+                    worst = (d, x);
+                }
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn ln_within_one_ulp_of_the_platform() {
+        // Error norms of a step controller span many decades; near 1 the
+        // result cancels most.
+        let mut seed = 3;
+        let log_uniform = (0..400_000).map(|_| 10f64.powf(-307.0 + 615.0 * uniform(&mut seed)));
+        let (worst, at) = worst_of(log_uniform, ln, f64::ln);
+        assert!(worst <= 1.0, "log-uniform: {worst} ulp at {at}");
+        let near_one = (0..400_000).map(|_| 0.5 + 1.5 * uniform(&mut seed));
+        let (worst, at) = worst_of(near_one, ln, f64::ln);
+        assert!(worst <= 1.0, "near 1: {worst} ulp at {at}");
+        let ones = [1.0, f64::from_bits(1f64.to_bits() + 1), f64::from_bits(1f64.to_bits() - 1)];
+        let (worst, at) = worst_of(ones.into_iter(), ln, f64::ln);
+        assert!(worst <= 1.0, "next to 1: {worst} ulp at {at}");
+        assert_eq!(ln(V4::splat(1.0)).0[0].to_bits(), 0.0f64.to_bits());
+        // Off the vector path: the platform's values exactly.
+        let special = V4([0.0, 1e-310, -2.0, f64::INFINITY]);
+        let out = ln(special);
+        assert_eq!(out.0[0], f64::NEG_INFINITY);
+        assert_eq!(out.0[1], 1e-310f64.ln());
+        assert!(out.0[2].is_nan());
+        assert_eq!(out.0[3], f64::INFINITY);
+        assert!(ln(V4([f64::NAN, 2.0, 3.0, 4.0])).0[0].is_nan());
+    }
+
+    #[test]
+    fn exp_within_one_ulp_of_the_platform() {
+        let mut seed = 5;
+        for span in [1e-6, 0.35, 1.0, 10.0, 708.0] {
+            let points = (0..250_000).map(|_| (2.0 * uniform(&mut seed) - 1.0) * span);
+            let (worst, at) = worst_of(points, exp, f64::exp);
+            assert!(worst <= 1.0, "span {span}: {worst} ulp at {at}");
+        }
+        // Where fdlibm's reduction changes branch: |x| = ln 2 / 2 and 3 ln 2 / 2.
+        let ln2 = std::f64::consts::LN_2;
+        let edges = [0.5 * ln2, 1.5 * ln2, -0.5 * ln2, -1.5 * ln2, 1e-30, -1e-30]
+            .into_iter()
+            .flat_map(|x: f64| [x, f64::from_bits(x.to_bits() + 1), f64::from_bits(x.to_bits() - 1)]);
+        let (worst, at) = worst_of(edges, exp, f64::exp);
+        assert!(worst <= 1.0, "branch edges: {worst} ulp at {at}");
+        assert_eq!(exp(V4::splat(0.0)).0[0], 1.0);
+        // Off the vector path: the platform's values exactly.
+        let special = V4([710.0, -746.0, f64::NEG_INFINITY, -708.5]);
+        let out = exp(special);
+        assert_eq!(out.0[0], f64::INFINITY);
+        assert_eq!(out.0[1], 0.0);
+        assert_eq!(out.0[2], 0.0);
+        assert_eq!(out.0[3], (-708.5f64).exp());
+        assert!(exp(V4([f64::NAN, 2.0, 3.0, 4.0])).0[0].is_nan());
     }
 
     #[test]
