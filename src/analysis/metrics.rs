@@ -354,7 +354,7 @@ impl TrackingAccumulator {
 }
 
 impl ErrorAccumulator for TrackingAccumulator {
-    #[inline]
+    #[inline(always)]
     fn push_all(&mut self, t: &[f64], e: &[f64]) {
         let (t, e) = common_length(t, e);
         // The running sums held in locals across the batch (`sums`), not

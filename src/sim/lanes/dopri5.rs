@@ -19,8 +19,8 @@ use crate::sim::runner::continuous::{budget_used, failed_step, min_step, step_bu
 use crate::sim::runner::{ChannelSample, Divergence, Loop, RunStats, Sink};
 use crate::sim::simulate::{channel_names, finished, ControllerResult};
 use crate::solve::dopri5::{
-    accepted_exponent, factor_of, retried_step_of, retry_exponent, Dopri5, A2, A3, A4, A5, A6, A7, C2, C3, C4, C5, D, E,
-    LN_ERR_FLOOR,
+    accepted_exponent, factor_of, retried_step_of, retry_exponent, Dopri5, A2, A3, A4, A5, A6, A7,
+    C2, C3, C4, C5, D, E, LN_ERR_FLOOR,
 };
 use crate::solve::{end_exactly, Adaptive, StepError, Stepper, Tolerances, Trial};
 

@@ -187,8 +187,9 @@ fn exponent(v: V4) -> [i64; LANES] {
 /// `x = n π/2 + (y0 + y1)` with `|y0 + y1| ≤ π/4` (about), and `n mod 4`:
 /// fdlibm's `__rem_pio2` for `|x| < 2^20 π/2` (its medium case), the second
 /// and third parts of `π/2` taken when the first (and second) cancel more
-/// than 16 (49) bits, as there; every part is computed on every lane and the
-/// right one selected, so that the lanes take one path.
+/// than 16 (49) bits, as there; the first part alone when it serves every
+/// lane, else every part computed on every lane and the right one selected,
+/// so that the lanes take one path.
 #[inline(always)]
 fn reduce(x: V4) -> (V4, V4, [u64; LANES]) {
     let shifted = x * INV_PIO2 + TO_INT;
@@ -198,6 +199,16 @@ fn reduce(x: V4) -> (V4, V4, [u64; LANES]) {
     let ex = exponent(x);
     let r1 = x - n * PIO2_1;
     let w1 = n * PIO2_1T;
+    let first: [bool; LANES] = {
+        let e1 = exponent(r1 - w1);
+        each(|i| ex[i] - e1[i] <= 16)
+    };
+    if first.iter().all(|&f| f) {
+        // No lane cancels beyond the first part (all but the rare angles
+        // next to a multiple of π/2): the selects below would take it.
+        let y0 = r1 - w1;
+        return (y0, (r1 - y0) - w1, quadrant);
+    }
     let t = r1;
     let w = n * PIO2_2;
     let r2 = t - w;
@@ -206,8 +217,7 @@ fn reduce(x: V4) -> (V4, V4, [u64; LANES]) {
     let w = n * PIO2_3;
     let r3 = t - w;
     let w3 = n * PIO2_3T - ((t - r3) - w);
-    let (e1, e2) = (exponent(r1 - w1), exponent(r2 - w2));
-    let first: [bool; LANES] = each(|i| ex[i] - e1[i] <= 16);
+    let e2 = exponent(r2 - w2);
     let second: [bool; LANES] = each(|i| ex[i] - e2[i] <= 49);
     let r = select(first, r1, select(second, r2, r3));
     let w = select(first, w1, select(second, w2, w3));
@@ -371,7 +381,9 @@ pub fn exp(x: V4) -> V4 {
     let c = r - rr * (P1 + rr * (P2 + rr * (P3 + rr * (P4 + rr * P5))));
     let y = 1.0 + (r * c / (2.0 - c) - lo + hi);
     // 2^k for |k| ≤ 1022, a normal number: one rounding, as fdlibm's scalbn.
-    let scale = V4(each(|i| f64::from_bits(((k.0[i] as i64).wrapping_add(0x3ff) as u64) << 52)));
+    let scale = V4(each(|i| {
+        f64::from_bits(((k.0[i] as i64).wrapping_add(0x3ff) as u64) << 52)
+    }));
     let mut out = (y * scale).0;
     if !x.0.iter().all(|&v| in_exp_range(v)) {
         special_lanes(&x, &mut out, in_exp_range, f64::exp);
@@ -555,7 +567,11 @@ mod tests {
         let near_one = (0..400_000).map(|_| 0.5 + 1.5 * uniform(&mut seed));
         let (worst, at) = worst_of(near_one, ln, f64::ln);
         assert!(worst <= 1.0, "near 1: {worst} ulp at {at}");
-        let ones = [1.0, f64::from_bits(1f64.to_bits() + 1), f64::from_bits(1f64.to_bits() - 1)];
+        let ones = [
+            1.0,
+            f64::from_bits(1f64.to_bits() + 1),
+            f64::from_bits(1f64.to_bits() - 1),
+        ];
         let (worst, at) = worst_of(ones.into_iter(), ln, f64::ln);
         assert!(worst <= 1.0, "next to 1: {worst} ulp at {at}");
         assert_eq!(ln(V4::splat(1.0)).0[0].to_bits(), 0.0f64.to_bits());
@@ -581,7 +597,13 @@ mod tests {
         let ln2 = std::f64::consts::LN_2;
         let edges = [0.5 * ln2, 1.5 * ln2, -0.5 * ln2, -1.5 * ln2, 1e-30, -1e-30]
             .into_iter()
-            .flat_map(|x: f64| [x, f64::from_bits(x.to_bits() + 1), f64::from_bits(x.to_bits() - 1)]);
+            .flat_map(|x: f64| {
+                [
+                    x,
+                    f64::from_bits(x.to_bits() + 1),
+                    f64::from_bits(x.to_bits() - 1),
+                ]
+            });
         let (worst, at) = worst_of(edges, exp, f64::exp);
         assert!(worst <= 1.0, "branch edges: {worst} ulp at {at}");
         assert_eq!(exp(V4::splat(0.0)).0[0], 1.0);
