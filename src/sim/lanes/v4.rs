@@ -407,9 +407,9 @@ fn special_lanes(
     in_range: impl Fn(f64) -> bool,
     f: impl Fn(f64) -> f64,
 ) {
-    for i in 0..LANES {
-        if !in_range(x.0[i]) {
-            out[i] = f(x.0[i]);
+    for (o, &v) in out.iter_mut().zip(&x.0) {
+        if !in_range(v) {
+            *o = f(v);
         }
     }
 }
