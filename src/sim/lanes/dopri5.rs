@@ -396,6 +396,7 @@ impl<'a> Lanes<'a, '_> {
 
     /// Each run's next trial step; a run whose step is too small ends.
     /// Returns whether a lane was freed.
+    #[inline(always)]
     fn trials(&mut self) -> bool {
         let mut freed = false;
         for l in 0..LANES {
