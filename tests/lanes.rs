@@ -114,6 +114,8 @@ fn the_lanes_give_the_scalar_metrics_within_1e_12_on_case_2_under_uncertainty() 
             .map(|&(s, c)| run_controller_tracking(s, c))
             .collect();
         let (worst, finished) = worst_difference(&lanes, &scalar);
+        // Quoted in BENCHMARKS.md (`--nocapture` shows it).
+        eprintln!("worst relative difference {worst:e} over {finished} runs");
         assert!(worst <= 1e-12, "worst relative difference {worst:e}");
         assert_eq!(finished, runs.len());
     }
