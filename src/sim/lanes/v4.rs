@@ -368,7 +368,7 @@ pub fn ln(x: V4) -> V4 {
 /// `e^x` per lane, within one ulp of the platform's: fdlibm's
 /// `__ieee754_exp` (`x = k ln 2 + r`, `|r| ≤ ln 2 / 2`, `e^r` by its rational
 /// approximation, scaled by `2^k`), every lane on one path (`k = 0` below
-/// `ln 2 / 2` as fdlibm's branches give it); lanes beyond ±[`EXP_MAX`] and
+/// `ln 2 / 2` as fdlibm's branches give it); lanes beyond ±708.375 (`EXP_MAX`) and
 /// NaN take the platform's `exp`.
 #[inline(always)]
 pub fn exp(x: V4) -> V4 {
