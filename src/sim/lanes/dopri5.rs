@@ -288,48 +288,10 @@ fn attempt(
     Attempt { x_new, k7, r4, err }
 }
 
-/// [`attempt`], compiled for AVX2 when `avx2` (the processor has it).
-#[allow(clippy::too_many_arguments)]
-fn attempt_on(
-    avx2: bool,
-    kernel: &Kernel,
-    shape: &Shape,
-    tol: &[Tolerances; LANES],
-    t: V4,
-    h: V4,
-    t_new: V4,
-    x: &State,
-    k1: &State,
-) -> Attempt {
-    #[cfg(target_arch = "x86_64")]
-    if avx2 {
-        // SAFETY: `avx2` is true only when the processor has AVX2
-        // ([`run_lanes`]).
-        return unsafe { attempt_avx2(kernel, shape, tol, t, h, t_new, x, k1) };
-    }
-    let _ = avx2;
-    attempt(kernel, shape, tol, t, h, t_new, x, k1)
-}
-
-/// [`attempt`] with AVX2 (and no FMA: the same arithmetic as without).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn attempt_avx2(
-    kernel: &Kernel,
-    shape: &Shape,
-    tol: &[Tolerances; LANES],
-    t: V4,
-    h: V4,
-    t_new: V4,
-    x: &State,
-    k1: &State,
-) -> Attempt {
-    attempt(kernel, shape, tol, t, h, t_new, x, k1)
-}
-
 /// The step-size controller's functions of one attempt's errors, per lane.
 struct Control {
+    /// Whether the lane's step is rejected (`err > 1`).
+    rejected: [bool; LANES],
     /// `ln err`.
     ln_err: V4,
     /// `e^a` of the lane's exponent: [`retry_exponent`] when rejected,
@@ -339,8 +301,6 @@ struct Control {
 
 /// The lanes and the runs on them.
 struct Lanes<'a, 'j> {
-    /// Whether the processor has AVX2.
-    avx2: bool,
     /// The sample times and errors of one batch (kept, not zeroed per step).
     batch: ([f64; BATCH], [f64; BATCH]),
     kernel: Kernel,
@@ -448,8 +408,7 @@ impl<'a> Lanes<'a, '_> {
                 (t[l], h[l], t_new[l]) = (run.stepper.t, run.trial.h, run.trial.t_new);
             }
         }
-        let a = attempt_on(
-            self.avx2,
+        let a = attempt(
             &self.kernel,
             &self.shape,
             &self.tol,
@@ -477,14 +436,16 @@ impl<'a> Lanes<'a, '_> {
         let active: [bool; LANES] = each(|l| self.runs[l].is_some());
         let ln_err = v4::ln(V4(each(|l| if active[l] { err.0[l] } else { 1.0 })));
         let ln_prev: [f64; LANES] = each(|l| self.runs[l].as_ref().map_or(0.0, |r| r.ln_err_prev));
+        let rejected: [bool; LANES] = each(|l| err.0[l] > 1.0);
         let exponent = V4(each(|l| {
-            if err.0[l] > 1.0 {
+            if rejected[l] {
                 retry_exponent(ln_err.0[l])
             } else {
                 accepted_exponent(ln_err.0[l], ln_prev[l])
             }
         }));
         Control {
+            rejected,
             ln_err,
             exp_a: v4::exp(exponent),
         }
@@ -511,7 +472,7 @@ impl<'a> Lanes<'a, '_> {
             return;
         }
         let (ln_err, exp_a) = (control.ln_err.0[l], control.exp_a.0[l]);
-        if err > 1.0 {
+        if control.rejected[l] {
             run.stepper.reject(retried_step_of(h, exp_a));
             run.rejected = true;
             return;
@@ -562,7 +523,6 @@ pub(crate) fn run_lanes<'a>(shape: Shape, jobs: &[Job<'a>]) -> Vec<(usize, Outco
     #[cfg(not(target_arch = "x86_64"))]
     let avx2 = false;
     let lanes = Lanes {
-        avx2,
         batch: ([0.0; BATCH], [0.0; BATCH]),
         kernel: Kernel::default(),
         shape,
