@@ -149,7 +149,7 @@ fn joint_json(j: &Joint) -> Value {
         "name": j.name,
         "type": j.kind,
         "parent": j.parent,
-        "axis": j.axis.as_slice(),
+        "axis": j.axis().as_slice(),
         "limits": j.limits,
         "damping": j.damping,
         "friction": j.friction,

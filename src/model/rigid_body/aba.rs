@@ -2,7 +2,7 @@
 //! table 7.1): `q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q))` in O(n).
 
 use super::spatial::{cross_force, cross_motion};
-use super::{LengthError, RigidBodyModel, Workspace};
+use super::{ArticulatedInertia, LengthError, RigidBodyModel, Workspace};
 
 impl RigidBodyModel {
     /// The accelerations `q̈` for the joint torques `tau` into `ddq` (the
@@ -56,7 +56,7 @@ impl RigidBodyModel {
             ws.transforms[i] = x;
             ws.velocities[i] = v;
             ws.accelerations[i] = cross_motion(&v, &vj);
-            ws.inertias[i] = joint.inertia.matrix();
+            ws.inertias[i] = ArticulatedInertia::rigid(&joint.inertia);
             ws.forces[i] = cross_force(&v, &joint.inertia.apply(&v));
         }
     }
@@ -73,11 +73,11 @@ impl RigidBodyModel {
             ws.u_scalars[i] = u_i;
             if let Some(p) = joint.parent {
                 let u_scaled = u * d_inv;
-                let ia = ws.inertias[i] - u_scaled * u.transpose();
-                let pa = ws.forces[i] + ia * ws.accelerations[i] + u_scaled * u_i;
+                let ia = ws.inertias[i].minus_outer(&u, &u_scaled);
+                let pa = ws.forces[i] + ia.times(&ws.accelerations[i]) + u_scaled * u_i;
                 let x = ws.transforms[i];
                 let back = x.inertia_back(&ia);
-                ws.inertias[p] += back;
+                ws.inertias[p].add(&back);
                 ws.forces[p] += x.force_back(&pa);
             }
         }

@@ -1,7 +1,7 @@
 //! The joint-space mass matrix by the composite rigid body algorithm
 //! (Featherstone 2008, table 6.2).
 
-use super::{LengthError, RigidBodyModel, Workspace};
+use super::{ArticulatedInertia, LengthError, RigidBodyModel, Workspace};
 
 impl RigidBodyModel {
     /// The mass matrix `M(q)` (n×n, row-major) into `m`.
@@ -21,12 +21,12 @@ impl RigidBodyModel {
         }
         for (i, joint) in self.joints.iter().enumerate() {
             ws.transforms[i] = joint.transform(q[i]);
-            ws.inertias[i] = joint.inertia.matrix();
+            ws.inertias[i] = ArticulatedInertia::rigid(&joint.inertia);
         }
         for i in (0..n).rev() {
             if let Some(p) = self.joints[i].parent {
                 let back = ws.transforms[i].inertia_back(&ws.inertias[i]);
-                ws.inertias[p] += back;
+                ws.inertias[p].add(&back);
             }
         }
         for i in 0..n {

@@ -116,7 +116,7 @@ impl RigidBodyModel {
             // body's origin is `x.pos` in the parent's coordinates.
             rot[i] = r_parent * x.rot.transpose();
             origin[i] = o_parent + r_parent * x.pos;
-            out.axis[i] = rot[i] * joint.axis;
+            out.axis[i] = rot[i] * joint.axis();
             out.mass[i] = joint.inertia.mass;
             first[i] = origin[i] * joint.inertia.mass + rot[i] * joint.inertia.moment;
         }

@@ -3,7 +3,7 @@
 //! [`crba`]) and forward dynamics (ABA, [`aba`]), after Featherstone (*Rigid
 //! Body Dynamics Algorithms*, 2008), the exact Jacobian of the gravity
 //! torques ([`gravity_derivative`]), with the model of a URDF file
-//! ([`urdf`]).
+//! ([`urdf`]); symmetric inertias by blocks in [`articulated`].
 //!
 //! The equation of motion is `M(q) q̈ + C(q, q̇) q̇ + g(q) = τ − τ_p(q̇)`, with
 //! the passive joint torque `τ_p = b q̇ + f_c sgn(q̇)` (damping and Coulomb
@@ -20,6 +20,7 @@
 //! allocates nothing; slices of the wrong length are an error, never a panic.
 
 pub mod aba;
+pub mod articulated;
 pub mod crba;
 pub mod gravity_derivative;
 pub mod rnea;
@@ -27,8 +28,10 @@ pub mod spatial;
 pub mod terms;
 pub mod urdf;
 
-use nalgebra::{Matrix6, Vector3};
-use spatial::{axis_angle, join, Inertia, Spatial, Transform};
+use articulated::ArticulatedInertia;
+use nalgebra::Matrix3;
+use nalgebra::Vector3;
+use spatial::{join, skew, Inertia, Spatial, Transform};
 
 /// The kind of a movable joint.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -77,9 +80,11 @@ pub struct Joint {
     /// Index of the parent joint, `None` when the parent is the fixed base.
     pub parent: Option<usize>,
     /// The joint frame at `q = 0`, from the parent body's frame.
-    pub tree: Transform,
+    tree: Transform,
     /// Its unit axis in its own frame.
-    pub axis: Vector3<f64>,
+    axis: Vector3<f64>,
+    /// The parts of `X(q)` formed once from `tree` and `axis`.
+    motion: JointMotion,
     /// The inertia of its body in the joint frame.
     pub inertia: Inertia,
     /// Its limits.
@@ -90,7 +95,79 @@ pub struct Joint {
     pub friction: f64,
 }
 
+/// The parts of a joint's transform `X(q) = X_J(q) X_T` that do not depend
+/// on `q`. For a rotation by `q` about the unit axis `a`, Rodrigues' formula
+/// `R(q) = cos q 1 + sin q [a]× + (1 − cos q) a aᵀ` makes the rotation of
+/// `X(q)`, `E(q) = R(q)ᵀ E_T = Q + cos q (E_T − Q) − sin q P` with
+/// `Q = a aᵀ E_T` and `P = [a]× E_T`: 18 products per call instead of 27
+/// and Rodrigues'. For a translation along `a`, the origin moves by
+/// `q E_Tᵀ a`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct JointMotion {
+    /// `Q = a aᵀ E_T`.
+    fixed: Matrix3<f64>,
+    /// `E_T − Q`, the part that turns with `cos q`.
+    cosine: Matrix3<f64>,
+    /// `P = [a]× E_T`, the part that turns with `−sin q`.
+    sine: Matrix3<f64>,
+    /// `E_Tᵀ a`, the origin's motion per unit of `q`.
+    slide: Vector3<f64>,
+}
+
+impl JointMotion {
+    fn new(tree: &Transform, axis: &Vector3<f64>) -> Self {
+        let e = tree.rot;
+        let fixed = axis * (axis.transpose() * e);
+        JointMotion {
+            fixed,
+            cosine: e - fixed,
+            sine: skew(axis) * e,
+            slide: e.tr_mul(axis),
+        }
+    }
+}
+
 impl Joint {
+    /// A joint of `kind` about or along `axis` (nonzero, made unit length) in its
+    /// frame `tree` (from the parent body's frame), with no body, no limits
+    /// and no damping or friction until they are set.
+    pub fn new(
+        name: &str,
+        kind: JointKind,
+        parent: Option<usize>,
+        tree: Transform,
+        axis: Vector3<f64>,
+    ) -> Self {
+        let axis = axis / axis.norm();
+        Joint {
+            name: name.to_owned(),
+            kind,
+            parent,
+            tree,
+            axis,
+            motion: JointMotion::new(&tree, &axis),
+            inertia: Inertia::zero(),
+            limits: JointLimits {
+                lower: None,
+                upper: None,
+                effort: None,
+                velocity: None,
+            },
+            damping: 0.0,
+            friction: 0.0,
+        }
+    }
+
+    /// The joint frame at `q = 0`, from the parent body's frame.
+    pub fn tree(&self) -> &Transform {
+        &self.tree
+    }
+
+    /// The unit axis in the joint's own frame.
+    pub fn axis(&self) -> &Vector3<f64> {
+        &self.axis
+    }
+
     /// Its motion subspace `S`: `[a; 0]` for a rotation, `[0; a]` for a translation.
     #[inline(always)]
     pub fn subspace(&self) -> Spatial {
@@ -101,15 +178,14 @@ impl Joint {
         }
     }
 
-    /// `M S` for a 6×6 matrix `M`: the three columns of `M` the subspace
-    /// selects, times the axis (half the work of the full product).
+    /// `I S` for a symmetric inertia `I`: the three columns of `I` the
+    /// subspace selects, times the axis.
     #[inline(always)]
-    pub fn times_subspace(&self, m: &Matrix6<f64>) -> Spatial {
-        let first = match self.kind {
-            JointKind::Prismatic => 3,
-            _ => 0,
-        };
-        m.fixed_view::<6, 3>(0, first) * self.axis
+    pub fn times_subspace(&self, i: &ArticulatedInertia) -> Spatial {
+        match self.kind {
+            JointKind::Prismatic => i.times_linear(&self.axis),
+            _ => i.times_angular(&self.axis),
+        }
     }
 
     /// `Sᵀ v` for a spatial vector `v`: the axis dotted with the part the
@@ -124,18 +200,23 @@ impl Joint {
     }
 
     /// The transform from the parent body's frame to this body's at position
-    /// `q`: `X = X_J(q) X_T` (Featherstone eq 4.x, the joint after the tree).
+    /// `q`: `X = X_J(q) X_T` (Featherstone eq 4.x, the joint after the tree),
+    /// from the parts formed once (see `JointMotion`).
     #[inline(always)]
     pub fn transform(&self, q: f64) -> Transform {
+        let m = &self.motion;
         match self.kind {
             JointKind::Prismatic => Transform {
                 rot: self.tree.rot,
-                pos: self.tree.pos + self.tree.rot.tr_mul(&(self.axis * q)),
+                pos: self.tree.pos + m.slide * q,
             },
-            _ => Transform {
-                rot: axis_angle(&self.axis, q).transpose() * self.tree.rot,
-                pos: self.tree.pos,
-            },
+            _ => {
+                let (s, c) = q.sin_cos();
+                Transform {
+                    rot: m.fixed + m.cosine * c - m.sine * s,
+                    pos: self.tree.pos,
+                }
+            }
         }
     }
 }
@@ -176,7 +257,7 @@ pub struct Workspace {
     pub(crate) velocities: [Spatial; MAX_JOINTS],
     pub(crate) accelerations: [Spatial; MAX_JOINTS],
     pub(crate) forces: [Spatial; MAX_JOINTS],
-    pub(crate) inertias: [Matrix6<f64>; MAX_JOINTS],
+    pub(crate) inertias: [ArticulatedInertia; MAX_JOINTS],
     pub(crate) u_vectors: [Spatial; MAX_JOINTS],
     pub(crate) d_inverse: [f64; MAX_JOINTS],
     pub(crate) u_scalars: [f64; MAX_JOINTS],
@@ -189,7 +270,7 @@ impl Default for Workspace {
             velocities: [Spatial::zeros(); MAX_JOINTS],
             accelerations: [Spatial::zeros(); MAX_JOINTS],
             forces: [Spatial::zeros(); MAX_JOINTS],
-            inertias: [Matrix6::zeros(); MAX_JOINTS],
+            inertias: [ArticulatedInertia::default(); MAX_JOINTS],
             u_vectors: [Spatial::zeros(); MAX_JOINTS],
             d_inverse: [0.0; MAX_JOINTS],
             u_scalars: [0.0; MAX_JOINTS],
@@ -259,4 +340,35 @@ impl RigidBodyModel {
 /// The standard gravity, `[0, 0, −9.81]` m/s² (Pinocchio's default).
 pub fn standard_gravity() -> Vector3<f64> {
     Vector3::new(0.0, 0.0, -9.81)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Rotation3, Unit};
+
+    #[test]
+    fn a_joint_transform_is_the_rotation_or_translation_after_the_tree() {
+        let tree = Transform {
+            rot: spatial::rpy([0.3, -0.7, 1.1]),
+            pos: Vector3::new(0.2, -0.5, 0.9),
+        };
+        let axis = Vector3::new(0.3, -0.4, 1.2);
+        let unit = Unit::new_normalize(axis);
+        for q in [-2.5, -0.4, 0.0, 0.7, 3.0] {
+            let turn = Joint::new("turn", JointKind::Revolute, None, tree, axis).transform(q);
+            // The joint's frame turned by q about the axis, seen from the
+            // unturned frame, is R(q); X_J takes coordinates back: R(q)ᵀ.
+            let want = Rotation3::from_axis_angle(&unit, q)
+                .into_inner()
+                .transpose()
+                * tree.rot;
+            assert!((turn.rot - want).abs().max() < 1e-15, "{q}");
+            assert_eq!(turn.pos, tree.pos);
+            let slide = Joint::new("slide", JointKind::Prismatic, None, tree, axis).transform(q);
+            let moved = tree.pos + tree.rot.transpose() * (unit.into_inner() * q);
+            assert!((slide.pos - moved).abs().max() < 1e-15, "{q}");
+            assert_eq!(slide.rot, tree.rot);
+        }
+    }
 }

@@ -104,36 +104,6 @@ impl Transform {
         x.fixed_view_mut::<3, 3>(3, 0).copy_from(&lower);
         x
     }
-
-    /// `Xᵀ I X`: an inertia (or articulated inertia) `I` in B's coordinates
-    /// expressed in A's (Featherstone eq 2.66), by 3×3 blocks. With
-    /// `I = [A B; Bᵀ C]` rotated first (`A' = Eᵀ A E`, and so on) and
-    /// `X = [E 0; 0 E] [1 0; −[r]× 1]`:
-    /// `C'' = C'`, `B'' = B' + [r]× C'`,
-    /// `A'' = A' + [r]× B'ᵀ − B' [r]× − [r]× C' [r]×`, where
-    /// `B' [r]× = −([r]× B'ᵀ)ᵀ` (`[r]×` is skew), so the middle terms are
-    /// one product and its transpose.
-    #[inline(always)]
-    pub fn inertia_back(&self, i: &Matrix6<f64>) -> Matrix6<f64> {
-        let e = &self.rot;
-        let a: Matrix3<f64> = i.fixed_view::<3, 3>(0, 0).into_owned();
-        let b: Matrix3<f64> = i.fixed_view::<3, 3>(0, 3).into_owned();
-        let c: Matrix3<f64> = i.fixed_view::<3, 3>(3, 3).into_owned();
-        let a1 = e.tr_mul(&(a * e));
-        let b1 = e.tr_mul(&(b * e));
-        let c1 = e.tr_mul(&(c * e));
-        let rx = skew(&self.pos);
-        let rc = rx * c1;
-        let b2 = b1 + rc;
-        let rbt = rx * b1.transpose();
-        let a2 = a1 + rbt + rbt.transpose() - rc * rx;
-        let mut out = Matrix6::zeros();
-        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a2);
-        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b2);
-        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&b2.transpose());
-        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&c1);
-        out
-    }
 }
 
 /// A rigid body's spatial inertia about its frame's origin: mass `m`, first
@@ -226,62 +196,22 @@ pub fn rpy(angles: [f64; 3]) -> Matrix3<f64> {
     nalgebra::Rotation3::from_euler_angles(r, p, y).into_inner()
 }
 
-/// The rotation by `angle` about the unit `axis` (Rodrigues,
-/// `R = cos θ 1 + sin θ [a]× + (1 − cos θ) a aᵀ`), a rotated frame's
-/// coordinates into the unrotated one's.
-#[inline(always)]
-pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
-    let (s, c) = angle.sin_cos();
-    Matrix3::identity() * c + skew(axis) * s + axis * axis.transpose() * (1.0 - c)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A transform and a symmetric inertia with no zero or repeated entries.
-    fn sample() -> (Transform, Matrix6<f64>) {
-        let x = Transform {
+    fn sample() -> Transform {
+        Transform {
             rot: rpy([0.3, -0.7, 1.1]),
             pos: Vector3::new(0.2, -0.5, 0.9),
-        };
-        let body = Inertia::from_com(
-            2.5,
-            Vector3::new(0.1, 0.3, -0.2),
-            Matrix3::new(0.4, 0.01, -0.02, 0.01, 0.3, 0.03, -0.02, 0.03, 0.2),
-        );
-        let u = Spatial::new(0.3, -0.1, 0.5, 0.7, 0.2, -0.4);
-        (x, body.matrix() - u * u.transpose() * 0.1)
-    }
-
-    #[test]
-    fn the_block_transform_of_an_inertia_is_the_matrix_product() {
-        let (x, i) = sample();
-        let full = x.matrix().transpose() * i * x.matrix();
-        let blocks = x.inertia_back(&i);
-        assert!((full - blocks).abs().max() < 1e-14, "{full} vs {blocks}");
+        }
     }
 
     #[test]
     fn forces_and_motions_transform_by_the_matrix_and_its_transpose() {
-        let (x, _) = sample();
+        let x = sample();
         let m = Spatial::new(0.1, 0.2, 0.3, -0.4, 0.5, -0.6);
         assert!((x.motion(&m) - x.matrix() * m).abs().max() < 1e-15);
         assert!((x.force_back(&m) - x.matrix().transpose() * m).abs().max() < 1e-15);
-    }
-
-    #[test]
-    fn a_moved_inertia_is_the_transformed_inertia() {
-        // A body given in frame B, B at (R, p) in A: the same as Xᵀ I X with
-        // X from A to B (rot = Rᵀ, pos = p).
-        let rot = rpy([0.5, 0.2, -0.3]);
-        let pos = Vector3::new(0.4, -0.1, 0.25);
-        let body = Inertia::from_com(1.5, Vector3::new(0.1, 0.0, 0.2), Matrix3::identity() * 0.05);
-        let x = Transform {
-            rot: rot.transpose(),
-            pos,
-        };
-        let moved = body.moved(&rot, &pos).matrix();
-        assert!((moved - x.inertia_back(&body.matrix())).abs().max() < 1e-15);
     }
 }

@@ -507,18 +507,13 @@ fn new_joint(
         effort: (effort > 0.0).then_some(effort),
         velocity: (velocity > 0.0).then_some(velocity),
     };
-    Ok(Joint {
-        name: j.name.clone(),
-        kind,
-        parent: owner,
-        tree: Transform {
-            rot: frame.rot.transpose(),
-            pos: frame.pos,
-        },
-        axis: axis / norm,
-        inertia: Inertia::zero(),
-        limits,
-        damping,
-        friction,
-    })
+    let tree = Transform {
+        rot: frame.rot.transpose(),
+        pos: frame.pos,
+    };
+    let mut joint = Joint::new(name, kind, owner, tree, axis);
+    joint.limits = limits;
+    joint.damping = damping;
+    joint.friction = friction;
+    Ok(joint)
 }
