@@ -95,6 +95,16 @@ fn points_are_the_files_edited_by_hand_first_axis_slowest() {
     }
 }
 
+/// `a` and `b` agree to 1e-12 relative to `scale` (at least `|b|`).
+fn close(a: f64, b: f64, scale: f64, what: &str) {
+    let scale = scale.max(b.abs());
+    assert!(
+        (a - b).abs() <= 1e-12 * scale,
+        "{what}: {a} vs {b} ({:e} relative to {scale})",
+        (a - b).abs() / scale
+    );
+}
+
 #[test]
 fn rows_carry_the_metrics_of_a_run_of_the_edited_file() {
     let dir = scratch("rows");
@@ -170,13 +180,16 @@ fn rows_carry_the_metrics_of_a_run_of_the_edited_file() {
                 m.iae,
                 m.itae,
             ];
+            // Dormand–Prince runs of this plant and law go on the lanes
+            // (`esosmc::sim::lanes`): within 1e-12 of the scalar run, whose
+            // cosine differs from the lanes' by at most one ulp.
             for (j, e) in expect.iter().enumerate() {
                 let ours: f64 = row[7 + j].parse().unwrap();
-                assert_eq!(ours.to_bits(), e.to_bits(), "point {p}, column {}", 7 + j);
+                close(ours, *e, 0.0, &format!("point {p}, column {}", 7 + j));
             }
             assert_eq!(&row[12], "2001");
             assert_eq!(&row[13], "rad");
-            // Case 1's constant reference is a step: its metrics, bit for bit.
+            // Case 1's constant reference is a step: its step metrics too.
             let st = &m.step;
             let step = [
                 st.rise_time_s,
@@ -186,12 +199,18 @@ fn rows_carry_the_metrics_of_a_run_of_the_edited_file() {
                 st.peak_time_s,
                 st.steady_state_error,
             ];
+            // The steady-state error, a small difference of numbers near the
+            // peak, to 1e-12 of the peak.
+            let peak = st.peak.unwrap_or(0.0).abs();
             for (j, e) in step.iter().enumerate() {
                 // Empty when undefined (the PIDSMC has not settled at 2 s).
                 let ours = Some(&row[17 + j])
                     .filter(|v| !v.is_empty())
-                    .map(|v| v.parse::<f64>().unwrap().to_bits());
-                assert_eq!(ours, e.map(f64::to_bits), "column {}", 17 + j);
+                    .map(|v| v.parse::<f64>().unwrap());
+                assert_eq!(ours.is_some(), e.is_some(), "column {}", 17 + j);
+                if let (Some(ours), Some(e)) = (ours, e) {
+                    close(ours, *e, peak, &format!("point {p}, column {}", 17 + j));
+                }
             }
             assert_eq!(&row[23], "");
         }

@@ -24,8 +24,9 @@
 use crate::analysis::metrics::{ChannelMetrics, Tracked, TrackingMetrics, Unit};
 use crate::analysis::step::STEP_KEYS;
 use crate::scenario::{clip, clip_quoted, Scenario, ScenarioError};
+use crate::sim::lanes;
 use crate::sim::runner::Divergence;
-use crate::sim::simulate::{run_controller, run_controller_tracking, Keep};
+use crate::sim::simulate::{run_controller, Keep};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -826,8 +827,18 @@ pub fn run(grid: &Grid, full: bool, done: impl Fn() + Sync) -> Vec<Outcome> {
     run_points(grid, full, 0..grid.len(), done)
 }
 
+/// Runs per chunk of work of a tracking-only sweep: enough to fill the
+/// lanes, few enough to keep both threads busy to the end.
+const CHUNK: usize = 64;
+
 /// [`run`] for the points in `points` only (a shard of the grid:
 /// [`crate::studies::shard::Shard::range`]).
+///
+/// With the tracking-error metrics only, the runs go in chunks of
+/// [`CHUNK`] to the threads, and in a chunk the runs the lanes support run
+/// four at a time ([`lanes::run_tracking`], within 1e-12 of the scalar
+/// runs), the others one by one. A run's metrics do not depend on its
+/// chunk, so neither on the shard nor on the threads.
 pub fn run_points(
     grid: &Grid,
     full: bool,
@@ -837,21 +848,38 @@ pub fn run_points(
     let pairs: Vec<(usize, usize)> = points
         .flat_map(|p| (0..grid.scenarios[p].controllers.len()).map(move |c| (p, c)))
         .collect();
+    let outcome = |(p, c): (usize, usize), result| Outcome {
+        point: p,
+        controller: grid.scenarios[p].controllers[c].name.clone(),
+        result,
+    };
+    if full {
+        return pairs
+            .into_par_iter()
+            .map(|(p, c)| {
+                let run = run_controller(&grid.scenarios[p], c, Keep::MetricsOnly);
+                done();
+                outcome((p, c), run.map(|r| Metrics::Full(r.metrics)))
+            })
+            .collect();
+    }
     pairs
-        .into_par_iter()
-        .map(|(p, c)| {
-            let s = &grid.scenarios[p];
-            let result = if full {
-                run_controller(s, c, Keep::MetricsOnly).map(|r| Metrics::Full(r.metrics))
-            } else {
-                run_controller_tracking(s, c).map(|r| Metrics::Tracking(r.metrics))
-            };
-            done();
-            Outcome {
-                point: p,
-                controller: s.controllers[c].name.clone(),
-                result,
-            }
+        .par_chunks(CHUNK)
+        .flat_map_iter(|chunk| {
+            let runs: Vec<(&Scenario, usize)> = chunk
+                .iter()
+                .map(|&(p, c)| (&grid.scenarios[p], c))
+                .collect();
+            let results = lanes::run_tracking(&runs);
+            let outcomes: Vec<Outcome> = chunk
+                .iter()
+                .zip(results)
+                .map(|(&pc, run)| {
+                    done();
+                    outcome(pc, run.map(|r| Metrics::Tracking(r.metrics)))
+                })
+                .collect();
+            outcomes
         })
         .collect()
 }

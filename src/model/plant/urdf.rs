@@ -58,6 +58,15 @@ pub struct Keys {
 
 const WHAT: &str = "a urdf plant";
 
+thread_local! {
+    /// The scratch space of each thread's ABA calls, made once per thread:
+    /// a [`Workspace`] is a few kilobytes, which made and zeroed at every
+    /// evaluation of the plant took a tenth of a run's time. ABA writes
+    /// every entry it reads for the model's joints before reading it, so
+    /// what an earlier call (of any model) left there does not matter.
+    static SCRATCH: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::default());
+}
+
 impl Urdf {
     /// The rigid-body model.
     pub fn model(&self) -> &RigidBodyModel {
@@ -189,9 +198,10 @@ impl PlantKind for Urdf {
         for (t, p) in tau.iter_mut().zip(&passive).take(n) {
             *t -= p;
         }
-        let mut ws = Workspace::default();
         // The lengths are the model's own: the call cannot fail.
-        let _ = self.model.aba(&mut ws, q, dq, &tau[..n], &mut out[..n]);
+        SCRATCH.with_borrow_mut(|ws| {
+            let _ = self.model.aba(ws, q, dq, &tau[..n], &mut out[..n]);
+        });
     }
 
     fn channel_name(&self, ch: usize) -> String {

@@ -1,6 +1,6 @@
 //! Lockstep lanes: runs of the continuous-mode loop integrated four at a time,
 //! one per `f64` lane ([`v4`]), for the studies that make many runs of one
-//! scenario (Monte Carlo).
+//! scenario (Monte Carlo, and sweeps without `--full`).
 //!
 //! The lanes run the loops they support ([`supports`]: the second-order
 //! plant under an ESO-based sliding-mode law, constant or sine signals,
