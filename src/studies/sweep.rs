@@ -834,8 +834,8 @@ const CHUNK: usize = 64;
 /// [`run`] for the points in `points` only (a shard of the grid:
 /// [`crate::studies::shard::Shard::range`]).
 ///
-/// With the tracking-error metrics only, the runs go in chunks of
-/// [`CHUNK`] to the threads, and in a chunk the runs the lanes support run
+/// With the tracking-error metrics only, the runs go in chunks of 64 to
+/// the threads, and in a chunk the runs the lanes support run
 /// four at a time ([`lanes::run_tracking`], within 1e-12 of the scalar
 /// runs), the others one by one. A run's metrics do not depend on its
 /// chunk, so neither on the shard nor on the threads.

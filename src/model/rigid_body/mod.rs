@@ -29,8 +29,7 @@ pub mod terms;
 pub mod urdf;
 
 use articulated::ArticulatedInertia;
-use nalgebra::Matrix3;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use spatial::{join, skew, Inertia, Spatial, Transform};
 
 /// The kind of a movable joint.
