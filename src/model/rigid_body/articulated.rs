@@ -5,7 +5,7 @@
 //! multiplying by `[r]×` through cross products instead of a 3×3 product
 //! with its zeros, about halves the work of the inward passes.
 
-use super::spatial::{bottom, join, top, Inertia, Spatial, Transform};
+use super::spatial::{bottom, join, skew, top, Inertia, Spatial, Transform};
 use nalgebra::{Matrix3, Vector3};
 
 /// A symmetric 3×3 matrix by its six distinct entries.
@@ -137,10 +137,9 @@ impl ArticulatedInertia {
     /// A rigid body's inertia, `[Ī [h]×; [h]×ᵀ m 1]`.
     #[inline(always)]
     pub fn rigid(body: &Inertia) -> Self {
-        let h = body.moment;
         ArticulatedInertia {
             angular: Symmetric3::upper_of(&body.rotational),
-            coupling: Matrix3::new(0.0, -h[2], h[1], h[2], 0.0, -h[0], -h[1], h[0], 0.0),
+            coupling: skew(&body.moment),
             linear: Symmetric3::diagonal(body.mass),
         }
     }
