@@ -1,8 +1,9 @@
-//! The lockstep lanes (`esosmc::sim::lanes`) against the scalar runs: the
-//! metrics of case 2 under uncertainty (Monte Carlo draws, both controllers)
-//! within 1e-12, failures reported as the
-//! scalar runs report them, and a run's result independent of the runs that
-//! share its lanes.
+//! The lockstep lanes (`esosmc::sim::lanes`) against the scalar runs, for
+//! Dormand–Prince 5(4) and RK4: the metrics of case 2 under uncertainty
+//! (Monte Carlo draws, both controllers) within 1e-12, bit for bit on RK4
+//! where no sine or cosine is taken, failures reported as the scalar runs
+//! report them, and a run's result independent of the runs that share its
+//! lanes.
 
 mod common;
 
@@ -16,8 +17,23 @@ use esosmc::studies::tables::StudyTables;
 
 type Outcome = Result<ControllerResult<TrackingMetrics>, Divergence>;
 
-fn case2_text() -> String {
-    std::fs::read_to_string(common::root().join("scenarios/study/case2_uncertain.toml")).unwrap()
+/// Case 2 under uncertainty, integrated by `integrator`.
+fn case2_text(integrator: &str) -> String {
+    let text = std::fs::read_to_string(common::root().join("scenarios/study/case2_uncertain.toml"))
+        .unwrap();
+    assert!(text.contains("integrator = \"dopri5\""));
+    text.replace(
+        "integrator = \"dopri5\"",
+        &format!("integrator = \"{integrator}\""),
+    )
+}
+
+/// Controller 0 and 1 of every scenario.
+fn both(scenarios: &[Scenario]) -> Vec<(&Scenario, usize)> {
+    scenarios
+        .iter()
+        .flat_map(|s| (0..2).map(move |c| (s, c)))
+        .collect()
 }
 
 /// `n` Monte Carlo draws of case 2 (seed 11) from `text`.
@@ -92,42 +108,79 @@ fn worst_difference(lanes: &[Outcome], scalar: &[Outcome]) -> (f64, usize) {
     (worst, finished)
 }
 
-#[test]
-fn the_lanes_give_the_scalar_metrics_within_1e_12_on_case_2_under_uncertainty() {
+/// The lanes' metrics of 16 draws of case 2 under `integrator` against the
+/// scalar runs': within 1e-12.
+fn within_1e_12_on_case_2_under_uncertainty(integrator: &str) {
     // (The input limit's clamp is held to the scalar one in the kernel's unit
     // test; under a limit that binds, case 2 loses control for the larger
     // draws, and its metrics then move by 1e-6 for an ulp of the sine, in
     // the scalar runs as in the lanes: no 1e-12 to hold there.)
-    let text = case2_text();
-    {
-        let scenarios = drawn(&text, 16);
-        let runs: Vec<(&Scenario, usize)> = scenarios
-            .iter()
-            .flat_map(|s| (0..2).map(move |c| (s, c)))
-            .collect();
-        for &(s, c) in &runs {
-            assert!(supports(s, c), "the lanes run case 2's controller {c}");
-        }
-        let lanes = run_tracking(&runs);
-        let scalar: Vec<Outcome> = runs
-            .iter()
-            .map(|&(s, c)| run_controller_tracking(s, c))
-            .collect();
-        let (worst, finished) = worst_difference(&lanes, &scalar);
-        // Quoted in BENCHMARKS.md (`--nocapture` shows it).
-        eprintln!("worst relative difference {worst:e} over {finished} runs");
-        assert!(worst <= 1e-12, "worst relative difference {worst:e}");
-        assert_eq!(finished, runs.len());
+    let scenarios = drawn(&case2_text(integrator), 16);
+    let runs = both(&scenarios);
+    for &(s, c) in &runs {
+        assert!(supports(s, c), "the lanes run case 2's controller {c}");
+    }
+    let lanes = run_tracking(&runs);
+    let scalar: Vec<Outcome> = runs
+        .iter()
+        .map(|&(s, c)| run_controller_tracking(s, c))
+        .collect();
+    let (worst, finished) = worst_difference(&lanes, &scalar);
+    // Quoted in BENCHMARKS.md (`--nocapture` shows it).
+    eprintln!("{integrator}: worst relative difference {worst:e} over {finished} runs");
+    assert!(worst <= 1e-12, "worst relative difference {worst:e}");
+    assert_eq!(finished, runs.len());
+    for (a, b) in lanes.iter().zip(&scalar) {
+        let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
+        assert_eq!(a.work, b.work, "the same steps and evaluations");
     }
 }
 
 #[test]
-fn a_run_gives_the_same_bits_whichever_runs_share_its_lanes() {
-    let scenarios = drawn(&case2_text(), 7);
-    let runs: Vec<(&Scenario, usize)> = scenarios
-        .iter()
-        .flat_map(|s| (0..2).map(move |c| (s, c)))
-        .collect();
+fn the_lanes_give_the_scalar_metrics_within_1e_12_on_case_2_under_uncertainty() {
+    within_1e_12_on_case_2_under_uncertainty("dopri5");
+}
+
+#[test]
+fn the_rk4_lanes_give_the_scalar_metrics_within_1e_12_on_case_2_under_uncertainty() {
+    within_1e_12_on_case_2_under_uncertainty("rk4");
+}
+
+#[test]
+fn with_no_sine_or_cosine_an_rk4_lane_is_the_scalar_run_bit_for_bit() {
+    // A linear f, a constant disturbance and reference: the lanes' only
+    // difference from the scalar code, their sine and cosine, is never taken.
+    let text = case2_text("rk4")
+        .replace(
+            "dynamics = { kind = \"velocity-cos\", gain = 5.0 }",
+            "dynamics = { kind = \"linear\", position_gain = -2.0, velocity_gain = 1.5 }",
+        )
+        .replace(
+            "kind = \"sine\"\namplitude = 10.0\nomega_rad_s = 0.9",
+            "kind = \"constant\"\nvalue = 4.0",
+        )
+        .replace("value = 0.0", "value = 0.5");
+    assert!(!text.contains("\"sine\"") && !text.contains("velocity-cos"));
+    let scenarios = [Scenario::from_toml(&text, "case2.toml").unwrap()];
+    let runs = both(&scenarios);
+    let lanes = run_tracking(&runs);
+    for (&(s, c), lane) in runs.iter().zip(&lanes) {
+        assert!(supports(s, c));
+        let scalar = run_controller_tracking(s, c).unwrap();
+        let lane = lane.as_ref().unwrap();
+        assert_eq!(
+            format!("{:?}", lane.metrics),
+            format!("{:?}", scalar.metrics)
+        );
+        assert_eq!(lane.work, scalar.work);
+    }
+}
+
+/// A run on the lanes under `integrator` gives the same bits alone, with
+/// others and in another order.
+fn the_same_bits_whichever_runs_share_its_lanes(integrator: &str) {
+    let scenarios = drawn(&case2_text(integrator), 7);
+    let runs = both(&scenarios);
     let all = run_tracking(&runs);
     let mut reversed_runs = runs.clone();
     reversed_runs.reverse();
@@ -142,10 +195,17 @@ fn a_run_gives_the_same_bits_whichever_runs_share_its_lanes() {
 }
 
 #[test]
-fn a_failing_run_fails_on_the_lanes_as_in_the_scalar_run() {
-    // A wrong sign of b0 diverges; a gain too large for the step budget of
-    // an explicit method stops. Next to runs that finish.
-    let text = case2_text();
+fn a_run_gives_the_same_bits_whichever_runs_share_its_lanes() {
+    the_same_bits_whichever_runs_share_its_lanes("dopri5");
+    the_same_bits_whichever_runs_share_its_lanes("rk4");
+}
+
+/// Runs that fail next to runs that finish, under `integrator`: each fails
+/// on the lanes with the scalar run's message. Returns how many failed.
+fn fails_as_in_the_scalar_run(integrator: &str) -> usize {
+    // A wrong sign of b0 diverges; a gain too large stops an explicit
+    // method (the step budget of Dormand–Prince, the stability of RK4).
+    let text = case2_text(integrator);
     let wrong_sign = text.replacen("b0 = 1.0", "b0 = -1.0", 1);
     let stiff = text
         .replace("observer_bandwidth = 15.0", "observer_bandwidth = 1e9")
@@ -153,10 +213,7 @@ fn a_failing_run_fails_on_the_lanes_as_in_the_scalar_run() {
     let mut scenarios = drawn(&text, 2);
     scenarios.extend(drawn(&wrong_sign, 2));
     scenarios.extend(drawn(&stiff, 1));
-    let runs: Vec<(&Scenario, usize)> = scenarios
-        .iter()
-        .flat_map(|s| (0..2).map(move |c| (s, c)))
-        .collect();
+    let runs = both(&scenarios);
     let lanes = run_tracking(&runs);
     let mut failures = 0;
     for (&(s, c), lane) in runs.iter().zip(&lanes) {
@@ -173,5 +230,13 @@ fn a_failing_run_fails_on_the_lanes_as_in_the_scalar_run() {
             (a, b) => panic!("lanes {:?} against scalar {:?}", a.is_ok(), b.is_ok()),
         }
     }
-    assert!(failures >= 3, "{failures} failures");
+    failures
+}
+
+#[test]
+fn a_failing_run_fails_on_the_lanes_as_in_the_scalar_run() {
+    let dopri5 = fails_as_in_the_scalar_run("dopri5");
+    assert!(dopri5 >= 3, "dopri5: {dopri5} failures");
+    let rk4 = fails_as_in_the_scalar_run("rk4");
+    assert!(rk4 >= 3, "rk4: {rk4} failures");
 }

@@ -9,33 +9,18 @@
 //! What a run gives does not depend on which runs share its lanes: each lane
 //! is its own computation.
 
-use super::kernel::{Kernel, Numbers, Shape, State, STATE};
+use super::kernel::{Kernel, Shape, State, STATE};
+use super::tracked::{lane, sample_time, set_lane, Job, Outcome, TrackedRun};
 use super::v4::{self, each, LANES, V4};
-use crate::analysis::metrics::TrackingMetrics;
+use super::{run_fastest, LaneLoop};
 use crate::model::signal::Signal;
-use crate::scenario::Scenario;
-use crate::sim::record::TrackingSink;
 use crate::sim::runner::continuous::{budget_used, failed_step, min_step, step_budget};
-use crate::sim::runner::{ChannelSample, Divergence, Loop, RunStats, Sink};
-use crate::sim::simulate::{channel_names, finished, ControllerResult};
+use crate::sim::runner::RunStats;
 use crate::solve::dopri5::{
     accepted_exponent, factor_of, retried_step_of, retry_exponent, Dopri5, A2, A3, A4, A5, A6, A7,
     C2, C3, C4, C5, D, E, LN_ERR_FLOOR,
 };
 use crate::solve::{end_exactly, Adaptive, StepError, Stepper, Tolerances, Trial};
-
-/// One run waiting for a lane: its scenario, controller and numbers.
-pub(crate) struct Job<'a> {
-    /// Where its result goes.
-    pub(crate) slot: usize,
-    pub(crate) scenario: &'a Scenario,
-    pub(crate) controller: usize,
-    pub(crate) numbers: Numbers,
-    pub(crate) tol: Tolerances,
-}
-
-/// A run's result.
-pub(crate) type Outcome = Result<ControllerResult<TrackingMetrics>, Divergence>;
 
 /// Most output samples handed to the sink in one call (as the runner).
 const BATCH: usize = 64;
@@ -44,11 +29,7 @@ const BATCH: usize = 64;
 /// state (which lives in the lanes' arrays): its time, steps and counters in
 /// a [`Stepper`] with no state of its own, as the scalar method's.
 struct Lane<'a> {
-    slot: usize,
-    scenario: &'a Scenario,
-    controller: usize,
-    lp: Loop<'a>,
-    sink: TrackingSink,
+    tracked: TrackedRun<'a>,
     stepper: Stepper<0>,
     ln_err_prev: f64,
     /// Whether the step under way has been rejected.
@@ -69,39 +50,19 @@ struct Lane<'a> {
 impl<'a> Lane<'a> {
     /// A run starting at `t = 0`: its initial state, with the laws started,
     /// into `x0`; the first output sample taken.
-    fn start(job: &Job<'a>, x0: &mut [f64; STATE]) -> Lane<'a> {
+    fn start(job: &Job<'a, Tolerances>, x0: &mut [f64; STATE]) -> Lane<'a> {
+        let tracked = TrackedRun::start(job, x0);
         let s = job.scenario;
-        let lp = Loop::new(s, &s.controllers[job.controller]);
-        let mut x = [0.0; STATE];
-        x[0] = s.initial_position[0];
-        x[1] = s.initial_velocity[0];
-        let y0 = [x[0]];
-        lp.start_laws(0.0, &y0, &mut x);
-        *x0 = x;
-        let mut sink = TrackingSink::new(s);
-        let r = s.references[0].value(0.0);
-        let first = ChannelSample {
-            r,
-            y: x[0],
-            velocity: x[1],
-            e: x[0] - r,
-            ..ChannelSample::NAN
-        };
-        sink.sample(0.0, &[first]);
         let (dt, per_output) = (s.step, s.steps_per_output());
         let samples = s.output_samples();
         let time = (samples - 1) * per_output;
         // (The error norm is the lanes', with their tolerances.)
-        let mut stepper = Stepper::new(0.0, [], job.tol, s.step);
+        let mut stepper = Stepper::new(0.0, [], job.method, s.step);
         stepper.min_step = min_step(s);
         // The first stage, evaluated when the lanes start the run.
         stepper.stats.evaluations = 1;
         Lane {
-            slot: job.slot,
-            scenario: s,
-            controller: job.controller,
-            lp,
-            sink,
+            tracked,
             stepper,
             ln_err_prev: LN_ERR_FLOOR,
             rejected: false,
@@ -111,7 +72,7 @@ impl<'a> Lane<'a> {
             per_output,
             samples,
             next: 1,
-            rcont: [x[0], 0.0, 0.0, 0.0, 0.0],
+            rcont: [x0[0], 0.0, 0.0, 0.0, 0.0],
             trial: Trial {
                 h: 0.0,
                 t_new: 0.0,
@@ -120,28 +81,12 @@ impl<'a> Lane<'a> {
         }
     }
 
-    fn name(&self) -> &'a str {
-        &self.scenario.controllers[self.controller].name
-    }
-
-    /// The divergence of a state `x` at `t` beyond its bounds or not finite.
-    fn check(&self, t: f64, x: &[f64; STATE]) -> Result<(), Divergence> {
-        if x.iter()
-            .zip(&self.lp.bounds)
-            .fold(true, |ok, (v, b)| ok & (v.abs() <= *b))
-        {
-            Ok(())
-        } else {
-            self.lp.check(t, x, self.name())
-        }
-    }
-
     /// Hands the output samples inside the step just accepted (ending in
     /// `x_end`) to the sink, as the runner's `track_step`.
     #[inline(always)]
     fn track(&mut self, x_end: f64, (ts, es): &mut ([f64; BATCH], [f64; BATCH])) {
         let end = self.stepper.t;
-        let reference = &self.scenario.references[0];
+        let reference = &self.tracked.scenario.references[0];
         // In locals, not read through `self` per sample (which the stores
         // into the batch could alias): the loops below then vectorise.
         let (t_prev, inv_h, r) = (self.stepper.t_prev, self.stepper.inv_h_prev, self.rcont);
@@ -170,49 +115,20 @@ impl<'a> Lane<'a> {
                     }
                 }
             }
-            self.sink.tracking_errors(&ts[..m], &[&es[..m]]);
+            self.tracked.tracking_errors(&ts[..m], &es[..m]);
         }
         self.next = next;
     }
 
     /// The result of the run that reached its end.
     fn finish(self) -> Outcome {
-        let names = channel_names(self.scenario);
         let stats = self.stepper.stats;
-        let work = RunStats {
+        self.tracked.finish(RunStats {
             steps: stats.accepted,
             rejected: stats.rejected,
             evaluations: stats.evaluations,
             samples: self.next as u64,
-        };
-        finished(
-            self.scenario,
-            self.controller,
-            self.sink.finish(&names),
-            None,
-            work,
-        )
-    }
-}
-
-/// The time of output sample `k`, `per_output` steps of `dt` apart, as the
-/// runner's.
-#[inline(always)]
-fn sample_time(k: usize, per_output: usize, dt: f64) -> f64 {
-    (k * per_output) as i64 as f64 * dt
-}
-
-/// Lane `l` of `x` as an array.
-#[inline(always)]
-fn lane(x: &State, l: usize) -> [f64; STATE] {
-    each(|i| x[i].0[l])
-}
-
-/// Writes `v` into lane `l` of `x`.
-#[inline(always)]
-fn set_lane(x: &mut State, l: usize, v: &[f64; STATE]) {
-    for i in 0..STATE {
-        x[i].0[l] = v[i];
+        })
     }
 }
 
@@ -310,7 +226,7 @@ struct Lanes<'a, 'j> {
     x: State,
     /// The first stage of each lane's next step.
     f0: State,
-    queue: std::slice::Iter<'j, Job<'a>>,
+    queue: std::slice::Iter<'j, Job<'a, Tolerances>>,
     out: Vec<(usize, Outcome)>,
 }
 
@@ -328,7 +244,7 @@ impl<'a> Lanes<'a, '_> {
             let mut x0 = [0.0; STATE];
             *run = Some(Lane::start(job, &mut x0));
             self.kernel.set(l, &job.numbers);
-            self.tol[l] = job.tol;
+            self.tol[l] = job.method;
             set_lane(&mut self.x, l, &x0);
             started[l] = true;
         }
@@ -347,7 +263,7 @@ impl<'a> Lanes<'a, '_> {
     /// left).
     fn end(&mut self, l: usize, outcome: impl FnOnce(Lane<'a>) -> Outcome) {
         if let Some(run) = self.runs[l].take() {
-            let slot = run.slot;
+            let slot = run.tracked.slot;
             self.out.push((slot, outcome(run)));
         }
         set_lane(&mut self.x, l, &[0.0; STATE]);
@@ -368,10 +284,12 @@ impl<'a> Lanes<'a, '_> {
                 Err(StepError::StepSizeUnderflow { t, h, min }) => {
                     let x = lane(&self.x, l);
                     self.end(l, |run| {
-                        let name = run.name();
-                        Err(match run.check(t, &x) {
+                        let name = run.tracked.name();
+                        Err(match run.tracked.check(t, &x) {
                             Err(d) => d,
-                            Ok(()) => failed_step(&run.lp, "dopri5", t, Some((h, min)), name),
+                            Ok(()) => {
+                                failed_step(&run.tracked.lp, "dopri5", t, Some((h, min)), name)
+                            }
                         })
                     });
                     freed = true;
@@ -464,9 +382,11 @@ impl<'a> Lanes<'a, '_> {
         let (h, t_new, err) = (run.trial.h, run.trial.t_new, a.err.0[l]);
         if !err.is_finite() || x_new.iter().any(|v| !v.is_finite()) {
             self.end(l, |run| {
-                Err(match run.check(t_new, &x_new) {
+                Err(match run.tracked.check(t_new, &x_new) {
                     Err(d) => d,
-                    Ok(()) => failed_step(&run.lp, "dopri5", t_new, None, run.name()),
+                    Ok(()) => {
+                        failed_step(&run.tracked.lp, "dopri5", t_new, None, run.tracked.name())
+                    }
                 })
             });
             return;
@@ -488,7 +408,7 @@ impl<'a> Lanes<'a, '_> {
         set_lane(&mut self.x, l, &x_new);
         set_lane(&mut self.f0, l, &lane(&a.k7, l));
         let t = run.stepper.t;
-        if let Err(d) = run.check(t, &x_new) {
+        if let Err(d) = run.tracked.check(t, &x_new) {
             self.end(l, |_| Err(d));
             return;
         }
@@ -497,12 +417,12 @@ impl<'a> Lanes<'a, '_> {
             let steps = work.accepted + work.rejected;
             self.end(l, |run| {
                 Err(budget_used(
-                    &run.lp,
+                    &run.tracked.lp,
                     "dopri5",
                     t,
                     steps,
                     run.budget,
-                    run.name(),
+                    run.tracked.name(),
                 ))
             });
             return;
@@ -516,12 +436,8 @@ impl<'a> Lanes<'a, '_> {
 
 /// Runs `jobs` (all of shape `shape`) on four lanes; returns each job's slot
 /// with its outcome, in the order the runs end. The lanes' loop is
-/// compiled for AVX2 when the processor has it, chosen here.
-pub(crate) fn run_lanes<'a>(shape: Shape, jobs: &[Job<'a>]) -> Vec<(usize, Outcome)> {
-    #[cfg(target_arch = "x86_64")]
-    let avx2 = std::arch::is_x86_feature_detected!("avx2");
-    #[cfg(not(target_arch = "x86_64"))]
-    let avx2 = false;
+/// compiled for AVX2 when the processor has it ([`run_fastest`]).
+pub(crate) fn run_lanes<'a>(shape: Shape, jobs: &[Job<'a, Tolerances>]) -> Vec<(usize, Outcome)> {
     let lanes = Lanes {
         batch: ([0.0; BATCH], [0.0; BATCH]),
         kernel: Kernel::default(),
@@ -536,18 +452,12 @@ pub(crate) fn run_lanes<'a>(shape: Shape, jobs: &[Job<'a>]) -> Vec<(usize, Outco
         queue: jobs.iter(),
         out: Vec::with_capacity(jobs.len()),
     };
-    #[cfg(target_arch = "x86_64")]
-    if avx2 {
-        // SAFETY: `avx2` is true only when the processor has AVX2.
-        return unsafe { run_avx2(lanes) };
-    }
-    lanes.run()
+    run_fastest(lanes)
 }
 
-/// [`Lanes::run`] with AVX2 (and no FMA: the same arithmetic as without):
-/// the sampling and bookkeeping between attempts as well as the attempts.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn run_avx2(lanes: Lanes<'_, '_>) -> Vec<(usize, Outcome)> {
-    lanes.run()
+impl LaneLoop for Lanes<'_, '_> {
+    #[inline(always)]
+    fn run_to_end(self) -> Vec<(usize, Outcome)> {
+        self.run()
+    }
 }

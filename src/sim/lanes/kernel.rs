@@ -66,16 +66,27 @@ pub(crate) struct Numbers {
     limit: f64,
 }
 
-/// The lanes' shape and numbers of controller `c` of `scenario`, or `None`
-/// when the lanes do not run it: continuous mode, Dormand–Prince 5(4), the
-/// second-order plant, a sliding-mode law, constant or sine signals. Also
-/// the tolerances.
-pub(crate) fn plan(scenario: &Scenario, c: usize) -> Option<(Shape, Numbers, Tolerances)> {
+/// The methods the lanes integrate with.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Stepping {
+    /// Fixed-step RK4 ([`super::rk4`]).
+    Rk4,
+    /// Dormand–Prince 5(4) with these tolerances ([`super::dopri5`]).
+    Dopri5(Tolerances),
+}
+
+/// The lanes' shape, numbers and method of controller `c` of `scenario`, or
+/// `None` when the lanes do not run it: continuous mode, RK4 or
+/// Dormand–Prince 5(4), the second-order plant, a sliding-mode law, constant
+/// or sine signals.
+pub(crate) fn plan(scenario: &Scenario, c: usize) -> Option<(Shape, Numbers, Stepping)> {
     let Mode::Continuous = scenario.mode else {
         return None;
     };
-    let Method::Dopri5(tol) = scenario.integrator else {
-        return None;
+    let stepping = match scenario.integrator {
+        Method::Rk4 => Stepping::Rk4,
+        Method::Dopri5(tol) => Stepping::Dopri5(tol),
+        _ => return None,
     };
     let Plant::SecondOrder(p) = &scenario.plant else {
         return None;
@@ -111,7 +122,7 @@ pub(crate) fn plan(scenario: &Scenario, c: usize) -> Option<(Shape, Numbers, Tol
         law: *law,
         limit,
     };
-    Some((shape, numbers, tol))
+    Some((shape, numbers, stepping))
 }
 
 /// A signal's kind and `[offset or value, amplitude, ω, φ]`.
@@ -419,8 +430,13 @@ mod tests {
         let text = BASE
             .replace("DYNAMICS", "{ kind = \"none\" }")
             .replace("REFERENCE", "kind = \"constant\"\nvalue = 0.0")
-            .replace("\"dopri5\"", "\"rk4\"");
-        assert!(plan(&scenario(&text), 0).is_none(), "rk4");
+            .replace("\"dopri5\"", "\"dop853\"");
+        assert!(plan(&scenario(&text), 0).is_none(), "dop853");
+        let rk4 = text.replace("\"dop853\"", "\"rk4\"");
+        assert!(matches!(
+            plan(&scenario(&rk4), 0),
+            Some((_, _, Stepping::Rk4))
+        ));
         let ok = BASE
             .replace("DYNAMICS", "{ kind = \"none\" }")
             .replace("REFERENCE", "kind = \"constant\"\nvalue = 0.0");

@@ -3,7 +3,7 @@
 //! vector logarithm and exponential ([`ln`], [`exp`]).
 //!
 //! Every operation is the scalar operation on each lane, in the same order,
-//! with no fused multiply-add: compiled with AVX2 (the callers' `avx2`
+//! with no fused multiply-add: compiled with AVX2 (the lanes' `avx2`
 //! wrapper, chosen at run time) or without, a lane gives the same bits as the
 //! scalar code it mirrors. The sine, cosine, logarithm and exponential are
 //! the exception: they are written here (no maintained crate offers vector
