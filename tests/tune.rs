@@ -290,3 +290,53 @@ fn restarts_sharded_and_merged_give_the_unsharded_bytes() {
         }
     }
 }
+
+#[test]
+fn a_tracking_only_robust_score_on_the_lanes_is_the_scalar_score_within_1e_12() {
+    use esosmc::scenario::Scenario;
+    use esosmc::studies::evaluate::evaluate;
+    use esosmc::studies::montecarlo::{apply, draws};
+    use esosmc::studies::tables::StudyTables;
+    use esosmc::studies::tune::{score_of_evaluation, Tuning};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let uncertain =
+        std::fs::read_to_string(root.join("scenarios/study/case2_uncertain.toml")).unwrap();
+    let table = "\n[tune]\nbudget = 8\nseed = 3\nobjective = { mean_abs_error_deg = 1.0, rms_error = 0.5 }\n\
+                 [tune.robust]\nform = \"worst\"\nsamples = 9\n\
+                 [[tune.controller]]\nname = \"ESO-based SMC\"\n\
+                 key = [{ key = \"channel[0].k\", low = 5.0, high = 200.0 }]\n";
+    for integrator in ["rk4", "dopri5"] {
+        let text = uncertain.replace(
+            "integrator = \"dopri5\"",
+            &format!("integrator = \"{integrator}\""),
+        ) + table;
+        let t = Tuning::from_text(text.clone(), "robust.toml".into(), None, None).unwrap();
+        assert!(t.tune.tracking_only());
+        let c = &t.tune.controllers[0];
+        let base = Scenario::from_toml(&text, "robust.toml").unwrap();
+        let u = StudyTables::from_toml(&text, "robust.toml", &base)
+            .unwrap()
+            .uncertainty
+            .unwrap();
+        for k in [8.0, 30.0, 120.0] {
+            let doc = t.with_values(c, &[k]).unwrap();
+            // The worst of the scalar runs' scores, one by one.
+            let scalar = (0..9)
+                .map(|j| {
+                    let s = apply(&doc, &u, &draws(&u, 3, j), "robust.toml").unwrap();
+                    let e = evaluate(&s, c.index, false, &t.tune.constraints);
+                    score_of_evaluation(&t.tune, &e)
+                })
+                .fold(f64::NEG_INFINITY, f64::max);
+            let lanes = t.score(c, &[k]);
+            assert!(
+                scalar.is_finite() && scalar > 0.0 && scalar < 1e9,
+                "{scalar}"
+            );
+            assert!(
+                (lanes - scalar).abs() <= 1e-12 * scalar,
+                "{integrator}, k = {k}: lanes {lanes}, scalar {scalar}"
+            );
+        }
+    }
+}

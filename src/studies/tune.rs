@@ -20,10 +20,11 @@
 //! on the thread count. The start is the file's values, or `--rule
 //! bandwidth`'s ([`bandwidth_rule`]).
 
-use super::evaluate::{evaluate, Evaluation, Status};
+use super::evaluate::{evaluate, evaluate_tracking, Evaluation, Status};
 use super::montecarlo::{apply, document, draws, percentile, scenario_of};
 use super::tables::{number, RobustForm, StudyTables, Tune, TunedController, Uncertainty};
 use crate::scenario::{Scenario, ScenarioError};
+use crate::sim::lanes;
 use cmaes::{CMAESOptions, DVector};
 use std::path::Path;
 
@@ -218,14 +219,15 @@ impl Tuning {
         let label = format!("{} (tune candidate)", self.file);
         match (&self.tune.robust, &self.uncertainty) {
             (Some(robust), Some(u)) => {
-                let mut scores = Vec::with_capacity(robust.samples);
+                let mut plants = Vec::with_capacity(robust.samples);
                 for j in 0..robust.samples {
                     let drawn = draws(u, self.tune.seed, j);
                     let Ok(s) = apply(&doc, u, &drawn, &label) else {
                         return FAILED;
                     };
-                    scores.push(self.score_of(&s, c.index));
+                    plants.push(s);
                 }
+                let mut scores = self.scores_of(&plants, c.index);
                 scores.sort_by(f64::total_cmp);
                 match robust.form {
                     RobustForm::Worst => scores.last().copied().unwrap_or(FAILED),
@@ -268,6 +270,23 @@ impl Tuning {
     pub fn score_of(&self, s: &Scenario, c: usize) -> f64 {
         let e = evaluate(s, c, !self.tune.tracking_only(), &self.tune.constraints);
         score_of_evaluation(&self.tune, &e)
+    }
+
+    /// The scores of controller `c` on each of `plants`: with the
+    /// tracking-error metrics alone, the runs the lockstep lanes support go
+    /// four at a time ([`lanes::run_tracking`], within 1e-12 of the scalar
+    /// runs), else one by one ([`Self::score_of`]).
+    pub fn scores_of(&self, plants: &[Scenario], c: usize) -> Vec<f64> {
+        if !self.tune.tracking_only() {
+            return plants.iter().map(|s| self.score_of(s, c)).collect();
+        }
+        let runs: Vec<(&Scenario, usize)> = plants.iter().map(|s| (s, c)).collect();
+        let k = &self.tune.constraints;
+        plants
+            .iter()
+            .zip(lanes::run_tracking(&runs))
+            .map(|(s, run)| score_of_evaluation(&self.tune, &evaluate_tracking(s, c, run, k)))
+            .collect()
     }
 
     /// Tunes controller `c` from `start` with every restart of `[tune]`
