@@ -18,8 +18,8 @@ pub(crate) struct Failure {
 /// parallel until a second call with `start` true.
 pub(crate) fn start_threads(start: bool) -> Result<(), Failure> {
     use esosmc::sim::threads::{check, init, ThreadsError};
-    let result = if start { init() } else { check() };
-    result.map(|_| ()).map_err(|e| match e {
+    let result = if start { init().map(|_| ()) } else { check() };
+    result.map_err(|e| match e {
         ThreadsError::CannotStart(_) => run_error(e),
         _ => input_error(e),
     })

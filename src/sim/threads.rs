@@ -72,10 +72,12 @@ pub fn cpus() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-/// The size of the pool [`init`] would build, from [`VARIABLE`]: checks the
-/// variable without starting any thread (for a command that may need no pool).
-pub fn check() -> Result<usize, ThreadsError> {
-    size_on(cpus())
+/// Checks [`VARIABLE`] without starting any thread or asking how many CPUs
+/// there are (for a command that may need no pool: the count reads the
+/// process's CPU quota from its cgroup files): the error [`init`] would give
+/// for its value.
+pub fn check() -> Result<(), ThreadsError> {
+    requested(std::env::var_os(VARIABLE).as_deref()).map(|_| ())
 }
 
 /// The pool size [`VARIABLE`] asks for on a machine of `cpus` CPUs.

@@ -479,10 +479,25 @@ pub(crate) fn write_eso(v: &EsoState<f64>, out: &mut [f64]) {
 /// An observer's fastest rate, `max(l1/εo, √(l2/εo), ∛(l3/εo))`.
 pub(crate) fn observer_rate(g: &EsoGains<f64>) -> f64 {
     let e = g.eps_o();
-    (g.l1() / e)
-        .abs()
-        .max((g.l2() / e).abs().sqrt())
-        .max((g.l3() / e).abs().cbrt())
+    let faster = (g.l1() / e).abs().max((g.l2() / e).abs().sqrt());
+    max_cbrt(faster, (g.l3() / e).abs())
+}
+
+/// `max(m, ∛c)` for `m ≥ 0` (or NaN), the cube root taken only when it can be
+/// the larger: an ESO's `∛(l3/εo)` is rarely its fastest rate, and the first
+/// cube root of a process asks the processor for its features (the runtime
+/// library's `cbrt` picks its fused multiply-add that way), an instruction a
+/// hypervisor makes slow (about 40 µs of a short run, measured with `perf`).
+/// The same bits as `m.max(c.cbrt())`: the root is skipped only when `m³` is
+/// a normal number and `c ≤ m³ (1 − 8ε)`, a margin that covers the rounding of
+/// `m³` (1.5ε) and of the root (1 ulp).
+pub(crate) fn max_cbrt(m: f64, c: f64) -> f64 {
+    let cube = m * m * m;
+    if cube.is_normal() && c <= cube * (1.0 - 8.0 * f64::EPSILON) {
+        m
+    } else {
+        m.max(c.cbrt())
+    }
 }
 
 /// The largest of `values` (`f64::max` passes over a NaN).
@@ -724,6 +739,44 @@ mod tests {
     fn pidsmc() -> SlidingModeConfig<f64> {
         let observer = EsoGains::from_bandwidth(15.0, 1.0).unwrap();
         SlidingModeConfig::new(observer, Surface::pid(5.0, 2.5).unwrap(), 50.0, 1.0, 1.0).unwrap()
+    }
+
+    #[test]
+    fn max_cbrt_is_the_larger_of_m_and_the_cube_root() {
+        // Over magnitudes from 1e-300 to 1e300 on both sides, near equality
+        // (c = m³ and its neighbours), and the special values: the same bits
+        // as taking the cube root every time.
+        let mut values = vec![0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN];
+        for k in -60..=60 {
+            for m in [1.0, 2.7, 9.3] {
+                let v = m * 10f64.powi(5 * k);
+                values.extend([v, -v]);
+            }
+        }
+        let mut compared = 0;
+        for &m in values.iter().filter(|m| !(**m < 0.0)) {
+            let cube = m * m * m;
+            let below = cube * (1.0 - 8.0 * f64::EPSILON);
+            let near = [
+                cube,
+                f64::from_bits(cube.to_bits() + 1),
+                f64::from_bits(cube.to_bits().saturating_sub(1)),
+                below,
+                f64::from_bits(below.to_bits() + 1),
+                1.5 * cube,
+                0.5 * cube,
+            ];
+            for &c in values.iter().chain(&near) {
+                let want = m.max(c.cbrt());
+                let got = max_cbrt(m, c);
+                assert!(
+                    got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                    "max_cbrt({m:e}, {c:e}) = {got:e}, want {want:e}"
+                );
+                compared += 1;
+            }
+        }
+        assert!(compared > 100_000, "{compared}");
     }
 
     #[test]

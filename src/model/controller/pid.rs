@@ -6,8 +6,8 @@ use super::channel::{ChannelAt, Kind};
 use super::linear::{Affine, LinearLaw};
 use super::KindParams;
 use super::{
-    largest, ChannelLaw, ChannelParams, Discretisation, KindInfo, KindLaw, Quantity, RecordedTerms,
-    LAW_STATE_LEN,
+    largest, max_cbrt, ChannelLaw, ChannelParams, Discretisation, KindInfo, KindLaw, Quantity,
+    RecordedTerms, LAW_STATE_LEN,
 };
 use crate::scenario::keys::SNum;
 use crate::scenario::ScenarioError;
@@ -148,14 +148,14 @@ impl KindLaw for PidConfig<f64> {
     /// `max(g·kd, √(g·kp), ∛(g·ki), 1/Tf, kt)`, and the drive `g` times the
     /// output limit (0 for none).
     fn scale_terms(&self, g: f64) -> (f64, f64) {
+        let others = largest(&[
+            g * self.kd(),
+            (g * self.kp()).sqrt(),
+            1.0 / self.tf(),
+            self.kt(),
+        ]);
         (
-            largest(&[
-                g * self.kd(),
-                (g * self.kp()).sqrt(),
-                (g * self.ki()).cbrt(),
-                1.0 / self.tf(),
-                self.kt(),
-            ]),
+            max_cbrt(others, g * self.ki()),
             match self.output_limit() {
                 0.0 => 0.0,
                 limit => g * limit,
