@@ -754,7 +754,7 @@ mod tests {
             }
         }
         let mut compared = 0;
-        for &m in values.iter().filter(|m| !(**m < 0.0)) {
+        for &m in values.iter().filter(|m| m.is_nan() || **m >= 0.0) {
             let cube = m * m * m;
             let below = cube * (1.0 - 8.0 * f64::EPSILON);
             let near = [
