@@ -13,12 +13,10 @@ use common::BIN;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
-/// A fresh folder for one test.
+/// A fresh folder for one test, under the build's temporary folder (not the
+/// system's: a test run leaves nothing behind in `/tmp`).
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("esosmc-outputs-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::scratch(name)
 }
 
 fn scenario(name: &str) -> String {

@@ -210,11 +210,9 @@ fn on_qemu_each_link_fault_fails_the_run_naming_the_sample_and_writes_nothing() 
     }
 }
 
+/// A fresh folder for one test, under the build's temporary folder.
 fn tempdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("esosmc_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch(name)
 }
 
 #[test]
