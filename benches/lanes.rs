@@ -19,12 +19,12 @@ const DRAWS: usize = 32;
 
 /// The draws of case 2 under uncertainty, integrated by `integrator`.
 fn scenarios(integrator: &str) -> Vec<Scenario> {
-    let text = std::fs::read_to_string("scenarios/study/case2_uncertain.toml")
-        .unwrap()
-        .replace(
-            "integrator = \"dopri5\"",
-            &format!("integrator = \"{integrator}\""),
-        );
+    let text = std::fs::read_to_string("scenarios/study/case2_uncertain.toml").unwrap();
+    assert!(text.contains("integrator = \"dopri5\""));
+    let text = text.replace(
+        "integrator = \"dopri5\"",
+        &format!("integrator = \"{integrator}\""),
+    );
     let base = Scenario::from_toml(&text, "case2.toml").unwrap();
     let u = StudyTables::from_toml(&text, "case2.toml", &base)
         .unwrap()

@@ -215,22 +215,72 @@ fn fails_as_in_the_scalar_run(integrator: &str) -> usize {
     scenarios.extend(drawn(&stiff, 1));
     let runs = both(&scenarios);
     let lanes = run_tracking(&runs);
+    let scalar: Vec<Outcome> = runs
+        .iter()
+        .map(|&(s, c)| run_controller_tracking(s, c))
+        .collect();
+    // The runs that finish on lanes freed by a failure and refilled: the
+    // scalar metrics, with no trace of the run before them.
+    let (worst, finished) = worst_difference(&lanes, &scalar);
+    assert!(worst <= 1e-12, "worst relative difference {worst:e}");
     let mut failures = 0;
-    for (&(s, c), lane) in runs.iter().zip(&lanes) {
-        match (lane, run_controller_tracking(s, c)) {
-            (Ok(_), Ok(_)) => {}
+    for (lane, scalar) in lanes.iter().zip(&scalar) {
+        match (lane, scalar) {
+            (Ok(a), Ok(b)) => assert_eq!(a.work, b.work),
             (Err(a), Err(b)) => {
                 failures += 1;
-                assert_eq!(
-                    (a.cause, &a.state, &a.channel),
-                    (b.cause, &b.state, &b.channel)
-                );
                 assert_eq!(a.to_string(), b.to_string());
             }
             (a, b) => panic!("lanes {:?} against scalar {:?}", a.is_ok(), b.is_ok()),
         }
     }
+    assert!(finished >= 4, "{finished} runs finished");
     failures
+}
+
+#[test]
+fn rk4_lanes_with_different_steps_durations_and_sampling_are_each_the_scalar_run() {
+    // One lane group (the same shape) whose runs step by different `dt`,
+    // sample every 1, 4 or 10 steps, and end at different times, so that
+    // lanes are freed and refilled while the others run on.
+    let text = case2_text("rk4");
+    let variants = [
+        ("step_s = 1e-3", "output_step_s = 1e-3", "duration_s = 10.0"),
+        ("step_s = 1e-3", "output_step_s = 1e-2", "duration_s = 3.0"),
+        ("step_s = 5e-4", "output_step_s = 2e-3", "duration_s = 7.5"),
+        ("step_s = 2e-3", "output_step_s = 2e-2", "duration_s = 1.0"),
+    ];
+    let mut scenarios = Vec::new();
+    for (step, output, duration) in variants {
+        let edited = text
+            .replace(
+                "step_s = 1e-3\noutput_step_s = 1e-3",
+                &format!("{step}\n{output}"),
+            )
+            .replace("duration_s = 10.0", duration);
+        assert!(
+            edited.contains(output) && edited.contains(duration),
+            "{edited}"
+        );
+        scenarios.extend(drawn(&edited, 3));
+    }
+    let per_output: Vec<usize> = scenarios.iter().map(|s| s.steps_per_output()).collect();
+    assert!(
+        per_output.contains(&10) && per_output.contains(&4),
+        "{per_output:?}"
+    );
+    let runs = both(&scenarios);
+    let lanes = run_tracking(&runs);
+    let scalar: Vec<Outcome> = runs
+        .iter()
+        .map(|&(s, c)| run_controller_tracking(s, c))
+        .collect();
+    let (worst, finished) = worst_difference(&lanes, &scalar);
+    assert!(worst <= 1e-12, "worst relative difference {worst:e}");
+    assert_eq!(finished, runs.len());
+    for (a, b) in lanes.iter().zip(&scalar) {
+        assert_eq!(a.as_ref().unwrap().work, b.as_ref().unwrap().work);
+    }
 }
 
 #[test]

@@ -303,9 +303,11 @@ fn a_tracking_only_robust_score_on_the_lanes_is_the_scalar_score_within_1e_12() 
         std::fs::read_to_string(root.join("scenarios/study/case2_uncertain.toml")).unwrap();
     let table = "\n[tune]\nbudget = 8\nseed = 3\nobjective = { mean_abs_error_deg = 1.0, rms_error = 0.5 }\n\
                  [tune.robust]\nform = \"worst\"\nsamples = 9\n\
+                 [tune.constraints]\nstable_linearisation = true\n\
                  [[tune.controller]]\nname = \"ESO-based SMC\"\n\
                  key = [{ key = \"channel[0].k\", low = 5.0, high = 200.0 }]\n";
     for integrator in ["rk4", "dopri5"] {
+        assert!(uncertain.contains("integrator = \"dopri5\""));
         let text = uncertain.replace(
             "integrator = \"dopri5\"",
             &format!("integrator = \"{integrator}\""),

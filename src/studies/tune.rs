@@ -274,8 +274,8 @@ impl Tuning {
 
     /// The scores of controller `c` on each of `plants`: with the
     /// tracking-error metrics alone, the runs the lockstep lanes support go
-    /// four at a time ([`lanes::run_tracking`], within 1e-12 of the scalar
-    /// runs), else one by one ([`Self::score_of`]).
+    /// four at a time ([`lanes::run_tracking`], their metrics within 1e-12
+    /// of the scalar runs'), else one by one ([`Self::score_of`]).
     pub fn scores_of(&self, plants: &[Scenario], c: usize) -> Vec<f64> {
         if !self.tune.tracking_only() {
             return plants.iter().map(|s| self.score_of(s, c)).collect();

@@ -485,12 +485,13 @@ pub(crate) fn observer_rate(g: &EsoGains<f64>) -> f64 {
 
 /// `max(m, ∛c)` for `m ≥ 0` (or NaN), the cube root taken only when it can be
 /// the larger: an ESO's `∛(l3/εo)` is rarely its fastest rate, and the first
-/// cube root of a process asks the processor for its features (the runtime
-/// library's `cbrt` picks its fused multiply-add that way), an instruction a
-/// hypervisor makes slow (about 40 µs of a short run, measured with `perf`).
-/// The same bits as `m.max(c.cbrt())`: the root is skipped only when `m³` is
-/// a normal number and `c ≤ m³ (1 − 8ε)`, a margin that covers the rounding of
-/// `m³` (1.5ε) and of the root (1 ulp).
+/// cube root of a process asks the processor for its features (the `cbrt`
+/// linked here, compiler-builtins' port of a correctly rounded one, picks
+/// its fused multiply-add with `cpuid`), an instruction a hypervisor makes
+/// slow (about 40 µs of a short run, measured with `perf`). The same bits as
+/// `m.max(c.cbrt())`: the root is skipped only when `m³` is a normal number
+/// and `c ≤ m³ (1 − 8ε)`, a margin that covers the rounding of `m³` (1.5ε)
+/// and a root up to 2 ulp off.
 pub(crate) fn max_cbrt(m: f64, c: f64) -> f64 {
     let cube = m * m * m;
     if cube.is_normal() && c <= cube * (1.0 - 8.0 * f64::EPSILON) {

@@ -189,8 +189,9 @@ impl SignalLanes {
     }
 }
 
-/// The loop's numbers on four lanes (a free lane holds zeros: its values are
-/// computed and never read).
+/// The loop's numbers on four lanes (a free lane holds zeros, or the numbers
+/// of the run that ended on it, on a zeroed state: its values are computed
+/// and never read).
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Kernel {
     b: V4,

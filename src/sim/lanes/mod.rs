@@ -1,11 +1,13 @@
 //! Lockstep lanes: runs of the continuous-mode loop integrated four at a time,
 //! one per `f64` lane ([`v4`]), for the studies that make many runs of one
-//! scenario (Monte Carlo, and sweeps without `--full`).
+//! scenario (Monte Carlo, sweeps without `--full`, robust tunes on the
+//! tracking error).
 //!
 //! The lanes run the loops they support ([`supports`]: the second-order
 //! plant under an ESO-based sliding-mode law, constant or sine signals,
-//! continuous mode, fixed-step RK4 or Dormand–Prince 5(4), tracking metrics); any other run
-//! takes the scalar path ([`crate::sim::simulate::run_controller_tracking`]).
+//! continuous mode, fixed-step RK4 or Dormand–Prince 5(4), tracking
+//! metrics); any other run takes the scalar path
+//! ([`crate::sim::simulate::run_controller_tracking`]).
 //! A lane computes what the scalar run computes, operation for operation,
 //! but for the sine and cosine (within one ulp, [`v4`]): its metrics agree
 //! with the scalar run's to within 1e-12 (relative), tested on case 2 under
