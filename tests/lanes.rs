@@ -28,6 +28,13 @@ fn case2_text(integrator: &str) -> String {
     )
 }
 
+/// The scalar runs of `runs`, one by one.
+fn one_by_one(runs: &[(&Scenario, usize)]) -> Vec<Outcome> {
+    runs.iter()
+        .map(|&(s, c)| run_controller_tracking(s, c))
+        .collect()
+}
+
 /// Controller 0 and 1 of every scenario.
 fn both(scenarios: &[Scenario]) -> Vec<(&Scenario, usize)> {
     scenarios
@@ -121,19 +128,26 @@ fn within_1e_12_on_case_2_under_uncertainty(integrator: &str) {
         assert!(supports(s, c), "the lanes run case 2's controller {c}");
     }
     let lanes = run_tracking(&runs);
-    let scalar: Vec<Outcome> = runs
-        .iter()
-        .map(|&(s, c)| run_controller_tracking(s, c))
-        .collect();
-    let (worst, finished) = worst_difference(&lanes, &scalar);
+    let scalar = one_by_one(&runs);
+    let worst = all_finish_within_1e_12(&lanes, &scalar);
     // Quoted in BENCHMARKS.md (`--nocapture` shows it).
-    eprintln!("{integrator}: worst relative difference {worst:e} over {finished} runs");
+    eprintln!(
+        "{integrator}: worst relative difference {worst:e} over {} runs",
+        runs.len()
+    );
+}
+
+/// Asserts that every run finished, on the lanes within 1e-12 of the scalar
+/// run with the same steps and evaluations; returns the worst difference.
+fn all_finish_within_1e_12(lanes: &[Outcome], scalar: &[Outcome]) -> f64 {
+    let (worst, finished) = worst_difference(lanes, scalar);
     assert!(worst <= 1e-12, "worst relative difference {worst:e}");
-    assert_eq!(finished, runs.len());
-    for (a, b) in lanes.iter().zip(&scalar) {
+    assert_eq!(finished, scalar.len());
+    for (a, b) in lanes.iter().zip(scalar) {
         let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
         assert_eq!(a.work, b.work, "the same steps and evaluations");
     }
+    worst
 }
 
 #[test]
@@ -215,10 +229,7 @@ fn fails_as_in_the_scalar_run(integrator: &str) -> usize {
     scenarios.extend(drawn(&stiff, 1));
     let runs = both(&scenarios);
     let lanes = run_tracking(&runs);
-    let scalar: Vec<Outcome> = runs
-        .iter()
-        .map(|&(s, c)| run_controller_tracking(s, c))
-        .collect();
+    let scalar = one_by_one(&runs);
     // The runs that finish on lanes freed by a failure and refilled: the
     // scalar metrics, with no trace of the run before them.
     let (worst, finished) = worst_difference(&lanes, &scalar);
@@ -271,16 +282,7 @@ fn rk4_lanes_with_different_steps_durations_and_sampling_are_each_the_scalar_run
     );
     let runs = both(&scenarios);
     let lanes = run_tracking(&runs);
-    let scalar: Vec<Outcome> = runs
-        .iter()
-        .map(|&(s, c)| run_controller_tracking(s, c))
-        .collect();
-    let (worst, finished) = worst_difference(&lanes, &scalar);
-    assert!(worst <= 1e-12, "worst relative difference {worst:e}");
-    assert_eq!(finished, runs.len());
-    for (a, b) in lanes.iter().zip(&scalar) {
-        assert_eq!(a.as_ref().unwrap().work, b.as_ref().unwrap().work);
-    }
+    all_finish_within_1e_12(&lanes, &one_by_one(&runs));
 }
 
 #[test]
