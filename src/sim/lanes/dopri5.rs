@@ -300,23 +300,6 @@ impl<'a> Lanes<'a, '_> {
         freed
     }
 
-    /// Runs every job to its end.
-    #[inline(always)]
-    fn run(mut self) -> Vec<(usize, Outcome)> {
-        loop {
-            loop {
-                self.refill();
-                if !self.trials() || self.queue.len() == 0 {
-                    break;
-                }
-            }
-            if self.runs.iter().all(Option::is_none) {
-                return self.out;
-            }
-            self.step();
-        }
-    }
-
     /// One attempt on every lane, and what each run makes of it.
     #[inline(always)]
     fn step(&mut self) {
@@ -457,7 +440,18 @@ pub(crate) fn run_lanes<'a>(shape: Shape, jobs: &[Job<'a, Tolerances>]) -> Vec<(
 
 impl LaneLoop for Lanes<'_, '_> {
     #[inline(always)]
-    fn run_to_end(self) -> Vec<(usize, Outcome)> {
-        self.run()
+    fn run_to_end(mut self) -> Vec<(usize, Outcome)> {
+        loop {
+            loop {
+                self.refill();
+                if !self.trials() || self.queue.len() == 0 {
+                    break;
+                }
+            }
+            if self.runs.iter().all(Option::is_none) {
+                return self.out;
+            }
+            self.step();
+        }
     }
 }

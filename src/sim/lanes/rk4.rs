@@ -132,18 +132,6 @@ impl<'a> Lanes<'a, '_> {
         set_lane(&mut self.x, l, &[0.0; STATE]);
     }
 
-    /// Runs every job to its end.
-    #[inline(always)]
-    fn run(mut self) -> Vec<(usize, Outcome)> {
-        loop {
-            self.refill();
-            if self.runs.iter().all(Option::is_none) {
-                return self.out;
-            }
-            self.step();
-        }
-    }
-
     /// One step on every lane, and what each run makes of it.
     #[inline(always)]
     fn step(&mut self) {
@@ -200,7 +188,13 @@ pub(crate) fn run_lanes<'a>(shape: Shape, jobs: &[Job<'a, ()>]) -> Vec<(usize, O
 
 impl LaneLoop for Lanes<'_, '_> {
     #[inline(always)]
-    fn run_to_end(self) -> Vec<(usize, Outcome)> {
-        self.run()
+    fn run_to_end(mut self) -> Vec<(usize, Outcome)> {
+        loop {
+            self.refill();
+            if self.runs.iter().all(Option::is_none) {
+                return self.out;
+            }
+            self.step();
+        }
     }
 }
