@@ -25,6 +25,10 @@
 #    first); the diagrams (bench/figures/), the speed ratio against solve_ivp and
 #    the headline ratio against the best of the Python alternatives, at accuracies
 #    1e-3 ... 1e-8.
+# 3b. The distance to the limit (needs part 3): per case and level, esosmc's best
+#    time over (the fewest evaluations any run of any side took) x (the cost of one
+#    evaluation) + the samples x (the cost of one sample), both measured in part 3's
+#    esosmc runs (bench/python/limit.py); targets 1.5 (tracking metrics), 2 (every metric).
 # 4. Criterion: the controller update (f64, f32), the ESO step, one RK4 step of
 #    the closed loop, the libm calls of one evaluation of each problem.
 # 5. The evaluation budget of 300x (needs parts 3 and 4): per case and level, the
@@ -218,6 +222,11 @@ if [ "$ALTERNATIVES" = 1 ]; then
 fi
 "$PY" bench/python/plot_work_precision.py "$SCIPY_JSON" \
     bench/results/esosmc_work_precision.json bench/figures --alternatives "$ALT_JSON" | sed 's/^/  /'
+echo "== 3b. distance to the limit: fewest evaluations x one evaluation + samples x one sample"
+"$PY" bench/python/limit.py "$SCIPY_JSON" bench/results/esosmc_work_precision.json "$ALT_JSON" \
+    --json bench/results/limit.json | sed 's/^/  /'
+LIMIT_T=$("$PY" -c "import json; print(json.load(open('bench/results/limit.json'))['worst_tracking_ratio'])")
+LIMIT_F=$("$PY" -c "import json; print(json.load(open('bench/results/limit.json'))['worst_full_ratio'])")
 WORST=$("$PY" -c "import json; print(json.load(open('bench/figures/ratios.json'))['worst_ratio'])")
 WORST_PY=$("$PY" -c "import json; print(json.load(open('bench/figures/ratios.json'))['worst_ratio_best_python'])")
 MISSED_PY=$("$PY" -c "
@@ -265,6 +274,10 @@ printf "  >= 300x scipy at every accuracy 1e-3..1e-8 (worst): %.1fx  %s\n" "$WOR
 printf "  >= 3x the best Python alternative at every case and accuracy 1e-3..1e-8 (worst): %.2fx  %s\n" \
     "$WORST_PY" "$(verdict "$WORST_PY >= 3")"
 echo "    cells under 3x: $MISSED_PY"
+printf "  per run at most 1.5x the limit, tracking metrics (worst): %.2f  %s\n" "$LIMIT_T" \
+    "$(verdict "$LIMIT_T <= 1.5")"
+printf "  per run at most 2x the limit, every metric (worst):        %.2f  %s\n" "$LIMIT_F" \
+    "$(verdict "$LIMIT_F <= 2")"
 if [ -n "$UPDATE_NS" ]; then
     printf "  f64 controller update under 10 ns (criterion):      %s  %s\n" "$UPDATE_NS" \
         "$(verdict "$(echo "$UPDATE_NS" | sed -E 's/ ns//; s/(.*) (ps|µs)/-1/') < 10")"
