@@ -7,6 +7,8 @@
 # Side by side, interleaved in rounds of REPEATS/10 calls so that a change of the machine's
 # load hits every row, each with `perf stat -r`:
 #   hello      a Rust "hello world" (rustc -O): the operating system's part, the baseline;
+#   hello-static   the same linked statically (-C target-feature=+crt-static): no dynamic
+#              loader, the floor of a static esosmc build (README, "A static binary");
 #   --version  `esosmc --version`: loading the binary and parsing the command line;
 #   run        `esosmc run case1_1ms.toml --metrics-only --json`: case 1 for 1 ms of
 #              simulated time (about 100 RK4 steps per controller, negligible), that is
@@ -32,6 +34,7 @@ if [ -z "${ESOSMC:-}" ]; then
 fi
 printf 'fn main() { println!("hello"); }\n' > "$OUT/hello.rs"
 rustc -O -o "$OUT/hello" "$OUT/hello.rs"
+rustc -O -C target-feature=+crt-static -o "$OUT/hello-static" "$OUT/hello.rs"
 sed 's/^duration_s = .*/duration_s = 1e-3/' scenarios/paper/case1.toml > "$OUT/case1_1ms.toml"
 "$ESOSMC" run "$OUT/case1_1ms.toml" --metrics-only --json > /dev/null
 
@@ -49,11 +52,12 @@ measure() {
     awk -v w="$(( (end - start) / PER_ROUND ))" -v c="$cpu_ms" 'BEGIN { printf "%.4f %.4f\n", w / 1e6, c }'
 }
 
-NAMES=(hello version run run1)
+NAMES=(hello hello-static version run run1)
 [ -z "${BASELINE:-}" ] || NAMES+=(base-run base-run1)
 : > "$OUT/rounds.txt"
 for round in $(seq "$ROUNDS"); do
     echo "hello $(measure "$OUT/hello")" >> "$OUT/rounds.txt"
+    echo "hello-static $(measure "$OUT/hello-static")" >> "$OUT/rounds.txt"
     echo "version $(measure "$ESOSMC" --version)" >> "$OUT/rounds.txt"
     echo "run $(measure "$ESOSMC" run "$OUT/case1_1ms.toml" --metrics-only --json)" >> "$OUT/rounds.txt"
     echo "run1 $(RAYON_NUM_THREADS=1 measure "$ESOSMC" run "$OUT/case1_1ms.toml" --metrics-only --json)" >> "$OUT/rounds.txt"
