@@ -41,6 +41,7 @@ impl Scenario {
             text: "",
             file,
             doc: Some(doc),
+            parsed: None,
         };
         raw.validate(&cx)
     }

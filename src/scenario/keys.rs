@@ -79,6 +79,10 @@ pub struct Cx<'a> {
     /// ([`crate::scenario::Scenario::from_document`]) rather than from `text`
     /// (then empty).
     pub doc: Option<&'a toml::Value>,
+    /// `text` parsed once, for the tables read again on their own (a
+    /// plant's, a channel's keys, by their kind) with their spans; `None` to
+    /// parse `text` again for each.
+    pub parsed: Option<&'a toml_edit::ImDocument<&'a str>>,
 }
 
 impl Cx<'_> {

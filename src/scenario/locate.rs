@@ -12,12 +12,40 @@ pub(crate) fn line_of(text: &str, offset: usize) -> usize {
         + 1
 }
 
+/// What [`parse_error`] reads of a TOML deserialisation error: the error of
+/// the text deserializer (`toml`) and of the parsed document's (`toml_edit`,
+/// which `toml` wraps: the same messages and spans).
+pub(crate) trait TomlError {
+    /// serde's or the parser's words.
+    fn message(&self) -> &str;
+    /// Where in the text, when known.
+    fn span(&self) -> Option<std::ops::Range<usize>>;
+}
+
+impl TomlError for toml::de::Error {
+    fn message(&self) -> &str {
+        toml::de::Error::message(self)
+    }
+    fn span(&self) -> Option<std::ops::Range<usize>> {
+        toml::de::Error::span(self)
+    }
+}
+
+impl TomlError for toml_edit::de::Error {
+    fn message(&self) -> &str {
+        toml_edit::de::Error::message(self)
+    }
+    fn span(&self) -> Option<std::ops::Range<usize>> {
+        toml_edit::de::Error::span(self)
+    }
+}
+
 /// Turns a deserialisation error (syntax, wrong type, unknown or missing key)
 /// into a one-line [`ScenarioError`] naming the line and the full dotted key.
-pub(crate) fn parse_error(
+pub(crate) fn parse_error<E: TomlError>(
     text: &str,
     file: &str,
-    e: serde_path_to_error::Error<toml::de::Error>,
+    e: serde_path_to_error::Error<E>,
 ) -> ScenarioError {
     let mut key = dotted(e.path());
     let inner = e.into_inner();

@@ -139,15 +139,26 @@ impl Scenario {
     }
 
     /// Parses and validates scenario text; `file` names it in errors.
+    ///
+    /// The text is parsed once: the document pass and the tables read again
+    /// with their kinds' keys deserialize the same parsed document
+    /// (`toml_edit`'s, which the `toml` text deserializer wraps: the same
+    /// messages and spans).
     pub fn from_toml(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         bare_carriage_return(text, file)?;
-        let de = toml::Deserializer::new(text);
+        let no_path = || serde_path_to_error::Track::new().path();
+        let parsed = toml_edit::ImDocument::parse(text).map_err(|e| {
+            let e = serde_path_to_error::Error::new(no_path(), toml_edit::de::Error::from(e));
+            parse_error(text, file, e)
+        })?;
+        let de = toml_edit::de::Deserializer::from(parsed.clone());
         let raw: RawScenario =
             serde_path_to_error::deserialize(de).map_err(|e| parse_error(text, file, e))?;
         let cx = Cx {
             text,
             file,
             doc: None,
+            parsed: Some(&parsed),
         };
         raw.validate(&cx)
     }

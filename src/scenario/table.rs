@@ -4,18 +4,21 @@
 //! A table whose keys depend on its `kind` (a plant's, a controller channel's)
 //! is read twice. The document pass reads only its `kind` ([`KindOnly`]),
 //! ignoring the other keys; once the kind is known, [`table_at`] reads the
-//! same table again from the document text as the kind's own struct (with
+//! same table again as the kind's own struct (with
 //! `#[serde(deny_unknown_fields)]`): a key that is not the kind's is refused
 //! because the kind does not declare it. toml's [`Spanned`] does not survive
 //! serde's internally tagged enums or `flatten`, so the second pass walks the
 //! document itself ([`At`]) down to the table, ignoring everything else, and
 //! the toml deserializer still gives every error its line and
-//! `serde_path_to_error` its dotted key.
+//! `serde_path_to_error` its dotted key. The second pass reads the document
+//! the first one parsed ([`Cx::parsed`], a copy of the parsed tree for each
+//! table), not the text again: parsing the text was most of a short run's
+//! own time.
 
 use super::document::ValueDeserializer;
 use super::error::ScenarioError;
 use super::keys::Cx;
-use super::locate::parse_error;
+use super::locate::{parse_error, TomlError};
 use serde::de::{self, DeserializeOwned, DeserializeSeed, IgnoredAny, MapAccess, SeqAccess};
 use serde::{Deserialize, Deserializer};
 use std::fmt;
@@ -83,19 +86,28 @@ pub(crate) fn kind_table_at<T: DeserializeOwned>(
     read_at(cx, path).map_err(|e| foreign_key(e, what, true))
 }
 
-/// The table reached by `path` as a `T`, errors in serde's words.
+/// The table reached by `path` as a `T`, errors in serde's words: from the
+/// document value ([`Cx::doc`]), the parsed text ([`Cx::parsed`]) or the text.
 fn read_at<T: DeserializeOwned>(cx: &Cx, path: &[Step]) -> Result<T, ScenarioError> {
+    match (cx.doc, cx.parsed) {
+        (Some(doc), _) => read_from(cx, path, ValueDeserializer(doc)),
+        (None, Some(parsed)) => {
+            read_from(cx, path, toml_edit::de::Deserializer::from(parsed.clone()))
+        }
+        (None, None) => read_from(cx, path, toml::Deserializer::new(cx.text)),
+    }
+}
+
+/// [`read_at`] from the deserializer `d` of the whole document.
+fn read_from<'de, T, D>(cx: &Cx, path: &[Step], d: D) -> Result<T, ScenarioError>
+where
+    T: DeserializeOwned,
+    D: Deserializer<'de>,
+    D::Error: TomlError,
+{
     let mut track = serde_path_to_error::Track::new();
-    let found = match cx.doc {
-        Some(doc) => At::<T>::new(path).deserialize(serde_path_to_error::Deserializer::new(
-            ValueDeserializer(doc),
-            &mut track,
-        )),
-        None => At::<T>::new(path).deserialize(serde_path_to_error::Deserializer::new(
-            toml::Deserializer::new(cx.text),
-            &mut track,
-        )),
-    };
+    let found =
+        At::<T>::new(path).deserialize(serde_path_to_error::Deserializer::new(d, &mut track));
     match found {
         Ok(Some(t)) => Ok(t),
         // The document pass found the table, so the second finds it too.
@@ -256,19 +268,28 @@ mod tests {
         "[[controller.channel]]\nk = 3\nkk = 4\n",
     );
 
+    /// Channel `j` of controller `i`, read from the text and from the text
+    /// parsed once ([`Cx::parsed`]), which must agree.
     fn channel(i: usize, j: usize) -> Result<K, ScenarioError> {
-        let cx = Cx {
-            text: DOC,
-            file: "t.toml",
-            doc: None,
-        };
-        let path = [
-            Step::Key("controller"),
-            Step::Index(i),
-            Step::Key("channel"),
-            Step::Index(j),
-        ];
-        table_at::<K>(&cx, &path, "a test channel")
+        let parsed = toml_edit::ImDocument::parse(DOC).unwrap();
+        let (mut cx, path) = (
+            Cx {
+                text: DOC,
+                file: "t.toml",
+                doc: None,
+                parsed: None,
+            },
+            [
+                Step::Key("controller"),
+                Step::Index(i),
+                Step::Key("channel"),
+                Step::Index(j),
+            ],
+        );
+        let from_text = table_at::<K>(&cx, &path, "a test channel");
+        cx.parsed = Some(&parsed);
+        assert_eq!(table_at::<K>(&cx, &path, "a test channel"), from_text);
+        from_text
     }
 
     #[test]

@@ -328,6 +328,7 @@ impl StudyTables {
             text,
             file,
             doc: None,
+            parsed: None,
         };
         let doc: toml::Value = toml::from_str::<toml::Table>(text)
             .map(toml::Value::Table)
