@@ -15,9 +15,9 @@ level, and it must produce the 10 001 samples its metrics read. Its limit is
   esosmc's own lowers esosmc's limit;
 * e: the measured cost of one evaluation, in esosmc's cheapest loop: the least
   over its RK4 runs (40 000 to 4 000 000 evaluations; the 10 001 samples, at
-  most 3 % of the time, taken off) of the time per evaluation, the stages'
-  arithmetic and the state check included. The least, because the machine's
-  noise only ever adds time;
+  most 7 % of the time at the coarsest step and under 1 % at the finest, taken
+  off) of the time per evaluation, the stages' arithmetic and the state check
+  included. The least, because the machine's noise only ever adds time;
 * s: the measured cost of one sample: for the tracking metrics, (tracking-only
   time - integration-only time) / (10 001 - 2) of esosmc's Dormand-Prince 5(4),
   the median of its three loosest runs (the fewest evaluations, so the samples
@@ -29,10 +29,12 @@ level, and it must produce the 10 001 samples its metrics read. Its limit is
 The ratio is esosmc's best time reaching the level (tracking metrics: its
 tracking-only runs; every metric: its all-metrics runs) over the limit.
 Targets: at most 1.5 for the tracking metrics, at most 2 for every metric.
-Two factors split the tracking ratio: "evals" is the best run's evaluations
-over N_min (what a more frugal method would save), "own" its time over its own
-limit, (its evaluations * e + samples * s) (what the loop around the
-evaluations costs beyond them).
+The tracking ratio is the product of two factors: "evals", the best run's own
+limit (its evaluations * e + samples * s) over the limit (what a method as
+frugal as the most frugal one would save), and "own", its time over its own
+limit (what its loop costs beyond its evaluations and samples). "count" is its
+evaluations over N_min. s is a median, not a least value, so the limit is an
+estimate, not a bound: a run may beat it.
 
 The accuracy of a run is the relative error of its mean |e| against the
 reference (scipy DOP853 at rtol = atol = 1e-13), as in plot_work_precision.py.
@@ -99,7 +101,7 @@ def case_rows(case, scipy, esosmc, alternatives):
     print(f"{case}: one evaluation e = {e:.1f} ns; one sample s = {s_track:.1f} ns "
           f"(tracking metrics), {s_full:.1f} ns (every metric); {SAMPLES} samples")
     print(f"  {'level':>7} {'N_min':>7} {'by':<26} {'limit':>9} {'tracking':>9} {'ratio':>6}"
-          f" {'evals':>6} {'own':>5}  {'limit':>9} {'every':>9} {'ratio':>6}")
+          f" {'count':>6} {'evals':>6} {'own':>5}  {'limit':>9} {'every':>9} {'ratio':>6}")
     frugal = frugal_runs(case, scipy, esosmc, alternatives, err)
     tracking = [(r["tracking_s"], err(r["mean_abs_error_deg"]),
                  f"{NAMES[r['method']]} {r['param']:.0e}", r["evaluations"]) for r in ours]
@@ -111,6 +113,7 @@ def case_rows(case, scipy, esosmc, alternatives):
         t = best(tracking, eps, key=lambda r: r[0])
         f = best(full, eps, key=lambda r: r[0])
         if n is None or t is None or f is None:
+            print(f"  {eps:7.0e} (no esosmc run, or no run of any side, reaches this level)")
             continue
         lim_t = (n[0] * e + SAMPLES * s_track) * 1e-9
         lim_f = (n[0] * e + SAMPLES * s_full) * 1e-9
@@ -118,11 +121,13 @@ def case_rows(case, scipy, esosmc, alternatives):
         row = dict(level=eps, fewest_evaluations=n[0], fewest_by=n[2],
                    limit_tracking_s=lim_t, tracking_s=t[0], tracking_by=t[2],
                    tracking_evaluations=t[3], tracking_ratio=t[0] / lim_t,
-                   evaluations_ratio=t[3] / n[0], own_ratio=t[0] / own,
+                   count_ratio=t[3] / n[0], evaluations_ratio=own / lim_t,
+                   own_ratio=t[0] / own,
                    limit_full_s=lim_f, full_s=f[0], full_by=f[2], full_ratio=f[0] / lim_f)
         rows.append(row)
         print(f"  {eps:7.0e} {n[0]:7d} {n[2]:<26} {lim_t * 1e3:7.3f}ms {t[0] * 1e3:7.3f}ms "
-              f"{row['tracking_ratio']:6.2f} {row['evaluations_ratio']:6.2f} {row['own_ratio']:5.2f}"
+              f"{row['tracking_ratio']:6.2f} {row['count_ratio']:6.2f} "
+              f"{row['evaluations_ratio']:6.2f} {row['own_ratio']:5.2f}"
               f"  {lim_f * 1e3:7.3f}ms {f[0] * 1e3:7.3f}ms {row['full_ratio']:6.2f}"
               f"   (tracking by {t[2]}, {t[3]} evaluations)")
     return dict(evaluation_ns=e, sample_tracking_ns=s_track, sample_full_ns=s_full, levels=rows)

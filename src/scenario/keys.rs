@@ -82,7 +82,7 @@ pub struct Cx<'a> {
     /// `text` parsed once, for the tables read again on their own (a
     /// plant's, a channel's keys, by their kind) with their spans; `None` to
     /// parse `text` again for each.
-    pub parsed: Option<&'a toml_edit::ImDocument<&'a str>>,
+    pub(crate) parsed: Option<&'a toml_edit::ImDocument<&'a str>>,
 }
 
 impl Cx<'_> {

@@ -760,18 +760,34 @@ impl Grid {
                     error,
                 })?;
             }
-            let text = toml::to_string(&doc).map_err(|error| SweepError::Serialise {
-                label: label(),
-                error,
-            })?;
-            let s = Scenario::from_toml(&text, &label()).map_err(|mut e| {
-                // Lines refer to the generated text, not to the file.
-                e.line = None;
-                e
-            })?;
-            scenarios.push(s);
+            scenarios.push(Self::point_scenario(&doc, &name, label)?);
         }
         Ok(Grid { axes, scenarios })
+    }
+
+    /// The scenario of a point's document, read from the document itself
+    /// ([`Scenario::from_document`], as Monte Carlo reads its samples): not
+    /// written out as text and parsed back, which took most of a sweep's
+    /// setup. A refused point is read again from its text, for the words of
+    /// [`Scenario::from_toml`] under the point's `label`, without the line
+    /// (the text is not the file's).
+    fn point_scenario(
+        doc: &toml::Value,
+        name: &str,
+        label: impl Fn() -> String,
+    ) -> Result<Scenario, SweepError> {
+        // (The label names errors only: none on success.)
+        if let Ok(s) = Scenario::from_document(doc, name) {
+            return Ok(s);
+        }
+        let text = toml::to_string(doc).map_err(|error| SweepError::Serialise {
+            label: label(),
+            error,
+        })?;
+        Scenario::from_toml(&text, &label()).map_err(|mut e| {
+            e.line = None;
+            e.into()
+        })
     }
 
     /// The value of each axis at point `i` (first axis slowest).
