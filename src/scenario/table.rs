@@ -12,8 +12,8 @@
 //! the toml deserializer still gives every error its line and
 //! `serde_path_to_error` its dotted key. The second pass reads the document
 //! the first one parsed ([`Cx::parsed`], a copy of the parsed tree for each
-//! table), not the text again: parsing the text was most of a short run's
-//! own time.
+//! table), not the text again: parsing the text four times was about half
+//! of a short run's own time.
 
 use super::document::ValueDeserializer;
 use super::error::ScenarioError;
