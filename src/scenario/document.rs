@@ -47,6 +47,37 @@ impl Scenario {
     }
 }
 
+/// Why [`Scenario::from_generated`] refused a document.
+#[derive(Debug)]
+pub(crate) enum GeneratedError {
+    /// The document could not be written out as text.
+    Serialise(toml::ser::Error),
+    /// The strict parser's words for its text, without the line.
+    Scenario(ScenarioError),
+}
+
+impl Scenario {
+    /// The scenario of a document the program built from a file (a sweep
+    /// point, a Monte Carlo sample, a tune candidate): read from the document
+    /// itself ([`Scenario::from_document`]), not written out and parsed back.
+    /// A refused one is read again from its text, for the words of
+    /// [`Scenario::from_toml`] under `label()`, without the line (the text is
+    /// not the file's); the label is built only then.
+    pub(crate) fn from_generated(
+        doc: &Value,
+        label: impl Fn() -> String,
+    ) -> Result<Scenario, GeneratedError> {
+        if let Ok(s) = Scenario::from_document(doc, "") {
+            return Ok(s);
+        }
+        let text = toml::to_string(doc).map_err(GeneratedError::Serialise)?;
+        Scenario::from_toml(&text, &label()).map_err(|mut e| {
+            e.line = None;
+            GeneratedError::Scenario(e)
+        })
+    }
+}
+
 /// A serde deserializer of a borrowed TOML value (module documentation).
 #[derive(Clone, Copy)]
 pub(crate) struct ValueDeserializer<'de>(pub &'de Value);

@@ -40,6 +40,7 @@
 pub mod build;
 mod controller;
 mod document;
+pub(crate) use document::GeneratedError;
 mod effects;
 mod error;
 mod input;

@@ -16,7 +16,7 @@ use super::evaluate::{evaluate, evaluate_tracking, Evaluation, Status};
 use super::shard::Shard;
 use super::sweep::value_text;
 use super::tables::{number, Constraints, Distribution, Metric, StudyTables, Uncertainty};
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::{GeneratedError, Scenario, ScenarioError};
 use crate::sim::lanes;
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -181,19 +181,13 @@ pub fn apply(
     scenario_of(&doc, label)
 }
 
-/// The scenario of a document with keys set (a sample, a tune candidate):
-/// read from the document itself ([`Scenario::from_document`]); a refused
-/// one is read again from its text, for the words [`Scenario::from_toml`]
-/// gives, without the line (the text is not the file's). The label names it
-/// in errors.
+/// The scenario of a document with keys set (a sample, a tune candidate),
+/// [`Scenario::from_generated`]'s, its error in words; the label names it in
+/// errors.
 pub(crate) fn scenario_of(doc: &toml::Value, label: &str) -> Result<Scenario, String> {
-    if let Ok(s) = Scenario::from_document(doc, label) {
-        return Ok(s);
-    }
-    let text = toml::to_string(doc).map_err(|e| e.to_string())?;
-    Scenario::from_toml(&text, label).map_err(|mut e| {
-        e.line = None;
-        e.to_string()
+    Scenario::from_generated(doc, || label.to_string()).map_err(|e| match e {
+        GeneratedError::Serialise(e) => e.to_string(),
+        GeneratedError::Scenario(e) => e.to_string(),
     })
 }
 

@@ -23,7 +23,7 @@
 
 use crate::analysis::metrics::{ChannelMetrics, Tracked, TrackingMetrics, Unit};
 use crate::analysis::step::STEP_KEYS;
-use crate::scenario::{clip, clip_quoted, Scenario, ScenarioError};
+use crate::scenario::{clip, clip_quoted, GeneratedError, Scenario, ScenarioError};
 use crate::sim::lanes;
 use crate::sim::runner::Divergence;
 use crate::sim::simulate::{run_controller, Keep};
@@ -760,33 +760,24 @@ impl Grid {
                     error,
                 })?;
             }
-            scenarios.push(Self::point_scenario(&doc, &name, label)?);
+            scenarios.push(Self::point_scenario(&doc, label)?);
         }
         Ok(Grid { axes, scenarios })
     }
 
-    /// The scenario of a point's document, read from the document itself
-    /// ([`Scenario::from_document`], as Monte Carlo reads its samples): not
-    /// written out as text and parsed back, which took most of a sweep's
-    /// setup. A refused point is read again from its text, for the words of
-    /// [`Scenario::from_toml`] under the point's `label`, without the line
-    /// (the text is not the file's).
+    /// The scenario of a point's document ([`Scenario::from_generated`]: read
+    /// from the document, not written out and parsed back, which took most of
+    /// a sweep's setup), its errors named by the point's `label`.
     fn point_scenario(
         doc: &toml::Value,
-        name: &str,
         label: impl Fn() -> String,
     ) -> Result<Scenario, SweepError> {
-        // (The label names errors only: none on success.)
-        if let Ok(s) = Scenario::from_document(doc, name) {
-            return Ok(s);
-        }
-        let text = toml::to_string(doc).map_err(|error| SweepError::Serialise {
-            label: label(),
-            error,
-        })?;
-        Scenario::from_toml(&text, &label()).map_err(|mut e| {
-            e.line = None;
-            e.into()
+        Scenario::from_generated(doc, &label).map_err(|e| match e {
+            GeneratedError::Serialise(error) => SweepError::Serialise {
+                label: label(),
+                error,
+            },
+            GeneratedError::Scenario(e) => e.into(),
         })
     }
 
